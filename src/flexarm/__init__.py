@@ -1,0 +1,13 @@
+"""flexarm: optimal control of an underactuated planar two-link arm (a pendubot)."""
+from .discretize import DiscreteModel, Integrator, discretize, euler, rk4
+from .equilibria import Equilibrium, equilibrium, equilibrium_family
+from .errors import ConfigError, ShapeError
+from .model import TwoLinkArm
+from .params import ArmParams
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ArmParams", "TwoLinkArm", "DiscreteModel", "Integrator", "euler", "rk4", "discretize",
+    "Equilibrium", "equilibrium", "equilibrium_family", "ConfigError", "ShapeError",
+]

@@ -1,0 +1,261 @@
+"""Compiled kernels: continuous dynamics, Euler/RK4 steps and their derivatives, rollouts, costs.
+
+Everything here takes plain arrays and floats (never dataclasses) so numba can compile and cache it.
+Conventions: ``p = [a, b, c, d, e, f1, f2]`` (see ``ArmParams.vector``), ``method`` is 0 for forward
+Euler and 1 for RK4, states are (4,), inputs (1,), trajectories carry time on the first axis.
+The public wrappers in ``model.py`` and ``discretize.py`` validate inputs and pack results.
+"""
+import numpy as np
+from numba import njit
+
+from ._generated import accel, accel_hess, accel_jac
+
+EULER = 0
+RK4 = 1
+NX = 4
+NU = 1
+NZ = NX + NU  # derivatives are taken with respect to z = (x, u)
+
+
+@njit(cache=True)
+def cont_f(x, u, p, out):
+    """ẋ = f(x, u) into out (4,)."""
+    out[0] = x[2]
+    out[1] = x[3]
+    accel(x, u, p, out[2:])
+
+
+@njit(cache=True)
+def cont_jac(x, u, p, J, work):
+    """∂f/∂(x, u) into J (4, 5); work is a (10,) scratch buffer."""
+    accel_jac(x, u, p, work)
+    for j in range(NZ):
+        J[0, j] = 0.0
+        J[1, j] = 0.0
+        J[2, j] = work[j]
+        J[3, j] = work[NZ + j]
+    J[0, 2] = 1.0
+    J[1, 3] = 1.0
+
+
+@njit(cache=True)
+def cont_hess(x, u, p, H, work):
+    """∂²f/∂(x, u)² into H (4, 5, 5); work is a (50,) scratch buffer. Rows 0, 1 are zero."""
+    accel_hess(x, u, p, work)
+    for i in range(2):
+        for j in range(NZ):
+            for k in range(NZ):
+                H[i, j, k] = 0.0
+                H[2 + i, j, k] = work[i * NZ * NZ + j * NZ + k]
+
+
+@njit(cache=True)
+def step(x, u, p, dt, method, out):
+    """x⁺ = F(x, u) into out (4,)."""
+    if method == EULER:
+        cont_f(x, u, p, out)
+        for i in range(NX):
+            out[i] = x[i] + dt * out[i]
+        return
+    k = np.empty((4, NX))
+    y = np.empty(NX)
+    coef = (0.0, 0.5, 0.5, 1.0)
+    for s in range(4):
+        for i in range(NX):
+            y[i] = x[i] + (coef[s] * dt * k[s - 1, i] if s > 0 else 0.0)
+        cont_f(y, u, p, k[s])
+    for i in range(NX):
+        out[i] = x[i] + dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+
+
+@njit(cache=True)
+def step_jac(x, u, p, dt, method, A, B, buf, work):
+    """A = ∂F/∂x (4, 4) and B = ∂F/∂u (4, 1); scratch: buf (7, 4, 5), work (10,)."""
+    J = buf[0]
+    if method == EULER:
+        cont_jac(x, u, p, J, work)
+        for i in range(NX):
+            for j in range(NX):
+                A[i, j] = dt * J[i, j]
+            A[i, i] += 1.0
+            B[i, 0] = dt * J[i, NX]
+        return
+    # RK4: propagate stage Jacobians dk_s/dz by the chain rule through y_s = x + c_s dt k_{s-1}.
+    dk = buf[2:6]          # (4 stages, 4, 5)
+    W = buf[6]             # dy_s/dz (4, 5)
+    k = np.empty((4, NX))
+    y = np.empty(NX)
+    coef = (0.0, 0.5, 0.5, 1.0)
+    for s in range(4):
+        for i in range(NX):
+            if s == 0:
+                y[i] = x[i]
+            else:
+                y[i] = x[i] + coef[s] * dt * k[s - 1, i]
+            for j in range(NZ):
+                W[i, j] = (1.0 if i == j else 0.0) + (coef[s] * dt * dk[s - 1, i, j] if s > 0 else 0.0)
+        cont_f(y, u, p, k[s])
+        cont_jac(y, u, p, J, work)
+        for i in range(NX):
+            for j in range(NZ):
+                acc = J[i, NX] if j == NX else 0.0  # u enters each stage directly
+                for l in range(NX):
+                    acc += J[i, l] * W[l, j]
+                dk[s, i, j] = acc
+    for i in range(NX):
+        for j in range(NZ):
+            v = (1.0 if i == j else 0.0) + dt / 6.0 * (
+                dk[0, i, j] + 2.0 * dk[1, i, j] + 2.0 * dk[2, i, j] + dk[3, i, j])
+            if j < NX:
+                A[i, j] = v
+            else:
+                B[i, 0] = v
+
+
+@njit(cache=True)
+def step_hess(x, u, p, dt, method, Hout):
+    """∂²F/∂(x, u)² into Hout (4, 5, 5)."""
+    J = np.empty((NX, NZ))
+    Hc = np.empty((NX, NZ, NZ))
+    wj = np.empty(2 * NZ)
+    wh = np.empty(2 * NZ * NZ)
+    if method == EULER:
+        cont_hess(x, u, p, Hc, wh)
+        for i in range(NX):
+            for j in range(NZ):
+                for l in range(NZ):
+                    Hout[i, j, l] = dt * Hc[i, j, l]
+        return
+    # RK4: second-order chain rule through the stages, w_s = (y_s, u):
+    # d²k_s = Wᵀ Hc(w_s) W + Jc_y(w_s) · d²y_s,   d²y_s = c_s dt d²k_{s-1}.
+    k = np.empty((4, NX))
+    dk = np.zeros((4, NX, NZ))
+    ddk = np.zeros((4, NX, NZ, NZ))
+    y = np.empty(NX)
+    W = np.empty((NZ, NZ))
+    coef = (0.0, 0.5, 0.5, 1.0)
+    for s in range(4):
+        for i in range(NX):
+            y[i] = x[i] + (coef[s] * dt * k[s - 1, i] if s > 0 else 0.0)
+        for i in range(NZ):
+            for j in range(NZ):
+                W[i, j] = 1.0 if i == j else 0.0
+                if s > 0 and i < NX:
+                    W[i, j] += coef[s] * dt * dk[s - 1, i, j]
+        cont_f(y, u, p, k[s])
+        cont_jac(y, u, p, J, wj)
+        cont_hess(y, u, p, Hc, wh)
+        for i in range(NX):
+            for j in range(NZ):
+                acc = 0.0
+                for l in range(NZ):
+                    acc += J[i, l] * W[l, j]
+                dk[s, i, j] = acc
+        for i in range(NX):
+            for j in range(NZ):
+                for m in range(NZ):
+                    acc = 0.0
+                    for a in range(NZ):
+                        wa = W[a, j]
+                        if wa != 0.0:
+                            for b in range(NZ):
+                                acc += Hc[i, a, b] * wa * W[b, m]
+                    if s > 0:
+                        for a in range(NX):
+                            acc += J[i, a] * coef[s] * dt * ddk[s - 1, a, j, m]
+                    ddk[s, i, j, m] = acc
+    for i in range(NX):
+        for j in range(NZ):
+            for m in range(NZ):
+                Hout[i, j, m] = dt / 6.0 * (ddk[0, i, j, m] + 2.0 * ddk[1, i, j, m]
+                                            + 2.0 * ddk[2, i, j, m] + ddk[3, i, j, m])
+
+
+@njit(cache=True)
+def rollout(x0, us, p, dt, method):
+    """Open-loop rollout: us (N, 1) from x0 (4,) gives xs (N+1, 4)."""
+    N = us.shape[0]
+    xs = np.empty((N + 1, NX))
+    xs[0] = x0
+    for t in range(N):
+        step(xs[t], us[t, 0], p, dt, method, xs[t + 1])
+    return xs
+
+
+@njit(cache=True)
+def linearize(xs, us, p, dt, method):
+    """A_t, B_t at (xs[t], us[t]) for t < N = len(us): As (N, 4, 4), Bs (N, 4, 1)."""
+    N = us.shape[0]
+    As = np.empty((N, NX, NX))
+    Bs = np.empty((N, NX, NU))
+    buf = np.zeros((7, NX, NZ))
+    work = np.empty(2 * NZ)
+    for t in range(N):
+        step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf, work)
+    return As, Bs
+
+
+@njit(cache=True)
+def weighted_hessians(xs, us, lams, p, dt, method):
+    """H_t = Σ_i λ_{t+1,i} ∂²F_i/∂z² (z = (x, u)) for t < N = len(us): (N, 5, 5)."""
+    N = us.shape[0]
+    out = np.zeros((N, NZ, NZ))
+    Ht = np.empty((NX, NZ, NZ))
+    for t in range(N):
+        step_hess(xs[t], us[t, 0], p, dt, method, Ht)
+        for i in range(NX):
+            li = lams[t + 1, i]
+            for j in range(NZ):
+                for l in range(NZ):
+                    out[t, j, l] += li * Ht[i, j, l]
+    return out
+
+
+@njit(cache=True)
+def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new):
+    """The Newton update u⁺_t = u_t + γσ_t + K_t(x⁺_t − x_t), x⁺_{t+1} = F(x⁺_t, u⁺_t), from x⁺_0 = x_0.
+
+    Also TV-LQR tracking with γ = 0 (xs, us the reference). Writes xs_new (T, 4) and us_new (T-1, 1);
+    returns the first sample whose state is not finite, or -1.
+    """
+    N = us.shape[0]
+    xs_new[0] = xs[0]
+    for t in range(N):
+        v = us[t, 0] + gamma * sigma[t, 0]
+        for j in range(NX):
+            v += K[t, 0, j] * (xs_new[t, j] - xs[t, j])
+        us_new[t, 0] = v
+        step(xs_new[t], v, p, dt, method, xs_new[t + 1])
+        if not np.isfinite(xs_new[t + 1, 0] + xs_new[t + 1, 1] + xs_new[t + 1, 2] + xs_new[t + 1, 3]):
+            for s in range(t + 2, N + 1):
+                xs_new[s] = np.nan
+            return t + 1
+    return -1
+
+
+@njit(cache=True)
+def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT):
+    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md)."""
+    T = xs.shape[0]
+    n = xs.shape[1]
+    m = us.shape[1]
+    J = 0.0
+    dx = np.empty(n)
+    du = np.empty(m)
+    for t in range(T - 1):
+        for i in range(n):
+            dx[i] = xs[t, i] - xs_ref[t, i]
+        for i in range(m):
+            du[i] = us[t, i] - us_ref[t, i]
+        for i in range(n):
+            for j in range(n):
+                J += 0.5 * dx[i] * Qs[t, i, j] * dx[j]
+        for i in range(m):
+            for j in range(m):
+                J += 0.5 * du[i] * Rs[t, i, j] * du[j]
+    for i in range(n):
+        dx[i] = xs[T - 1, i] - xs_ref[T - 1, i]
+    for i in range(n):
+        for j in range(n):
+            J += 0.5 * dx[i] * QT[i, j] * dx[j]
+    return J

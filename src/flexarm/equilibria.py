@@ -1,0 +1,100 @@
+"""Equilibria of the arm (report §2.1): θ̇ = 0, θ1 + θ2 = kπ, u_E = d sin θ1.
+
+With θ̇ = 0 the equations reduce to G(θ) = [u, 0]ᵀ: the second row forces sin(θ1 + θ2) = 0 (link 2
+vertical), the first then gives the holding torque u_E = d sin θ1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .model import TwoLinkArm
+from .params import ArmParams
+
+NAMED = {  # (θ1, absolute angle of link 2), "down" meaning hanging
+    "down-down": (0.0, 0.0),
+    "down-up": (0.0, np.pi),
+    "up-down": (np.pi, 0.0),
+    "up-up": (np.pi, np.pi),
+}
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    """An equilibrium with its continuous linearization ẋ ≈ A (x − x_E) + B (u − u_E).
+
+    Attributes
+    ----------
+    x : (4,) state [rad, rad, rad/s, rad/s];  u : (1,) holding torque [N m]
+    A : (4, 4), B : (4, 1) continuous-time Jacobians;  eigenvalues : (4,) of A
+    stable : all eigenvalues in the open left half-plane
+    controllable : the controllability matrix [B, AB, A²B, A³B] has full rank
+    controllability_margin : its smallest over largest singular value
+    """
+
+    x: np.ndarray
+    u: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    eigenvalues: np.ndarray
+    stable: bool
+    controllable: bool
+    controllability_margin: float
+
+    @property
+    def link2_absolute(self) -> float:
+        """θ1 + θ2 wrapped to [0, 2π): 0 when link 2 hangs down, π when it points up."""
+        return float(np.mod(self.x[0] + self.x[1], 2 * np.pi))
+
+
+def _wrap(angle: float) -> float:
+    """Into (−π, π]."""
+    w = float(np.mod(angle + np.pi, 2 * np.pi) - np.pi)
+    return np.pi if np.isclose(w, -np.pi) else w
+
+
+def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Equilibrium:
+    """The equilibrium with θ1 given [rad] and θ2 = kπ − θ1 (k even: link 2 down; odd: up).
+
+    Raises
+    ------
+    ValueError
+        If θ1 is not finite or k is not an integer.
+    """
+    arm = params if isinstance(params, TwoLinkArm) else TwoLinkArm(params)
+    if not np.isfinite(theta1):
+        raise ValueError(f"theta1 must be finite, got {theta1!r}")
+    if int(k) != k:
+        raise ValueError(f"k must be an integer, got {k!r}")
+    x = np.array([theta1, k * np.pi - theta1, 0.0, 0.0])
+    u = np.array([arm.params.d * np.sin(theta1)])
+    A, B = arm.jacobians(x, u)
+    eig = np.linalg.eigvals(A)
+    ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(4)])
+    sv = np.linalg.svd(ctrb, compute_uv=False)
+    margin = float(sv[-1] / sv[0])
+    return Equilibrium(x=x, u=u, A=A, B=B, eigenvalues=eig, stable=bool(np.all(eig.real < 0)),
+                       controllable=bool(margin > 1e-10), controllability_margin=margin)
+
+
+def named_equilibrium(params: ArmParams | TwoLinkArm, name: str) -> Equilibrium:
+    """One of 'down-down', 'down-up', 'up-down', 'up-up' (link 1 first, then link 2 in absolute terms)."""
+    if name not in NAMED:
+        raise ValueError(f"unknown equilibrium {name!r}; expected one of {sorted(NAMED)}")
+    theta1, link2 = NAMED[name]
+    return equilibrium(params, theta1, k=int(round(link2 / np.pi)))
+
+
+def equilibrium_family(params: ArmParams | TwoLinkArm, theta1: float) -> dict[str, Equilibrium]:
+    """The four equilibria near θ1: link 1 at θ1 or θ1 + π, link 2 hanging or upright.
+
+    Keys follow the named configurations ('down-down' is link 1 at θ1 with link 2 hanging).
+    """
+    out = {}
+    for name, (shift, link2) in NAMED.items():
+        th1 = _wrap(theta1 + shift)
+        th2 = _wrap(link2 - th1)
+        k = int(round((th1 + th2) / np.pi))
+        out[name] = equilibrium(params, th1, k)
+    return out

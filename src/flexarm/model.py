@@ -1,0 +1,100 @@
+"""The continuous-time model of the two-link arm with torque on joint 1 (report §1.1–1.2).
+
+State ``x = [θ1, θ2, θ̇1, θ̇2]`` [rad, rad/s]: θ1 from the downward vertical, θ2 relative to link 1.
+Input ``u`` [N m], the torque on joint 1.
+
+Notes
+-----
+.. math::  M(θ) θ̈ + C(θ, θ̇) + F θ̇ + G(θ) = [u, 0]^T
+
+with M = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c]],
+C = [−b sin θ2 θ̇2 (θ̇2 + 2θ̇1), b sin θ2 θ̇1²], G = [d sin θ1 + e sin(θ1+θ2), e sin(θ1+θ2)],
+F = diag(f1, f2). The derivatives are generated symbolically (tools/generate_derivatives.py).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _kernels as K
+from ._validate import as_input, as_state
+from .params import ArmParams
+
+
+class TwoLinkArm:
+    """The continuous model ẋ = f(x, u) for one parameter set, with exact first and second derivatives.
+
+    Examples
+    --------
+    >>> arm = TwoLinkArm(ArmParams())
+    >>> arm.f([0.0, 0.0, 0.0, 0.0], 0.0)
+    array([0., 0., 0., 0.])
+    """
+
+    def __init__(self, params: ArmParams | None = None):
+        self.params = params if params is not None else ArmParams()
+        if not isinstance(self.params, ArmParams):
+            raise TypeError(f"params must be an ArmParams, got {type(self.params).__name__}")
+        self._p = self.params.vector()
+
+    def __repr__(self) -> str:
+        return f"TwoLinkArm({self.params!r})"
+
+    @property
+    def p(self) -> np.ndarray:
+        """``[a, b, c, d, e, f1, f2]`` for the kernels (a copy)."""
+        return self._p.copy()
+
+    def f(self, x, u) -> np.ndarray:
+        """ẋ (4,) at state x (4,) and input u (scalar or (1,))."""
+        out = np.empty(4)
+        K.cont_f(as_state(x), as_input(u), self._p, out)
+        return out
+
+    def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
+        """(∂f/∂x (4, 4), ∂f/∂u (4, 1))."""
+        J = np.empty((4, 5))
+        K.cont_jac(as_state(x), as_input(u), self._p, J, np.empty(10))
+        return J[:, :4].copy(), J[:, 4:].copy()
+
+    def hessian(self, x, u) -> np.ndarray:
+        """∂²f/∂z² (4, 5, 5) with z = (x, u)."""
+        H = np.empty((4, 5, 5))
+        K.cont_hess(as_state(x), as_input(u), self._p, H, np.empty(50))
+        return H
+
+    # The terms of the Euler-Lagrange equation, for users and for the tests.
+    def mass_matrix(self, theta2: float) -> np.ndarray:
+        p = self.params
+        cb = p.b * np.cos(theta2)
+        return np.array([[p.a + 2 * cb, p.c + cb], [p.c + cb, p.c]])
+
+    def coriolis(self, x) -> np.ndarray:
+        x = as_state(x)
+        sb = self.params.b * np.sin(x[1])
+        return np.array([-sb * x[3] * (x[3] + 2 * x[2]), sb * x[2] ** 2])
+
+    def gravity(self, theta) -> np.ndarray:
+        p = self.params
+        s12 = np.sin(theta[0] + theta[1])
+        return np.array([p.d * np.sin(theta[0]) + p.e * s12, p.e * s12])
+
+    def friction(self) -> np.ndarray:
+        return np.diag([self.params.f1, self.params.f2])
+
+    def energy(self, xs) -> np.ndarray:
+        """Total mechanical energy [J] of states (..., 4): ½ θ̇ᵀ M θ̇ − d cos θ1 − e cos(θ1 + θ2)."""
+        xs = np.asarray(xs, dtype=float)
+        p = self.params
+        th1, th2, w1, w2 = xs[..., 0], xs[..., 1], xs[..., 2], xs[..., 3]
+        cb = p.b * np.cos(th2)
+        kinetic = 0.5 * ((p.a + 2 * cb) * w1**2 + 2 * (p.c + cb) * w1 * w2 + p.c * w2**2)
+        return kinetic - p.d * np.cos(th1) - p.e * np.cos(th1 + th2)
+
+    def joint_positions(self, xs) -> tuple[np.ndarray, np.ndarray]:
+        """Elbow and tip positions [m] (..., 2) in a frame with y up, the arm hanging at θ = 0."""
+        xs = np.asarray(xs, dtype=float)
+        p = self.params
+        th1, th12 = xs[..., 0], xs[..., 0] + xs[..., 1]
+        elbow = np.stack([p.l1 * np.sin(th1), -p.l1 * np.cos(th1)], axis=-1)
+        tip = elbow + np.stack([p.l2 * np.sin(th12), -p.l2 * np.cos(th12)], axis=-1)
+        return elbow, tip

@@ -1,0 +1,141 @@
+"""Physical parameters of the two-link arm (problems.md, the report's Table 1.1 "set 3")."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ArmParams:
+    """Masses [kg], lengths [m], inertias about the centres of mass [kg m²], g [m/s²], viscous
+    frictions [N m s/rad]. Defaults are the report's set 3 with I2 = I1 (problems.md).
+
+    Raises
+    ------
+    ValueError
+        If a value is not finite, a mass, length, inertia or g is not positive, a friction is
+        negative, r_i > l_i, or the mass matrix is not positive definite for every θ2
+        (``c (a − c) − b² ≤ 0``).
+    """
+
+    m1: float = 1.5
+    m2: float = 1.5
+    l1: float = 1.0
+    l2: float = 1.0
+    r1: float = 0.5
+    r2: float = 0.5
+    I1: float = 0.33
+    I2: float = 0.33
+    g: float = 9.81
+    f1: float = 0.1
+    f2: float = 0.1
+
+    def __post_init__(self):
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+                raise ValueError(f"ArmParams.{f.name} must be a number, got {v!r}")
+            if not math.isfinite(v):
+                raise ValueError(f"ArmParams.{f.name} must be finite, got {v!r}")
+            object.__setattr__(self, f.name, float(v))
+        for name in ("m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "g"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"ArmParams.{name} must be > 0, got {getattr(self, name)!r}")
+        for name in ("f1", "f2"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"ArmParams.{name} must be >= 0, got {getattr(self, name)!r}")
+        for i in (1, 2):
+            r, l = getattr(self, f"r{i}"), getattr(self, f"l{i}")
+            if r > l:
+                raise ValueError(f"ArmParams.r{i} = {r!r} must not exceed l{i} = {l!r}")
+        margin = self.c * (self.a - self.c) - self.b**2
+        if margin <= 0:
+            raise ValueError(
+                f"mass matrix not positive definite for every θ2: c(a − c) − b² = {margin:.6g} <= 0 "
+                f"(check I1, I2, m1, m2, r1, r2, l1)")
+
+    # Derived constants of problems.md.
+    @property
+    def a(self) -> float:
+        return self.I1 + self.I2 + self.m1 * self.r1**2 + self.m2 * (self.l1**2 + self.r2**2)
+
+    @property
+    def b(self) -> float:
+        return self.m2 * self.l1 * self.r2
+
+    @property
+    def c(self) -> float:
+        return self.I2 + self.m2 * self.r2**2
+
+    @property
+    def d(self) -> float:
+        return self.g * (self.m1 * self.r1 + self.m2 * self.l1)
+
+    @property
+    def e(self) -> float:
+        return self.g * self.m2 * self.r2
+
+    def vector(self) -> np.ndarray:
+        """``[a, b, c, d, e, f1, f2]``: what the compiled kernels take."""
+        return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2])
+
+    def to_dict(self) -> dict[str, float]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ArmParams":
+        """Build from a mapping; an unknown key is refused, naming it."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ConfigError(f"unknown arm parameter(s) {unknown}; expected some of {sorted(names)}")
+        return cls(**data)
+
+    def with_overrides(self, assignments: list[str] | tuple[str, ...]) -> "ArmParams":
+        """Apply ``["m1=2.0", ...]`` as given on a command line."""
+        return dataclasses.replace(self, **_parse_assignments(assignments, {f.name for f in fields(self)}))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ArmParams":
+        """Read a TOML file: the keys at top level, or in an ``[arm]`` table."""
+        data = read_toml(path)
+        return cls.from_dict(data.get("arm", data))
+
+    def save(self, path: str | Path) -> None:
+        from ._io import write_toml
+
+        write_toml(path, {"arm": self.to_dict()})
+
+
+def read_toml(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError(f"config file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+
+
+def _parse_assignments(assignments, names) -> dict[str, float]:
+    out = {}
+    for item in assignments:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ConfigError(f"expected NAME=VALUE, got {item!r}")
+        if key not in names:
+            raise ConfigError(f"unknown parameter {key!r} in {item!r}; expected one of {sorted(names)}")
+        try:
+            out[key] = float(value)
+        except ValueError:
+            raise ConfigError(f"value of {key!r} must be a number, got {value!r}") from None
+    return out
