@@ -259,3 +259,154 @@ def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT):
         for j in range(n):
             J += 0.5 * dx[i] * QT[i, j] * dx[j]
     return J
+
+
+@njit(cache=True)
+def _chol_solve(L, y):
+    """Solve L Lᵀ z = y in place (L lower triangular)."""
+    m = y.shape[0]
+    for i in range(m):
+        acc = y[i]
+        for l in range(i):
+            acc -= L[i, l] * y[l]
+        y[i] = acc / L[i, i]
+    for i in range(m - 1, -1, -1):
+        acc = y[i]
+        for l in range(i + 1, m):
+            acc -= L[l, i] * y[l]
+        y[i] = acc / L[i, i]
+
+
+@njit(cache=True)
+def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
+    """Difference Riccati sweep of the affine LQ problem (see ``lq.py`` for the maths).
+
+    Shapes: A (N,n,n), B (N,n,m), Q (N,n,n), R (N,m,m), S (N,m,n), q (N,n), r (N,m), c (N,n),
+    QT (n,n), qT (n,); writes K (N,m,n), sig (N,m), P (N+1,n,n), pv (N+1,n).
+    Returns -1, or the stage t at which Q_uu,t is not positive definite.
+    """
+    N, n, m = B.shape[0], B.shape[1], B.shape[2]
+    P[N] = QT
+    pv[N] = qT
+    PA = np.empty((n, n))
+    PB = np.empty((n, m))
+    pc = np.empty(n)
+    Quu = np.empty((m, m))
+    Qux = np.empty((m, n))
+    qu = np.empty(m)
+    L = np.empty((m, m))
+    y = np.empty(m)
+    for t in range(N - 1, -1, -1):
+        Pn = P[t + 1]
+        At, Bt = A[t], B[t]
+        for i in range(n):
+            acc = pv[t + 1, i]
+            for j in range(n):
+                acc += Pn[i, j] * c[t, j]
+            pc[i] = acc
+            for j in range(n):
+                acc = 0.0
+                for l in range(n):
+                    acc += Pn[i, l] * At[l, j]
+                PA[i, j] = acc
+            for j in range(m):
+                acc = 0.0
+                for l in range(n):
+                    acc += Pn[i, l] * Bt[l, j]
+                PB[i, j] = acc
+        for i in range(m):
+            for j in range(m):
+                acc = R[t, i, j]
+                for l in range(n):
+                    acc += Bt[l, i] * PB[l, j]
+                Quu[i, j] = acc
+            for j in range(n):
+                acc = S[t, i, j]
+                for l in range(n):
+                    acc += Bt[l, i] * PA[l, j]
+                Qux[i, j] = acc
+            acc = r[t, i]
+            for l in range(n):
+                acc += Bt[l, i] * pc[l]
+            qu[i] = acc
+        # Cholesky of Quu (m is 1 here, but any small m works), then K = −Quu⁻¹Qux, σ = −Quu⁻¹qu.
+        for i in range(m):
+            for j in range(i + 1):
+                acc = Quu[i, j]
+                for l in range(j):
+                    acc -= L[i, l] * L[j, l]
+                if i == j:
+                    if not acc > 0.0:
+                        return t
+                    L[i, i] = np.sqrt(acc)
+                else:
+                    L[i, j] = acc / L[j, j]
+        for col in range(n):
+            for i in range(m):
+                y[i] = Qux[i, col]
+            _chol_solve(L, y)
+            for i in range(m):
+                K[t, i, col] = -y[i]
+        for i in range(m):
+            y[i] = qu[i]
+        _chol_solve(L, y)
+        for i in range(m):
+            sig[t, i] = -y[i]
+        # P = Q + AᵀPA + Quxᵀ K, p = q + Aᵀ(p + Pc) + Quxᵀ σ; the upper triangle, mirrored.
+        for i in range(n):
+            acc = q[t, i]
+            for l in range(n):
+                acc += At[l, i] * pc[l]
+            for l in range(m):
+                acc += Qux[l, i] * sig[t, l]
+            pv[t, i] = acc
+            for j in range(i, n):
+                acc = Q[t, i, j]
+                for l in range(n):
+                    acc += At[l, i] * PA[l, j]
+                for l in range(m):
+                    acc += Qux[l, i] * K[t, l, j]
+                P[t, i, j] = acc
+        for i in range(n):
+            for j in range(i):
+                P[t, i, j] = P[t, j, i]
+    return -1
+
+
+@njit(cache=True)
+def lq_forward(A, B, c, K, sig, dx0, dx, du):
+    """Δu_t = K_t Δx_t + σ_t, Δx_{t+1} = A_t Δx_t + B_t Δu_t + c_t from Δx_0 = dx0."""
+    N, n, m = B.shape[0], B.shape[1], B.shape[2]
+    dx[0] = dx0
+    for t in range(N):
+        for i in range(m):
+            acc = sig[t, i]
+            for j in range(n):
+                acc += K[t, i, j] * dx[t, j]
+            du[t, i] = acc
+        for i in range(n):
+            acc = c[t, i]
+            for j in range(n):
+                acc += A[t, i, j] * dx[t, j]
+            for j in range(m):
+                acc += B[t, i, j] * du[t, j]
+            dx[t + 1, i] = acc
+
+
+@njit(cache=True)
+def costate(A, q, qT):
+    """λ_{N} = q_T, λ_t = A_tᵀ λ_{t+1} + q_t: the open-loop co-state (N+1, n).
+
+    Beware (problems.md): along an unstable stretch this recursion amplifies round-off; it is used only
+    to weight second derivatives, never for the Armijo slope.
+    """
+    N, n = A.shape[0], A.shape[1]
+    lam = np.empty((N + 1, n))
+    lam[N] = qT
+    for t in range(N - 1, -1, -1):
+        for i in range(n):
+            acc = q[t, i]
+            for l in range(n):
+                acc += A[t, l, i] * lam[t + 1, l]
+            lam[t, i] = acc
+    return lam

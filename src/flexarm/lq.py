@@ -1,0 +1,99 @@
+"""The one time-varying affine LQ solver (difference Riccati equation) that Newton, TV-LQR and MPC share.
+
+Notes
+-----
+Solves, over N stages with Δx_0 given,
+
+.. math::
+    \\min \\sum_{t=0}^{N-1} \\tfrac12 [Δx_t; Δu_t]^T [[Q_t, S_t^T], [S_t, R_t]] [Δx_t; Δu_t]
+      + q_t^T Δx_t + r_t^T Δu_t \\; + \\tfrac12 Δx_N^T Q_T Δx_N + q_T^T Δx_N
+    \\quad \\text{s.t.}\\quad Δx_{t+1} = A_t Δx_t + B_t Δu_t + c_t .
+
+With P_N = Q_T, p_N = q_T and, backwards, Q_uu = R + BᵀPB, Q_ux = S + BᵀPA, q_u = r + Bᵀ(p + Pc):
+
+    K_t = −Q_uu⁻¹ Q_ux,   σ_t = −Q_uu⁻¹ q_u,
+    P_t = Q + AᵀPA + Q_uxᵀ K_t,   p_t = q + Aᵀ(p + Pc) + Q_uxᵀ σ_t,
+
+and the optimal input is the feedback law **Δu_t = K_t Δx_t + σ_t** (the sign used throughout
+flexarm: a tracking controller applies u_t = u*_t + K_t (x_t − x*_t)). P_t, p_t define the optimal
+cost-to-go ½ΔxᵀP_tΔx + p_tᵀΔx (+ const). Report §2.3 and §4.1.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernels as _k
+
+
+@dataclass(frozen=True)
+class LQSolution:
+    """K (N, m, n), sigma (N, m), P (N+1, n, n), p (N+1, n), dxs (N+1, n), dus (N, m)."""
+
+    K: np.ndarray
+    sigma: np.ndarray
+    P: np.ndarray
+    p: np.ndarray
+    dxs: np.ndarray
+    dus: np.ndarray
+
+
+def stagewise(M, N: int, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """A constant (shape) or time-varying (N, *shape) weight as a contiguous (N, *shape) array."""
+    arr = np.asarray(M, dtype=float)
+    if arr.shape == shape:
+        arr = np.broadcast_to(arr, (N,) + shape)
+    elif arr.shape != (N,) + shape:
+        raise ValueError(f"{name} must have shape {shape} or {(N,) + shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return np.ascontiguousarray(arr)
+
+
+def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None) -> LQSolution:
+    """Solve the affine LQ problem above.
+
+    Parameters
+    ----------
+    A : (N, n, n);  B : (N, n, m)
+    Q : (n, n) or (N, n, n);  R : (m, m) or (N, m, m);  Q_T : (n, n)
+    q : (N, n), r : (N, m), q_T : (n,), S : (m, n) or (N, m, n), c : (N, n), dx0 : (n,)
+        Optional; zero when omitted.
+
+    Raises
+    ------
+    ValueError
+        On a shape mismatch, or if some Q_uu,t is not positive definite (the stage is named).
+    """
+    A = np.ascontiguousarray(A, dtype=float)
+    B = np.ascontiguousarray(B, dtype=float)
+    if A.ndim != 3 or B.ndim != 3 or A.shape[1] != A.shape[2] or B.shape[:2] != A.shape[:2]:
+        raise ValueError(f"A must be (N, n, n) and B (N, n, m); got {A.shape} and {B.shape}")
+    N, n, m = B.shape
+    Q = stagewise(Q, N, (n, n), "Q")
+    R = stagewise(R, N, (m, m), "R")
+    S = stagewise(np.zeros((m, n)) if S is None else S, N, (m, n), "S")
+    Q_T = np.ascontiguousarray(np.broadcast_to(np.asarray(Q_T, dtype=float), (n, n)))
+    q = _vectors(q, (N, n), "q")
+    r = _vectors(r, (N, m), "r")
+    c = _vectors(c, (N, n), "c")
+    q_T = _vectors(q_T, (n,), "q_T")
+    dx0 = _vectors(dx0, (n,), "dx0")
+    K, sig = np.empty((N, m, n)), np.empty((N, m))
+    P, p = np.empty((N + 1, n, n)), np.empty((N + 1, n))
+    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, K, sig, P, p)
+    if bad >= 0:
+        raise ValueError(f"LQ problem not convex: R + BᵀPB is not positive definite at stage {bad}")
+    dxs, dus = np.empty((N + 1, n)), np.empty((N, m))
+    _k.lq_forward(A, B, c, K, sig, dx0, dxs, dus)
+    return LQSolution(K=K, sigma=sig, P=P, p=p, dxs=dxs, dus=dus)
+
+
+def _vectors(v, shape, name):
+    if v is None:
+        return np.zeros(shape)
+    arr = np.asarray(v, dtype=float)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    return np.ascontiguousarray(arr)
