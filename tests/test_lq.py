@@ -59,10 +59,10 @@ def dense_kkt(A, B, Q, R, S, q, r, c, QT, qT, dx0):
     return xs, us
 
 
-@pytest.mark.parametrize("m,cross,affine", [(1, False, False), (1, True, True), (2, True, True)])
-def test_riccati_matches_dense_kkt(m, cross, affine):
-    rng = np.random.default_rng(10 + m)
-    A, B, Q, R, S, q, r, c, QT, qT, dx0 = random_problem(rng, m=m, cross=cross, affine=affine)
+@pytest.mark.parametrize("seed,cross,affine", [(1, False, False), (2, True, True), (3, True, False)])
+def test_riccati_matches_dense_kkt(seed, cross, affine):
+    rng = np.random.default_rng(seed)
+    A, B, Q, R, S, q, r, c, QT, qT, dx0 = random_problem(rng, cross=cross, affine=affine)
     sol = solve_lq(A, B, Q, R, QT, q=q, r=r, q_T=qT, S=S, c=c, dx0=dx0)
     xs, us = dense_kkt(A, B, Q, R, S, q, r, c, QT, qT, dx0)
     assert np.allclose(sol.dus, us, rtol=1e-9, atol=1e-9 * np.abs(us).max())
@@ -80,11 +80,12 @@ def test_cost_to_go_is_the_optimal_cost():
 
 
 def test_long_horizon_gain_tends_to_the_dare_solution():
-    A = np.array([[1.0, 0.1], [0.0, 1.0]])
-    B = np.array([[0.005], [0.1]])
-    Q, R = np.diag([1.0, 0.1]), np.array([[0.5]])
-    N = 2000
-    sol = solve_lq(np.broadcast_to(A, (N, 2, 2)), np.broadcast_to(B, (N, 2, 1)), Q, R, Q)
+    # A chain of four integrators driven at its end: the arm's sizes, controllable.
+    A = np.eye(4) + 0.1 * np.eye(4, k=1)
+    B = np.array([[0.0], [0.0], [0.005], [0.1]])
+    Q, R = np.diag([1.0, 0.1, 2.0, 0.3]), np.array([[0.5]])
+    N = 3000
+    sol = solve_lq(np.broadcast_to(A, (N, 4, 4)), np.broadcast_to(B, (N, 4, 1)), Q, R, Q)
     P = scipy.linalg.solve_discrete_are(A, B, Q, R)
     K = -np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
     assert np.allclose(sol.P[0], P, rtol=1e-10)
@@ -92,9 +93,11 @@ def test_long_horizon_gain_tends_to_the_dare_solution():
 
 
 def test_nonconvex_stage_is_reported():
-    A = np.broadcast_to(np.eye(2), (3, 2, 2))
-    B = np.broadcast_to(np.ones((2, 1)), (3, 2, 1))
+    A = np.broadcast_to(np.eye(4), (3, 4, 4))
+    B = np.broadcast_to(np.ones((4, 1)), (3, 4, 1))
     with pytest.raises(ValueError, match="not positive definite at stage 2"):
-        solve_lq(A, B, np.eye(2), -np.ones((1, 1)) * 10, np.zeros((2, 2)))
+        solve_lq(A, B, np.eye(4), -np.ones((1, 1)) * 10, np.zeros((4, 4)))
     with pytest.raises(ValueError, match="Q must have shape"):
-        solve_lq(A, B, np.eye(3), np.eye(1), np.eye(2))
+        solve_lq(A, B, np.eye(3), np.eye(1), np.eye(4))
+    with pytest.raises(ValueError, match="4 states, 1 input"):
+        solve_lq(np.zeros((3, 2, 2)), np.zeros((3, 2, 1)), np.eye(2), np.eye(1), np.eye(2))

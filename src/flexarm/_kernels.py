@@ -18,22 +18,42 @@ NZ = NX + NU  # derivatives are taken with respect to z = (x, u)
 
 
 @njit(cache=True)
-def cont_f(x, u, p, out):
-    """ẋ = f(x, u) into out (4,)."""
-    out[0] = x[2]
-    out[1] = x[3]
-    accel(x, u, p, out[2:])
+def f_scalar(x1, x2, x3, x4, u, p):
+    """ẋ = f(x, u) as a 4-tuple."""
+    a1, a2 = accel(x1, x2, x3, x4, u, p)
+    return x3, x4, a1, a2
 
 
 @njit(cache=True)
-def cont_jac(x, u, p, J, work):
-    """∂f/∂(x, u) into J (4, 5); work is a (10,) scratch buffer."""
-    accel_jac(x, u, p, work)
-    for j in range(NZ):
-        J[0, j] = 0.0
-        J[1, j] = 0.0
-        J[2, j] = work[j]
-        J[3, j] = work[NZ + j]
+def step_scalar(x1, x2, x3, x4, u, p, dt, method):
+    """x⁺ = F(x, u) as a 4-tuple, by forward Euler or RK4."""
+    k1 = f_scalar(x1, x2, x3, x4, u, p)
+    if method == EULER:
+        return x1 + dt * k1[0], x2 + dt * k1[1], x3 + dt * k1[2], x4 + dt * k1[3]
+    h = 0.5 * dt
+    k2 = f_scalar(x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3], u, p)
+    k3 = f_scalar(x1 + h * k2[0], x2 + h * k2[1], x3 + h * k2[2], x4 + h * k2[3], u, p)
+    k4 = f_scalar(x1 + dt * k3[0], x2 + dt * k3[1], x3 + dt * k3[2], x4 + dt * k3[3], u, p)
+    s = dt / 6.0
+    return (x1 + s * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]), x2 + s * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
+            x3 + s * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]), x4 + s * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3]))
+
+
+@njit(cache=True)
+def cont_f(x, u, p, out):
+    """ẋ = f(x, u) into out (4,)."""
+    out[0], out[1], out[2], out[3] = f_scalar(x[0], x[1], x[2], x[3], u, p)
+
+
+@njit(cache=True)
+def cont_jac(x, u, p, J):
+    """∂f/∂(x, u) into J (4, 5)."""
+    j = accel_jac(x[0], x[1], x[2], x[3], u, p)
+    for k in range(NZ):
+        J[0, k] = 0.0
+        J[1, k] = 0.0
+        J[2, k] = j[k]
+        J[3, k] = j[NZ + k]
     J[0, 2] = 1.0
     J[1, 3] = 1.0
 
@@ -41,7 +61,7 @@ def cont_jac(x, u, p, J, work):
 @njit(cache=True)
 def cont_hess(x, u, p, H, work):
     """∂²f/∂(x, u)² into H (4, 5, 5); work is a (50,) scratch buffer. Rows 0, 1 are zero."""
-    accel_hess(x, u, p, work)
+    accel_hess(x[0], x[1], x[2], x[3], u, p, work)
     for i in range(2):
         for j in range(NZ):
             for k in range(NZ):
@@ -52,35 +72,30 @@ def cont_hess(x, u, p, H, work):
 @njit(cache=True)
 def step(x, u, p, dt, method, out):
     """x⁺ = F(x, u) into out (4,)."""
-    if method == EULER:
-        cont_f(x, u, p, out)
-        for i in range(NX):
-            out[i] = x[i] + dt * out[i]
-        return
-    k = np.empty((4, NX))
-    y = np.empty(NX)
-    coef = (0.0, 0.5, 0.5, 1.0)
-    for s in range(4):
-        for i in range(NX):
-            y[i] = x[i] + (coef[s] * dt * k[s - 1, i] if s > 0 else 0.0)
-        cont_f(y, u, p, k[s])
-    for i in range(NX):
-        out[i] = x[i] + dt / 6.0 * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    out[0], out[1], out[2], out[3] = step_scalar(x[0], x[1], x[2], x[3], u, p, dt, method)
 
 
 @njit(cache=True)
-def step_jac(x, u, p, dt, method, A, B, buf, work):
-    """A = ∂F/∂x (4, 4) and B = ∂F/∂u (4, 1); scratch: buf (7, 4, 5), work (10,)."""
-    J = buf[0]
+def step_jac(x, u, p, dt, method, A, B, buf):
+    """A = ∂F/∂x (4, 4) and B = ∂F/∂u (4, 1); buf is a (7, 4, 5) scratch (used by RK4)."""
     if method == EULER:
-        cont_jac(x, u, p, J, work)
+        j = accel_jac(x[0], x[1], x[2], x[3], u, p)
         for i in range(NX):
-            for j in range(NX):
-                A[i, j] = dt * J[i, j]
-            A[i, i] += 1.0
-            B[i, 0] = dt * J[i, NX]
+            for k in range(NX):
+                A[i, k] = 0.0
+        A[0, 0] = A[1, 1] = 1.0
+        A[0, 2] = A[1, 3] = dt
+        for k in range(NX):
+            A[2, k] = dt * j[k]
+            A[3, k] = dt * j[NZ + k]
+        A[2, 2] += 1.0
+        A[3, 3] += 1.0
+        B[0, 0] = B[1, 0] = 0.0
+        B[2, 0] = dt * j[NX]
+        B[3, 0] = dt * j[NZ + NX]
         return
     # RK4: propagate stage Jacobians dk_s/dz by the chain rule through y_s = x + c_s dt k_{s-1}.
+    J = buf[0]
     dk = buf[2:6]          # (4 stages, 4, 5)
     W = buf[6]             # dy_s/dz (4, 5)
     k = np.empty((4, NX))
@@ -88,14 +103,11 @@ def step_jac(x, u, p, dt, method, A, B, buf, work):
     coef = (0.0, 0.5, 0.5, 1.0)
     for s in range(4):
         for i in range(NX):
-            if s == 0:
-                y[i] = x[i]
-            else:
-                y[i] = x[i] + coef[s] * dt * k[s - 1, i]
+            y[i] = x[i] + (coef[s] * dt * k[s - 1, i] if s > 0 else 0.0)
             for j in range(NZ):
                 W[i, j] = (1.0 if i == j else 0.0) + (coef[s] * dt * dk[s - 1, i, j] if s > 0 else 0.0)
         cont_f(y, u, p, k[s])
-        cont_jac(y, u, p, J, work)
+        cont_jac(y, u, p, J)
         for i in range(NX):
             for j in range(NZ):
                 acc = J[i, NX] if j == NX else 0.0  # u enters each stage directly
@@ -117,7 +129,6 @@ def step_hess(x, u, p, dt, method, Hout):
     """∂²F/∂(x, u)² into Hout (4, 5, 5)."""
     J = np.empty((NX, NZ))
     Hc = np.empty((NX, NZ, NZ))
-    wj = np.empty(2 * NZ)
     wh = np.empty(2 * NZ * NZ)
     if method == EULER:
         cont_hess(x, u, p, Hc, wh)
@@ -143,7 +154,7 @@ def step_hess(x, u, p, dt, method, Hout):
                 if s > 0 and i < NX:
                     W[i, j] += coef[s] * dt * dk[s - 1, i, j]
         cont_f(y, u, p, k[s])
-        cont_jac(y, u, p, J, wj)
+        cont_jac(y, u, p, J)
         cont_hess(y, u, p, Hc, wh)
         for i in range(NX):
             for j in range(NZ):
@@ -176,9 +187,11 @@ def rollout(x0, us, p, dt, method):
     """Open-loop rollout: us (N, 1) from x0 (4,) gives xs (N+1, 4)."""
     N = us.shape[0]
     xs = np.empty((N + 1, NX))
+    x1, x2, x3, x4 = x0[0], x0[1], x0[2], x0[3]
     xs[0] = x0
     for t in range(N):
-        step(xs[t], us[t, 0], p, dt, method, xs[t + 1])
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, us[t, 0], p, dt, method)
+        xs[t + 1, 0], xs[t + 1, 1], xs[t + 1, 2], xs[t + 1, 3] = x1, x2, x3, x4
     return xs
 
 
@@ -189,9 +202,19 @@ def linearize(xs, us, p, dt, method):
     As = np.empty((N, NX, NX))
     Bs = np.empty((N, NX, NU))
     buf = np.zeros((7, NX, NZ))
-    work = np.empty(2 * NZ)
-    for t in range(N):
-        step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf, work)
+    if method != EULER:
+        for t in range(N):
+            step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf)
+        return As, Bs
+    As[:] = 0.0
+    Bs[:] = 0.0
+    for t in range(N):  # Euler, written out: A = I + dt ∂f/∂x, B = dt ∂f/∂u
+        j = accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p)
+        As[t, 0, 0] = As[t, 1, 1] = 1.0
+        As[t, 0, 2] = As[t, 1, 3] = dt
+        As[t, 2, 0], As[t, 2, 1], As[t, 2, 2], As[t, 2, 3] = dt * j[0], dt * j[1], 1.0 + dt * j[2], dt * j[3]
+        As[t, 3, 0], As[t, 3, 1], As[t, 3, 2], As[t, 3, 3] = dt * j[5], dt * j[6], dt * j[7], 1.0 + dt * j[8]
+        Bs[t, 2, 0], Bs[t, 3, 0] = dt * j[4], dt * j[9]
     return As, Bs
 
 
@@ -219,16 +242,17 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new):
     returns the first sample whose state is not finite, or -1.
     """
     N = us.shape[0]
+    x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
     xs_new[0] = xs[0]
     for t in range(N):
-        v = us[t, 0] + gamma * sigma[t, 0]
-        for j in range(NX):
-            v += K[t, 0, j] * (xs_new[t, j] - xs[t, j])
+        v = (us[t, 0] + gamma * sigma[t, 0] + K[t, 0, 0] * (x1 - xs[t, 0]) + K[t, 0, 1] * (x2 - xs[t, 1])
+             + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
         us_new[t, 0] = v
-        step(xs_new[t], v, p, dt, method, xs_new[t + 1])
-        if not np.isfinite(xs_new[t + 1, 0] + xs_new[t + 1, 1] + xs_new[t + 1, 2] + xs_new[t + 1, 3]):
-            for s in range(t + 2, N + 1):
-                xs_new[s] = np.nan
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method)
+        xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
+        if not np.isfinite(x1 + x2 + x3 + x4):
+            xs_new[t + 2:] = np.nan
+            us_new[t + 1:] = np.nan
             return t + 1
     return -1
 
@@ -284,8 +308,10 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
     Shapes: A (N,n,n), B (N,n,m), Q (N,n,n), R (N,m,m), S (N,m,n), q (N,n), r (N,m), c (N,n),
     QT (n,n), qT (n,); writes K (N,m,n), sig (N,m), P (N+1,n,n), pv (N+1,n).
     Returns -1, or the stage t at which Q_uu,t is not positive definite.
+    n and m are this plant's compile-time constants (4, 1), so the loops unroll: 2.7× faster than
+    the same code with run-time sizes.
     """
-    N, n, m = B.shape[0], B.shape[1], B.shape[2]
+    N, n, m = B.shape[0], NX, NU
     P[N] = QT
     pv[N] = qT
     PA = np.empty((n, n))
@@ -376,7 +402,7 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
 @njit(cache=True)
 def lq_forward(A, B, c, K, sig, dx0, dx, du):
     """Δu_t = K_t Δx_t + σ_t, Δx_{t+1} = A_t Δx_t + B_t Δu_t + c_t from Δx_0 = dx0."""
-    N, n, m = B.shape[0], B.shape[1], B.shape[2]
+    N, n, m = B.shape[0], NX, NU
     dx[0] = dx0
     for t in range(N):
         for i in range(m):
@@ -410,3 +436,27 @@ def costate(A, q, qT):
                 acc += A[t, l, i] * lam[t + 1, l]
             lam[t, i] = acc
     return lam
+
+
+@njit(cache=True)
+def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
+    """q_t = Q_t (x_t − x̄_t), r_t = R_t (u_t − ū_t) for t < T-1, q_T = Q_T (x_{T-1} − x̄_{T-1})."""
+    T, n, m = xs.shape[0], xs.shape[1], us.shape[1]
+    q, r, qT = np.empty((T - 1, n)), np.empty((T - 1, m)), np.empty(n)
+    for t in range(T - 1):
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += Qs[t, i, j] * (xs[t, j] - xs_ref[t, j])
+            q[t, i] = acc
+        for i in range(m):
+            acc = 0.0
+            for j in range(m):
+                acc += Rs[t, i, j] * (us[t, j] - us_ref[t, j])
+            r[t, i] = acc
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += QT[i, j] * (xs[T - 1, j] - xs_ref[T - 1, j])
+        qT[i] = acc
+    return q, r, qT

@@ -65,8 +65,7 @@ class DiscreteModel:
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(A (4, 4), B (4, 1)) at (x, u)."""
         A, B = np.empty((4, 4)), np.empty((4, 1))
-        K.step_jac(as_state(x), as_input(u), self._p, self.dt, self._method, A, B,
-                   np.zeros((7, 4, 5)), np.empty(10))
+        K.step_jac(as_state(x), as_input(u), self._p, self.dt, self._method, A, B, np.zeros((7, 4, 5)))
         return A, B
 
     def hessian(self, x, u) -> np.ndarray:

@@ -56,7 +56,7 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
 
     Parameters
     ----------
-    A : (N, n, n);  B : (N, n, m)
+    A : (N, n, n);  B : (N, n, m), with n = 4, m = 1: the kernel is compiled for the arm's sizes
     Q : (n, n) or (N, n, n);  R : (m, m) or (N, m, m);  Q_T : (n, n)
     q : (N, n), r : (N, m), q_T : (n,), S : (m, n) or (N, m, n), c : (N, n), dx0 : (n,)
         Optional; zero when omitted.
@@ -68,12 +68,13 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
     """
     A = np.ascontiguousarray(A, dtype=float)
     B = np.ascontiguousarray(B, dtype=float)
-    if A.ndim != 3 or B.ndim != 3 or A.shape[1] != A.shape[2] or B.shape[:2] != A.shape[:2]:
-        raise ValueError(f"A must be (N, n, n) and B (N, n, m); got {A.shape} and {B.shape}")
+    if A.ndim != 3 or B.ndim != 3 or A.shape[1:] != (4, 4) or B.shape[1:] != (4, 1) or len(A) != len(B):
+        raise ValueError(f"A must be (N, 4, 4) and B (N, 4, 1) (the arm's 4 states, 1 input); "
+                         f"got {A.shape} and {B.shape}")
     N, n, m = B.shape
     Q = stagewise(Q, N, (n, n), "Q")
     R = stagewise(R, N, (m, m), "R")
-    S = stagewise(np.zeros((m, n)) if S is None else S, N, (m, n), "S")
+    S = np.zeros((N, m, n)) if S is None else stagewise(S, N, (m, n), "S")
     Q_T = np.ascontiguousarray(np.broadcast_to(np.asarray(Q_T, dtype=float), (n, n)))
     q = _vectors(q, (N, n), "q")
     r = _vectors(r, (N, m), "r")

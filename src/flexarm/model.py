@@ -53,7 +53,7 @@ class TwoLinkArm:
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
         """(∂f/∂x (4, 4), ∂f/∂u (4, 1))."""
         J = np.empty((4, 5))
-        K.cont_jac(as_state(x), as_input(u), self._p, J, np.empty(10))
+        K.cont_jac(as_state(x), as_input(u), self._p, J)
         return J[:, :4].copy(), J[:, 4:].copy()
 
     def hessian(self, x, u) -> np.ndarray:

@@ -1,0 +1,63 @@
+"""The quadratic tracking cost of problems.md, its gradients and Hessians.
+
+.. math::
+    J = \\sum_{t=0}^{T-2} \\tfrac12‖x_t − \\bar x_t‖²_{Q_t} + \\tfrac12‖u_t − \\bar u_t‖²_{R_t}
+        + \\tfrac12‖x_{T-1} − \\bar x_{T-1}‖²_{Q_T}
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernels as _k
+from .lq import stagewise
+
+
+def _as_weight(W, shape, name):
+    arr = np.asarray(W, dtype=float)
+    if arr.ndim == 1 and arr.shape[0] == shape[0]:
+        arr = np.diag(arr)
+    if arr.shape[-2:] != shape or arr.ndim not in (2, 3):
+        raise ValueError(f"{name} must be {shape} (or its diagonal) or time-varying (T-1, *{shape}), "
+                         f"got shape {np.shape(W)}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    sym = np.swapaxes(arr, -1, -2)
+    if not np.allclose(arr, sym):
+        raise ValueError(f"{name} must be symmetric")
+    if np.linalg.eigvalsh(arr).min() < -1e-12 * max(1.0, np.abs(arr).max()):
+        raise ValueError(f"{name} must be positive semi-definite")
+    return arr
+
+
+@dataclass(frozen=True)
+class TrackingCost:
+    """Weights Q (4, 4), R (1, 1), Q_T (4, 4); Q and R may be time-varying (T-1, ·, ·).
+    A 1-D array is read as a diagonal. R must be positive definite."""
+
+    Q: np.ndarray
+    R: np.ndarray
+    Q_T: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, "Q", _as_weight(self.Q, (4, 4), "Q"))
+        object.__setattr__(self, "R", _as_weight(np.atleast_1d(self.R), (1, 1), "R"))
+        object.__setattr__(self, "Q_T", _as_weight(self.Q_T, (4, 4), "Q_T"))
+        if self.Q_T.ndim != 2:
+            raise ValueError(f"Q_T must be (4, 4), got {self.Q_T.shape}")
+        if np.linalg.eigvalsh(self.R).min() <= 0:
+            raise ValueError("R must be positive definite")
+
+    def stage_weights(self, T: int) -> tuple[np.ndarray, np.ndarray]:
+        """(Qs (T-1, 4, 4), Rs (T-1, 1, 1)) as contiguous arrays for the kernels."""
+        return stagewise(self.Q, T - 1, (4, 4), "Q"), stagewise(self.R, T - 1, (1, 1), "R")
+
+    def value(self, xs, us, xs_ref, us_ref) -> float:
+        Qs, Rs = self.stage_weights(xs.shape[0])
+        return _k.tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T)
+
+    def gradients(self, xs, us, xs_ref, us_ref) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q (T-1, 4), r (T-1, 1), q_T (4,)): ∂J/∂x_t, ∂J/∂u_t for t < T-1, and ∂J/∂x_{T-1}."""
+        Qs, Rs = self.stage_weights(xs.shape[0])
+        return _k.tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T)

@@ -1,0 +1,271 @@
+"""Regularized (and exact-Hessian) Newton's method for optimal control, closed-loop update (report §2.3).
+
+Notes
+-----
+At a feasible iterate (x^k, u^k) the direction solves the LQ problem of ``lq.py`` on the linearization
+A_t, B_t with the cost gradients q_t = Q(x_t − x̄_t), r_t = R(u_t − ū_t) and, as Hessian, the cost's own
+(Q_t, R_t, Q_T): the *regularized* Newton of the report. The *exact* variant adds the dynamics'
+second derivatives weighted by the co-state, Σ_i λ_{t+1,i} ∇²F_i, projected stage by stage onto the
+positive-definite cone where it is not. The update is the closed-loop one,
+
+    u⁺_t = u_t + γ σ_t + K_t (x⁺_t − x_t),   x⁺_{t+1} = F(x⁺_t, u⁺_t),   x⁺_0 = x_0,
+
+with γ from Armijo on the true cost. The Armijo slope ∇J·Δu is computed as
+Σ q_tᵀΔx_t + r_tᵀΔu_t + q_Tᵀ Δx_T from the LQ solution's own (stable, closed-loop) Δx, Δu: never from
+the co-state, which round-off amplifies along an unstable tail (problems.md, P2). Iteration stops when
+Σ_t ‖Δu_t‖² < tol.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable, Literal, Sequence
+
+import numpy as np
+
+from . import _kernels as _k
+from .linesearch import ArmijoOptions, armijo
+from .lq import LQSolution, solve_lq
+from .problem import OCProblem
+from .solution import IterationRecord, Solution, Status
+
+Progress = Callable[[int, IterationRecord], None]
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    tol: float = 1e-5
+    """Stop when Σ_t ‖Δu_t‖² falls below this."""
+    max_iter: int = 100
+    """Most directions computed before giving up with status max_iterations."""
+    hessian: Literal["regularized", "exact"] = "regularized"
+    """'regularized': the cost Hessian only (the report's); 'exact': plus co-state-weighted dynamics curvature."""
+    fixed_step: float | None = None
+    """A constant step γ instead of Armijo."""
+    armijo: ArmijoOptions = field(default_factory=ArmijoOptions)
+    """The line search's γ0, β, c and trial cap."""
+    initial_rollout: Literal["open_loop", "closed_loop"] = "open_loop"
+    """How the guess becomes a feasible trajectory: roll its inputs out open loop, or track it with the
+    LQ gains of its own linearization (u = ū + K (x − x̄)), for guesses along unstable motions."""
+    keep_iterates: bool = True
+    """Keep each iterate's (xs, us) in the history, for the 'trajectories along iterations' figures."""
+    armijo_curve_points: int = 0
+    """If > 0, also sample the cost on this many steps in [0, γ0] each iteration, for the Armijo figures."""
+
+    def __post_init__(self):
+        if not (self.tol > 0):
+            raise ValueError(f"NewtonOptions.tol must be > 0, got {self.tol!r}")
+        if int(self.max_iter) != self.max_iter or self.max_iter < 1:
+            raise ValueError(f"NewtonOptions.max_iter must be a positive integer, got {self.max_iter!r}")
+        if self.hessian not in ("regularized", "exact"):
+            raise ValueError(f"NewtonOptions.hessian must be 'regularized' or 'exact', got {self.hessian!r}")
+        if self.initial_rollout not in ("open_loop", "closed_loop"):
+            raise ValueError(f"NewtonOptions.initial_rollout must be 'open_loop' or 'closed_loop', "
+                             f"got {self.initial_rollout!r}")
+        if self.fixed_step is not None and not self.fixed_step > 0:
+            raise ValueError(f"NewtonOptions.fixed_step must be > 0, got {self.fixed_step!r}")
+
+
+def _kernel_args(problem: OCProblem):
+    m = problem.model
+    return m.params.vector(), m.dt, (0 if m.integrator.value == "euler" else 1)
+
+
+def _direction(problem: OCProblem, xs, us, exact: bool) -> tuple[LQSolution, float]:
+    """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu."""
+    p, dt, method = _kernel_args(problem)
+    u = us[: problem.T - 1]
+    As, Bs = _k.linearize(xs, u, p, dt, method)
+    q, r, q_T = problem.gradients(xs, u)
+    Qs, Rs = problem.weights
+    S = None
+    if exact:
+        lam = _k.costate(As, q, q_T)
+        H = _k.weighted_hessians(xs, u, lam, p, dt, method)
+        H[:, :4, :4] += Qs
+        H[:, 4:, 4:] += Rs
+        H = _project_pd(H)
+        Qs, S, Rs = H[:, :4, :4], H[:, 4:, :4], H[:, 4:, 4:]
+    lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=q_T, S=S)
+    slope = float(np.sum(q * lq.dxs[:-1]) + np.sum(r * lq.dus) + q_T @ lq.dxs[-1])
+    return lq, slope
+
+
+def _project_pd(H: np.ndarray, rel: float = 1e-8) -> np.ndarray:
+    """Stage Hessians (N, 5, 5) with eigenvalues below rel·max|λ| raised to it (others untouched)."""
+    w, V = np.linalg.eigh(H)
+    floor = rel * np.maximum(1.0, np.abs(w).max(axis=1, keepdims=True))
+    bad = (w < floor).any(axis=1)
+    if bad.any():
+        wb = np.maximum(w[bad], floor[bad])
+        H = H.copy()
+        H[bad] = np.einsum("tij,tj,tkj->tik", V[bad], wb, V[bad])
+    return np.ascontiguousarray(H)
+
+
+def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
+    """Make a guess dynamically feasible from problem.x0: open-loop rollout of its inputs, or closed-loop
+    tracking of it with the gains of the LQ problem on its linearization. Returns (xs, us, bad) with
+    bad the first non-finite sample or -1."""
+    p, dt, method = _kernel_args(problem)
+    T = problem.T
+    us_guess = np.ascontiguousarray(us_guess[: T - 1], dtype=float)
+    xs_new, us_new = np.empty((T, 4)), np.empty((T - 1, 1))
+    if mode == "closed_loop":
+        xs_guess = np.ascontiguousarray(xs_guess, dtype=float)
+        As, Bs = _k.linearize(xs_guess, us_guess, p, dt, method)
+        Qs, Rs = problem.weights
+        lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T)
+        track = xs_guess.copy()
+        track[0] = problem.x0
+        bad = _k.closed_loop_rollout(track, us_guess, lq.K, lq.sigma, 0.0, p, dt, method, xs_new, us_new)
+    else:
+        zeros_K, zeros_s = np.zeros((T - 1, 1, 4)), np.zeros((T - 1, 1))
+        start = np.zeros((T, 4))
+        start[0] = problem.x0
+        bad = _k.closed_loop_rollout(start, us_guess, zeros_K, zeros_s, 0.0, p, dt, method, xs_new, us_new)
+    return xs_new, us_new, bad
+
+
+def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess=None,
+                 progress: Progress | None = None) -> Solution:
+    """Minimize the problem's cost by Newton's method from ``guess``.
+
+    Parameters
+    ----------
+    problem : the OCProblem (model, reference, cost, x0)
+    options : NewtonOptions
+    guess : None (hold the first reference state and input: an equilibrium in P1), or a pair
+        (xs (T, 4) or None, us (T or T-1, 1)) made feasible as ``options.initial_rollout`` says
+    progress : called after each direction with (iteration, IterationRecord)
+
+    Returns
+    -------
+    Solution with status converged / max_iterations / line_search_failed / diverged.
+    """
+    options = options or NewtonOptions()
+    T = problem.T
+    ref = problem.reference
+    if guess is None:
+        xs_g, us_g = np.repeat(ref.xs[:1], T, axis=0), np.repeat(ref.us[:1], T, axis=0)
+    else:
+        xs_g, us_g = guess
+        us_g = np.asarray(us_g, dtype=float).reshape(-1, 1)
+        if us_g.shape[0] < T - 1:
+            raise ValueError(f"guess inputs have {us_g.shape[0]} rows; the horizon needs {T - 1}")
+        if xs_g is None:
+            if options.initial_rollout == "closed_loop":
+                raise ValueError("a closed-loop initial rollout needs guess states, got None")
+            xs_g = np.zeros((T, 4))
+        elif np.shape(xs_g) != (T, 4):
+            raise ValueError(f"guess states must have shape {(T, 4)}, got {np.shape(xs_g)}")
+    started = time.perf_counter()
+    xs, us, bad = feasible_guess(problem, xs_g, us_g, options.initial_rollout)
+    info = {"problem": problem.name, "options": asdict(options), "params": problem.model.params.to_dict(),
+            "dt": problem.dt, "integrator": problem.model.integrator.value, "T": T}
+    if bad >= 0:
+        return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,
+                       f"initial guess blows up at sample {bad}", 0, [], info, started)
+
+    p, dt, method = _kernel_args(problem)
+    cost = problem.cost_of(xs, us)
+    xs_try, us_try = np.empty_like(xs), np.empty_like(us)
+    history: list[IterationRecord] = []
+    lq = None
+    status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
+    for it in range(options.max_iter):
+        lq, slope = _direction(problem, xs, us, options.hessian == "exact")
+        descent = float(np.sum(lq.dus**2))
+        converged = descent < options.tol
+
+        def phi(gamma):
+            if _k.closed_loop_rollout(xs, us, lq.K, lq.sigma, gamma, p, dt, method, xs_try, us_try) >= 0:
+                return np.inf
+            return problem.cost_of(xs_try, us_try)
+
+        if converged:
+            record = None
+            step = 0.0
+        elif options.fixed_step is not None:
+            step = options.fixed_step
+            value = phi(step)
+            record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points)
+            record = type(record)(np.array([step]), np.array([value]), cost, slope, step, options.armijo.c,
+                                  record.curve_steps, record.curve_costs)
+        else:
+            record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points)
+            step = record.accepted
+        keep = options.keep_iterates
+        rec = IterationRecord(cost=cost, descent_norm=descent, step=step, armijo=record,
+                              xs=xs.copy() if keep else None, us=us.copy() if keep else None)
+        history.append(rec)
+        if progress is not None:
+            progress(it, rec)
+        if converged:
+            status, message = Status.CONVERGED, f"Σ‖Δu‖² = {descent:.3g} < tol = {options.tol:g}"
+            break
+        if step == 0.0:
+            status = Status.LINE_SEARCH_FAILED
+            message = (f"no sufficient decrease after {options.armijo.max_trials} trials at iteration {it}"
+                       if slope < 0 else f"not a descent direction at iteration {it} (slope {slope:.3g})")
+            break
+        if not np.isfinite(phi(step)):
+            return _finish(problem, xs, us, lq, cost, Status.DIVERGED,
+                           f"the update with fixed step {step} blows up at iteration {it}", it, history, info,
+                           started)
+        xs, xs_try = xs_try, xs
+        us, us_try = us_try, us
+        cost = problem.cost_of(xs, us)
+    return _finish(problem, xs, us, lq, cost, status, message, len(history) - (status is Status.CONVERGED),
+                   history, info, started)
+
+
+def _finish(problem, xs, us, lq, cost, status, message, nit, history, info, started) -> Solution:
+    T = problem.T
+    us_full = np.vstack([us[: T - 1], us[T - 2: T - 1]])
+    info = dict(info, wall_time_s=time.perf_counter() - started)
+    K = lq.K if lq is not None else np.zeros((T - 1, 1, 4))
+    sigma = lq.sigma if lq is not None else np.zeros((T - 1, 1))
+    return Solution(xs=xs, us=us_full, K=K, sigma=sigma, xs_ref=problem.reference.xs,
+                    us_ref=problem.reference.us, dt=problem.dt, cost=float(cost), status=status,
+                    message=message, nit=int(nit), history=tuple(history), info=info)
+
+
+def solve_continuation(problem: OCProblem, horizons: Sequence[int], options: NewtonOptions | None = None,
+                       guess=None, progress: Callable[[int, int, IterationRecord], None] | None = None
+                       ) -> Solution:
+    """Solve on growing horizons, each stage started from the previous solution extended by the reference.
+
+    ``horizons`` must increase and end at ``problem.T``. ``progress`` gets (stage, iteration, record).
+    The returned Solution is the last stage's, with every stage's history concatenated and
+    ``info['stages']`` giving each stage's horizon, directions and status. A stage that does not
+    converge stops the continuation with its status.
+    """
+    horizons = [int(h) for h in horizons]
+    if not horizons or horizons[-1] != problem.T or any(b <= a for a, b in zip(horizons, horizons[1:])):
+        raise ValueError(f"horizons must increase and end at T = {problem.T}, got {horizons}")
+    options = options or NewtonOptions()
+    ref = problem.reference
+    history, stages = [], []
+    started = time.perf_counter()
+    sol = None
+    for s, Th in enumerate(horizons):
+        sub = problem.truncated(Th)
+        if sol is None:
+            g = None if guess is None else (None if guess[0] is None else guess[0][:Th], guess[1][:Th])
+        else:
+            Tp = sol.xs.shape[0]
+            g = (np.vstack([sol.xs, ref.xs[Tp:Th]]), np.vstack([sol.us[: Tp - 1], ref.us[Tp - 1: Th]]))
+        cb = None if progress is None else (lambda it, rec, s=s: progress(s, it, rec))
+        sol = solve_newton(sub, options, guess=g, progress=cb)
+        history.extend(sol.history)
+        stages.append({"T": Th, "directions": len(sol.history), "status": sol.status.value,
+                       "cost": sol.cost})
+        if not sol.success:
+            break
+    info = dict(sol.info, stages=stages, wall_time_s=time.perf_counter() - started)
+    return Solution(xs=sol.xs, us=sol.us, K=sol.K, sigma=sol.sigma, xs_ref=sol.xs_ref, us_ref=sol.us_ref,
+                    dt=sol.dt, cost=sol.cost, status=sol.status,
+                    message=f"stage {len(stages)}/{len(horizons)} (T = {stages[-1]['T']}): {sol.message}",
+                    nit=sum(st["directions"] for st in stages) - len(stages) + (not sol.success),
+                    history=tuple(history), info=info)

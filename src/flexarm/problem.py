@@ -1,0 +1,79 @@
+"""The immutable description of a trajectory-optimization problem: model, reference, cost, x0."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from . import _kernels as _k
+from .cost import TrackingCost
+from .discretize import DiscreteModel
+from .errors import ShapeError
+from .reference import Reference
+
+
+@dataclass(frozen=True)
+class OCProblem:
+    """min_u J(x, u) (see ``cost.py``) subject to x_{t+1} = F(x_t, u_t), x_0 fixed.
+
+    Attributes
+    ----------
+    model : the discrete model F;  reference : desired states (T, 4) and inputs (T, 1)
+    cost : the tracking weights;  x0 : (4,) initial state, by default the reference's first state
+    name : a label for results
+    """
+
+    model: DiscreteModel
+    reference: Reference
+    cost: TrackingCost
+    x0: np.ndarray | None = None
+    name: str = ""
+
+    def __post_init__(self):
+        ref = self.reference
+        if ref.xs.ndim != 2 or ref.xs.shape[1] != 4 or ref.us.shape != (ref.xs.shape[0], 1):
+            raise ShapeError(f"reference must hold xs (T, 4) and us (T, 1); got {ref.xs.shape}, {ref.us.shape}")
+        if ref.T < 2:
+            raise ShapeError(f"horizon must have at least 2 samples, got {ref.T}")
+        x0 = ref.xs[0] if self.x0 is None else np.asarray(self.x0, dtype=float)
+        if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+            raise ShapeError(f"x0 must be a finite state of shape (4,), got {x0!r}")
+        object.__setattr__(self, "x0", x0)
+        for W, name in ((self.cost.Q, "Q"), (self.cost.R, "R")):
+            if W.ndim == 3 and W.shape[0] != ref.T - 1:
+                raise ShapeError(f"time-varying {name} has {W.shape[0]} stages; the horizon has {ref.T - 1}")
+
+    @property
+    def T(self) -> int:
+        return self.reference.T
+
+    @property
+    def dt(self) -> float:
+        return self.model.dt
+
+    @cached_property
+    def weights(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.cost.stage_weights(self.T)
+
+    def cost_of(self, xs, us) -> float:
+        """J of a trajectory (xs (T, 4), us with at least T-1 rows)."""
+        Qs, Rs = self.weights
+        return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T)
+
+    def gradients(self, xs, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q (T-1, 4), r (T-1, 1), q_T (4,)): the cost's gradients at a trajectory."""
+        Qs, Rs = self.weights
+        return _k.tracking_gradients(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T)
+
+    def truncated(self, T: int) -> "OCProblem":
+        """The same problem on the first T samples (time-varying weights cut likewise)."""
+        if not 2 <= T <= self.T:
+            raise ValueError(f"truncation length must be in [2, {self.T}], got {T}")
+        ref = self.reference
+        cut = lambda a: None if a is None else a[:T]
+        new_ref = Reference(xs=ref.xs[:T], us=ref.us[:T], name=ref.name, transition=ref.transition,
+                            xs_model=cut(ref.xs_model), us_model=cut(ref.us_model))
+        Q = self.cost.Q[: T - 1] if self.cost.Q.ndim == 3 else self.cost.Q
+        R = self.cost.R[: T - 1] if self.cost.R.ndim == 3 else self.cost.R
+        return OCProblem(self.model, new_ref, TrackingCost(Q, R, self.cost.Q_T), self.x0, self.name)

@@ -1,0 +1,161 @@
+"""Reference curves (report §2.2 and §3.1): smooth blends between equilibria and the swing-up curve.
+
+A reference holds T states ``xs`` (T, 4) and T inputs ``us`` (T, 1); the last input enters no cost.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from .equilibria import Equilibrium
+from .params import ArmParams
+
+
+def cubic(tau) -> np.ndarray:
+    """3τ² − 2τ³: 0 → 1 with zero slope at both ends."""
+    tau = np.asarray(tau, dtype=float)
+    return 3 * tau**2 - 2 * tau**3
+
+
+def quintic(tau) -> np.ndarray:
+    """10τ³ − 15τ⁴ + 6τ⁵: 0 → 1 with zero slope and curvature at both ends."""
+    tau = np.asarray(tau, dtype=float)
+    return tau**3 * (10 - 15 * tau + 6 * tau**2)
+
+
+def step(tau) -> np.ndarray:
+    """0 before the midpoint, 1 from it on."""
+    return (np.asarray(tau, dtype=float) >= 0.5).astype(float)
+
+
+SHAPES = {"cubic": cubic, "quintic": quintic, "step": step}
+
+
+@dataclass(frozen=True)
+class Reference:
+    """A desired state-input curve.
+
+    Attributes
+    ----------
+    xs : (T, 4) desired states;  us : (T, 1) desired inputs (the last one enters no cost)
+    name : what it is;  transition : (first, last) sample of the transition
+    xs_model, us_model : (T, 4), (T, 1) or None: a curve that the Euler model follows exactly up to the
+        end of the transition (the swing-up's velocities), for building an initial guess.
+    """
+
+    xs: np.ndarray
+    us: np.ndarray
+    name: str = ""
+    transition: tuple[int, int] = (0, 0)
+    xs_model: np.ndarray | None = field(default=None, repr=False)
+    us_model: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def T(self) -> int:
+        return self.xs.shape[0]
+
+
+def _check_counts(**counts):
+    for name, n in counts.items():
+        if int(n) != n or n < 0:
+            raise ValueError(f"{name} must be a non-negative integer number of samples, got {n!r}")
+
+
+def blend(start, end, n_before: int, n_transition: int, n_after: int, shape: str = "cubic") -> np.ndarray:
+    """Constant ``start`` for n_before samples, a transition of n_transition samples
+    (``τ = linspace(0, 1, n_transition)``), constant ``end`` for n_after samples: (T, dim)."""
+    _check_counts(n_before=n_before, n_transition=n_transition, n_after=n_after)
+    if shape not in SHAPES:
+        raise ValueError(f"unknown transition shape {shape!r}; expected one of {sorted(SHAPES)}")
+    start, end = np.atleast_1d(np.asarray(start, float)), np.atleast_1d(np.asarray(end, float))
+    s = SHAPES[shape](np.linspace(0.0, 1.0, n_transition))
+    weights = np.concatenate([np.zeros(n_before), s, np.ones(n_after)])
+    return start + (end - start) * weights[:, None]
+
+
+def point_to_point(start: Equilibrium, end: Equilibrium, n_before: int = 7500, n_transition: int = 5000,
+                   n_after: int = 7500, shape: str = "cubic") -> Reference:
+    """P1-style curve between two equilibria: the state and the holding torque blended by one shape,
+    velocities zero. With both ends on the θ2 = −θ1 family this is the report's task-1 curve."""
+    xs = blend(start.x, end.x, n_before, n_transition, n_after, shape)
+    xs[:, 2:] = 0.0
+    us = blend(start.u, end.u, n_before, n_transition, n_after, shape)
+    return Reference(xs=xs, us=us, name="point-to-point", transition=(n_before, n_before + n_transition - 1))
+
+
+@njit(cache=True)
+def _swingup_segment(theta1, p, dt, xs, us):
+    """Given θ1 over L+1 samples, fill xs (L, 4), us (L,): θ̇1, θ̈1 by forward differences, the second
+    dynamics row solved for θ̈2 and integrated by forward Euler from rest, the first row solved for u."""
+    a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+    L = xs.shape[0]
+    th2, w2 = 0.0, 0.0
+    for t in range(L):
+        th1 = theta1[t]
+        w1 = (theta1[t + 1] - th1) / dt
+        w1n = (theta1[t + 2] - theta1[t + 1]) / dt if t + 2 < theta1.shape[0] else 0.0
+        al1 = (w1n - w1) / dt
+        cb, sb = np.cos(th2), np.sin(th2)
+        s12 = np.sin(th1 + th2)
+        al2 = -((c + b * cb) * al1 + b * sb * w1 * w1 + f2 * w2 + e * s12) / c
+        xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3] = th1, th2, w1, w2
+        us[t] = ((a + 2 * b * cb) * al1 + (c + b * cb) * al2 - b * sb * w2 * (w2 + 2 * w1)
+                 + f1 * w1 + d * np.sin(th1) + e * s12)
+        th2, w2 = th2 + dt * w2, w2 + dt * al2
+
+
+@njit(cache=True)
+def _search_transition(p, dt, n_min, n_max):
+    """The n in [n_min, n_max] whose swing-up curve ends (last transition sample) with θ2 nearest 0 mod 2π."""
+    best_n, best_err, best_end = n_min, np.inf, 0.0
+    for n in range(n_min, n_max + 1):
+        # One rest sample first: its forward-difference θ̈1 already accelerates link 2.
+        theta1 = np.full(n + 3, np.pi)
+        theta1[0] = 0.0
+        for i in range(n):
+            tau = i / (n - 1)
+            theta1[i + 1] = np.pi * (3 * tau * tau - 2 * tau * tau * tau)
+        xs = np.empty((n + 1, 4))
+        us = np.empty(n + 1)
+        _swingup_segment(theta1, p, dt, xs, us)
+        end = xs[n, 1]
+        err = abs((end + np.pi) % (2 * np.pi) - np.pi)
+        if err < best_err:
+            best_n, best_err, best_end = n, err, end
+    return best_n, best_end
+
+
+def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 7500,
+             n_range: tuple[int, int] = (100, 10000), n_transition: int | None = None) -> Reference:
+    """The report's swing-up curve (§3.1, problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0).
+
+    θ̄1 rests at 0 for n_rest samples, then follows a cubic 0 → π over n transition samples; θ̄2 and ū
+    follow from the model in the Euler sense, so up to the transition's last sample (θ̄1, θ̄2, θ̇1, θ̇2, ū)
+    is a trajectory of the Euler model (kept in ``xs_model``). n is searched over ``n_range`` for θ̄2
+    ending nearest 0 mod 2π, unless ``n_transition`` is given. From the next sample on the reference is
+    the exact upright equilibrium with u = 0; the reference velocities are zero throughout.
+    """
+    _check_counts(T=T, n_rest=n_rest)
+    p = params.vector()
+    if n_transition is None:
+        lo, hi = n_range
+        if not (2 <= lo <= hi):
+            raise ValueError(f"n_range must be (low, high) with 2 <= low <= high, got {n_range!r}")
+        n_transition, _ = _search_transition(p, dt, int(lo), int(min(hi, T - n_rest - 1)))
+    n = int(n_transition)
+    if n < 2 or n_rest + n > T:
+        raise ValueError(f"transition of {n} samples after {n_rest} at rest does not fit in T = {T}")
+    end = n_rest + n  # first sample of the upright tail
+    theta1 = np.full(end + 2, np.pi)
+    theta1[:n_rest] = 0.0
+    theta1[n_rest:end] = np.pi * cubic(np.linspace(0.0, 1.0, n))
+    xs_model = np.zeros((T, 4))
+    us_model = np.zeros((T, 1))
+    xs_model[end:, 0] = np.pi
+    _swingup_segment(theta1, p, dt, xs_model[:end], us_model[:end, 0])
+    xs = xs_model.copy()
+    xs[:, 2:] = 0.0
+    return Reference(xs=xs, us=us_model.copy(), name="swing-up", transition=(n_rest, end - 1),
+                     xs_model=xs_model, us_model=us_model)

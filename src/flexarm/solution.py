@@ -1,0 +1,147 @@
+"""Result objects: what a solver returns, with its history, saved to and loaded from .npz."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from ._io import write_npz
+
+
+class Status(str, Enum):
+    CONVERGED = "converged"
+    MAX_ITERATIONS = "max_iterations"
+    LINE_SEARCH_FAILED = "line_search_failed"
+    DIVERGED = "diverged"
+
+
+@dataclass(frozen=True)
+class ArmijoRecord:
+    """One line search: the steps tried and their costs, φ(0) = J, the slope ∇J·Δu, the accepted step
+    (0 if none), and optionally the cost on a grid of steps (``curve_steps``, ``curve_costs``) for the
+    report's Armijo figures."""
+
+    steps_tried: np.ndarray
+    costs_tried: np.ndarray
+    phi0: float
+    slope: float
+    accepted: float
+    c: float
+    curve_steps: np.ndarray | None = None
+    curve_costs: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class IterationRecord:
+    """One Newton iteration, taken at the iterate (xs, us): its cost, Σ_t‖Δu_t‖², the step taken."""
+
+    cost: float
+    descent_norm: float
+    step: float
+    armijo: ArmijoRecord | None
+    xs: np.ndarray | None = field(default=None, repr=False)
+    us: np.ndarray | None = field(default=None, repr=False)
+
+
+@dataclass(frozen=True)
+class Solution:
+    """An optimal (or best found) trajectory.
+
+    Attributes
+    ----------
+    xs : (T, 4) states;  us : (T, 1) inputs (the last row repeats us[T-2] and enters no cost)
+    K : (T-1, 1, 4) the last LQ feedback gains (sign: Δu = K Δx + σ);  sigma : (T-1, 1) feed-forward
+    xs_ref, us_ref : the reference;  dt : [s];  cost : J at xs, us;  status, message, nit
+    history : one IterationRecord per direction computed (the last is the one that met the tolerance)
+    info : the options, parameters and problem name that produced it, as plain data
+    """
+
+    xs: np.ndarray
+    us: np.ndarray
+    K: np.ndarray
+    sigma: np.ndarray
+    xs_ref: np.ndarray
+    us_ref: np.ndarray
+    dt: float
+    cost: float
+    status: Status
+    message: str
+    nit: int
+    history: tuple[IterationRecord, ...] = ()
+    info: dict = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return self.status is Status.CONVERGED
+
+    @property
+    def time(self) -> np.ndarray:
+        return np.arange(self.xs.shape[0]) * self.dt
+
+    @property
+    def costs(self) -> np.ndarray:
+        return np.array([h.cost for h in self.history])
+
+    @property
+    def descent_norms(self) -> np.ndarray:
+        return np.array([h.descent_norm for h in self.history])
+
+    @property
+    def steps(self) -> np.ndarray:
+        return np.array([h.step for h in self.history])
+
+    def save(self, path: str | Path, n_iterates: int = 6) -> None:
+        """Write .npz: ``time, xs, us, xs_ref, us_ref, K, sigma, cost, descent, step`` (per iteration),
+        up to ``n_iterates`` iterate snapshots, the Armijo records and the metadata as JSON."""
+        snaps = [(i, h) for i, h in enumerate(self.history) if h.xs is not None]
+        if len(snaps) > n_iterates:
+            keep = np.unique(np.linspace(0, len(snaps) - 1, n_iterates).round().astype(int))
+            snaps = [snaps[i] for i in keep]
+        armijo = [None if h.armijo is None else {k: _plain(v) for k, v in h.armijo.__dict__.items()}
+                  for h in self.history]
+        meta = {"dt": self.dt, "final_cost": self.cost, "status": self.status.value, "message": self.message,
+                "nit": self.nit, "info": self.info, "armijo": armijo}
+        write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
+                  K=self.K, sigma=self.sigma, cost=self.costs, descent=self.descent_norms, step=self.steps,
+                  iterate_index=np.array([i for i, _ in snaps], dtype=int),
+                  iterate_xs=np.array([h.xs for _, h in snaps]).reshape(len(snaps), *self.xs.shape),
+                  iterate_us=np.array([h.us for _, h in snaps]).reshape(len(snaps), *self.us.shape),
+                  meta=np.array(json.dumps(meta, default=_plain)))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Solution":
+        """Read what :meth:`save` wrote (iterate snapshots come back on their iterations)."""
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"no solution file at {str(path)!r}")
+        with np.load(path, allow_pickle=False) as z:
+            missing = {"xs", "us", "xs_ref", "us_ref", "meta"} - set(z.files)
+            if missing:
+                raise ValueError(f"{str(path)!r} is not a flexarm solution: missing {sorted(missing)}")
+            data = {k: z[k] for k in z.files}
+        meta = json.loads(str(data["meta"]))
+        snaps = {int(i): (x, u) for i, x, u in zip(data["iterate_index"], data["iterate_xs"], data["iterate_us"])}
+        history = []
+        for i, (c, d, s) in enumerate(zip(data["cost"], data["descent"], data["step"])):
+            a = meta["armijo"][i]
+            rec = None if a is None else ArmijoRecord(**{k: (np.array(v) if isinstance(v, list) else v)
+                                                         for k, v in a.items()})
+            x, u = snaps.get(i, (None, None))
+            history.append(IterationRecord(float(c), float(d), float(s), rec, x, u))
+        return cls(xs=data["xs"], us=data["us"], K=data["K"], sigma=data["sigma"], xs_ref=data["xs_ref"],
+                   us_ref=data["us_ref"], dt=float(meta["dt"]), cost=float(meta["final_cost"]),
+                   status=Status(meta["status"]), message=meta["message"], nit=int(meta["nit"]),
+                   history=tuple(history), info=meta["info"])
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, Enum):
+        return v.value
+    return v
