@@ -460,3 +460,21 @@ def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
             acc += QT[i, j] * (xs[T - 1, j] - xs_ref[T - 1, j])
         qT[i] = acc
     return q, r, qT
+
+
+@njit(cache=True)
+def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new):
+    """``closed_loop_rollout`` for a linear model x⁺ = A x + B u (A (n, n), B (n, 1))."""
+    N, n = us.shape[0], xs.shape[1]
+    xs_new[0] = xs[0]
+    for t in range(N):
+        v = us[t, 0] + gamma * sigma[t, 0]
+        for j in range(n):
+            v += K[t, 0, j] * (xs_new[t, j] - xs[t, j])
+        us_new[t, 0] = v
+        for i in range(n):
+            acc = B[i, 0] * v
+            for j in range(n):
+                acc += A[i, j] * xs_new[t, j]
+            xs_new[t + 1, i] = acc
+    return -1

@@ -91,6 +91,41 @@ class DiscreteModel:
         return K.weighted_hessians(as_states(xs), as_inputs(us), np.ascontiguousarray(lams, dtype=float),
                                    self._p, self.dt, self._method)
 
+    # Unchecked kernel entry points for the solvers (arrays already validated and contiguous).
+    def _linearize(self, xs, us):
+        return K.linearize(xs, us, self._p, self.dt, self._method)
+
+    def _weighted_hessians(self, xs, us, lams):
+        return K.weighted_hessians(xs, us, lams, self._p, self.dt, self._method)
+
+    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new) -> int:
+        return K.closed_loop_rollout(xs, us, K_, sigma, gamma, self._p, self.dt, self._method, xs_new, us_new)
+
+
+class LinearModel:
+    """A linear time-invariant model x⁺ = A x + B u with the solver interface of DiscreteModel, for
+    checking the solvers where the exact answer is known (Newton then converges in one step)."""
+
+    integrator = Integrator.EULER
+
+    def __init__(self, A, B, dt: float = 1e-3):
+        self.A = np.ascontiguousarray(A, dtype=float)
+        self.B = np.ascontiguousarray(B, dtype=float).reshape(-1, 1)
+        if self.A.shape != (4, 4) or self.B.shape != (4, 1):
+            raise ShapeError(f"A must be (4, 4) and B (4, 1), got {self.A.shape} and {self.B.shape}")
+        self.dt = float(dt)
+        self.params = None
+
+    def _linearize(self, xs, us):
+        N = us.shape[0]
+        return np.repeat(self.A[None], N, axis=0), np.repeat(self.B[None], N, axis=0)
+
+    def _weighted_hessians(self, xs, us, lams):
+        return np.zeros((us.shape[0], 5, 5))
+
+    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new) -> int:
+        return K.linear_closed_loop_rollout(self.A, self.B, xs, us, K_, sigma, gamma, xs_new, us_new)
+
 
 def euler(arm: TwoLinkArm, dt: float = 1e-3) -> DiscreteModel:
     """Forward-Euler discretization (the report's and the default), dt in seconds."""

@@ -66,22 +66,17 @@ class NewtonOptions:
             raise ValueError(f"NewtonOptions.fixed_step must be > 0, got {self.fixed_step!r}")
 
 
-def _kernel_args(problem: OCProblem):
-    m = problem.model
-    return m.params.vector(), m.dt, (0 if m.integrator.value == "euler" else 1)
-
-
 def _direction(problem: OCProblem, xs, us, exact: bool) -> tuple[LQSolution, float]:
     """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu."""
-    p, dt, method = _kernel_args(problem)
+    model = problem.model
     u = us[: problem.T - 1]
-    As, Bs = _k.linearize(xs, u, p, dt, method)
+    As, Bs = model._linearize(xs, u)
     q, r, q_T = problem.gradients(xs, u)
     Qs, Rs = problem.weights
     S = None
     if exact:
         lam = _k.costate(As, q, q_T)
-        H = _k.weighted_hessians(xs, u, lam, p, dt, method)
+        H = model._weighted_hessians(xs, u, lam)
         H[:, :4, :4] += Qs
         H[:, 4:, 4:] += Rs
         H = _project_pd(H)
@@ -107,23 +102,23 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     """Make a guess dynamically feasible from problem.x0: open-loop rollout of its inputs, or closed-loop
     tracking of it with the gains of the LQ problem on its linearization. Returns (xs, us, bad) with
     bad the first non-finite sample or -1."""
-    p, dt, method = _kernel_args(problem)
+    model = problem.model
     T = problem.T
     us_guess = np.ascontiguousarray(us_guess[: T - 1], dtype=float)
     xs_new, us_new = np.empty((T, 4)), np.empty((T - 1, 1))
     if mode == "closed_loop":
         xs_guess = np.ascontiguousarray(xs_guess, dtype=float)
-        As, Bs = _k.linearize(xs_guess, us_guess, p, dt, method)
+        As, Bs = model._linearize(xs_guess, us_guess)
         Qs, Rs = problem.weights
         lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T)
         track = xs_guess.copy()
         track[0] = problem.x0
-        bad = _k.closed_loop_rollout(track, us_guess, lq.K, lq.sigma, 0.0, p, dt, method, xs_new, us_new)
+        bad = model._closed_loop(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new)
     else:
         zeros_K, zeros_s = np.zeros((T - 1, 1, 4)), np.zeros((T - 1, 1))
         start = np.zeros((T, 4))
         start[0] = problem.x0
-        bad = _k.closed_loop_rollout(start, us_guess, zeros_K, zeros_s, 0.0, p, dt, method, xs_new, us_new)
+        bad = model._closed_loop(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new)
     return xs_new, us_new, bad
 
 
@@ -161,13 +156,15 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             raise ValueError(f"guess states must have shape {(T, 4)}, got {np.shape(xs_g)}")
     started = time.perf_counter()
     xs, us, bad = feasible_guess(problem, xs_g, us_g, options.initial_rollout)
-    info = {"problem": problem.name, "options": asdict(options), "params": problem.model.params.to_dict(),
-            "dt": problem.dt, "integrator": problem.model.integrator.value, "T": T}
+    params = problem.model.params
+    info = {"problem": problem.name, "options": asdict(options), "T": T, "dt": problem.dt,
+            "params": None if params is None else params.to_dict(),
+            "integrator": problem.model.integrator.value}
     if bad >= 0:
         return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,
                        f"initial guess blows up at sample {bad}", 0, [], info, started)
 
-    p, dt, method = _kernel_args(problem)
+    model = problem.model
     cost = problem.cost_of(xs, us)
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     history: list[IterationRecord] = []
@@ -179,7 +176,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
         converged = descent < options.tol
 
         def phi(gamma):
-            if _k.closed_loop_rollout(xs, us, lq.K, lq.sigma, gamma, p, dt, method, xs_try, us_try) >= 0:
+            if model._closed_loop(xs, us, lq.K, lq.sigma, gamma, xs_try, us_try) >= 0:
                 return np.inf
             return problem.cost_of(xs_try, us_try)
 
@@ -197,7 +194,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             step = record.accepted
         keep = options.keep_iterates
         rec = IterationRecord(cost=cost, descent_norm=descent, step=step, armijo=record,
-                              xs=xs.copy() if keep else None, us=us.copy() if keep else None)
+                              xs=xs.copy() if keep else None, us=_pad(us) if keep else None)
         history.append(rec)
         if progress is not None:
             progress(it, rec)
@@ -220,9 +217,14 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
                    history, info, started)
 
 
+def _pad(us) -> np.ndarray:
+    """Inputs (T-1, 1) as (T, 1), repeating the last for plotting (it enters no cost)."""
+    return np.vstack([us, us[-1:]])
+
+
 def _finish(problem, xs, us, lq, cost, status, message, nit, history, info, started) -> Solution:
     T = problem.T
-    us_full = np.vstack([us[: T - 1], us[T - 2: T - 1]])
+    us_full = _pad(us[: T - 1])
     info = dict(info, wall_time_s=time.perf_counter() - started)
     K = lq.K if lq is not None else np.zeros((T - 1, 1, 4))
     sigma = lq.sigma if lq is not None else np.zeros((T - 1, 1))

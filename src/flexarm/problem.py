@@ -8,7 +8,7 @@ import numpy as np
 
 from . import _kernels as _k
 from .cost import TrackingCost
-from .discretize import DiscreteModel
+from .discretize import DiscreteModel, LinearModel
 from .errors import ShapeError
 from .reference import Reference
 
@@ -24,7 +24,7 @@ class OCProblem:
     name : a label for results
     """
 
-    model: DiscreteModel
+    model: DiscreteModel | LinearModel
     reference: Reference
     cost: TrackingCost
     x0: np.ndarray | None = None
