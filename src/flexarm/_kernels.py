@@ -6,7 +6,7 @@ Euler and 1 for RK4, states are (4,), inputs (1,), trajectories carry time on th
 The public wrappers in ``model.py`` and ``discretize.py`` validate inputs and pack results.
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ._generated import accel, accel_hess, accel_jac
 
@@ -201,21 +201,27 @@ def linearize(xs, us, p, dt, method):
     N = us.shape[0]
     As = np.empty((N, NX, NX))
     Bs = np.empty((N, NX, NU))
-    buf = np.zeros((7, NX, NZ))
+    linearize_into(xs, us, p, dt, method, As, Bs)
+    return As, Bs
+
+
+@njit(cache=True, parallel=True)
+def linearize_into(xs, us, p, dt, method, As, Bs):
+    """``linearize`` writing into preallocated As, Bs (reused across Newton iterations: fresh large
+    arrays cost page faults on every call). The stages are independent: threads share them."""
+    N = us.shape[0]
     if method != EULER:
+        buf = np.zeros((7, NX, NZ))
         for t in range(N):
             step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf)
-        return As, Bs
-    As[:] = 0.0
-    Bs[:] = 0.0
-    for t in range(N):  # Euler, written out: A = I + dt ∂f/∂x, B = dt ∂f/∂u
+        return
+    for t in prange(N):  # Euler, written out: A = I + dt ∂f/∂x, B = dt ∂f/∂u
         j = accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p)
-        As[t, 0, 0] = As[t, 1, 1] = 1.0
-        As[t, 0, 2] = As[t, 1, 3] = dt
+        As[t, 0, 0], As[t, 0, 1], As[t, 0, 2], As[t, 0, 3] = 1.0, 0.0, dt, 0.0
+        As[t, 1, 0], As[t, 1, 1], As[t, 1, 2], As[t, 1, 3] = 0.0, 1.0, 0.0, dt
         As[t, 2, 0], As[t, 2, 1], As[t, 2, 2], As[t, 2, 3] = dt * j[0], dt * j[1], 1.0 + dt * j[2], dt * j[3]
         As[t, 3, 0], As[t, 3, 1], As[t, 3, 2], As[t, 3, 3] = dt * j[5], dt * j[6], dt * j[7], 1.0 + dt * j[8]
-        Bs[t, 2, 0], Bs[t, 3, 0] = dt * j[4], dt * j[9]
-    return As, Bs
+        Bs[t, 0, 0], Bs[t, 1, 0], Bs[t, 2, 0], Bs[t, 3, 0] = 0.0, 0.0, dt * j[4], dt * j[9]
 
 
 @njit(cache=True)
@@ -257,161 +263,112 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new):
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT):
-    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md)."""
-    T = xs.shape[0]
-    n = xs.shape[1]
-    m = us.shape[1]
+    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md).
+    Qs (T-1 or 1, n, n) and Rs (T-1 or 1, 1, 1): a leading dimension of 1 means constant."""
+    T, n = xs.shape[0], NX
     J = 0.0
-    dx = np.empty(n)
-    du = np.empty(m)
-    for t in range(T - 1):
+    for t in prange(T - 1):
+        tq, tr = _stage(Qs, t), _stage(Rs, t)
+        du = us[t, 0] - us_ref[t, 0]
+        acc = Rs[tr, 0, 0] * du * du
         for i in range(n):
-            dx[i] = xs[t, i] - xs_ref[t, i]
-        for i in range(m):
-            du[i] = us[t, i] - us_ref[t, i]
-        for i in range(n):
+            dxi = xs[t, i] - xs_ref[t, i]
             for j in range(n):
-                J += 0.5 * dx[i] * Qs[t, i, j] * dx[j]
-        for i in range(m):
-            for j in range(m):
-                J += 0.5 * du[i] * Rs[t, i, j] * du[j]
-    for i in range(n):
-        dx[i] = xs[T - 1, i] - xs_ref[T - 1, i]
+                acc += dxi * Qs[tq, i, j] * (xs[t, j] - xs_ref[t, j])
+        J += 0.5 * acc
     for i in range(n):
         for j in range(n):
-            J += 0.5 * dx[i] * QT[i, j] * dx[j]
+            J += 0.5 * (xs[T - 1, i] - xs_ref[T - 1, i]) * QT[i, j] * (xs[T - 1, j] - xs_ref[T - 1, j])
     return J
 
 
 @njit(cache=True)
-def _chol_solve(L, y):
-    """Solve L Lᵀ z = y in place (L lower triangular)."""
-    m = y.shape[0]
-    for i in range(m):
-        acc = y[i]
-        for l in range(i):
-            acc -= L[i, l] * y[l]
-        y[i] = acc / L[i, i]
-    for i in range(m - 1, -1, -1):
-        acc = y[i]
-        for l in range(i + 1, m):
-            acc -= L[l, i] * y[l]
-        y[i] = acc / L[i, i]
+def _stage(W, t):
+    """Index of stage t in a per-stage array whose leading dimension 1 means constant."""
+    return np.int64(t) if W.shape[0] > 1 else np.int64(0)  # one type, also for prange's unsigned t
 
 
 @njit(cache=True)
 def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
     """Difference Riccati sweep of the affine LQ problem (see ``lq.py`` for the maths).
 
-    Shapes: A (N,n,n), B (N,n,m), Q (N,n,n), R (N,m,m), S (N,m,n), q (N,n), r (N,m), c (N,n),
-    QT (n,n), qT (n,); writes K (N,m,n), sig (N,m), P (N+1,n,n), pv (N+1,n).
-    Returns -1, or the stage t at which Q_uu,t is not positive definite.
-    n and m are this plant's compile-time constants (4, 1), so the loops unroll: 2.7× faster than
-    the same code with run-time sizes.
+    Shapes: A (N,n,n), B (N,n,1), Q (N,n,n), R (N,1,1), S (N,1,n), q (N,n), r (N,1), c (N,n),
+    QT (n,n), qT (n,); writes K (N,1,n), sig (N,1), P (N+1,n,n), pv (N+1,n). Q, R, S and c may have
+    a leading dimension of 1, meaning constant. Returns -1, or the stage t at which
+    Q_uu,t = R + BᵀPB is not positive.
+
+    Written for this plant's sizes: n = NX = 4 is a compile-time constant (the loops unroll) and the
+    single input makes Q_uu a scalar; no array views are taken inside the loop. About 3× faster than
+    the same sweep with run-time sizes and a Cholesky solve.
     """
-    N, n, m = B.shape[0], NX, NU
+    N, n = B.shape[0], NX
     P[N] = QT
     pv[N] = qT
     PA = np.empty((n, n))
-    PB = np.empty((n, m))
+    PB = np.empty(n)
     pc = np.empty(n)
-    Quu = np.empty((m, m))
-    Qux = np.empty((m, n))
-    qu = np.empty(m)
-    L = np.empty((m, m))
-    y = np.empty(m)
+    Qux = np.empty(n)
     for t in range(N - 1, -1, -1):
-        Pn = P[t + 1]
-        At, Bt = A[t], B[t]
+        tq, tr, ts, tc = _stage(Q, t), _stage(R, t), _stage(S, t), _stage(c, t)
         for i in range(n):
-            acc = pv[t + 1, i]
-            for j in range(n):
-                acc += Pn[i, j] * c[t, j]
-            pc[i] = acc
-            for j in range(n):
-                acc = 0.0
-                for l in range(n):
-                    acc += Pn[i, l] * At[l, j]
-                PA[i, j] = acc
-            for j in range(m):
-                acc = 0.0
-                for l in range(n):
-                    acc += Pn[i, l] * Bt[l, j]
-                PB[i, j] = acc
-        for i in range(m):
-            for j in range(m):
-                acc = R[t, i, j]
-                for l in range(n):
-                    acc += Bt[l, i] * PB[l, j]
-                Quu[i, j] = acc
-            for j in range(n):
-                acc = S[t, i, j]
-                for l in range(n):
-                    acc += Bt[l, i] * PA[l, j]
-                Qux[i, j] = acc
-            acc = r[t, i]
+            acc_c = pv[t + 1, i]
+            acc_b = 0.0
             for l in range(n):
-                acc += Bt[l, i] * pc[l]
-            qu[i] = acc
-        # Cholesky of Quu (m is 1 here, but any small m works), then K = −Quu⁻¹Qux, σ = −Quu⁻¹qu.
-        for i in range(m):
-            for j in range(i + 1):
-                acc = Quu[i, j]
-                for l in range(j):
-                    acc -= L[i, l] * L[j, l]
-                if i == j:
-                    if not acc > 0.0:
-                        return t
-                    L[i, i] = np.sqrt(acc)
-                else:
-                    L[i, j] = acc / L[j, j]
-        for col in range(n):
-            for i in range(m):
-                y[i] = Qux[i, col]
-            _chol_solve(L, y)
-            for i in range(m):
-                K[t, i, col] = -y[i]
-        for i in range(m):
-            y[i] = qu[i]
-        _chol_solve(L, y)
-        for i in range(m):
-            sig[t, i] = -y[i]
+                acc_c += P[t + 1, i, l] * c[tc, l]
+                acc_b += P[t + 1, i, l] * B[t, l, 0]
+            pc[i] = acc_c
+            PB[i] = acc_b
+            for j in range(n):
+                acc = 0.0
+                for l in range(n):
+                    acc += P[t + 1, i, l] * A[t, l, j]
+                PA[i, j] = acc
+        quu = R[tr, 0, 0]
+        qu = r[t, 0]
+        for l in range(n):
+            quu += B[t, l, 0] * PB[l]
+            qu += B[t, l, 0] * pc[l]
+        if not quu > 0.0:
+            return t
+        inv = 1.0 / quu
+        for j in range(n):
+            acc = S[ts, 0, j]
+            for l in range(n):
+                acc += B[t, l, 0] * PA[l, j]
+            Qux[j] = acc
+            K[t, 0, j] = -inv * acc
+        sig[t, 0] = -inv * qu
         # P = Q + AᵀPA + Quxᵀ K, p = q + Aᵀ(p + Pc) + Quxᵀ σ; the upper triangle, mirrored.
         for i in range(n):
-            acc = q[t, i]
+            acc = q[t, i] + Qux[i] * sig[t, 0]
             for l in range(n):
-                acc += At[l, i] * pc[l]
-            for l in range(m):
-                acc += Qux[l, i] * sig[t, l]
+                acc += A[t, l, i] * pc[l]
             pv[t, i] = acc
             for j in range(i, n):
-                acc = Q[t, i, j]
+                acc = Q[tq, i, j] + Qux[i] * K[t, 0, j]
                 for l in range(n):
-                    acc += At[l, i] * PA[l, j]
-                for l in range(m):
-                    acc += Qux[l, i] * K[t, l, j]
+                    acc += A[t, l, i] * PA[l, j]
                 P[t, i, j] = acc
-        for i in range(n):
-            for j in range(i):
-                P[t, i, j] = P[t, j, i]
+                P[t, j, i] = acc
     return -1
 
 
 @njit(cache=True)
 def lq_forward(A, B, c, K, sig, dx0, dx, du):
-    """Δu_t = K_t Δx_t + σ_t, Δx_{t+1} = A_t Δx_t + B_t Δu_t + c_t from Δx_0 = dx0."""
+    """Δu_t = K_t Δx_t + σ_t, Δx_{t+1} = A_t Δx_t + B_t Δu_t + c_t from Δx_0 = dx0 (sizes as lq_backward)."""
     N, n, m = B.shape[0], NX, NU
     dx[0] = dx0
     for t in range(N):
+        tc = _stage(c, t)
         for i in range(m):
             acc = sig[t, i]
             for j in range(n):
                 acc += K[t, i, j] * dx[t, j]
             du[t, i] = acc
         for i in range(n):
-            acc = c[t, i]
+            acc = c[tc, i]
             for j in range(n):
                 acc += A[t, i, j] * dx[t, j]
             for j in range(m):
@@ -438,21 +395,22 @@ def costate(A, q, qT):
     return lam
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
     """q_t = Q_t (x_t − x̄_t), r_t = R_t (u_t − ū_t) for t < T-1, q_T = Q_T (x_{T-1} − x̄_{T-1})."""
-    T, n, m = xs.shape[0], xs.shape[1], us.shape[1]
+    T, n, m = xs.shape[0], NX, NU
     q, r, qT = np.empty((T - 1, n)), np.empty((T - 1, m)), np.empty(n)
-    for t in range(T - 1):
+    for t in prange(T - 1):
+        tq, tr = _stage(Qs, t), _stage(Rs, t)
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += Qs[t, i, j] * (xs[t, j] - xs_ref[t, j])
+                acc += Qs[tq, i, j] * (xs[t, j] - xs_ref[t, j])
             q[t, i] = acc
         for i in range(m):
             acc = 0.0
             for j in range(m):
-                acc += Rs[t, i, j] * (us[t, j] - us_ref[t, j])
+                acc += Rs[tr, i, j] * (us[t, j] - us_ref[t, j])
             r[t, i] = acc
     for i in range(n):
         acc = 0.0

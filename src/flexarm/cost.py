@@ -50,7 +50,7 @@ class TrackingCost:
             raise ValueError("R must be positive definite")
 
     def stage_weights(self, T: int) -> tuple[np.ndarray, np.ndarray]:
-        """(Qs (T-1, 4, 4), Rs (T-1, 1, 1)) as contiguous arrays for the kernels."""
+        """(Qs, Rs) for the kernels: (T-1, ·, ·) when time-varying, (1, ·, ·) when constant."""
         return stagewise(self.Q, T - 1, (4, 4), "Q"), stagewise(self.R, T - 1, (1, 1), "R")
 
     def value(self, xs, us, xs_ref, us_ref) -> float:

@@ -95,6 +95,9 @@ class DiscreteModel:
     def _linearize(self, xs, us):
         return K.linearize(xs, us, self._p, self.dt, self._method)
 
+    def _linearize_into(self, xs, us, As, Bs) -> None:
+        K.linearize_into(xs, us, self._p, self.dt, self._method, As, Bs)
+
     def _weighted_hessians(self, xs, us, lams):
         return K.weighted_hessians(xs, us, lams, self._p, self.dt, self._method)
 
@@ -119,6 +122,9 @@ class LinearModel:
     def _linearize(self, xs, us):
         N = us.shape[0]
         return np.repeat(self.A[None], N, axis=0), np.repeat(self.B[None], N, axis=0)
+
+    def _linearize_into(self, xs, us, As, Bs) -> None:
+        As[:], Bs[:] = self.A, self.B
 
     def _weighted_hessians(self, xs, us, lams):
         return np.zeros((us.shape[0], 5, 5))

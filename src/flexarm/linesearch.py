@@ -32,13 +32,21 @@ class ArmijoOptions:
 
 
 def armijo(phi: Callable[[float], float], phi0: float, slope: float, options: ArmijoOptions,
-           curve_points: int = 0) -> ArmijoRecord:
+           curve_points: int = 0, fixed_step: float | None = None) -> ArmijoRecord:
     """Backtrack from step0 by beta until φ(γ) ≤ φ0 + c γ slope; ``accepted`` is 0 when it fails
-    (also when slope ≥ 0, which is not a descent direction). ``curve_points`` > 0 also samples φ on a
-    uniform grid over [0, step0] for plotting."""
+    (also when slope ≥ 0, which is not a descent direction). With ``fixed_step`` that one step is
+    taken (``accepted``) whatever φ is there. ``curve_points`` > 0 first samples φ on a uniform grid
+    over [0, step0] for plotting; the last call of φ is always the accepted step's (or the last trial's).
+    """
+    curve_steps = curve_costs = None
+    if curve_points > 0:
+        curve_steps = np.linspace(0.0, options.step0, curve_points)
+        curve_costs = np.array([phi0 if g == 0 else phi(g) for g in curve_steps])
     steps, costs = [], []
     accepted = 0.0
-    if slope < 0:
+    if fixed_step is not None:
+        steps, costs, accepted = [fixed_step], [phi(fixed_step)], fixed_step
+    elif slope < 0:
         gamma = options.step0
         for _ in range(options.max_trials):
             value = phi(gamma)
@@ -48,10 +56,6 @@ def armijo(phi: Callable[[float], float], phi0: float, slope: float, options: Ar
                 accepted = gamma
                 break
             gamma *= options.beta
-    curve_steps = curve_costs = None
-    if curve_points > 0:
-        curve_steps = np.linspace(0.0, options.step0, curve_points)
-        curve_costs = np.array([phi0 if g == 0 else phi(g) for g in curve_steps])
     return ArmijoRecord(steps_tried=np.array(steps), costs_tried=np.array(costs), phi0=float(phi0),
                         slope=float(slope), accepted=float(accepted), c=options.c,
                         curve_steps=curve_steps, curve_costs=curve_costs)

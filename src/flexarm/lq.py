@@ -40,18 +40,20 @@ class LQSolution:
 
 
 def stagewise(M, N: int, shape: tuple[int, ...], name: str) -> np.ndarray:
-    """A constant (shape) or time-varying (N, *shape) weight as a contiguous (N, *shape) array."""
+    """A constant (shape) or time-varying (N, *shape) weight as the kernels take it: contiguous
+    (N, *shape), or (1, *shape) for a constant."""
     arr = np.asarray(M, dtype=float)
     if arr.shape == shape:
-        arr = np.broadcast_to(arr, (N,) + shape)
-    elif arr.shape != (N,) + shape:
+        arr = arr[None]
+    elif arr.shape not in ((N,) + shape, (1,) + shape):
         raise ValueError(f"{name} must have shape {shape} or {(N,) + shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
     return np.ascontiguousarray(arr)
 
 
-def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None) -> LQSolution:
+def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None,
+             out: LQSolution | None = None) -> LQSolution:
     """Solve the affine LQ problem above.
 
     Parameters
@@ -60,6 +62,8 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
     Q : (n, n) or (N, n, n);  R : (m, m) or (N, m, m);  Q_T : (n, n)
     q : (N, n), r : (N, m), q_T : (n,), S : (m, n) or (N, m, n), c : (N, n), dx0 : (n,)
         Optional; zero when omitted.
+    out : an LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
+        fresh multi-megabyte arrays cost page faults at every call). It is returned.
 
     Raises
     ------
@@ -74,21 +78,23 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
     N, n, m = B.shape
     Q = stagewise(Q, N, (n, n), "Q")
     R = stagewise(R, N, (m, m), "R")
-    S = np.zeros((N, m, n)) if S is None else stagewise(S, N, (m, n), "S")
+    S = np.zeros((1, m, n)) if S is None else stagewise(S, N, (m, n), "S")
     Q_T = np.ascontiguousarray(np.broadcast_to(np.asarray(Q_T, dtype=float), (n, n)))
     q = _vectors(q, (N, n), "q")
     r = _vectors(r, (N, m), "r")
-    c = _vectors(c, (N, n), "c")
+    c = np.zeros((1, n)) if c is None else _vectors(c, (N, n), "c")
     q_T = _vectors(q_T, (n,), "q_T")
     dx0 = _vectors(dx0, (n,), "dx0")
-    K, sig = np.empty((N, m, n)), np.empty((N, m))
-    P, p = np.empty((N + 1, n, n)), np.empty((N + 1, n))
-    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, K, sig, P, p)
+    if out is None:
+        out = LQSolution(K=np.empty((N, m, n)), sigma=np.empty((N, m)), P=np.empty((N + 1, n, n)),
+                         p=np.empty((N + 1, n)), dxs=np.empty((N + 1, n)), dus=np.empty((N, m)))
+    elif out.K.shape != (N, m, n):
+        raise ValueError(f"out has {out.K.shape[0]} stages; the problem has {N}")
+    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, out.K, out.sigma, out.P, out.p)
     if bad >= 0:
         raise ValueError(f"LQ problem not convex: R + BᵀPB is not positive definite at stage {bad}")
-    dxs, dus = np.empty((N + 1, n)), np.empty((N, m))
-    _k.lq_forward(A, B, c, K, sig, dx0, dxs, dus)
-    return LQSolution(K=K, sigma=sig, P=P, p=p, dxs=dxs, dus=dus)
+    _k.lq_forward(A, B, c, out.K, out.sigma, dx0, out.dxs, out.dus)
+    return out
 
 
 def _vectors(v, shape, name):

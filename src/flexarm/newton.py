@@ -66,11 +66,26 @@ class NewtonOptions:
             raise ValueError(f"NewtonOptions.fixed_step must be > 0, got {self.fixed_step!r}")
 
 
-def _direction(problem: OCProblem, xs, us, exact: bool) -> tuple[LQSolution, float]:
+class _Workspace:
+    """Arrays reused across iterations: fresh multi-megabyte arrays cost page faults at every call."""
+
+    def __init__(self, T: int):
+        N = T - 1
+        self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
+        self.lq = LQSolution(K=np.empty((N, 1, 4)), sigma=np.empty((N, 1)), P=np.empty((T, 4, 4)),
+                             p=np.empty((T, 4)), dxs=np.empty((T, 4)), dus=np.empty((N, 1)))
+
+
+def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None = None
+               ) -> tuple[LQSolution, float]:
     """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu."""
     model = problem.model
     u = us[: problem.T - 1]
-    As, Bs = model._linearize(xs, u)
+    if work is None:
+        As, Bs = model._linearize(xs, u)
+    else:
+        As, Bs = work.As, work.Bs
+        model._linearize_into(xs, u, As, Bs)
     q, r, q_T = problem.gradients(xs, u)
     Qs, Rs = problem.weights
     S = None
@@ -81,7 +96,8 @@ def _direction(problem: OCProblem, xs, us, exact: bool) -> tuple[LQSolution, flo
         H[:, 4:, 4:] += Rs
         H = _project_pd(H)
         Qs, S, Rs = H[:, :4, :4], H[:, 4:, :4], H[:, 4:, 4:]
-    lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=q_T, S=S)
+    lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=q_T, S=S,
+                  out=None if work is None else work.lq)
     slope = float(np.sum(q * lq.dxs[:-1]) + np.sum(r * lq.dus) + q_T @ lq.dxs[-1])
     return lq, slope
 
@@ -169,9 +185,10 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     history: list[IterationRecord] = []
     lq = None
+    work = _Workspace(T)
     status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
     for it in range(options.max_iter):
-        lq, slope = _direction(problem, xs, us, options.hessian == "exact")
+        lq, slope = _direction(problem, xs, us, options.hessian == "exact", work)
         descent = float(np.sum(lq.dus**2))
         converged = descent < options.tol
 
@@ -181,16 +198,9 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             return problem.cost_of(xs_try, us_try)
 
         if converged:
-            record = None
-            step = 0.0
-        elif options.fixed_step is not None:
-            step = options.fixed_step
-            value = phi(step)
-            record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points)
-            record = type(record)(np.array([step]), np.array([value]), cost, slope, step, options.armijo.c,
-                                  record.curve_steps, record.curve_costs)
+            record, step = None, 0.0
         else:
-            record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points)
+            record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points, options.fixed_step)
             step = record.accepted
         keep = options.keep_iterates
         rec = IterationRecord(cost=cost, descent_norm=descent, step=step, armijo=record,
@@ -206,13 +216,14 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             message = (f"no sufficient decrease after {options.armijo.max_trials} trials at iteration {it}"
                        if slope < 0 else f"not a descent direction at iteration {it} (slope {slope:.3g})")
             break
-        if not np.isfinite(phi(step)):
+        new_cost = record.costs_tried[-1]  # the last φ evaluated: xs_try, us_try hold that update
+        if not np.isfinite(new_cost):
             return _finish(problem, xs, us, lq, cost, Status.DIVERGED,
                            f"the update with fixed step {step} blows up at iteration {it}", it, history, info,
                            started)
         xs, xs_try = xs_try, xs
         us, us_try = us_try, us
-        cost = problem.cost_of(xs, us)
+        cost = new_cost
     return _finish(problem, xs, us, lq, cost, status, message, len(history) - (status is Status.CONVERGED),
                    history, info, started)
 

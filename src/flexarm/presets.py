@@ -71,6 +71,7 @@ class PlanConfig:
             raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got Q = {self.Q!r}, Q_T = {self.Q_T!r}")
         if int(self.T) != self.T or self.T < 2:
             raise ValueError(f"T must be an integer number of samples >= 2, got {self.T!r}")
+        self.newton_options  # validates the solver settings now, not at solve time
 
     @property
     def newton_options(self) -> NewtonOptions:
@@ -125,3 +126,23 @@ def solve_plan(cfg: PlanConfig, progress=None):
     horizons = continuation_horizons(problem, cfg.tails)
     return problem, solve_continuation(problem, horizons, options, guess=(ref.xs_model, ref.us_model),
                                        progress=progress)
+
+
+@dataclass(frozen=True)
+class SimulateConfig:
+    """An open-loop simulation: constant torque u [N m] from x0 for ``duration`` seconds."""
+
+    params: ArmParams = field(default_factory=ArmParams)
+    x0: tuple[float, ...] = (0.5, -0.5, 0.0, 0.0)
+    u: float = 0.0
+    duration: float = 5.0
+    dt: float = 1e-3
+    integrator: str = "euler"
+
+    def __post_init__(self):
+        if len(self.x0) != 4:
+            raise ValueError(f"x0 must have 4 values (θ1, θ2, θ̇1, θ̇2), got {self.x0!r}")
+        if not self.duration > 0:
+            raise ValueError(f"duration must be > 0 seconds, got {self.duration!r}")
+        if not self.dt > 0 or self.duration / self.dt > 5e7:
+            raise ValueError(f"dt = {self.dt!r} must be > 0 and give at most 5e7 steps")

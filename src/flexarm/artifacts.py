@@ -1,0 +1,88 @@
+"""Writing results to a run directory: data (.npz, .csv), summary.json, config.toml and figures.
+
+Every file is written atomically; a directory that already holds files is refused unless ``force``.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__, config, plotting
+from ._io import save_figure, write_csv, write_json, write_toml
+from .solution import Solution
+
+
+def prepare_dir(out: str | Path, force: bool) -> Path:
+    """Create ``out``; refuse one that already has files unless ``force`` (nothing is deleted)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"output path {str(out)!r} exists and is not a directory")
+    if out.exists() and any(out.iterdir()) and not force:
+        raise ValueError(f"output directory {str(out)!r} already has files; pass --force to overwrite them")
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def versions() -> dict[str, str]:
+    import matplotlib
+    import numba
+    import scipy
+
+    return {"flexarm": __version__, "numpy": np.__version__, "scipy": scipy.__version__,
+            "numba": numba.__version__, "matplotlib": matplotlib.__version__}
+
+
+def write_config(out: Path, cfg, section: str) -> None:
+    data = config.to_dict(cfg)
+    arm = data.pop("arm", None)
+    write_toml(out / "config.toml", {**({"arm": arm} if arm else {}), section: data,
+                                     "versions": versions()})
+
+
+def trajectory_csv(path, time, xs, us, xs_ref=None, us_ref=None) -> None:
+    cols = [time[:, None], xs, us[: len(time)]]
+    header = ["time", "theta1", "theta2", "dtheta1", "dtheta2", "u"]
+    if xs_ref is not None:
+        cols += [xs_ref, us_ref]
+        header += ["theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "u_ref"]
+    write_csv(path, header, np.hstack(cols))
+
+
+def plan_summary(cfg, sol: Solution) -> dict:
+    return {"problem": cfg.problem, "iterations": sol.nit, "directions": len(sol.history),
+            "cost": sol.cost, "converged": sol.success, "status": sol.status.value, "message": sol.message,
+            "final_state": sol.xs[-1].tolist(), "wall_time_s": sol.info.get("wall_time_s"),
+            "stages": sol.info.get("stages")}
+
+
+def plan_figures(sol: Solution, prefix: str) -> dict[str, object]:
+    """Every figure of the report's chapters 2-3 for one solution: name -> Figure."""
+    figs = {f"{prefix}_optimal_vs_desired": plotting.optimal_vs_desired(sol),
+            f"{prefix}_convergence": plotting.convergence(sol)}
+    if plotting.snapshot_iterations(sol):
+        figs[f"{prefix}_iterations"] = plotting.iterations(sol)
+    for it in plotting.armijo_iterations(sol):
+        figs[f"{prefix}_armijo_{it:02d}"] = plotting.armijo(sol, it)
+    return figs
+
+
+def save_figures(out: Path, figs: dict) -> list[Path]:
+    paths = []
+    for name, fig in figs.items():
+        path = out / "figures" / f"{name}.png"
+        save_figure(fig, path)
+        paths.append(path)
+    return paths
+
+
+def write_plan(out: Path, cfg, sol: Solution, figures: bool = True) -> dict:
+    """solution.npz, solution.csv, summary.json, config.toml and figures/ for one plan."""
+    sol.save(out / "solution.npz")
+    trajectory_csv(out / "solution.csv", sol.time, sol.xs, sol.us, sol.xs_ref, sol.us_ref)
+    summary = plan_summary(cfg, sol)
+    write_json(out / "summary.json", summary)
+    write_config(out, cfg, "plan")
+    if figures:
+        save_figures(out, plan_figures(sol, cfg.problem))
+    return summary

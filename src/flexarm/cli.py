@@ -1,0 +1,186 @@
+"""The ``flexarm`` command. Every user error is one line on stderr and exit code 2."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+import numpy as np
+
+from . import artifacts, config
+from .errors import ConfigError
+
+
+def _floats(text: str, n: int | None = None, name: str = "value") -> tuple[float, ...]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise ConfigError(f"{name} must be comma-separated numbers, got {text!r}") from None
+    if n is not None and len(vals) != n:
+        raise ConfigError(f"{name} must have {n} comma-separated numbers, got {text!r}")
+    return vals
+
+
+def _state(text: str) -> tuple[float, ...]:
+    try:
+        return _floats(text, 4, "a state")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _common(p: argparse.ArgumentParser, out: str | None = None) -> None:
+    p.add_argument("--config", metavar="FILE", help="TOML file with [arm] and this command's table")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="override one arm parameter (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any setting of this command's config")
+    if out is not None:
+        p.add_argument("--out", default=out, metavar="DIR", help=f"output directory (default {out})")
+        p.add_argument("--force", action="store_true", help="write into a directory that already has files")
+
+
+def cmd_equilibria(args) -> int:
+    from .equilibria import equilibrium_family
+    from .params import ArmParams
+
+    params = ArmParams.load(args.config) if args.config else ArmParams()
+    params = params.with_overrides(args.param)
+    theta1 = np.deg2rad(args.theta1) if args.deg else args.theta1
+    unit, conv = ("deg", np.rad2deg) if args.deg else ("rad", lambda v: v)
+    print(f"{'name':<10} {'θ1 [' + unit + ']':>10} {'θ2 [' + unit + ']':>10} {'u_E [N m]':>10} "
+          f"{'stable':>7} {'ctrb':>5} {'max Re λ':>9}  eigenvalues of A")
+    for name, eq in equilibrium_family(params, theta1).items():
+        eig = " ".join(f"{z.real:+.3f}{z.imag:+.3f}j" for z in sorted(eq.eigenvalues, key=lambda z: z.real))
+        print(f"{name:<10} {conv(eq.x[0]):>10.4f} {conv(eq.x[1]):>10.4f} {eq.u[0]:>10.4f} "
+              f"{'yes' if eq.stable else 'no':>7} {'yes' if eq.controllable else 'no':>5} "
+              f"{eq.eigenvalues.real.max():>9.3f}  {eig}")
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from . import plotting
+    from ._io import save_figure, write_npz
+    from .discretize import discretize
+    from .model import TwoLinkArm
+    from .presets import SimulateConfig
+
+    cfg = SimulateConfig()
+    cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
+                             ("integrator", args.integrator)) if v is not None}
+    cfg = config.load(cfg, args.config, "simulate", args.set, args.param)
+    cfg = config.apply(cfg, cli)
+    out = artifacts.prepare_dir(args.out, args.force)
+    dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
+    n = int(round(cfg.duration / cfg.dt))
+    us = np.full((n, 1), cfg.u)
+    xs = dm.rollout(np.array(cfg.x0), us)
+    bad = np.flatnonzero(~np.all(np.isfinite(xs), axis=1))
+    if bad.size:
+        raise ValueError(f"the simulation blew up at t = {bad[0] * cfg.dt:.4g} s; try a smaller dt or rk4")
+    time_ = np.arange(n + 1) * cfg.dt
+    us_full = np.vstack([us, us[-1:]])
+    write_npz(out / "trajectory.npz", time=time_, xs=xs, us=us_full)
+    artifacts.trajectory_csv(out / "trajectory.csv", time_, xs, us_full)
+    artifacts.write_config(out, cfg, "simulate")
+    title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
+    save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
+    energy = dm.arm.energy(xs)
+    print(f"simulated {cfg.duration:g} s ({n} steps, {cfg.integrator}); final state "
+          f"{np.array2string(xs[-1], precision=4)}; energy {energy[0]:.4f} -> {energy[-1]:.4f} J")
+    print(f"wrote {out}/trajectory.npz, trajectory.csv, config.toml, figures/simulation.png")
+    return 0
+
+
+PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": int, "integrator": str}
+
+
+def _plan_config(args):
+    from .presets import PROBLEMS
+
+    cfg = config.load(PROBLEMS[args.problem], args.config, "plan", args.set, args.param)
+    cli = {k: getattr(args, k) for k in PLAN_FLAGS if getattr(args, k) is not None}
+    return config.apply(cfg, cli)
+
+
+def print_iteration(stage: int | None, it: int, rec) -> None:
+    """One progress line per Newton direction (``stage`` numbers continuation stages, or None)."""
+    prefix = f"stage {stage + 1} " if stage is not None else ""
+    print(f"  {prefix}iter {it:3d}  cost {rec.cost:14.8g}  Σ‖Δu‖² {rec.descent_norm:10.3e}  step {rec.step:.4g}",
+          flush=True)
+
+
+def cmd_plan(args) -> int:
+    from .presets import solve_plan
+
+    cfg = _plan_config(args)
+    out = artifacts.prepare_dir(args.out, args.force)
+    print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.hessian} Hessian, tol {cfg.tol:g})")
+    staged = cfg.problem == "swingup"
+    _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec))
+    summary = artifacts.write_plan(out, cfg, sol)
+    print(f"{sol.status.value}: {sol.message}")
+    print(f"cost {sol.cost:.10g} after {sol.nit} iterations in {summary['wall_time_s']:.3f} s; "
+          f"final state {np.array2string(sol.xs[-1], precision=5)}")
+    print(f"wrote {out}/solution.npz, solution.csv, summary.json, config.toml, figures/")
+    return 0 if sol.success else 1
+
+
+def cmd_all(args) -> int:
+    from .report import run_all
+
+    return run_all(args.out, force=args.force, config_path=args.config, sets=args.set, params=args.param)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="flexarm", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("equilibria", help="the four equilibria near θ1, their stability and controllability")
+    p.add_argument("--theta1", type=float, default=0.0, help="angle of link 1 (rad, or deg with --deg)")
+    p.add_argument("--deg", action="store_true", help="angles in degrees")
+    p.add_argument("--config", metavar="FILE")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    p.set_defaults(func=cmd_equilibria)
+
+    p = sub.add_parser("simulate", help="open-loop simulation under a constant torque")
+    p.add_argument("--x0", type=_state, help="θ1,θ2,θ̇1,θ̇2 [rad, rad/s]")
+    p.add_argument("--u", type=float, help="constant torque [N m]")
+    p.add_argument("--duration", type=float, help="seconds")
+    p.add_argument("--dt", type=float, help="step [s]")
+    p.add_argument("--integrator", choices=("euler", "rk4"))
+    _common(p, out="sim")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("plan", help="optimal trajectory by Newton's method: p1 (transition) or swingup")
+    p.add_argument("problem", choices=("p1", "swingup"))
+    p.add_argument("--tol", type=float, help="stop when Σ‖Δu‖² < tol")
+    p.add_argument("--max-iter", dest="max_iter", type=int)
+    p.add_argument("--hessian", choices=("regularized", "exact"))
+    p.add_argument("--dt", type=float)
+    p.add_argument("--T", type=int, help="horizon [samples]")
+    p.add_argument("--integrator", choices=("euler", "rk4"))
+    _common(p, out="plan")
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
+    _common(p, out="results")
+    p.set_defaults(func=cmd_all)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError, ConfigError) as exc:
+        print(f"flexarm: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("flexarm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

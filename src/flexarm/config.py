@@ -1,0 +1,110 @@
+"""Configuration: TOML files and ``--set key=value`` overrides onto the frozen config dataclasses.
+
+A config file has an ``[arm]`` table (ArmParams) and one table per command (``[plan]``, ...), each key a
+field of that command's config dataclass. Unknown keys are refused by name.
+"""
+from __future__ import annotations
+
+import dataclasses
+import typing
+from pathlib import Path
+
+from .errors import ConfigError
+from .params import ArmParams, read_toml
+
+
+def _coerce(name: str, value, annotation, current):
+    """Convert a TOML value or a command-line string to the type of field ``name`` (that of its
+    current value, or of its annotation when that is None)."""
+    text = str(annotation)
+    if isinstance(value, str) and value.lower() == "none" and "None" in text:
+        return None
+    try:
+        if isinstance(current, bool):
+            if isinstance(value, str):
+                return {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}[value.lower()]
+            return bool(value)
+        if isinstance(current, tuple) or "tuple" in text:
+            items = value.split(",") if isinstance(value, str) else list(value)
+            kind = type(current[0]) if current else float
+            return tuple(_number(v, kind) for v in items)
+        if isinstance(current, (int, float)) or "float" in text or "int" in text:
+            return _number(value, type(current) if current is not None else float)
+        return value
+    except (TypeError, ValueError, KeyError):
+        raise ConfigError(f"{name} = {value!r} is not a valid value (expected like {current!r})") from None
+
+
+def _number(value, kind):
+    f = float(value)
+    if kind is int:
+        if f != int(f):
+            raise ValueError
+        return int(f)
+    return f
+
+
+def apply(config, values: dict, section: str = ""):
+    """``dataclasses.replace(config, **values)`` with every value coerced to its field's type.
+    An ``arm`` key holding a mapping replaces the config's ``params``."""
+    names = {f.name for f in dataclasses.fields(config)}
+    hints = typing.get_type_hints(type(config))
+    changes = {}
+    for key, value in values.items():
+        if key in ("arm", "params") and isinstance(value, dict) and "params" in names:
+            changes["params"] = ArmParams.from_dict({**config.params.to_dict(), **value})
+            continue
+        if key not in names or key == "params":
+            where = f" in [{section}]" if section else ""
+            raise ConfigError(f"unknown setting {key!r}{where}; expected one of {sorted(names - {'params'})}")
+        changes[key] = _coerce(key, value, hints.get(key), getattr(config, key))
+    try:
+        return dataclasses.replace(config, **changes)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def parse_assignments(items) -> dict[str, str]:
+    out = {}
+    for item in items or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"expected KEY=VALUE, got {item!r}")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def load(config, path: str | Path | None, section: str, sets=(), params=()):
+    """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param`` and ``--set``."""
+    if path is not None:
+        data = read_toml(path)
+        unknown = sorted(set(data) - {"arm", section} - KNOWN_SECTIONS)
+        if unknown:
+            raise ConfigError(f"unknown table(s) {unknown} in {str(path)!r}; expected [arm] and [{section}]")
+        if "arm" in data and hasattr(config, "params"):
+            config = apply(config, {"arm": data["arm"]}, "arm")
+        config = apply(config, data.get(section, {}), section)
+    if params:
+        config = dataclasses.replace(config, params=config.params.with_overrides(list(params)))
+    return apply(config, parse_assignments(sets))
+
+
+def to_dict(config) -> dict:
+    """Plain data for config.toml (ArmParams under ``arm``)."""
+    out = {}
+    for f in dataclasses.fields(config):
+        v = getattr(config, f.name)
+        if isinstance(v, ArmParams):
+            out["arm"] = v.to_dict()
+        elif dataclasses.is_dataclass(v):
+            out[f.name] = to_dict(v)
+        elif isinstance(v, tuple):
+            out[f.name] = list(v)
+        else:
+            out[f.name] = v
+    return out
+
+
+KNOWN_SECTIONS = {"plan", "simulate", "track", "all"}

@@ -1,0 +1,142 @@
+"""Every figure, drawn from result objects only (never re-running a solver). Each function returns a
+matplotlib Figure, built without pyplot so nothing is shown or kept globally; the caller saves it."""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .solution import Solution
+
+LABELS = (r"$\theta_1$ [rad]", r"$\theta_2$ [rad]", r"$\dot\theta_1$ [rad/s]", r"$\dot\theta_2$ [rad/s]",
+          r"$u$ [N m]")
+STYLE = {"figsize_row": (9.0, 1.7), "ref": dict(ls="--", color="0.35", lw=1.2), "lw": 1.4}
+
+
+def _rows(n: int, title: str) -> tuple[Figure, np.ndarray]:
+    w, h = STYLE["figsize_row"]
+    fig = Figure(figsize=(w, h * n + 0.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
+    fig.suptitle(title)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    return fig, axes
+
+
+def _columns(xs, us):
+    return [xs[:, i] for i in range(4)] + [us[:, 0]]
+
+
+def states_and_input(time, xs, us, xs_ref=None, us_ref=None, title: str = "", labels=("trajectory", "reference")
+                     ) -> Figure:
+    """The four states and the input against time; a reference dashed when given."""
+    fig, axes = _rows(5, title)
+    for i, (ax, y) in enumerate(zip(axes, _columns(xs, us))):
+        ax.plot(time[: len(y)], y, lw=STYLE["lw"], label=labels[0])
+        if xs_ref is not None:
+            yr = _columns(xs_ref, us_ref)[i]
+            ax.plot(time[: len(yr)], yr, **STYLE["ref"], label=labels[1])
+        ax.set_ylabel(LABELS[i])
+    if xs_ref is not None:
+        axes[0].legend(loc="best", fontsize=8)
+    return fig
+
+
+def optimal_vs_desired(sol: Solution, title: str = "Optimal trajectory vs desired curve") -> Figure:
+    """Report §2.3.3 / §3.2.1: the optimal state-input trajectory (solid) and the desired curve (dashed)."""
+    return states_and_input(sol.time, sol.xs, sol.us, sol.xs_ref, sol.us_ref, title, ("optimal", "desired"))
+
+
+def snapshot_iterations(sol: Solution, max_lines: int = 5) -> list[int]:
+    """Which iterations have snapshots to draw: up to max_lines spread over the history."""
+    have = [i for i, h in enumerate(sol.history) if h.xs is not None]
+    if len(have) <= max_lines:
+        return have
+    return [have[i] for i in np.unique(np.linspace(0, len(have) - 1, max_lines).round().astype(int))]
+
+
+def iterations(sol: Solution, which: list[int] | None = None,
+               title: str = "Trajectories along the iterations") -> Figure:
+    """Report §2.3.4 / §3.2.2: chosen intermediate iterates, the optimum and the desired curve."""
+    which = snapshot_iterations(sol) if which is None else which
+    fig, axes = _rows(5, title)
+    cmap = __import__("matplotlib").colormaps["viridis"]
+    for k, it in enumerate(which):
+        h = sol.history[it]
+        if h.xs is None:
+            raise ValueError(f"iteration {it} has no snapshot (solve with keep_iterates=True)")
+        color = cmap(0.85 * k / max(1, len(which) - 1))
+        for ax, y in zip(axes, _columns(h.xs, h.us)):
+            ax.plot(sol.time[: len(y)], y, color=color, lw=1.0, alpha=0.8, label=f"iteration {it}")
+    for i, (ax, y, yr) in enumerate(zip(axes, _columns(sol.xs, sol.us), _columns(sol.xs_ref, sol.us_ref))):
+        ax.plot(sol.time, y, color="tab:red", lw=STYLE["lw"], label="optimal")
+        ax.plot(sol.time, yr, **STYLE["ref"], label="desired")
+        ax.set_ylabel(LABELS[i])
+    axes[0].legend(loc="best", fontsize=7, ncol=3)
+    return fig
+
+
+def convergence(sol: Solution, title: str = "Descent direction norm and cost along the iterations") -> Figure:
+    """Report §2.3.5 / §3.2.3: Σ‖Δu‖² and the cost per iteration on log scales; continuation stages marked."""
+    fig = Figure(figsize=(9.0, 5.0), layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    k = np.arange(len(sol.history))
+    ax1.semilogy(k, sol.descent_norms, "o-", ms=3)
+    ax1.set_ylabel(r"$\sum_t\|\Delta u_t\|^2$")
+    tol = sol.info.get("options", {}).get("tol")
+    if tol:
+        ax1.axhline(tol, color="0.5", ls=":", label=f"tolerance {tol:g}")
+        ax1.legend(fontsize=8)
+    ax2.semilogy(k, sol.costs, "o-", ms=3, color="tab:orange")
+    ax2.set_ylabel("cost J")
+    ax2.set_xlabel("iteration")
+    start = 0
+    for s in sol.info.get("stages", [])[:-1]:
+        start += s["directions"]
+        for ax in (ax1, ax2):
+            ax.axvline(start - 0.5, color="0.7", lw=0.8)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3, which="both")
+    fig.suptitle(title)
+    return fig
+
+
+def armijo(sol: Solution, iteration: int) -> Figure:
+    """Report §2.3.7 / §3.2.4: the cost along the step size, the Armijo line φ(0) + c γ φ'(0), the tangent
+    φ(0) + γ φ'(0), and the steps tried (the accepted one filled)."""
+    rec = sol.history[iteration].armijo
+    if rec is None:
+        raise ValueError(f"iteration {iteration} has no line search (it met the tolerance)")
+    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    ax = fig.subplots()
+    top = rec.curve_steps.max() if rec.curve_steps is not None else max(rec.steps_tried.max(initial=1.0), 1.0)
+    g = np.linspace(0.0, top, 50)
+    if rec.curve_steps is not None:
+        ax.plot(rec.curve_steps, rec.curve_costs, "-", color="tab:green", lw=1.8, label=r"$J(u + \gamma\,d)$")
+    ax.plot(g, rec.phi0 + rec.c * g * rec.slope, "--", color="tab:blue", label=f"Armijo line (c = {rec.c:g})")
+    ax.plot(g, rec.phi0 + g * rec.slope, "-", color="tab:red", lw=1.0, label="tangent")
+    rejected = rec.steps_tried != rec.accepted
+    ax.plot(rec.steps_tried[rejected], rec.costs_tried[rejected], "x", color="k", label="rejected steps")
+    if rec.accepted > 0:
+        ax.plot([rec.accepted], [rec.costs_tried[~rejected][0]], "o", color="k", label="accepted step")
+    ax.plot([0.0], [rec.phi0], "o", mfc="w", color="k")
+    lo = min(np.min(rec.curve_costs) if rec.curve_costs is not None else rec.phi0, rec.phi0 + rec.slope * top)
+    span = rec.phi0 - lo
+    finite = rec.costs_tried[np.isfinite(rec.costs_tried)]
+    hi = max(rec.phi0, finite.max(initial=rec.phi0)) if rec.curve_costs is None else \
+        max(rec.phi0, np.nanmax(np.where(np.isfinite(rec.curve_costs), rec.curve_costs, np.nan)))
+    ax.set_ylim(lo - 0.1 * span, min(hi, rec.phi0 + 2 * span) + 0.1 * span)
+    ax.set_xlabel(r"step size $\gamma$")
+    ax.set_ylabel("cost")
+    ax.set_title(f"Armijo line search, iteration {iteration}")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def armijo_iterations(sol: Solution, max_plots: int = 4) -> list[int]:
+    """Iterations with a line search to draw: the first, the last, and some between."""
+    have = [i for i, h in enumerate(sol.history) if h.armijo is not None and h.armijo.curve_steps is not None]
+    if len(have) <= max_plots:
+        return have
+    return [have[i] for i in np.unique(np.linspace(0, len(have) - 1, max_plots).round().astype(int))]
