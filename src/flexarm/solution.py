@@ -145,3 +145,52 @@ def _plain(v):
     if isinstance(v, Enum):
         return v.value
     return v
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A closed-loop run.
+
+    Attributes
+    ----------
+    time : (T,) [s];  xs : (T, 4) true states;  us : (T, 1) applied torques (the last row repeats)
+    xs_ref, us_ref : the trajectory tracked;  solve_time : (T-1,) controller time per step [s]
+    controller, solver : names;  status : 'ok' or 'diverged';  diverged_at : first bad sample or -1
+    info : the plant and controller settings, as plain data
+    """
+
+    time: np.ndarray
+    xs: np.ndarray
+    us: np.ndarray
+    xs_ref: np.ndarray
+    us_ref: np.ndarray
+    solve_time: np.ndarray
+    controller: str
+    solver: str = ""
+    status: str = "ok"
+    diverged_at: int = -1
+    info: dict = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def save(self, path: str | Path) -> None:
+        meta = {"controller": self.controller, "solver": self.solver, "status": self.status,
+                "diverged_at": self.diverged_at, "info": self.info}
+        write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
+                  solve_time=self.solve_time, meta=np.array(json.dumps(meta, default=_plain)))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trace":
+        path = Path(path)
+        if not path.exists():
+            raise FileNotFoundError(f"no trace file at {str(path)!r}")
+        with np.load(path, allow_pickle=False) as z:
+            missing = {"time", "xs", "us", "xs_ref", "us_ref"} - set(z.files)
+            if missing:
+                raise ValueError(f"{str(path)!r} is not a flexarm trace: missing {sorted(missing)}")
+            data = {k: z[k] for k in z.files}
+        meta = json.loads(str(data.pop("meta"))) if "meta" in data else {"controller": "unknown"}
+        solve_time = data.pop("solve_time", np.zeros(len(data["time"]) - 1))
+        return cls(solve_time=solve_time, **data, **meta)

@@ -1,0 +1,392 @@
+"""Model predictive tracking (report §5.1) on the linearization along the trajectory.
+
+At sample t, from the measured deviation Δx_t = y_t − x̄_t, each MPC solves over the window
+τ = t … e−1 (e = min(t + N, T − 1): the window shrinks at the end of the trajectory)
+
+    min Σ_τ ½ Δx_τᵀ Q Δx_τ + ½ Δu_τᵀ R Δu_τ + ½ Δx_eᵀ P_e Δx_e
+    s.t. Δx_{τ+1} = A_τ Δx_τ + B_τ Δu_τ   [and, for the QP variants, u_min ≤ ū_τ + Δu_τ ≤ u_max,
+                                            optional bounds on the states]
+
+and applies u_t = ū_t + Δu_t. The terminal weight P_e is by default the TV-LQR cost-to-go of the same
+weights (``terminal='tvlqr'``), which makes the short report horizon N = 5 hold the swing-up;
+``terminal='Q_T'`` uses Q_T, the report's choice. Three solvers: the shared Riccati sweep (compiled,
+a few microseconds), OSQP on the sparse QP (built once, updated and warm-started every sample), and
+the report's cvxpy formulation (with Parameters, so it is not rebuilt each sample).
+
+``relinearize=True`` (Riccati only) is the real-time-iteration idea: each sample linearizes along the
+trajectory predicted from y_t under the previous feedback and takes one Newton step on the window.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .. import _kernels as _k
+from ..cost import _as_weight
+from ..lq import solve_lq
+from .tvlqr import Tracker
+
+SOLVERS = ("riccati", "osqp", "cvxpy")
+
+
+@dataclass(frozen=True)
+class MPCOptions:
+    horizon: int = 5
+    """Prediction horizon N [samples] (the report's: 5)."""
+    Q: tuple[float, ...] = (1e4, 1e4, 100.0, 100.0)
+    """Diagonal of the state weight (problems.md P4, first set)."""
+    R: float = 1e-3
+    """Input weight."""
+    Q_T: tuple[float, ...] | None = None
+    """Diagonal of the terminal weight (None: Q), used when terminal = 'Q_T' and by the TV-LQR cost-to-go."""
+    terminal: str = "tvlqr"
+    """'tvlqr': the TV-LQR cost-to-go P_{t+N} as terminal cost (default); 'Q_T': the report's."""
+    solver: str = "riccati"
+    """'riccati', 'osqp' or 'cvxpy'."""
+    u_max: float | None = None
+    """Torque bound |u| ≤ u_max enforced by the QP solvers (osqp, cvxpy)."""
+    velocity_max: float | None = None
+    """Optional bound |θ̇1|, |θ̇2| ≤ velocity_max on the predicted states (QP solvers)."""
+    relinearize: bool = False
+    """Real-time iteration: re-linearize along the predicted trajectory each sample (Riccati only)."""
+    eps: float = 1e-8
+    """Absolute and relative tolerance of the QP solvers."""
+
+    def __post_init__(self):
+        if int(self.horizon) != self.horizon or self.horizon < 1:
+            raise ValueError(f"MPCOptions.horizon must be a positive integer, got {self.horizon!r}")
+        if self.terminal not in ("tvlqr", "Q_T"):
+            raise ValueError(f"MPCOptions.terminal must be 'tvlqr' or 'Q_T', got {self.terminal!r}")
+        if self.solver not in SOLVERS:
+            raise ValueError(f"MPCOptions.solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.relinearize and self.solver != "riccati":
+            raise ValueError("MPCOptions.relinearize works with solver='riccati' only")
+        if self.u_max is not None and not self.u_max > 0:
+            raise ValueError(f"MPCOptions.u_max must be > 0 or None, got {self.u_max!r}")
+        if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
+            raise ValueError(f"MPCOptions.Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
+
+
+class _MPC(Tracker):
+    """Shared set-up: weights, the terminal weights P_e for every window end, the window bounds."""
+
+    name = "mpc"
+
+    def __init__(self, model, xs_ref, us_ref, options: MPCOptions):
+        super().__init__(model, xs_ref, us_ref)
+        self.options = options
+        self.N = int(options.horizon)
+        self.Q = _as_weight(np.asarray(options.Q, float), (4, 4), "Q")
+        self.R = np.array([[float(options.R)]])
+        self.Q_T = self.Q if options.Q_T is None else _as_weight(np.asarray(options.Q_T, float), (4, 4), "Q_T")
+        if options.terminal == "tvlqr":
+            self.P_end = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).P  # (T, 4, 4)
+        else:
+            self.P_end = np.ascontiguousarray(np.broadcast_to(self.Q_T, (self.T, 4, 4)))
+
+    def window(self, t: int) -> tuple[int, int]:
+        return t, min(t + self.N, self.T - 1)
+
+    def describe(self) -> dict:
+        o = self.options
+        return {"controller": self.name, "solver": self.solver, "horizon": self.N, "terminal": o.terminal,
+                "Q": list(o.Q), "R": o.R, "Q_T": None if o.Q_T is None else list(o.Q_T), "u_max": o.u_max,
+                "velocity_max": o.velocity_max, "relinearize": o.relinearize}
+
+
+@njit(cache=True)
+def mpc_riccati_step(As, Bs, Q, R, P_end, t, N, dx, K, sig, P, pv, zq, zr, zS, zc, zT):
+    """Δu_t of the window LQ [t, e) by a short Riccati sweep; scratch K, sig, P, pv of N stages."""
+    e = min(t + N, As.shape[0])
+    n = e - t
+    _k.lq_backward(As[t:e], Bs[t:e], Q, R, zS, zq[:n], zr[:n], zc, P_end[e], zT, K[:n], sig[:n], P[:n + 1],
+                   pv[:n + 1])
+    du = sig[0, 0]
+    for j in range(4):
+        du += K[0, 0, j] * dx[j]
+    return du
+
+
+@njit(cache=True)
+def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, sig, P, pv, zS, zc):
+    """One real-time iteration on the window [t, e): predict from y under u = ū + Kprev (x − x̄),
+    linearize there, solve the LQ in deviations from the prediction, return the first input."""
+    e = min(t + N, xs_ref.shape[0] - 1)
+    n = e - t
+    zx = np.empty((n + 1, 4))
+    zu = np.empty((n, 1))
+    x = y.copy()
+    zx[0] = x
+    for s in range(n):
+        v = us_ref[t + s, 0]
+        for j in range(4):
+            v += Kprev[s, 0, j] * (zx[s, j] - xs_ref[t + s, j])
+        zu[s, 0] = v
+        a1, a2, a3, a4 = _k.step_scalar(zx[s, 0], zx[s, 1], zx[s, 2], zx[s, 3], v, p, dt, method)
+        zx[s + 1, 0], zx[s + 1, 1], zx[s + 1, 2], zx[s + 1, 3] = a1, a2, a3, a4
+    A = np.empty((n, 4, 4))
+    B = np.empty((n, 4, 1))
+    _k.linearize_into(zx, zu, p, dt, method, A, B)
+    q = np.empty((n, 4))
+    r = np.empty((n, 1))
+    for s in range(n):
+        for i in range(4):
+            acc = 0.0
+            for j in range(4):
+                acc += Q[0, i, j] * (zx[s, j] - xs_ref[t + s, j])
+            q[s, i] = acc
+        r[s, 0] = R[0, 0, 0] * (zu[s, 0] - us_ref[t + s, 0])
+    qT = np.zeros(4)
+    for i in range(4):
+        for j in range(4):
+            qT[i] += P_end[e, i, j] * (zx[n, j] - xs_ref[e, j])
+    _k.lq_backward(A, B, Q, R, zS, q, r, zc, P_end[e], qT, K[:n], sig[:n], P[:n + 1], pv[:n + 1])
+    return zu[0, 0] + sig[0, 0]  # δx_t = 0: the measured state is the prediction's start
+
+
+class LQMPC(_MPC):
+    """Unconstrained MPC by the shared Riccati sweep: one compiled call per sample."""
+
+    name = "mpc"
+    solver = "riccati"
+
+    def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
+        super().__init__(model, xs_ref, us_ref, options)
+        N = self.N
+        self._K, self._sig = np.empty((N, 1, 4)), np.empty((N, 1))
+        self._P, self._pv = np.empty((N + 1, 4, 4)), np.empty((N + 1, 4))
+        self._zq, self._zr = np.zeros((N, 4)), np.zeros((N, 1))
+        self._zS, self._zc, self._zT = np.zeros((1, 1, 4)), np.zeros((1, 4)), np.zeros(4)
+        self._Qs, self._Rs = self.Q[None].copy(), self.R[None].copy()
+        if options.relinearize:
+            self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
+            self._p = model.params.vector()
+            self._method = _k.EULER if model.integrator.value == "euler" else _k.RK4
+
+    def control(self, t: int, y) -> float:
+        y = np.asarray(y, dtype=float)
+        if self.options.relinearize:
+            e = min(t + self.N, self.T - 1)
+            return float(mpc_rti_step(self.xs_ref, self.us_ref, self._Qs, self._Rs, self.P_end, t, self.N, y,
+                                      self._tvlqr_K[t:e], self._p, self.dt, self._method, self._K, self._sig,
+                                      self._P, self._pv, self._zS, self._zc))
+        du = mpc_riccati_step(self.As, self.Bs, self._Qs, self._Rs, self.P_end, t, self.N, y - self.xs_ref[t],
+                              self._K, self._sig, self._P, self._pv, self._zq, self._zr, self._zS, self._zc,
+                              self._zT)
+        return float(self.us_ref[t, 0] + du)
+
+
+@njit(cache=True)
+def condense_window(As, Bs, K, dx, G, g, V, vg):
+    """The window in the pre-stabilized input v: with Δu_s = K_s Δx_s + v_s, write Δu_s = g_s + Σ_j G_sj v_j
+    and the velocity deviations of Δx_{s+1} as vg + V v (rows (stage, joint)). G is lower triangular
+    with unit diagonal."""
+    n = K.shape[0]
+    x = dx.copy()
+    z = np.empty(4)
+    for s in range(n):  # free response
+        acc = 0.0
+        for j in range(4):
+            acc += K[s, 0, j] * x[j]
+        g[s] = acc
+        xn = np.empty(4)
+        for i in range(4):
+            a = Bs[s, i, 0] * acc
+            for j in range(4):
+                a += As[s, i, j] * x[j]
+            xn[i] = a
+        x = xn
+        vg[2 * s], vg[2 * s + 1] = x[2], x[3]
+    for c in range(n):  # response to v_c, which enters at stage c
+        G[c, c] = 1.0
+        for i in range(4):
+            z[i] = Bs[c, i, 0]
+        V[2 * c, c], V[2 * c + 1, c] = z[2], z[3]
+        for s in range(c + 1, n):
+            acc = 0.0
+            for j in range(4):
+                acc += K[s, 0, j] * z[j]
+            G[s, c] = acc
+            zn = np.empty(4)
+            for i in range(4):
+                a = Bs[s, i, 0] * acc
+                for j in range(4):
+                    a += As[s, i, j] * z[j]
+                zn[i] = a
+            z[:] = zn
+            V[2 * s, c], V[2 * s + 1, c] = z[2], z[3]
+
+
+class OSQPMPC(_MPC):
+    """Constrained MPC (input bounds, optional velocity bounds) solved by OSQP; the QP is set up once
+    per window length, then updated and warm-started every sample.
+
+    Each sample first runs the window's Riccati sweep (a few microseconds), giving gains K_τ and the
+    cost-to-go P_τ. With Δu_τ = K_τ Δx_τ + v_τ the window cost is exactly ½ Δx_tᵀ P_t Δx_t + Σ ½ W_τ v_τ²,
+    W_τ = R + B_τᵀ P_{τ+1} B_τ (completing squares), and the inputs and predicted velocities are affine in
+    v (``condense_window``). The QP, in the scaled w_τ = √W_τ v_τ, is
+
+        min ½‖w‖²  s.t.  bounds on  ū + g + G W^{-1/2} w  (and on the velocities),
+
+    whose unconstrained optimum w = 0 is the Riccati MPC's input. This form was chosen over the sparse
+    one in (Δx, Δu) because on this arm (dt = 1e-3, Q = 1e4, R = 1e-3) OSQP on the sparse form needs
+    thousands of iterations at N = 50, stops short of the optimum, and reports false infeasibility.
+    """
+
+    name = "mpc"
+    solver = "osqp"
+
+    def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="osqp")):
+        super().__init__(model, xs_ref, us_ref, options)
+        import osqp
+        import scipy.sparse as sp
+
+        self._osqp, self._sp = osqp, sp
+        self._riccati = LQMPC(model, xs_ref, us_ref, dataclasses.replace(options, solver="riccati"))
+        self.reset()  # one QP per window length (only the last N samples shrink it), built on demand
+
+    def _build(self, n: int):
+        """Set up the QP of an n-stage window: constraint rows are the n inputs, then (optionally) the 2n
+        velocities; entry (s, c) is present for c ≤ s (v_c acts from stage c on)."""
+        vel = self.options.velocity_max is not None
+        rows = n + (2 * n if vel else 0)
+        r, c = [], []
+        for s in range(n):
+            for j in range(s + 1):
+                r.append(s); c.append(j)
+                if vel:
+                    r += [n + 2 * s, n + 2 * s + 1]; c += [j, j]
+        r, c = np.array(r), np.array(c)
+        label = self._sp.csc_matrix((np.arange(1, len(r) + 1, dtype=float), (r, c)), shape=(rows, n))
+        order = label.data.astype(int) - 1
+        qp = {"n": n, "rows": r[order], "cols": c[order], "ij": (label.indices, label.indptr), "nrows": rows,
+              "G": np.zeros((n, n)), "g": np.zeros(n), "V": np.zeros((2 * n, n)), "vg": np.zeros(2 * n)}
+        Ax, lo, hi = self._data(qp, 0, np.zeros(4))
+        solver = self._osqp.OSQP()
+        solver.setup(P=self._sp.identity(n, format="csc"), q=np.zeros(n),
+                     A=self._sp.csc_matrix((Ax, *qp["ij"]), shape=(rows, n)), l=lo, u=hi,
+                     eps_abs=self.options.eps, eps_rel=self.options.eps, polishing=False, verbose=False,
+                     warm_starting=True, max_iter=4000)
+        qp["solver"] = solver
+        return qp
+
+    def _data(self, qp, t, dx):
+        """The constraint matrix's data (CSC order) and the bounds at sample t from the deviation dx."""
+        n = qp["n"]
+        r = self._riccati
+        mpc_riccati_step(self.As, self.Bs, r._Qs, r._Rs, self.P_end, t, self.N, dx, r._K, r._sig, r._P, r._pv,
+                         r._zq, r._zr, r._zS, r._zc, r._zT)
+        K, B = r._K[:n], self.Bs[t:t + n]
+        W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], r._P[1:n + 1], B[:, :, 0])
+        Acl = np.ascontiguousarray(self.As[t:t + n] + B @ K)
+        condense_window(Acl, B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"])
+        scale = 1.0 / np.sqrt(W)
+        M = np.vstack([qp["G"], qp["V"]]) if qp["nrows"] > n else qp["G"]
+        Ax = M[qp["rows"], qp["cols"]] * scale[qp["cols"]]
+        ub = np.inf if self.options.u_max is None else self.options.u_max
+        u_free = self.us_ref[t:t + n, 0] + qp["g"]
+        lo, hi = -ub - u_free, ub - u_free
+        if qp["nrows"] > n:
+            vm = self.options.velocity_max
+            v_free = self.xs_ref[t + 1:t + n + 1, 2:].ravel() + qp["vg"]
+            lo, hi = np.r_[lo, -vm - v_free], np.r_[hi, vm - v_free]
+        qp["scale"] = scale
+        return Ax, lo, hi
+
+    def control(self, t: int, y) -> float:
+        t0, e = self.window(t)
+        n = e - t0
+        qp = self._solvers.get(n) or self._solvers.setdefault(n, self._build(n))
+        Ax, lo, hi = self._data(qp, t, np.asarray(y, float) - self.xs_ref[t])
+        solver = qp["solver"]
+        solver.update(Ax=Ax, l=lo, u=hi)
+        res = solver.solve()
+        if res.info.status_val != 1:  # not 'solved': use the iterate if it is one, and count it
+            if res.x is None or not np.all(np.isfinite(res.x)):
+                raise RuntimeError(f"OSQP failed at sample {t}: {res.info.status}")
+            self.inaccurate += 1
+        # Warm-start the next sample from this solution with its tiny entries set to zero: where the
+        # bounds are inactive the optimum is w = 0, and ADMM iterates decaying towards it become
+        # subnormal floats, which made each solve ~20× slower (1.8 ms instead of 0.09 ms at N = 50).
+        solver.warm_start(x=np.where(np.abs(res.x) < 1e-150, 0.0, res.x),
+                          y=np.where(np.abs(res.y) < 1e-150, 0.0, res.y))
+        v0 = res.x[0] * qp["scale"][0]
+        return float(self.us_ref[t, 0] + qp["g"][0] + v0)
+
+    def reset(self) -> None:
+        self._solvers = {}
+        self.inaccurate = 0
+        """Samples at which OSQP stopped before its tolerance (its last iterate was applied)."""
+
+    def describe(self) -> dict:
+        return {**super().describe(), "inaccurate_solves": self.inaccurate}
+
+
+class CvxpyMPC(_MPC):
+    """The report's cvxpy formulation, with Parameters for the dynamics, the terminal weight's
+    Cholesky factor, the initial state and the bounds, so the problem is built once per window length."""
+
+    name = "mpc"
+    solver = "cvxpy"
+
+    def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="cvxpy")):
+        super().__init__(model, xs_ref, us_ref, options)
+        import cvxpy
+
+        self._cp = cvxpy
+        self._problems = {}
+
+    def _build(self, n: int):
+        cp = self._cp
+        dx = cp.Variable((4, n + 1))
+        du = cp.Variable((1, n))
+        A = [cp.Parameter((4, 4)) for _ in range(n)]
+        B = [cp.Parameter((4, 1)) for _ in range(n)]
+        L = cp.Parameter((4, 4))
+        x0 = cp.Parameter(4)
+        lo, hi = cp.Parameter(n), cp.Parameter(n)
+        qh = np.sqrt(np.diag(self.Q))
+        cost = 0.5 * cp.sum_squares(np.diag(qh) @ dx[:, :n]) + 0.5 * self.R[0, 0] * cp.sum_squares(du) \
+            + 0.5 * cp.sum_squares(L @ dx[:, n])
+        cons = [dx[:, 0] == x0] + [dx[:, s + 1] == A[s] @ dx[:, s] + B[s] @ du[:, s] for s in range(n)]
+        if self.options.u_max is not None:
+            cons += [du[0, :] >= lo, du[0, :] <= hi]
+        if self.options.velocity_max is not None:
+            vm = self.options.velocity_max
+            self._vref = cp.Parameter((2, n))
+            cons += [cp.abs(dx[2:, 1:] + self._vref) <= vm]
+        prob = cp.Problem(cp.Minimize(cost), cons)
+        return {"prob": prob, "A": A, "B": B, "L": L, "x0": x0, "lo": lo, "hi": hi, "du": du, "n": n}
+
+    def control(self, t: int, y) -> float:
+        t0, e = self.window(t)
+        n = e - t0
+        qp = self._problems.get(n) or self._problems.setdefault(n, self._build(n))
+        for s in range(n):
+            qp["A"][s].value = self.As[t + s]
+            qp["B"][s].value = self.Bs[t + s]
+        Pe = self.P_end[e]
+        qp["L"].value = np.linalg.cholesky(0.5 * (Pe + Pe.T) + 1e-12 * np.eye(4)).T
+        qp["x0"].value = np.asarray(y, float) - self.xs_ref[t]
+        if self.options.u_max is not None:
+            qp["lo"].value = -self.options.u_max - self.us_ref[t:e, 0]
+            qp["hi"].value = self.options.u_max - self.us_ref[t:e, 0]
+        if self.options.velocity_max is not None:
+            self._vref.value = self.xs_ref[t + 1:e + 1, 2:].T
+        qp["prob"].solve(solver=self._cp.CLARABEL, tol_gap_abs=self.options.eps, tol_gap_rel=self.options.eps,
+                         tol_feas=self.options.eps)
+        if qp["prob"].status not in ("optimal", "optimal_inaccurate"):
+            raise RuntimeError(f"cvxpy failed at sample {t}: {qp['prob'].status}")
+        return float(self.us_ref[t, 0] + qp["du"].value[0, 0])
+
+    def reset(self) -> None:
+        self._problems = {}
+
+
+def make_mpc(model, xs_ref, us_ref, options: MPCOptions):
+    """The MPC of ``options.solver``."""
+    cls = {"riccati": LQMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}[options.solver]
+    return cls(model, xs_ref, us_ref, options)
