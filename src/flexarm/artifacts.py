@@ -86,3 +86,21 @@ def write_plan(out: Path, cfg, sol: Solution, figures: bool = True) -> dict:
     if figures:
         save_figures(out, plan_figures(sol, cfg.problem))
     return summary
+
+
+def track_figures(trace, prefix: str) -> dict:
+    return {f"{prefix}_tracking": plotting.tracking(trace), f"{prefix}_errors": plotting.tracking_errors(trace)}
+
+
+def write_track(out: Path, cfg, trace, figures: bool = True) -> dict:
+    """trace.npz, trace.csv, summary.json, config.toml and figures/ for one tracking run."""
+    from .metrics import tracking_metrics
+
+    trace.save(out / "trace.npz")
+    trajectory_csv(out / "trace.csv", trace.time, trace.xs, trace.us, trace.xs_ref, trace.us_ref)
+    summary = tracking_metrics(trace)
+    write_json(out / "summary.json", summary)
+    write_config(out, cfg, "track")
+    if figures:
+        save_figures(out, track_figures(trace, f"{trace.controller}_{trace.solver}"))
+    return summary

@@ -126,6 +126,61 @@ def cmd_plan(args) -> int:
     return 0 if sol.success else 1
 
 
+def _reference_for_tracking(args):
+    """(model, xs*, us*) from --solution FILE, or by solving --problem first."""
+    from .discretize import discretize
+    from .model import TwoLinkArm
+    from .params import ArmParams
+    from .presets import PROBLEMS, build_problem, solve_plan
+    from .solution import Solution
+
+    if args.solution:
+        sol = Solution.load(args.solution)
+        info = sol.info
+        if info.get("params") is None:
+            raise ValueError(f"{args.solution!r} does not record the arm's parameters")
+        model = discretize(TwoLinkArm(ArmParams(**info["params"])), info.get("dt", sol.dt),
+                           info.get("integrator", "euler"))
+        print(f"tracking {args.solution} ({sol.status.value}, cost {sol.cost:.6g})")
+        return model, sol.xs, sol.us
+    cfg = config.apply(PROBLEMS[args.problem], {})
+    if args.param:
+        cfg = dataclasses.replace(cfg, params=cfg.params.with_overrides(args.param))
+    print(f"solving {args.problem} first ...", flush=True)
+    _, sol = solve_plan(cfg)
+    if not sol.success:
+        raise ValueError(f"the {args.problem} plan did not converge ({sol.message}); nothing to track")
+    return build_problem(cfg).model, sol.xs, sol.us
+
+
+TRACK_FLAGS = ("delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
+               "measurement_noise", "process_noise", "torque_limit", "seed", "velocity_max")
+
+
+def cmd_track(args) -> int:
+    from .presets import TRACKS, run_track
+
+    cfg = config.load(TRACKS[args.controller], args.config, "track", args.set)
+    cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) not in (None, False)}
+    if args.mismatch:
+        cli["mismatch"] = tuple(args.mismatch)
+    cfg = config.apply(cfg, cli)
+    out = artifacts.prepare_dir(args.out, args.force)
+    model, xs_ref, us_ref = _reference_for_tracking(args)
+    print(f"{cfg.controller} ({cfg.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
+          f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
+    t0 = time.perf_counter()
+    trace = run_track(cfg, model, xs_ref, us_ref)
+    wall = time.perf_counter() - t0
+    s = artifacts.write_track(out, cfg, trace)
+    print(f"{trace.status}: final error {s['final_error']:.3e}, RMS error "
+          f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
+          f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
+          f"(budget {s['step_budget_s'] * 1e6:.0f} µs); {wall:.2f} s in all")
+    print(f"wrote {out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
+    return 0 if trace.ok else 1
+
+
 def cmd_all(args) -> int:
     from .report import run_all
 
@@ -162,6 +217,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--integrator", choices=("euler", "rk4"))
     _common(p, out="plan")
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("track", help="track an optimal trajectory by TV-LQR or MPC on a (perturbed) plant")
+    p.add_argument("controller", choices=("lqr", "mpc"))
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="solve this plan first")
+    src.add_argument("--solution", metavar="FILE", help="a solution.npz written by 'flexarm plan'")
+    p.add_argument("--delta", type=_state, help="initial perturbation δθ1,δθ2,δθ̇1,δθ̇2")
+    p.add_argument("--solver", choices=("riccati", "osqp", "cvxpy"), help="MPC solver")
+    p.add_argument("--horizon", type=int, help="MPC horizon [samples]")
+    p.add_argument("--u-max", dest="u_max", type=float, help="MPC torque bound [N m] (osqp, cvxpy)")
+    p.add_argument("--terminal", choices=("tvlqr", "Q_T"), help="MPC terminal cost (Q_T: the report's)")
+    p.add_argument("--relinearize", action="store_true", help="MPC real-time iteration (riccati)")
+    p.add_argument("--mismatch", action="append", default=[], metavar="NAME=VALUE",
+                   help="true plant parameter differing from the model, e.g. m2=1.8")
+    p.add_argument("--noise", dest="measurement_noise", type=_state, metavar="S1,S2,S3,S4",
+                   help="measurement noise standard deviations")
+    p.add_argument("--process-noise", dest="process_noise", type=_state, metavar="S1,S2,S3,S4")
+    p.add_argument("--torque-limit", dest="torque_limit", type=float, help="plant saturation [N m]")
+    p.add_argument("--delay", type=int, help="input delay [samples]")
+    p.add_argument("--seed", type=int)
+    _common(p, out="track")
+    p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results")

@@ -26,7 +26,7 @@ def _coerce(name: str, value, annotation, current):
             return bool(value)
         if isinstance(current, tuple) or "tuple" in text:
             items = value.split(",") if isinstance(value, str) else list(value)
-            kind = type(current[0]) if current else float
+            kind = str if "tuple[str" in text else (type(current[0]) if current else float)
             return tuple(_number(v, kind) for v in items)
         if isinstance(current, (int, float)) or "float" in text or "int" in text:
             return _number(value, type(current) if current is not None else float)
@@ -36,6 +36,8 @@ def _coerce(name: str, value, annotation, current):
 
 
 def _number(value, kind):
+    if kind is str:
+        return str(value).strip()
     f = float(value)
     if kind is int:
         if f != int(f):

@@ -140,3 +140,40 @@ def armijo_iterations(sol: Solution, max_plots: int = 4) -> list[int]:
     if len(have) <= max_plots:
         return have
     return [have[i] for i in np.unique(np.linspace(0, len(have) - 1, max_plots).round().astype(int))]
+
+
+def tracking(trace, title: str = "") -> Figure:
+    """Report §4.2 / §5.2: real state-input trajectory (solid) against the optimal one (dashed)."""
+    title = title or f"{trace.controller} ({trace.solver}) tracking"
+    return states_and_input(trace.time, trace.xs, trace.us, trace.xs_ref, trace.us_ref, title,
+                            ("real", "optimal"))
+
+
+def tracking_errors(trace, title: str = "") -> Figure:
+    """Report §4.2 / §5.2: the tracking errors x_t − x*_t and u_t − u*_t."""
+    title = title or f"{trace.controller} ({trace.solver}) tracking error"
+    fig, axes = _rows(5, title)
+    errs = _columns(trace.xs - trace.xs_ref, trace.us - trace.us_ref)
+    for i, (ax, e) in enumerate(zip(axes, errs)):
+        ax.plot(trace.time[: len(e)], e, lw=STYLE["lw"], color="tab:purple")
+        ax.axhline(0.0, color="0.5", lw=0.8)
+        ax.set_ylabel("Δ" + LABELS[i])
+    return fig
+
+
+def compare_controllers(traces: dict, title: str = "Controllers on one perturbation") -> Figure:
+    """The tracking errors of several runs of the same trajectory, overlaid (θ1, θ2 and the input)."""
+    fig, axes = _rows(3, title)
+    for name, tr in traces.items():
+        err = tr.xs - tr.xs_ref
+        axes[0].plot(tr.time, err[:, 0], lw=1.2, label=name)
+        axes[1].plot(tr.time, err[:, 1], lw=1.2, label=name)
+        axes[2].plot(tr.time, tr.us[:, 0], lw=1.0, label=name)
+    first = next(iter(traces.values()))
+    axes[2].plot(first.time, first.us_ref[:, 0], **STYLE["ref"], label="optimal u*")
+    axes[0].set_ylabel(r"$\theta_1 - \theta_1^*$ [rad]")
+    axes[1].set_ylabel(r"$\theta_2 - \theta_2^*$ [rad]")
+    axes[2].set_ylabel(LABELS[4])
+    axes[0].legend(fontsize=8, ncol=2)
+    axes[2].legend(fontsize=8, ncol=3)
+    return fig

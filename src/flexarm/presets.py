@@ -5,6 +5,7 @@ TOML and ``--set`` overrides) changes any of them.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -146,3 +147,86 @@ class SimulateConfig:
             raise ValueError(f"duration must be > 0 seconds, got {self.duration!r}")
         if not self.dt > 0 or self.duration / self.dt > 5e7:
             raise ValueError(f"dt = {self.dt!r} must be > 0 and give at most 5e7 steps")
+
+
+@dataclass(frozen=True)
+class TrackConfig:
+    """A tracking run (problems.md P3: TV-LQR; P4: MPC) on a true plant derived from the nominal one.
+
+    ``Q``, ``R``, ``Q_T`` are the regulator's (diagonals; Q_T None means Q). ``mismatch`` holds
+    ``NAME=VALUE`` parameter overrides of the true plant; noise is given as standard deviations.
+    """
+
+    controller: str = "lqr"
+    delta: tuple[float, ...] = (0.3, -0.4, 0.0, 0.0)
+    Q: tuple[float, ...] = _diag(1e4, 1e4, 100, 100)
+    R: float = 1.0
+    Q_T: tuple[float, ...] | None = None
+    # MPC
+    solver: str = "riccati"
+    horizon: int = 5
+    terminal: str = "tvlqr"
+    u_max: float | None = None
+    velocity_max: float | None = None
+    relinearize: bool = False
+    # true plant
+    mismatch: tuple[str, ...] = ()
+    plant_integrator: str | None = None
+    substeps: int = 1
+    process_noise: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    measurement_noise: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    torque_limit: float | None = None
+    delay: int = 0
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.controller not in ("lqr", "mpc"):
+            raise ValueError(f"controller must be 'lqr' or 'mpc', got {self.controller!r}")
+        if len(self.delta) != 4:
+            raise ValueError(f"delta must have 4 values, got {self.delta!r}")
+        if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
+            raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
+        self.mpc_options  # validates the MPC settings now
+
+    @property
+    def mpc_options(self):
+        from .control import MPCOptions
+
+        return MPCOptions(horizon=self.horizon, Q=self.Q, R=self.R, Q_T=self.Q_T, terminal=self.terminal,
+                          solver=self.solver, u_max=self.u_max, velocity_max=self.velocity_max,
+                          relinearize=self.relinearize)
+
+
+P3 = TrackConfig(controller="lqr")
+P3_LARGE = TrackConfig(controller="lqr", delta=(0.5, -0.6, 0.2, 0.2))
+P4 = TrackConfig(controller="mpc", delta=(0.1, -0.1, 0.0, 0.0), Q=_diag(1e4, 1e4, 100, 100), R=1e-3)
+P4_SECOND = dataclasses.replace(P4, Q=_diag(1e5, 1e5, 0.1, 0.1), Q_T=_diag(1e6, 1e6, 1.0, 1.0))
+TRACKS = {"lqr": P3, "mpc": P4}
+
+
+def build_controller(cfg: TrackConfig, model, xs_ref, us_ref):
+    """The controller a TrackConfig describes, on the nominal model along (xs_ref, us_ref)."""
+    from .control import TVLQR, make_mpc
+
+    if cfg.controller == "lqr":
+        Q = np.diag(cfg.Q)
+        return TVLQR(model, xs_ref, us_ref, Q, cfg.R, Q if cfg.Q_T is None else np.diag(cfg.Q_T))
+    return make_mpc(model, xs_ref, us_ref, cfg.mpc_options)
+
+
+def true_plant(cfg: TrackConfig, model):
+    """The plant of a run: the model's parameters with ``mismatch`` applied, and the noise settings."""
+    from .simulate import Plant
+
+    return Plant(params=model.params.with_overrides(list(cfg.mismatch)), dt=model.dt,
+                 integrator=cfg.plant_integrator or model.integrator.value, substeps=cfg.substeps,
+                 process_noise=cfg.process_noise, measurement_noise=cfg.measurement_noise,
+                 u_max=cfg.torque_limit, delay=cfg.delay, seed=cfg.seed)
+
+
+def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
+    """Track (xs_ref, us_ref) from xs_ref[0] + delta on the true plant. Returns the Trace."""
+    from .simulate import simulate
+
+    controller = build_controller(cfg, model, xs_ref, us_ref)
+    return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model))

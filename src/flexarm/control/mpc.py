@@ -303,7 +303,7 @@ class OSQPMPC(_MPC):
         Ax, lo, hi = self._data(qp, t, np.asarray(y, float) - self.xs_ref[t])
         solver = qp["solver"]
         solver.update(Ax=Ax, l=lo, u=hi)
-        res = solver.solve()
+        res = solver.solve(raise_error=False)
         if res.info.status_val != 1:  # not 'solved': use the iterate if it is one, and count it
             if res.x is None or not np.all(np.isfinite(res.x)):
                 raise RuntimeError(f"OSQP failed at sample {t}: {res.info.status}")
