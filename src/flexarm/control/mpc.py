@@ -98,20 +98,24 @@ class _MPC(Tracker):
 
 
 @njit(cache=True)
-def mpc_riccati_step(As, Bs, Q, R, P_end, t, N, dx, K, sig, P, pv, zq, zr, zS, zc, zT):
-    """Δu_t of the window LQ [t, e) by a short Riccati sweep; scratch K, sig, P, pv of N stages."""
+def mpc_riccati_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, K, P):
+    """u_t of the window LQ [t, e) from the measured y, by a short Riccati sweep; K (N, 1, 4) and
+    P (N+1, 4, 4) receive the window's gains and cost-to-go. Few arguments: numba's call overhead
+    grows with each, and at N = 5 it is most of the time of a step."""
     e = min(t + N, As.shape[0])
     n = e - t
-    _k.lq_backward(As[t:e], Bs[t:e], Q, R, zS, zq[:n], zr[:n], zc, P_end[e], zT, K[:n], sig[:n], P[:n + 1],
-                   pv[:n + 1])
-    du = sig[0, 0]
+    zq, zr = np.zeros((n, 4)), np.zeros((n, 1))
+    sig, pv = np.empty((n, 1)), np.empty((n + 1, 4))
+    _k.lq_backward(As[t:e], Bs[t:e], Q, R, np.zeros((1, 1, 4)), zq, zr, np.zeros((1, 4)), P_end[e], np.zeros(4),
+                   K[:n], sig, P[:n + 1], pv)
+    u = us_ref[t, 0] + sig[0, 0]
     for j in range(4):
-        du += K[0, 0, j] * dx[j]
-    return du
+        u += K[0, 0, j] * (y[j] - xs_ref[t, j])
+    return u
 
 
 @njit(cache=True)
-def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, sig, P, pv, zS, zc):
+def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, P):
     """One real-time iteration on the window [t, e): predict from y under u = ū + Kprev (x − x̄),
     linearize there, solve the LQ in deviations from the prediction, return the first input."""
     e = min(t + N, xs_ref.shape[0] - 1)
@@ -143,7 +147,8 @@ def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, 
     for i in range(4):
         for j in range(4):
             qT[i] += P_end[e, i, j] * (zx[n, j] - xs_ref[e, j])
-    _k.lq_backward(A, B, Q, R, zS, q, r, zc, P_end[e], qT, K[:n], sig[:n], P[:n + 1], pv[:n + 1])
+    sig, pv = np.empty((n, 1)), np.empty((n + 1, 4))
+    _k.lq_backward(A, B, Q, R, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), P_end[e], qT, K[:n], sig, P[:n + 1], pv)
     return zu[0, 0] + sig[0, 0]  # δx_t = 0: the measured state is the prediction's start
 
 
@@ -156,10 +161,7 @@ class LQMPC(_MPC):
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
         super().__init__(model, xs_ref, us_ref, options)
         N = self.N
-        self._K, self._sig = np.empty((N, 1, 4)), np.empty((N, 1))
-        self._P, self._pv = np.empty((N + 1, 4, 4)), np.empty((N + 1, 4))
-        self._zq, self._zr = np.zeros((N, 4)), np.zeros((N, 1))
-        self._zS, self._zc, self._zT = np.zeros((1, 1, 4)), np.zeros((1, 4)), np.zeros(4)
+        self._K, self._P = np.empty((N, 1, 4)), np.empty((N + 1, 4, 4))  # the last window's gains, cost-to-go
         self._Qs, self._Rs = self.Q[None].copy(), self.R[None].copy()
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
@@ -167,16 +169,13 @@ class LQMPC(_MPC):
             self._method = _k.EULER if model.integrator.value == "euler" else _k.RK4
 
     def control(self, t: int, y) -> float:
-        y = np.asarray(y, dtype=float)
         if self.options.relinearize:
             e = min(t + self.N, self.T - 1)
-            return float(mpc_rti_step(self.xs_ref, self.us_ref, self._Qs, self._Rs, self.P_end, t, self.N, y,
-                                      self._tvlqr_K[t:e], self._p, self.dt, self._method, self._K, self._sig,
-                                      self._P, self._pv, self._zS, self._zc))
-        du = mpc_riccati_step(self.As, self.Bs, self._Qs, self._Rs, self.P_end, t, self.N, y - self.xs_ref[t],
-                              self._K, self._sig, self._P, self._pv, self._zq, self._zr, self._zS, self._zc,
-                              self._zT)
-        return float(self.us_ref[t, 0] + du)
+            return float(mpc_rti_step(self.xs_ref, self.us_ref, self._Qs, self._Rs, self.P_end, t, self.N,
+                                      np.asarray(y, dtype=float),
+                                      self._tvlqr_K[t:e], self._p, self.dt, self._method, self._K, self._P))
+        return mpc_riccati_step(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.xs_ref, self.us_ref, t,
+                                self.N, y, self._K, self._P)
 
 
 @njit(cache=True)
@@ -277,8 +276,8 @@ class OSQPMPC(_MPC):
         """The constraint matrix's data (CSC order) and the bounds at sample t from the deviation dx."""
         n = qp["n"]
         r = self._riccati
-        mpc_riccati_step(self.As, self.Bs, r._Qs, r._Rs, self.P_end, t, self.N, dx, r._K, r._sig, r._P, r._pv,
-                         r._zq, r._zr, r._zS, r._zc, r._zT)
+        mpc_riccati_step(self.As, self.Bs, r._Qs, r._Rs, self.P_end, self.xs_ref, self.us_ref, t, self.N,
+                         self.xs_ref[t], r._K, r._P)
         K, B = r._K[:n], self.Bs[t:t + n]
         W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], r._P[1:n + 1], B[:, :, 0])
         Acl = np.ascontiguousarray(self.As[t:t + n] + B @ K)
