@@ -104,12 +104,15 @@ class Solution:
                   for h in self.history]
         meta = {"dt": self.dt, "final_cost": self.cost, "status": self.status.value, "message": self.message,
                 "nit": self.nit, "info": self.info, "armijo": armijo}
+        T = self.xs.shape[0]
+        it_xs, it_us = np.full((len(snaps), T, 4), np.nan), np.full((len(snaps), T, 1), np.nan)
+        for k, (_, h) in enumerate(snaps):  # continuation stages have shorter iterates: NaN-padded
+            it_xs[k, : len(h.xs)], it_us[k, : len(h.us)] = h.xs, h.us
         write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
                   K=self.K, sigma=self.sigma, cost=self.costs, descent=self.descent_norms, step=self.steps,
                   iterate_index=np.array([i for i, _ in snaps], dtype=int),
-                  iterate_xs=np.array([h.xs for _, h in snaps]).reshape(len(snaps), *self.xs.shape),
-                  iterate_us=np.array([h.us for _, h in snaps]).reshape(len(snaps), *self.us.shape),
-                  meta=np.array(json.dumps(meta, default=_plain)))
+                  iterate_length=np.array([len(h.xs) for _, h in snaps], dtype=int),
+                  iterate_xs=it_xs, iterate_us=it_us, meta=np.array(json.dumps(meta, default=_plain)))
 
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
@@ -123,7 +126,8 @@ class Solution:
                 raise ValueError(f"{str(path)!r} is not a flexarm solution: missing {sorted(missing)}")
             data = {k: z[k] for k in z.files}
         meta = json.loads(str(data["meta"]))
-        snaps = {int(i): (x, u) for i, x, u in zip(data["iterate_index"], data["iterate_xs"], data["iterate_us"])}
+        snaps = {int(i): (x[:n], u[:n]) for i, n, x, u in
+                 zip(data["iterate_index"], data["iterate_length"], data["iterate_xs"], data["iterate_us"])}
         history = []
         for i, (c, d, s) in enumerate(zip(data["cost"], data["descent"], data["step"])):
             a = meta["armijo"][i]

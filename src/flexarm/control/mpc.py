@@ -333,8 +333,10 @@ class CvxpyMPC(_MPC):
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="cvxpy")):
         super().__init__(model, xs_ref, us_ref, options)
-        import cvxpy
-
+        try:
+            import cvxpy
+        except ImportError:
+            raise ValueError("the cvxpy MPC needs cvxpy: pip install 'flexarm[cvxpy]'") from None
         self._cp = cvxpy
         self._problems = {}
 

@@ -1,0 +1,233 @@
+"""The arm executing a tracking run (report chapter 6, problems.md P5): an interactive pygame window
+with UP (start) and RESTART buttons, pause and speed keys, and a headless GIF/MP4 export of the same
+scene. The real arm is drawn in colour, the optimal reference arm in grey, to scale.
+
+Keys: space pauses, ↑/↓ (or +/−) change the speed, u starts, r restarts, q or Esc quits.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+from .model import TwoLinkArm  # noqa: E402
+from .params import ArmParams  # noqa: E402
+from .solution import Trace  # noqa: E402
+
+COLORS = {"bg": (250, 250, 250), "grid": (225, 225, 225), "ref": (150, 150, 150), "link1": (31, 119, 180),
+          "link2": (214, 39, 40), "joint": (20, 20, 20), "trail": (255, 170, 60), "text": (30, 30, 30),
+          "button": (220, 230, 245), "button_on": (120, 170, 230), "pivot": (60, 60, 60)}
+SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0)
+
+
+@dataclass
+class Player:
+    """Playback state, driven by events: UP starts, RESTART goes back to the initial (perturbed) state."""
+
+    n_samples: int
+    dt: float
+    index: float = 0.0
+    playing: bool = False
+    speed_level: int = 3  # SPEEDS[3] = real time
+
+    @property
+    def speed(self) -> float:
+        return SPEEDS[self.speed_level]
+
+    @property
+    def sample(self) -> int:
+        return int(min(self.index, self.n_samples - 1))
+
+    def up(self) -> None:
+        if self.sample >= self.n_samples - 1:
+            self.index = 0.0
+        self.playing = True
+
+    def restart(self) -> None:
+        self.index, self.playing = 0.0, False
+
+    def toggle_pause(self) -> None:
+        self.playing = not self.playing
+
+    def faster(self, step: int) -> None:
+        self.speed_level = int(np.clip(self.speed_level + step, 0, len(SPEEDS) - 1))
+
+    def advance(self, seconds: float) -> None:
+        """Move on by ``seconds`` of wall time at the current speed; stop at the end."""
+        if self.playing:
+            self.index = min(self.index + seconds * self.speed / self.dt, self.n_samples - 1)
+            if self.index >= self.n_samples - 1:
+                self.playing = False
+
+
+class Scene:
+    """Draws one frame of a trace onto a pygame Surface. Needs no display (headless export uses it)."""
+
+    def __init__(self, trace: Trace, params: ArmParams, size=(640, 480), trail_seconds: float = 1.5,
+                 buttons: bool = True):
+        import pygame
+
+        pygame.font.init()
+        self.pg = pygame
+        self.trace, self.arm = trace, TwoLinkArm(params)
+        self.size = size
+        w, h = size
+        reach = params.l1 + params.l2
+        self.scale = 0.42 * min(w, h - 60) / reach
+        self.origin = (w // 2, (h + 40) // 2)
+        self.font = pygame.font.SysFont(None, 22)
+        self.trail_samples = max(1, int(trail_seconds / (trace.time[1] - trace.time[0])))
+        valid = np.all(np.isfinite(trace.xs), axis=1)
+        self.xs = np.where(valid[:, None], trace.xs, np.nan)
+        self.elbow, self.tip = self.arm.joint_positions(np.nan_to_num(self.xs))
+        self.ref_elbow, self.ref_tip = self.arm.joint_positions(trace.xs_ref)
+        self.valid = valid
+        self.buttons = {}
+        if buttons:
+            self.buttons = {"UP": pygame.Rect(10, 10, 70, 30), "RESTART": pygame.Rect(90, 10, 100, 30)}
+
+    def to_px(self, p) -> tuple[int, int]:
+        return int(self.origin[0] + self.scale * p[0]), int(self.origin[1] - self.scale * p[1])
+
+    def _arm(self, surf, elbow, tip, c1, c2, width):
+        pg = self.pg
+        e, t = self.to_px(elbow), self.to_px(tip)
+        pg.draw.line(surf, c1, self.origin, e, width)
+        pg.draw.line(surf, c2, e, t, width)
+        for p in (self.origin, e, t):
+            pg.draw.circle(surf, COLORS["joint"], p, max(3, width // 2 + 1))
+
+    def draw(self, surf, k: int, player: Player | None = None) -> None:
+        pg = self.pg
+        surf.fill(COLORS["bg"])
+        reach_px = int(self.scale * (self.arm.params.l1 + self.arm.params.l2))
+        pg.draw.circle(surf, COLORS["grid"], self.origin, reach_px, 1)
+        pg.draw.line(surf, COLORS["grid"], (self.origin[0] - reach_px, self.origin[1]),
+                     (self.origin[0] + reach_px, self.origin[1]), 1)
+        self._arm(surf, self.ref_elbow[k], self.ref_tip[k], COLORS["ref"], COLORS["ref"], 6)
+        lo = max(0, k - self.trail_samples)
+        pts = [self.to_px(p) for p, ok in zip(self.tip[lo:k + 1], self.valid[lo:k + 1]) if ok]
+        if len(pts) > 1:
+            pg.draw.lines(surf, COLORS["trail"], False, pts, 2)
+        if self.valid[k]:
+            self._arm(surf, self.elbow[k], self.tip[k], COLORS["link1"], COLORS["link2"], 8)
+        pg.draw.rect(surf, COLORS["pivot"], (self.origin[0] - 12, self.origin[1] - 4, 24, 8))
+        err = np.linalg.norm(self.trace.xs[k] - self.trace.xs_ref[k]) if self.valid[k] else np.inf
+        lines = [f"t = {self.trace.time[k]:6.2f} s   |x - x*| = {err:.3f}",
+                 f"{self.trace.controller} ({self.trace.solver})" + ("" if self.valid[k] else "   DIVERGED")]
+        if player is not None:
+            lines[1] += f"   speed {player.speed:g}x" + ("" if player.playing else "   paused")
+        w = self.size[0]
+        for i, text in enumerate(lines):
+            img = self.font.render(text, True, COLORS["text"])
+            surf.blit(img, (w - img.get_width() - 10, 10 + 20 * i))
+        for name, rect in self.buttons.items():
+            active = player is not None and name == "UP" and player.playing
+            pg.draw.rect(surf, COLORS["button_on"] if active else COLORS["button"], rect, border_radius=5)
+            pg.draw.rect(surf, COLORS["text"], rect, 1, border_radius=5)
+            img = self.font.render(name, True, COLORS["text"])
+            surf.blit(img, (rect.centerx - img.get_width() // 2, rect.centery - img.get_height() // 2))
+
+    def frame(self, k: int) -> np.ndarray:
+        """One frame as an (H, W, 3) uint8 array (for export)."""
+        surf = self.pg.Surface(self.size)
+        self.draw(surf, k)
+        return np.transpose(self.pg.surfarray.array3d(surf), (1, 0, 2)).copy()
+
+
+def handle_event(event, player: Player, scene: Scene) -> bool:
+    """Apply one pygame event to the player; False when the window should close."""
+    pg = scene.pg
+    if event.type == pg.QUIT:
+        return False
+    if event.type == pg.MOUSEBUTTONDOWN and event.button == 1:
+        if scene.buttons.get("UP") and scene.buttons["UP"].collidepoint(event.pos):
+            player.up()
+        elif scene.buttons.get("RESTART") and scene.buttons["RESTART"].collidepoint(event.pos):
+            player.restart()
+    elif event.type == pg.KEYDOWN:
+        key = event.key
+        if key in (pg.K_q, pg.K_ESCAPE):
+            return False
+        actions = {pg.K_SPACE: player.toggle_pause, pg.K_u: player.up, pg.K_r: player.restart,
+                   pg.K_UP: lambda: player.faster(1), pg.K_PLUS: lambda: player.faster(1),
+                   pg.K_EQUALS: lambda: player.faster(1), pg.K_DOWN: lambda: player.faster(-1),
+                   pg.K_MINUS: lambda: player.faster(-1)}
+        if key in actions:
+            actions[key]()
+    return True
+
+
+def run_window(trace: Trace, params: ArmParams, size=(800, 600), fps: int = 60, max_frames: int | None = None
+               ) -> Player:
+    """Open the interactive window; returns the final player state when it is closed (or after
+    ``max_frames`` frames, for tests)."""
+    import pygame
+
+    pygame.init()
+    try:
+        screen = pygame.display.set_mode(size)
+    except pygame.error as exc:
+        raise RuntimeError(f"cannot open a window ({exc}); use --save run.gif for a headless export") from None
+    pygame.display.set_caption("flexarm: the arm executing a tracking run")
+    scene = Scene(trace, params, size)
+    player = Player(n_samples=len(trace.time), dt=float(trace.time[1] - trace.time[0]))
+    clock = pygame.time.Clock()
+    running, frames = True, 0
+    try:
+        while running and (max_frames is None or frames < max_frames):
+            for event in pygame.event.get():
+                running = handle_event(event, player, scene) and running
+            player.advance(clock.tick(fps) / 1000.0)
+            scene.draw(screen, player.sample, player)
+            pygame.display.flip()
+            frames += 1
+    finally:
+        pygame.quit()
+    return player
+
+
+def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, realtime: float = 1.0,
+           size=(480, 360), progress=None) -> Path:
+    """Write the scene to a GIF (Pillow) or MP4 (imageio-ffmpeg), with no display needed.
+
+    ``realtime`` is the playback speed: 2.0 plays the run twice as fast. Written atomically.
+    """
+    from ._io import atomic_path
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ValueError(f"export path must end in .gif or .mp4, got {str(path)!r}")
+    if not (fps > 0 and realtime > 0):
+        raise ValueError(f"fps and realtime must be > 0, got fps = {fps!r}, realtime = {realtime!r}")
+    dt = float(trace.time[1] - trace.time[0])
+    step = realtime / (fps * dt)
+    samples = np.arange(0, len(trace.time) - 1e-9, step).round().astype(int)
+    samples = np.append(samples[samples < len(trace.time)], len(trace.time) - 1)
+    scene = Scene(trace, params, size, buttons=False)
+    frames = []
+    for i, k in enumerate(samples):
+        frames.append(scene.frame(int(k)))
+        if progress and i % 50 == 0:
+            progress(i, len(samples))
+    with atomic_path(path, suffix=suffix) as tmp:
+        if suffix == ".gif":
+            from PIL import Image
+
+            imgs = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
+            imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=int(round(1000 / fps)), loop=0,
+                         optimize=True)
+        else:
+            try:
+                import imageio.v2 as imageio
+            except ImportError:
+                raise ValueError("MP4 export needs imageio and imageio-ffmpeg: pip install 'flexarm[video]'") from None
+            with imageio.get_writer(tmp, fps=fps, codec="libx264", format="FFMPEG", macro_block_size=8) as writer:
+                for f in frames:
+                    writer.append_data(f)
+    return path

@@ -1,0 +1,96 @@
+"""The animation, headless: the window's buttons and keys, the drawn pixels, and the GIF/MP4 export."""
+import os
+
+os.environ["SDL_VIDEODRIVER"] = "dummy"
+os.environ["SDL_AUDIODRIVER"] = "dummy"
+
+import numpy as np
+import pygame
+import pytest
+
+from flexarm.animation import COLORS, Player, Scene, export, handle_event, run_window
+from flexarm.params import ArmParams
+from flexarm.solution import Trace
+
+
+def make_trace(T=400, dt=0.01):
+    time = np.arange(T) * dt
+    ref = np.zeros((T, 4))
+    ref[:, 0] = np.linspace(0, np.pi, T)
+    xs = ref.copy()
+    xs[:, 0] += 0.6 * np.exp(-time)  # the real arm starts off the reference and converges to it
+    xs[:, 1] -= 0.8 * np.exp(-time)
+    return Trace(time=time, xs=xs, us=np.zeros((T, 1)), xs_ref=ref, us_ref=np.zeros((T, 1)),
+                 solve_time=np.zeros(T - 1), controller="tvlqr", solver="riccati")
+
+
+@pytest.fixture
+def scene():
+    pygame.init()
+    yield Scene(make_trace(), ArmParams(), size=(640, 480))
+    pygame.quit()
+
+
+def click(scene, player, name):
+    event = pygame.event.Event(pygame.MOUSEBUTTONDOWN, button=1, pos=scene.buttons[name].center)
+    return handle_event(event, player, scene)
+
+
+def test_up_starts_and_restart_returns_to_the_perturbed_start(scene):
+    player = Player(n_samples=400, dt=0.01)
+    assert not player.playing
+    assert click(scene, player, "UP") and player.playing
+    player.advance(1.0)
+    assert player.sample == 100
+    click(scene, player, "RESTART")
+    assert player.sample == 0 and not player.playing
+    player.advance(1.0)
+    assert player.sample == 0  # paused: time does not move
+
+
+def test_keys_pause_speed_and_quit(scene):
+    player = Player(n_samples=400, dt=0.01)
+    key = lambda k: handle_event(pygame.event.Event(pygame.KEYDOWN, key=k), player, scene)
+    key(pygame.K_u)
+    assert player.playing
+    key(pygame.K_SPACE)
+    assert not player.playing
+    key(pygame.K_UP)
+    assert player.speed == 2.0
+    key(pygame.K_DOWN), key(pygame.K_DOWN)
+    assert player.speed == 0.5
+    assert key(pygame.K_q) is False
+
+
+def _count(img, color, tol=30):
+    return int(np.sum(np.all(np.abs(img.astype(int) - color) < tol, axis=-1)))
+
+
+def test_frame_shows_both_arms(scene):
+    first = scene.frame(0)
+    assert first.shape == (480, 640, 3)
+    assert _count(first, COLORS["link1"]) > 200 and _count(first, COLORS["link2"]) > 200
+    assert _count(first, COLORS["ref"]) > 200  # at t = 0 the arms are apart: the grey one shows
+    last = scene.frame(399)
+    # At the end the real arm covers the reference: far less grey is visible.
+    assert _count(last, COLORS["ref"]) < 0.5 * _count(first, COLORS["ref"])
+
+
+def test_window_runs_headless():
+    player = run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5)
+    assert player.sample == 0 and not player.playing
+
+
+@pytest.mark.parametrize("suffix", [".gif", ".mp4"])
+def test_export(tmp_path, suffix):
+    if suffix == ".mp4":
+        pytest.importorskip("imageio_ffmpeg", reason="MP4 export needs imageio-ffmpeg (flexarm[video])")
+    path = export(make_trace(), ArmParams(), tmp_path / f"run{suffix}", fps=10, realtime=2.0, size=(160, 120))
+    assert path.exists() and path.stat().st_size > 1000
+    if suffix == ".gif":
+        from PIL import Image
+
+        with Image.open(path) as im:
+            assert im.n_frames == 21  # 4 s at 2× real time, 10 frames/s, plus the last sample
+    with pytest.raises(ValueError, match="must end in .gif or .mp4"):
+        export(make_trace(), ArmParams(), tmp_path / "run.avi")
