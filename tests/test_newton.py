@@ -116,7 +116,7 @@ def test_p2_is_feasible_by_its_one_step_defect(p2):
 def test_p2_costs_decrease_within_each_stage(p2):
     _, sol = p2
     start = 0
-    for stage in sol.info["stages"]:
+    for stage in (s for s in sol.info["stages"] if s["in_history"]):
         c = np.array([h.cost for h in sol.history[start:start + stage["directions"]]])
         assert np.all(np.diff(c) <= 1e-9 * c[0])
         start += stage["directions"]

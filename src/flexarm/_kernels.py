@@ -241,11 +241,10 @@ def weighted_hessians(xs, us, lams, p, dt, method):
 
 
 @njit(cache=True)
-def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new):
-    """The Newton update u⁺_t = u_t + γσ_t + K_t(x⁺_t − x_t), x⁺_{t+1} = F(x⁺_t, u⁺_t), from x⁺_0 = x_0.
-
-    Also TV-LQR tracking with γ = 0 (xs, us the reference). Writes xs_new (T, 4) and us_new (T-1, 1);
-    returns the first sample whose state is not finite, or -1.
+def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max):
+    """The Newton update u⁺_t = clip(u_t + γσ_t + K_t(x⁺_t − x_t), ±u_max), x⁺_{t+1} = F(x⁺_t, u⁺_t),
+    from x⁺_0 = x_0 (u_max = inf: no bound). Also TV-LQR tracking with γ = 0 (xs, us the reference).
+    Writes xs_new (T, 4) and us_new (T-1, 1); returns the first sample whose state is not finite, or -1.
     """
     N = us.shape[0]
     x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
@@ -253,6 +252,7 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new):
     for t in range(N):
         v = (us[t, 0] + gamma * sigma[t, 0] + K[t, 0, 0] * (x1 - xs[t, 0]) + K[t, 0, 1] * (x2 - xs[t, 1])
              + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
+        v = min(max(v, -u_max), u_max)
         us_new[t, 0] = v
         x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method)
         xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
@@ -291,13 +291,17 @@ def _stage(W, t):
 
 
 @njit(cache=True)
-def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
+def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
     """Difference Riccati sweep of the affine LQ problem (see ``lq.py`` for the maths).
 
     Shapes: A (N,n,n), B (N,n,1), Q (N,n,n), R (N,1,1), S (N,1,n), q (N,n), r (N,1), c (N,n),
     QT (n,n), qT (n,); writes K (N,1,n), sig (N,1), P (N+1,n,n), pv (N+1,n). Q, R, S and c may have
     a leading dimension of 1, meaning constant. Returns -1, or the stage t at which
     Q_uu,t = R + BᵀPB is not positive.
+
+    lo, hi (N or 1, 1) box the feed-forward, lo_t ≤ σ_t ≤ hi_t (±inf: none), as control-limited DDP
+    does: a clamped σ_t gets K_t = 0 (the input sits on its bound whatever Δx), and the cost-to-go is
+    that of the clamped policy, P = Q_xx, p = q_x + Q_uxᵀ σ.
 
     Written for this plant's sizes: n = NX = 4 is a compile-time constant (the loops unroll) and the
     single input makes Q_uu a scalar; no array views are taken inside the loop. About 3× faster than
@@ -339,7 +343,13 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv):
                 acc += B[t, l, 0] * PA[l, j]
             Qux[j] = acc
             K[t, 0, j] = -inv * acc
-        sig[t, 0] = -inv * qu
+        s_free = -inv * qu
+        tb = _stage(lo, t)
+        s_box = min(max(s_free, lo[tb, 0]), hi[tb, 0])
+        sig[t, 0] = s_box
+        if s_box != s_free:
+            for j in range(n):
+                K[t, 0, j] = 0.0
         # P = Q + AᵀPA + Quxᵀ K, p = q + Aᵀ(p + Pc) + Quxᵀ σ; the upper triangle, mirrored.
         for i in range(n):
             acc = q[t, i] + Qux[i] * sig[t, 0]
@@ -421,7 +431,7 @@ def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
 
 
 @njit(cache=True)
-def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new):
+def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new, u_max):
     """``closed_loop_rollout`` for a linear model x⁺ = A x + B u (A (n, n), B (n, 1))."""
     N, n = us.shape[0], xs.shape[1]
     xs_new[0] = xs[0]
@@ -429,6 +439,7 @@ def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new):
         v = us[t, 0] + gamma * sigma[t, 0]
         for j in range(n):
             v += K[t, 0, j] * (xs_new[t, j] - xs[t, j])
+        v = min(max(v, -u_max), u_max)
         us_new[t, 0] = v
         for i in range(n):
             acc = B[i, 0] * v

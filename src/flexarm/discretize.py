@@ -101,8 +101,9 @@ class DiscreteModel:
     def _weighted_hessians(self, xs, us, lams):
         return K.weighted_hessians(xs, us, lams, self._p, self.dt, self._method)
 
-    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new) -> int:
-        return K.closed_loop_rollout(xs, us, K_, sigma, gamma, self._p, self.dt, self._method, xs_new, us_new)
+    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
+        return K.closed_loop_rollout(xs, us, K_, sigma, gamma, self._p, self.dt, self._method, xs_new, us_new,
+                                     u_max)
 
 
 class LinearModel:
@@ -129,8 +130,8 @@ class LinearModel:
     def _weighted_hessians(self, xs, us, lams):
         return np.zeros((us.shape[0], 5, 5))
 
-    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new) -> int:
-        return K.linear_closed_loop_rollout(self.A, self.B, xs, us, K_, sigma, gamma, xs_new, us_new)
+    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
+        return K.linear_closed_loop_rollout(self.A, self.B, xs, us, K_, sigma, gamma, xs_new, us_new, u_max)
 
 
 def euler(arm: TwoLinkArm, dt: float = 1e-3) -> DiscreteModel:

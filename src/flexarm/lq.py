@@ -53,7 +53,7 @@ def stagewise(M, N: int, shape: tuple[int, ...], name: str) -> np.ndarray:
 
 
 def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None,
-             out: LQSolution | None = None) -> LQSolution:
+             out: LQSolution | None = None, du_bounds=None) -> LQSolution:
     """Solve the affine LQ problem above.
 
     Parameters
@@ -62,6 +62,8 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
     Q : (n, n) or (N, n, n);  R : (m, m) or (N, m, m);  Q_T : (n, n)
     q : (N, n), r : (N, m), q_T : (n,), S : (m, n) or (N, m, n), c : (N, n), dx0 : (n,)
         Optional; zero when omitted.
+    du_bounds : optional (lo, hi), each (N, 1): a box on the feed-forward σ_t, as in control-limited
+        DDP (a clamped stage gets K_t = 0); ``dus`` is then the forward pass of that clamped policy.
     out : an LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
         fresh multi-megabyte arrays cost page faults at every call). It is returned.
 
@@ -90,7 +92,11 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
                          p=np.empty((N + 1, n)), dxs=np.empty((N + 1, n)), dus=np.empty((N, m)))
     elif out.K.shape != (N, m, n):
         raise ValueError(f"out has {out.K.shape[0]} stages; the problem has {N}")
-    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, out.K, out.sigma, out.P, out.p)
+    if du_bounds is None:
+        lo, hi = np.full((1, 1), -np.inf), np.full((1, 1), np.inf)
+    else:
+        lo, hi = (_vectors(b, (N, m), name) for b, name in zip(du_bounds, ("du_bounds[0]", "du_bounds[1]")))
+    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, out.K, out.sigma, out.P, out.p, lo, hi)
     if bad >= 0:
         raise ValueError(f"LQ problem not convex: R + BᵀPB is not positive definite at stage {bad}")
     _k.lq_forward(A, B, c, out.K, out.sigma, dx0, out.dxs, out.dus)

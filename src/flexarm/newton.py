@@ -14,6 +14,10 @@ with γ from Armijo on the true cost. The Armijo slope ∇J·Δu is computed as
 Σ q_tᵀΔx_t + r_tᵀΔu_t + q_Tᵀ Δx_T from the LQ solution's own (stable, closed-loop) Δx, Δu: never from
 the co-state, which round-off amplifies along an unstable tail (problems.md, P2). Iteration stops when
 Σ_t ‖Δu_t‖² < tol.
+
+With a torque bound (``OCProblem.u_max``) the LQ step boxes its feed-forward so that u + σ stays within
+the bound and zeroes the feedback of clamped stages (control-limited DDP, Tassa et al. 2014), and the
+update clips u⁺ to the bound: every iterate, and so the solution, respects it exactly.
 """
 from __future__ import annotations
 
@@ -96,8 +100,11 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
         H[:, 4:, 4:] += Rs
         H = _project_pd(H)
         Qs, S, Rs = H[:, :4, :4], H[:, 4:, :4], H[:, 4:, 4:]
+    box = None
+    if problem.u_max is not None:  # the feed-forward keeps u + σ inside the bound (control-limited DDP)
+        box = (-problem.u_max - u, problem.u_max - u)
     lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=q_T, S=S,
-                  out=None if work is None else work.lq)
+                  out=None if work is None else work.lq, du_bounds=box)
     slope = float(np.sum(q * lq.dxs[:-1]) + np.sum(r * lq.dus) + q_T @ lq.dxs[-1])
     return lq, slope
 
@@ -129,12 +136,12 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
         lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T)
         track = xs_guess.copy()
         track[0] = problem.x0
-        bad = model._closed_loop(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new)
+        bad = model._closed_loop(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new, problem.bound)
     else:
         zeros_K, zeros_s = np.zeros((T - 1, 1, 4)), np.zeros((T - 1, 1))
         start = np.zeros((T, 4))
         start[0] = problem.x0
-        bad = model._closed_loop(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new)
+        bad = model._closed_loop(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new, problem.bound)
     return xs_new, us_new, bad
 
 
@@ -193,7 +200,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
         converged = descent < options.tol
 
         def phi(gamma):
-            if model._closed_loop(xs, us, lq.K, lq.sigma, gamma, xs_try, us_try) >= 0:
+            if model._closed_loop(xs, us, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
                 return np.inf
             return problem.cost_of(xs_try, us_try)
 
@@ -245,40 +252,53 @@ def _finish(problem, xs, us, lq, cost, status, message, nit, history, info, star
 
 
 def solve_continuation(problem: OCProblem, horizons: Sequence[int], options: NewtonOptions | None = None,
-                       guess=None, progress: Callable[[int, int, IterationRecord], None] | None = None
-                       ) -> Solution:
+                       guess=None, progress: Callable[[int, int, IterationRecord], None] | None = None,
+                       max_splits: int = 4) -> Solution:
     """Solve on growing horizons, each stage started from the previous solution extended by the reference.
 
-    ``horizons`` must increase and end at ``problem.T``. ``progress`` gets (stage, iteration, record).
-    The returned Solution is the last stage's, with every stage's history concatenated and
-    ``info['stages']`` giving each stage's horizon, directions and status. A stage that does not
-    converge stops the continuation with its status.
+    ``horizons`` must increase and end at ``problem.T``. A stage that fails (diverges or stalls) is
+    retried after a stage halfway between it and the last solved horizon, up to ``max_splits`` times in
+    a row: the extension then asks less of the closed-loop rollout. ``progress`` gets (stage, iteration,
+    record). The returned Solution is the last stage's, with the history of every solved stage
+    concatenated and ``info['stages']`` giving each attempted stage's horizon, directions, status and
+    whether its directions are in the history (``in_history``; a retried stage's are not).
     """
-    horizons = [int(h) for h in horizons]
-    if not horizons or horizons[-1] != problem.T or any(b <= a for a, b in zip(horizons, horizons[1:])):
-        raise ValueError(f"horizons must increase and end at T = {problem.T}, got {horizons}")
+    pending = [int(h) for h in horizons]
+    if not pending or pending[-1] != problem.T or any(b <= a for a, b in zip(pending, pending[1:])):
+        raise ValueError(f"horizons must increase and end at T = {problem.T}, got {pending}")
     options = options or NewtonOptions()
     ref = problem.reference
     history, stages = [], []
     started = time.perf_counter()
-    sol = None
-    for s, Th in enumerate(horizons):
-        sub = problem.truncated(Th)
+    sol, splits = None, 0
+    while pending:
+        Th = pending[0]
         if sol is None:
             g = None if guess is None else (None if guess[0] is None else guess[0][:Th], guess[1][:Th])
         else:
             Tp = sol.xs.shape[0]
             g = (np.vstack([sol.xs, ref.xs[Tp:Th]]), np.vstack([sol.us[: Tp - 1], ref.us[Tp - 1: Th]]))
+        s = len(stages)
         cb = None if progress is None else (lambda it, rec, s=s: progress(s, it, rec))
-        sol = solve_newton(sub, options, guess=g, progress=cb)
-        history.extend(sol.history)
-        stages.append({"T": Th, "directions": len(sol.history), "status": sol.status.value,
-                       "cost": sol.cost})
-        if not sol.success:
+        attempt = solve_newton(problem.truncated(Th), options, guess=g, progress=cb)
+        stages.append({"T": Th, "directions": len(attempt.history), "status": attempt.status.value,
+                       "cost": attempt.cost, "in_history": True})
+        last = sol.xs.shape[0] if sol is not None else None
+        if attempt.success:
+            sol, splits = attempt, 0
+            history.extend(attempt.history)
+            pending.pop(0)
+            continue
+        if last is None or Th - last < 2 or splits >= max_splits:
+            sol = attempt
+            history.extend(attempt.history)
             break
+        stages[-1].update(status=stages[-1]["status"] + " (retried after a shorter stage)", in_history=False)
+        pending.insert(0, (last + Th) // 2)
+        splits += 1
+    solved = [st for st in stages if st["status"] == "converged"]
     info = dict(sol.info, stages=stages, wall_time_s=time.perf_counter() - started)
     return Solution(xs=sol.xs, us=sol.us, K=sol.K, sigma=sol.sigma, xs_ref=sol.xs_ref, us_ref=sol.us_ref,
                     dt=sol.dt, cost=sol.cost, status=sol.status,
-                    message=f"stage {len(stages)}/{len(horizons)} (T = {stages[-1]['T']}): {sol.message}",
-                    nit=sum(st["directions"] for st in stages) - len(stages) + (not sol.success),
-                    history=tuple(history), info=info)
+                    message=f"{len(solved)} stages solved, last T = {stages[-1]['T']}: {sol.message}",
+                    nit=len(history) - len(solved), history=tuple(history), info=info)

@@ -82,6 +82,23 @@ class ArmParams:
     def e(self) -> float:
         return self.g * self.m2 * self.r2
 
+    @classmethod
+    def from_joint_inertias(cls, J1: float, J2: float, **values) -> "ArmParams":
+        """Parameters from inertias about the joints (as the double-pendulum benchmark gives them):
+        I_i = J_i − m_i r_i² (this package's I1, I2 are about the centres of mass)."""
+        base = {f.name: getattr(cls, f.name) for f in fields(cls)}
+        base.update(values)
+        I1, I2 = J1 - base["m1"] * base["r1"] ** 2, J2 - base["m2"] * base["r2"] ** 2
+        for name, J, I in (("J1", J1, I1), ("J2", J2, I2)):
+            if not I > 0:
+                raise ValueError(f"{name} = {J!r} is not more than m r² of its link: the inertia about the "
+                                 f"centre of mass would be {I:.6g}")
+        return cls(**{**base, "I1": I1, "I2": I2})
+
+    def joint_inertias(self) -> tuple[float, float]:
+        """(J1, J2) = (I1 + m1 r1², I2 + m2 r2²), the inertias about the joints."""
+        return self.I1 + self.m1 * self.r1**2, self.I2 + self.m2 * self.r2**2
+
     def vector(self) -> np.ndarray:
         """``[a, b, c, d, e, f1, f2]``: what the compiled kernels take."""
         return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2])

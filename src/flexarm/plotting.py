@@ -91,7 +91,8 @@ def convergence(sol: Solution, title: str = "Descent direction norm and cost alo
     ax2.set_ylabel("cost J")
     ax2.set_xlabel("iteration")
     start = 0
-    for s in sol.info.get("stages", [])[:-1]:
+    kept = [s for s in sol.info.get("stages", []) if s.get("in_history", True)]
+    for s in kept[:-1]:
         start += s["directions"]
         for ax in (ax1, ax2):
             ax.axvline(start - 0.5, color="0.7", lw=0.8)

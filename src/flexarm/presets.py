@@ -51,6 +51,8 @@ class PlanConfig:
     n_rest: int = 7500
     n_range: tuple[int, int] = (100, 10000)
     tails: tuple[int, ...] = (400, 800, 1600, 3200, 6400)
+    u_max: float | None = None
+    """Torque bound inside the optimizer [N m], or None."""
     # cost
     Q: tuple[float, ...] = _diag(1000, 1000, 10, 10)
     R: float = 1.0
@@ -103,7 +105,7 @@ def build_problem(cfg: PlanConfig) -> OCProblem:
         ref = swing_up(cfg.params, cfg.dt, cfg.T, cfg.n_rest, cfg.n_range)
     Q = np.diag(cfg.Q)
     Q_T = Q if cfg.Q_T is None else np.diag(cfg.Q_T)
-    return OCProblem(model, ref, TrackingCost(Q, np.array([[cfg.R]]), Q_T), name=cfg.problem)
+    return OCProblem(model, ref, TrackingCost(Q, np.array([[cfg.R]]), Q_T), name=cfg.problem, u_max=cfg.u_max)
 
 
 def continuation_horizons(problem: OCProblem, tails) -> list[int]:

@@ -29,6 +29,7 @@ class OCProblem:
     cost: TrackingCost
     x0: np.ndarray | None = None
     name: str = ""
+    u_max: float | None = None
 
     def __post_init__(self):
         ref = self.reference
@@ -40,6 +41,8 @@ class OCProblem:
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise ShapeError(f"x0 must be a finite state of shape (4,), got {x0!r}")
         object.__setattr__(self, "x0", x0)
+        if self.u_max is not None and not (np.isfinite(self.u_max) and self.u_max > 0):
+            raise ValueError(f"u_max must be a positive number of N m or None, got {self.u_max!r}")
         for W, name in ((self.cost.Q, "Q"), (self.cost.R, "R")):
             if W.ndim == 3 and W.shape[0] != ref.T - 1:
                 raise ShapeError(f"time-varying {name} has {W.shape[0]} stages; the horizon has {ref.T - 1}")
@@ -51,6 +54,11 @@ class OCProblem:
     @property
     def dt(self) -> float:
         return self.model.dt
+
+    @property
+    def bound(self) -> float:
+        """u_max, or inf for the kernels when there is none."""
+        return np.inf if self.u_max is None else float(self.u_max)
 
     @cached_property
     def weights(self) -> tuple[np.ndarray, np.ndarray]:
@@ -76,4 +84,4 @@ class OCProblem:
                             xs_model=cut(ref.xs_model), us_model=cut(ref.us_model))
         Q = self.cost.Q[: T - 1] if self.cost.Q.ndim == 3 else self.cost.Q
         R = self.cost.R[: T - 1] if self.cost.R.ndim == 3 else self.cost.R
-        return OCProblem(self.model, new_ref, TrackingCost(Q, R, self.cost.Q_T), self.x0, self.name)
+        return OCProblem(self.model, new_ref, TrackingCost(Q, R, self.cost.Q_T), self.x0, self.name, self.u_max)

@@ -107,7 +107,7 @@ def mpc_riccati_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, K, P):
     zq, zr = np.zeros((n, 4)), np.zeros((n, 1))
     sig, pv = np.empty((n, 1)), np.empty((n + 1, 4))
     _k.lq_backward(As[t:e], Bs[t:e], Q, R, np.zeros((1, 1, 4)), zq, zr, np.zeros((1, 4)), P_end[e], np.zeros(4),
-                   K[:n], sig, P[:n + 1], pv)
+                   K[:n], sig, P[:n + 1], pv, np.full((1, 1), -np.inf), np.full((1, 1), np.inf))
     u = us_ref[t, 0] + sig[0, 0]
     for j in range(4):
         u += K[0, 0, j] * (y[j] - xs_ref[t, j])
@@ -148,7 +148,8 @@ def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, 
         for j in range(4):
             qT[i] += P_end[e, i, j] * (zx[n, j] - xs_ref[e, j])
     sig, pv = np.empty((n, 1)), np.empty((n + 1, 4))
-    _k.lq_backward(A, B, Q, R, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), P_end[e], qT, K[:n], sig, P[:n + 1], pv)
+    _k.lq_backward(A, B, Q, R, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), P_end[e], qT, K[:n], sig, P[:n + 1], pv,
+                   np.full((1, 1), -np.inf), np.full((1, 1), np.inf))
     return zu[0, 0] + sig[0, 0]  # δx_t = 0: the measured state is the prediction's start
 
 
