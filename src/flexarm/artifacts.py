@@ -10,6 +10,7 @@ import numpy as np
 
 from . import __version__, config, plotting
 from ._io import save_figure, write_csv, write_json, write_toml
+from .metrics import benchmark_criteria, tracking_metrics
 from .solution import Solution
 
 
@@ -88,17 +89,23 @@ def write_plan(out: Path, cfg, sol: Solution, figures: bool = True) -> dict:
     return summary
 
 
+def criteria_of(trace) -> dict:
+    """The benchmark criteria of a trace, with the link lengths of the plant it ran on."""
+    p = trace.info.get("plant", {}).get("params")
+    if p is None:
+        raise ValueError("the trace does not record its plant's parameters (l1, l2) for the criteria")
+    return benchmark_criteria(trace, p["l1"], p["l2"])
+
+
 def track_figures(trace, prefix: str) -> dict:
     return {f"{prefix}_tracking": plotting.tracking(trace), f"{prefix}_errors": plotting.tracking_errors(trace)}
 
 
 def write_track(out: Path, cfg, trace, figures: bool = True) -> dict:
     """trace.npz, trace.csv, summary.json, config.toml and figures/ for one tracking run."""
-    from .metrics import tracking_metrics
-
     trace.save(out / "trace.npz")
     trajectory_csv(out / "trace.csv", trace.time, trace.xs, trace.us, trace.xs_ref, trace.us_ref)
-    summary = tracking_metrics(trace)
+    summary = {**tracking_metrics(trace), "criteria": criteria_of(trace)}
     write_json(out / "summary.json", summary)
     write_config(out, cfg, "track")
     if figures:

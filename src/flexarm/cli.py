@@ -92,13 +92,17 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": int, "integrator": str}
+PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": int, "integrator": str,
+              "u_max": float}
 
 
 def _plan_config(args):
-    from .presets import PROBLEMS
+    from .presets import PROBLEMS, with_preset
 
-    cfg = config.load(PROBLEMS[args.problem], args.config, "plan", args.set, args.param)
+    base = PROBLEMS[args.problem]
+    if args.preset:
+        base = with_preset(base, args.preset)
+    cfg = config.load(base, args.config, "plan", args.set, args.param)
     cli = {k: getattr(args, k) for k in PLAN_FLAGS if getattr(args, k) is not None}
     return config.apply(cfg, cli)
 
@@ -131,7 +135,7 @@ def _reference_for_tracking(args):
     from .discretize import discretize
     from .model import TwoLinkArm
     from .params import ArmParams
-    from .presets import PROBLEMS, build_problem, solve_plan
+    from .presets import PROBLEMS, build_problem, solve_plan, with_preset
     from .solution import Solution
 
     if args.solution:
@@ -142,15 +146,17 @@ def _reference_for_tracking(args):
         model = discretize(TwoLinkArm(ArmParams(**info["params"])), info.get("dt", sol.dt),
                            info.get("integrator", "euler"))
         print(f"tracking {args.solution} ({sol.status.value}, cost {sol.cost:.6g})")
-        return model, sol.xs, sol.us
-    cfg = config.apply(PROBLEMS[args.problem], {})
+        return model, sol.xs, sol.us, info.get("u_max")
+    cfg = PROBLEMS[args.problem]
+    if args.preset:
+        cfg = with_preset(cfg, args.preset)
     if args.param:
         cfg = dataclasses.replace(cfg, params=cfg.params.with_overrides(args.param))
     print(f"solving {args.problem} first ...", flush=True)
     _, sol = solve_plan(cfg)
     if not sol.success:
         raise ValueError(f"the {args.problem} plan did not converge ({sol.message}); nothing to track")
-    return build_problem(cfg).model, sol.xs, sol.us
+    return build_problem(cfg).model, sol.xs, sol.us, cfg.u_max
 
 
 TRACK_FLAGS = ("delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
@@ -166,7 +172,10 @@ def cmd_track(args) -> int:
         cli["mismatch"] = tuple(args.mismatch)
     cfg = config.apply(cfg, cli)
     out = artifacts.prepare_dir(args.out, args.force)
-    model, xs_ref, us_ref = _reference_for_tracking(args)
+    model, xs_ref, us_ref, u_max = _reference_for_tracking(args)
+    if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
+        cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
+        print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
     print(f"{cfg.controller} ({cfg.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
           f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
     t0 = time.perf_counter()
@@ -177,8 +186,38 @@ def cmd_track(args) -> int:
           f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
           f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
           f"(budget {s['step_budget_s'] * 1e6:.0f} µs); {wall:.2f} s in all")
+    print_criteria(s["criteria"])
     print(f"wrote {out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
     return 0 if trace.ok else 1
+
+
+def print_criteria(c: dict) -> None:
+    print("benchmark criteria: " + ", ".join(
+        f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in c.items()))
+
+
+def cmd_score(args) -> int:
+    from .solution import Trace
+
+    trace = Trace.load(args.trace)
+    c = artifacts.criteria_of(trace)
+    width = max(len(k) for k in c)
+    for k, v in c.items():
+        print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
+    return 0
+
+
+def cmd_presets(args) -> int:
+    from .presets import PLANTS
+
+    for name, pr in PLANTS.items():
+        p = pr.params
+        print(f"{name}: {pr.description}")
+        print(f"    m1={p.m1:.6g} m2={p.m2:.6g} l1={p.l1:g} l2={p.l2:g} r1={p.r1:.6g} r2={p.r2:.6g} "
+              f"I1={p.I1:.6g} I2={p.I2:.6g} g={p.g:g} f1={p.f1:g} f2={p.f2:g}")
+        limit = "none" if pr.torque_limit is None else f"{pr.torque_limit:g} N m"
+        print(f"    {pr.integrator}, dt = {pr.dt:g} s, {pr.T} samples ({pr.duration:g} s), torque limit {limit}")
+    return 0
 
 
 def cmd_all(args) -> int:
@@ -215,6 +254,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=float)
     p.add_argument("--T", type=int, help="horizon [samples]")
     p.add_argument("--integrator", choices=("euler", "rk4"))
+    p.add_argument("--preset", help="plant preset (see 'flexarm presets'): parameters, step, horizon, limit")
+    p.add_argument("--u-max", dest="u_max", type=float, help="torque bound |u| ≤ U inside the optimizer [N m]")
     _common(p, out="plan")
     p.set_defaults(func=cmd_plan)
 
@@ -237,8 +278,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--torque-limit", dest="torque_limit", type=float, help="plant saturation [N m]")
     p.add_argument("--delay", type=int, help="input delay [samples]")
     p.add_argument("--seed", type=int)
+    p.add_argument("--preset", help="plant preset of the plan when solved here with --problem")
     _common(p, out="track")
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("score", help="the pendubot benchmark's performance criteria and score of a trace")
+    p.add_argument("--trace", required=True, metavar="FILE", help="a trace.npz written by 'flexarm track'")
+    p.set_defaults(func=cmd_score)
+
+    p = sub.add_parser("presets", help="list the plant presets")
+    p.set_defaults(func=cmd_presets)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results")

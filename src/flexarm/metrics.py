@@ -38,3 +38,44 @@ def tracking_metrics(trace: Trace) -> dict:
         "step_budget_s": dt,
         "solve_time_kind": trace.info.get("solve_time", "per step"),
     }
+
+
+# The double-pendulum benchmark suite's performance criteria: normalizations of the five that enter its score.
+SCORE_NORMS = {"swingup_time": 20.0, "energy": 60.0, "torque_cost": 20.0, "torque_smoothness": 0.1,
+               "velocity_cost": 400.0}
+
+
+def benchmark_criteria(trace: Trace, l1: float, l2: float, height: float = 0.9) -> dict:
+    """The pendubot benchmark's criteria for a run, and its score.
+
+    swing-up time: the earliest time from which the tip stays above ``height`` (l1 + l2) to the end
+    (infinite if never, or if the run diverged); success: a finite swing-up time; max |τ|; energy
+    Σ|Δq1 u1|; integrated torque Σ|u1| dt; torque cost Σ u1² dt; torque smoothness std(diff(u1));
+    velocity cost Σ q̇ᵀq̇ dt; score S = success · (1 − ⅕ Σ tanh(π c_i / n_i)) over swing-up time,
+    energy, torque cost, smoothness and velocity cost, with the normalizations of ``SCORE_NORMS``.
+    """
+    t, xs, u = trace.time, trace.xs, trace.us[:-1, 0]
+    dt = float(t[1] - t[0])
+    tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
+    above = np.isfinite(tip_y) & (tip_y > height * (l1 + l2))
+    if trace.diverged_at >= 0 or not above[-1]:
+        swingup_time = np.inf
+    else:
+        below = np.flatnonzero(~above)
+        swingup_time = float(t[below[-1] + 1] if below.size else t[0])
+    finite = np.all(np.isfinite(xs), axis=1)
+    n = int(np.argmin(finite)) if not finite.all() else len(t)
+    uu = u[: max(n - 1, 0)]
+    c = {
+        "swingup_time": swingup_time,
+        "success": bool(np.isfinite(swingup_time)),
+        "max_torque": float(np.max(np.abs(uu))) if uu.size else 0.0,
+        "energy": float(np.sum(np.abs(np.diff(xs[:n, 0]) * uu))),
+        "integrated_torque": float(np.sum(np.abs(uu)) * dt),
+        "torque_cost": float(np.sum(uu**2) * dt),
+        "torque_smoothness": float(np.std(np.diff(uu))) if uu.size > 1 else 0.0,
+        "velocity_cost": float(np.sum(xs[: n - 1, 2:] ** 2) * dt),
+    }
+    penalty = sum(np.tanh(np.pi * c[k] / norm) for k, norm in SCORE_NORMS.items()) / len(SCORE_NORMS)
+    c["score"] = float(c["success"] * (1.0 - penalty)) if c["success"] else 0.0
+    return c

@@ -181,7 +181,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     xs, us, bad = feasible_guess(problem, xs_g, us_g, options.initial_rollout)
     params = problem.model.params
     info = {"problem": problem.name, "options": asdict(options), "T": T, "dt": problem.dt,
-            "params": None if params is None else params.to_dict(),
+            "params": None if params is None else params.to_dict(), "u_max": problem.u_max,
             "integrator": problem.model.integrator.value}
     if bad >= 0:
         return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,

@@ -232,3 +232,50 @@ def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
 
     controller = build_controller(cfg, model, xs_ref, us_ref)
     return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model))
+
+
+@dataclass(frozen=True)
+class PlantPreset:
+    """A plant selectable by name (``--preset``): its parameters and how it is simulated and limited."""
+
+    description: str
+    params: ArmParams
+    dt: float
+    integrator: str
+    T: int
+    """Horizon [samples]."""
+    torque_limit: float | None
+    """Torque limit of joint 1 [N m]: the optimizer's bound and the plant's saturation."""
+    n_rest: int
+    """Swing-up: samples at rest before the transition."""
+    tails: tuple[int, ...]
+    """Swing-up: continuation stages [samples after the transition]."""
+
+    @property
+    def duration(self) -> float:
+        return (self.T - 1) * self.dt
+
+
+PLANTS = {
+    "report": PlantPreset("the report's set 3 with I2 = I1 (problems.md); Euler at 1 ms over 20 s, no limit",
+                          ArmParams(), 1e-3, "euler", 20000, None, 7500, (400, 800, 1600, 3200, 6400)),
+    "dp-c1.1": PlantPreset(
+        "the pendubot of the double-pendulum benchmark suite, design C.1, model 1.1 (inertias given about the "
+        "joints, converted); RK4 at 2 ms over 10 s, 6 N m on joint 1",
+        ArmParams.from_joint_inertias(0.031887199591513114, 0.05086984812807257, m1=0.5234602302310271,
+                                      m2=0.6255677234174437, l1=0.2, l2=0.3, r1=0.2, r2=0.25569305436052964,
+                                      f1=0.0, f2=0.0, g=9.81),
+        0.002, "rk4", 5001, 6.0, 500, (200, 400, 800, 1600)),
+}
+
+
+def with_preset(cfg: PlanConfig, name: str) -> PlanConfig:
+    """A PlanConfig moved onto the plant preset ``name``: its parameters, step, integrator, horizon and
+    torque limit; P1's constant/transition/constant split and P2's rest and stages follow the horizon."""
+    if name not in PLANTS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PLANTS)} (see 'flexarm presets')")
+    pr = PLANTS[name]
+    T = pr.T
+    return dataclasses.replace(cfg, params=pr.params, dt=pr.dt, integrator=pr.integrator, T=T,
+                               n_before=int(round(0.375 * T)), n_transition=int(round(0.25 * T)),
+                               n_rest=pr.n_rest, tails=pr.tails, u_max=pr.torque_limit)

@@ -16,7 +16,8 @@ from .animation import export
 from .equilibria import equilibrium_family
 from .metrics import tracking_metrics
 from .params import ArmParams
-from .presets import P1, P2, P3, P3_LARGE, P4, P4_SECOND, SimulateConfig, TrackConfig, run_track, solve_plan
+from .presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, SimulateConfig, TrackConfig, run_track,
+                      solve_plan, with_preset)
 
 
 class _Progress:
@@ -49,7 +50,7 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
     if sets:
         raise ValueError("'flexarm all' takes --param and --config [arm]; use 'flexarm plan/track' for --set")
     runs = tracking_runs()
-    progress = _Progress(5 + len(runs) + 2)
+    progress = _Progress(6 + len(runs) + 2)
     figs: dict[str, dict] = {}
     tables: dict[str, object] = {}
     started = time.perf_counter()
@@ -117,6 +118,24 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
          "MPC N=5, OSQP |u| bounded": traces["swingup_mpc_osqp_bounded"]},
         title="Swing-up from x0* + [0.1, -0.1, 0, 0]: TV-LQR and the MPC variants")
 
+    # Beyond the report: a torque limit inside the optimizer, on the benchmark pendubot.
+    bench_cfg = with_preset(P2, "dp-c1.1")
+    bench_problem, bench_sol = solve_plan(bench_cfg)
+    d = out / "pendubot"
+    d.mkdir(exist_ok=True)
+    artifacts.write_plan(d, bench_cfg, bench_sol, figures=False)
+    bench_track = dataclasses.replace(P3, delta=(0.0, 0.0, 0.0, 0.0), torque_limit=bench_cfg.u_max)
+    bench_trace = run_track(bench_track, bench_problem.model, bench_sol.xs, bench_sol.us)
+    (d / "track").mkdir(exist_ok=True)
+    bench_summary = artifacts.write_track(d / "track", bench_track, bench_trace, figures=False)
+    figs["pendubot"] = {"pendubot_optimal_vs_desired": plotting.optimal_vs_desired(
+        bench_sol, title=f"Benchmark pendubot (dp-c1.1): swing-up with |u| ≤ {bench_cfg.u_max:g} N m"),
+        "pendubot_tvlqr_tracking": plotting.tracking(bench_trace, title="TV-LQR on the benchmark pendubot, "
+                                                     "RK4 at 2 ms, saturated at 6 N m")}
+    ok = ok and bench_sol.success and bench_summary["criteria"]["success"]
+    progress(f"pendubot dp-c1.1: {bench_sol.status.value}, max |u| {np.max(np.abs(bench_sol.us)):.3f} N m, "
+             f"TV-LQR score {bench_summary['criteria']['score']:.3f}")
+
     # Task 5: the animation.
     anim = out / "animation.gif"
     export(traces["swingup_lqr_small"], arm, anim, fps=15, realtime=1.0, size=(420, 320))
@@ -138,7 +157,9 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
                                      "plans": {k: config.to_dict(dataclasses.replace(v, params=arm))
                                                for k, v in PLAN_CFG.items()},
                                      "tracking": {k: config.to_dict(c) for k, (_, c) in runs.items()}})
-    write_text(out / "report.html", _html(arm, tables, plans, summaries, paths, anim, wall))
+    summary["pendubot"] = {"plan": artifacts.plan_summary(bench_cfg, bench_sol), "track": bench_summary}
+    write_json(out / "summary.json", summary)
+    write_text(out / "report.html", _html(arm, tables, plans, summaries, paths, anim, wall, summary["pendubot"]))
     progress(f"report.html written; all done in {wall:.1f} s")
     ok = ok and traces["swingup_lqr_small"].ok and traces["swingup_mpc_set1_terminal"].ok
     print(f"open {out / 'report.html'}")
@@ -175,7 +196,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _html(arm, tables, plans, tracks, paths, anim, wall) -> str:
+def _html(arm, tables, plans, tracks, paths, anim, wall, pendubot) -> str:
     css = ("body{font-family:system-ui,sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}"
            "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 8px}"
            "th{background:#eef}figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.85em;color:#555}"
@@ -206,10 +227,10 @@ def _html(arm, tables, plans, tracks, paths, anim, wall) -> str:
                                 [[st["T"], st["directions"], st["status"], st["cost"]] for st in s.info["stages"]]))
         parts.append(figs(key))
     cols = ["run", "plan", "δ", "status", "final error", "RMS θ1", "RMS θ2", "max |u|", "step median [µs]",
-            "step p99 [µs]"]
+            "step p99 [µs]", "benchmark score"]
     def rows_for(pred):
         return [[n, t["plan"], t["delta"], t["status"], t["final_error"], t["rms_error"][0], t["rms_error"][1],
-                 t["max_abs_u"], t["step_time_median_s"] * 1e6, t["step_time_p99_s"] * 1e6]
+                 t["max_abs_u"], t["step_time_median_s"] * 1e6, t["step_time_p99_s"] * 1e6, t["criteria"]["score"]]
                 for n, t in tracks.items() if pred(n)]
     parts += ["<h2>Task 3 — tracking by TV-LQR (P3)</h2>", _table(cols, rows_for(lambda n: "_lqr_" in n)), figs("task3"),
               "<h2>Task 4 — tracking by MPC (P4)</h2>",
@@ -218,6 +239,15 @@ def _html(arm, tables, plans, tracks, paths, anim, wall) -> str:
               "N = 5. Set 1: Q = diag(1e4, 1e4, 100, 100), R = 1e-3; set 2: Q = diag(1e5, 1e5, 0.1, 0.1), "
               "R = 1e-3, Q_T = 10 Q.</p>",
               _table(cols, rows_for(lambda n: "_mpc_" in n)), figs("task4"),
+              "<h2>Beyond the report — a torque limit inside the optimizer, on the benchmark pendubot</h2>",
+              f"<p>{html.escape(PLANTS['dp-c1.1'].description)}. The swing-up is planned with |u| ≤ 6 N m "
+              "enforced inside Newton's method (box-constrained LQ step, clipped update), then tracked by "
+              "TV-LQR from rest on the plant that saturates at 6 N m. The benchmark suite's criteria:</p>",
+              _table(["plan status", "iterations", "cost", "tracking status", "max |u| applied [N m]"],
+                     [[pendubot["plan"]["status"], pendubot["plan"]["iterations"], pendubot["plan"]["cost"],
+                       pendubot["track"]["status"], pendubot["track"]["max_abs_u"]]]),
+              _table(list(pendubot["track"]["criteria"]), [list(pendubot["track"]["criteria"].values())]),
+              figs("pendubot"),
               "<h2>Task 5 — animation of the arm executing task 3</h2>",
               "<p>TV-LQR on the swing-up from x0* + [0.3, −0.4, 0, 0]: the real arm in colour, the optimal "
               "reference in grey, the tip's trail in orange.</p>", _img(anim, "animation"),

@@ -1,0 +1,110 @@
+"""Torque bounds inside the optimizer, other plants by preset, and the pendubot benchmark's criteria."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from flexarm.lq import solve_lq
+from flexarm.metrics import benchmark_criteria
+from flexarm.params import ArmParams
+from flexarm.presets import P1, P2, P3, PLANTS, run_track, solve_plan, with_preset
+from flexarm.solution import Trace
+
+
+def test_swing_up_within_a_torque_bound_respects_it_and_ends_upright():
+    _, free = solve_plan(P2)
+    bound = 0.75 * np.max(np.abs(free.us))
+    problem, sol = solve_plan(dataclasses.replace(P2, u_max=bound))
+    assert sol.success, sol.message
+    assert np.max(np.abs(sol.us)) <= bound + 1e-9
+    assert np.max(np.abs(sol.us)) > bound - 1e-6  # active: clipping the free optimum would not be this
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-6)
+    assert sol.cost > free.cost  # the bound costs something
+    xs = np.array([problem.model.step(sol.xs[t], sol.us[t]) for t in range(0, problem.T - 1, 11)])
+    assert np.max(np.abs(xs - sol.xs[1::11][: len(xs)])) < 1e-9  # still a trajectory of the model
+
+
+def test_an_inactive_bound_changes_nothing():
+    _, free = solve_plan(P1)
+    _, boxed = solve_plan(dataclasses.replace(P1, u_max=10 * np.max(np.abs(free.us))))
+    assert np.array_equal(free.us, boxed.us) and boxed.cost == free.cost
+
+
+def test_box_lq_clamps_the_feed_forward_and_drops_the_feedback():
+    rng = np.random.default_rng(0)
+    N = 30
+    A = np.eye(4) + 0.05 * rng.standard_normal((N, 4, 4))
+    B = rng.standard_normal((N, 4, 1))
+    q, r = rng.standard_normal((N, 4)) * 10, rng.standard_normal((N, 1)) * 10
+    free = solve_lq(A, B, np.eye(4), np.eye(1), np.eye(4), q=q, r=r)
+    lo, hi = np.full((N, 1), -0.5), np.full((N, 1), 0.5)
+    box = solve_lq(A, B, np.eye(4), np.eye(1), np.eye(4), q=q, r=r, du_bounds=(lo, hi))
+    assert np.all(box.sigma >= lo) and np.all(box.sigma <= hi)
+    clamped = (np.abs(box.sigma) == 0.5)[:, 0]
+    assert clamped.any() and np.all(box.K[clamped] == 0)
+    wide = solve_lq(A, B, np.eye(4), np.eye(1), np.eye(4), q=q, r=r, du_bounds=(lo * 1e6, hi * 1e6))
+    assert np.array_equal(wide.K, free.K) and np.array_equal(wide.sigma, free.sigma)
+
+
+def test_joint_inertia_conversion_round_trips():
+    J1, J2 = 0.031887199591513114, 0.05086984812807257
+    p = ArmParams.from_joint_inertias(J1, J2, m1=0.5234602302310271, m2=0.6255677234174437, l1=0.2, l2=0.3,
+                                      r1=0.2, r2=0.25569305436052964)
+    assert p.I1 == pytest.approx(J1 - 0.5234602302310271 * 0.2**2, rel=1e-15)
+    assert p.joint_inertias() == pytest.approx((J1, J2), rel=1e-15)
+    with pytest.raises(ValueError, match="J1"):
+        ArmParams.from_joint_inertias(0.01, J2, m1=0.5234602302310271, m2=0.6255677234174437, l1=0.2, l2=0.3,
+                                      r1=0.2, r2=0.25569305436052964)
+
+
+def test_benchmark_pendubot_swings_up_within_its_limit_and_tvlqr_holds_it():
+    cfg = with_preset(P2, "dp-c1.1")
+    assert cfg.u_max == 6.0 and cfg.integrator == "rk4" and cfg.dt == 0.002 and cfg.T == 5001
+    problem, sol = solve_plan(cfg)
+    assert sol.success, sol.message
+    assert np.max(np.abs(sol.us)) <= 6.0 + 1e-9
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-6)
+    track = dataclasses.replace(P3, delta=(0.0, 0.0, 0.0, 0.0), torque_limit=6.0)
+    trace = run_track(track, problem.model, sol.xs, sol.us)
+    assert trace.ok and np.max(np.abs(trace.us)) <= 6.0
+    c = benchmark_criteria(trace, cfg.params.l1, cfg.params.l2)
+    assert c["success"] and 0 < c["swingup_time"] < 5.0 and 0 < c["score"] < 1
+
+
+def test_presets_are_valid():
+    assert set(PLANTS) >= {"report", "dp-c1.1"}
+    assert PLANTS["report"].params == ArmParams()
+    with pytest.raises(ValueError, match="unknown preset"):
+        with_preset(P1, "acrobot")
+
+
+def hand_trace(xs, us, dt=0.5, diverged_at=-1):
+    T = len(xs)
+    return Trace(time=np.arange(T) * dt, xs=np.array(xs, float), us=np.array(us, float)[:, None],
+                 xs_ref=np.zeros((T, 4)), us_ref=np.zeros((T, 1)), solve_time=np.zeros(T - 1),
+                 controller="x", diverged_at=diverged_at)
+
+
+def test_each_criterion_on_a_hand_computed_trace():
+    up = [np.pi, 0.0, 0.0, 0.0]
+    xs = [[0, 0, 0, 0], [1.0, 0, 1.0, 0], [np.pi, 0, 0, 2.0], up, up]
+    us = [2.0, -1.0, 3.0, 0.0, 0.0]  # the last enters nothing
+    c = benchmark_criteria(hand_trace(xs, us), 0.2, 0.3)
+    assert c["swingup_time"] == 1.0 and c["success"]       # tip above 0.45 from sample 2 (t = 1 s) on
+    assert c["max_torque"] == 3.0
+    assert c["energy"] == pytest.approx(abs(1.0 * 2) + abs((np.pi - 1) * -1) + 0 + 0)
+    assert c["integrated_torque"] == pytest.approx((2 + 1 + 3 + 0) * 0.5)
+    assert c["torque_cost"] == pytest.approx((4 + 1 + 9) * 0.5)
+    assert c["torque_smoothness"] == pytest.approx(np.std([-3.0, 4.0, -3.0]))
+    assert c["velocity_cost"] == pytest.approx((0 + 1 + 4 + 0) * 0.5)
+    norms = {"swingup_time": 20, "energy": 60, "torque_cost": 20, "torque_smoothness": 0.1, "velocity_cost": 400}
+    expected = 1 - np.mean([np.tanh(np.pi * c[k] / n) for k, n in norms.items()])
+    assert c["score"] == pytest.approx(expected)
+
+
+def test_a_run_that_falls_or_ends_early_does_not_succeed():
+    up, down = [np.pi, 0, 0, 0], [0.0, 0, 0, 0]
+    fell = benchmark_criteria(hand_trace([down, up, up, down], [0, 0, 0, 0]), 0.2, 0.3)
+    assert fell["swingup_time"] == np.inf and not fell["success"] and fell["score"] == 0
+    early = benchmark_criteria(hand_trace([down, up, up, [np.nan] * 4], [0, 0, 0, 0], diverged_at=3), 0.2, 0.3)
+    assert not early["success"] and early["score"] == 0
