@@ -28,7 +28,8 @@ def main():
     rows = []
     for N in (5, 50):
         for solver, count in (("riccati", 4000), ("osqp", 2000), ("cvxpy", 60)):
-            opts = MPCOptions(horizon=N, solver=solver, u_max=None if solver == "riccati" else bound)
+            opts = MPCOptions(horizon=N, solver=solver, u_max=None if solver == "riccati" else bound,
+                              shortcut=False)  # always solve the QP: its true cost
             ctrl = make_mpc(model, sol.xs, sol.us, opts)
             samples = range(7000, 7000 + count)  # consecutive samples: warm starts as in closed loop
             step_times(ctrl, sol, samples[:5], np.random.default_rng(0))  # set-up, first solves

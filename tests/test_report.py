@@ -23,13 +23,15 @@ def results(tmp_path_factory):
 def test_every_stage_writes_its_data(results):
     for rel in ("p1/solution.npz", "p1/solution.csv", "swingup/solution.npz", "swingup/summary.json",
                 "track/swingup_lqr_small/trace.npz", "track/swingup_mpc_osqp_bounded/trace.csv",
-                "animation.gif", "report.html", "summary.json", "config.toml", "task0/open_loop.csv"):
+                "animation.gif", "report.html", "summary.json", "config.toml", "task0/open_loop.csv",
+                "pendubot/solution.npz", "pendubot/track/trace.npz", "robustness/scores.json", "robustness/runs.csv"):
         assert (results / rel).stat().st_size > 0, rel
     figures = {p.stem for p in (results / "figures").glob("*.png")}
     for name in ("p1_optimal_vs_desired", "p1_iterations", "p1_convergence", "p1_armijo_00",
                  "swingup_optimal_vs_desired", "swingup_iterations", "swingup_convergence",
                  "swingup_lqr_small_tracking", "swingup_lqr_large_errors", "swingup_mpc_set1_report_tracking",
-                 "swingup_mpc_set2_terminal_errors", "p1_mpc_set1_terminal_tracking", "swingup_compare"):
+                 "swingup_mpc_set2_terminal_errors", "p1_mpc_set1_terminal_tracking", "swingup_compare",
+                 "pendubot_optimal_vs_desired", "robustness_scorecard", "robustness_region_lqr"):
         assert name in figures, name
 
 

@@ -50,6 +50,20 @@ def trajectory_csv(path, time, xs, us, xs_ref=None, us_ref=None) -> None:
     write_csv(path, header, np.hstack(cols))
 
 
+def write_table_csv(path, rows: list[dict]) -> None:
+    """Rows of plain values (same keys) as CSV with a header."""
+    import csv
+    import io
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
+    writer.writeheader()
+    writer.writerows(rows)
+    from ._io import write_text
+
+    write_text(path, buf.getvalue())
+
+
 def plan_summary(cfg, sol: Solution) -> dict:
     return {"problem": cfg.problem, "iterations": sol.nit, "directions": len(sol.history),
             "cost": sol.cost, "converged": sol.success, "status": sol.status.value, "message": sol.message,

@@ -220,6 +220,59 @@ def cmd_presets(args) -> int:
     return 0
 
 
+def cmd_robustness(args) -> int:
+    from ._io import save_figure, write_json
+    from .presets import PROBLEMS, build_problem, solve_plan, with_preset
+    from .robustness import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
+    from . import plotting
+
+    cfg = QUICK if args.quick else RobustnessConfig()
+    cfg = config.load(cfg, args.config, "robustness", args.set)
+    cli = {"problem": args.problem, "preset": args.preset}
+    if args.controller:
+        cli["controllers"] = CONTROLLERS if args.controller == "all" else (args.controller,)
+    if args.criteria:
+        cli["criteria"] = tuple(args.criteria.split(","))
+    cfg = config.apply(cfg, {k: v for k, v in cli.items() if v is not None})
+    out = artifacts.prepare_dir(args.out, args.force)
+    plan = PROBLEMS[cfg.problem]
+    if cfg.preset:
+        plan = with_preset(plan, cfg.preset)
+        if cfg.torque_limit is None and plan.u_max is not None:
+            cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
+    if args.param:
+        plan = dataclasses.replace(plan, params=plan.params.with_overrides(args.param))
+    print(f"solving {cfg.problem} on the nominal model ...", flush=True)
+    _, sol = solve_plan(plan)
+    if not sol.success:
+        raise ValueError(f"the {cfg.problem} plan did not converge ({sol.message}); nothing to test")
+    model = build_problem(plan).model
+    t0 = time.perf_counter()
+    res = run_campaign(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
+                       progress=lambda s: print(f"  {s} ({time.perf_counter() - t0:.1f} s)", flush=True))
+    wall = time.perf_counter() - t0
+    curves = success_curves(cfg, res["runs"])
+    write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(res["runs"])})
+    write_json(out / "curves.json", curves)
+    rows = res["runs"]
+    artifacts.write_table_csv(out / "runs.csv", rows)
+    artifacts.write_config(out, cfg, "robustness")
+    for criterion in cfg.criteria:
+        if criterion != "region":
+            save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
+    if "region" in cfg.criteria:
+        for name in cfg.controllers:
+            save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
+    save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
+    names = list(res["scores"])
+    crit = list(next(iter(res["scores"].values())))
+    print(f"{'criterion':<16}" + "".join(f"{n:>12}" for n in names))
+    for c in crit:
+        print(f"{c:<16}" + "".join(f"{res['scores'][n].get(c, float('nan')):>12.3f}" for n in names))
+    print(f"{len(rows)} runs in {wall:.1f} s; wrote {out}/scores.json, runs.csv, curves.json, figures/, config.toml")
+    return 0
+
+
 def cmd_all(args) -> int:
     from .report import run_all
 
@@ -288,6 +341,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("presets", help="list the plant presets")
     p.set_defaults(func=cmd_presets)
+
+    p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, lag, delay, pushes, region")
+    p.add_argument("--problem", choices=("p1", "swingup"), default="swingup")
+    p.add_argument("--controller", choices=("lqr", "mpc", "mpc-report", "mpc-osqp", "all"),
+                   help="mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; "
+                        "mpc-osqp: constrained, |u| ≤ 1.2 max|u*|")
+    p.add_argument("--criteria", help="comma-separated: model,velocity_noise,torque_noise,torque_lag,delay,"
+                                      "pushes,region")
+    p.add_argument("--quick", action="store_true", help="the reduced fixed-seed campaign the tests run")
+    p.add_argument("--preset", help="plant preset (see 'flexarm presets')")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
+    p.add_argument("--workers", type=int, help="local worker processes for the constrained MPC")
+    _common(p, out="robustness")
+    p.set_defaults(func=cmd_robustness)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results")

@@ -109,4 +109,4 @@ def to_dict(config) -> dict:
     return out
 
 
-KNOWN_SECTIONS = {"plan", "simulate", "track", "all"}
+KNOWN_SECTIONS = {"plan", "simulate", "track", "robustness", "all"}

@@ -178,3 +178,60 @@ def compare_controllers(traces: dict, title: str = "Controllers on one perturbat
     axes[0].legend(fontsize=8, ncol=2)
     axes[2].legend(fontsize=8, ncol=3)
     return fig
+
+
+def robustness_curves(curves: dict, criterion: str) -> Figure:
+    """Success fraction against the swept value of one criterion, a line per controller (for 'model',
+    one panel per parameter)."""
+    keys = sorted({k for c in curves.values() for k in c if k.split(":")[0] == criterion})
+    fig = Figure(figsize=(9.0, 2.2 * len(keys) + 0.8) if len(keys) > 1 else (7.0, 3.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(keys), 1))
+    for ax, key in zip(axes, keys):
+        for name, c in curves.items():
+            if key in c:
+                ax.plot(c[key]["values"], c[key]["success"], "o-", ms=3, label=name)
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_ylabel("success")
+        ax.set_xlabel(key.replace(":", ": "))
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"Robustness: {criterion.replace('_', ' ')}")
+    return fig
+
+
+def robustness_region(rows: list[dict], controller: str) -> Figure:
+    """Heat map of success over the initial-state grid δθ1 × δθ2."""
+    rs = [r for r in rows if r["controller"] == controller and r["criterion"] == "region"]
+    d1 = sorted({r["value"] for r in rs})
+    d2 = sorted({float(r["parameter"]) for r in rs})
+    grid = np.zeros((len(d2), len(d1)))
+    for r in rs:
+        grid[d2.index(float(r["parameter"])), d1.index(r["value"])] = r["success"]
+    fig = Figure(figsize=(5.0, 4.2), layout="constrained")
+    ax = fig.subplots()
+    ax.imshow(grid, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto",
+              extent=(d1[0], d1[-1], d2[0], d2[-1]) if len(d1) > 1 and len(d2) > 1 else None)
+    ax.set_xlabel(r"$\delta\theta_1$ [rad]")
+    ax.set_ylabel(r"$\delta\theta_2$ [rad]")
+    ax.set_title(f"{controller}: success over the initial-state grid ({grid.mean():.0%})")
+    return fig
+
+
+def robustness_bars(scores: dict) -> Figure:
+    """The criterion scores of each controller side by side, with the overall score."""
+    names = list(scores)
+    criteria = [c for c in next(iter(scores.values())) if c != "overall"] + ["overall"]
+    fig = Figure(figsize=(9.0, 4.0), layout="constrained")
+    ax = fig.subplots()
+    width = 0.8 / max(1, len(names))
+    x = np.arange(len(criteria))
+    for i, name in enumerate(names):
+        ax.bar(x + (i - (len(names) - 1) / 2) * width, [scores[name].get(c, np.nan) for c in criteria], width,
+               label=name)
+    ax.set_xticks(x, [c.replace("_", "\n") for c in criteria], fontsize=8)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("score")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    ax.set_title("Robustness scorecard (region is reported beside the overall score)")
+    return fig

@@ -50,7 +50,7 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
     if sets:
         raise ValueError("'flexarm all' takes --param and --config [arm]; use 'flexarm plan/track' for --set")
     runs = tracking_runs()
-    progress = _Progress(6 + len(runs) + 2)
+    progress = _Progress(7 + len(runs) + 2)
     figs: dict[str, dict] = {}
     tables: dict[str, object] = {}
     started = time.perf_counter()
@@ -136,6 +136,25 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
     progress(f"pendubot dp-c1.1: {bench_sol.status.value}, max |u| {np.max(np.abs(bench_sol.us)):.3f} N m, "
              f"TV-LQR score {bench_summary['criteria']['score']:.3f}")
 
+    # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
+    from .robustness import RobustnessConfig, run_campaign, success_curves
+
+    rcfg = RobustnessConfig(controllers=("lqr", "mpc", "mpc-report"))
+    rob = run_campaign(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
+    rdir = out / "robustness"
+    rdir.mkdir(exist_ok=True)
+    curves = success_curves(rcfg, rob["runs"])
+    write_json(rdir / "scores.json", rob["scores"])
+    write_json(rdir / "curves.json", curves)
+    artifacts.write_table_csv(rdir / "runs.csv", rob["runs"])
+    figs["robustness"] = {"robustness_scorecard": plotting.robustness_bars(rob["scores"]),
+                          **{f"robustness_{c}": plotting.robustness_curves(curves, c) for c in rcfg.criteria
+                             if c != "region"},
+                          **{f"robustness_region_{n}": plotting.robustness_region(rob["runs"], n)
+                             for n in rcfg.controllers}}
+    progress(f"robustness: {len(rob['runs'])} runs; overall " + ", ".join(
+        f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()))
+
     # Task 5: the animation.
     anim = out / "animation.gif"
     export(traces["swingup_lqr_small"], arm, anim, fps=15, realtime=1.0, size=(420, 320))
@@ -158,8 +177,10 @@ def run_all(out, force: bool = False, config_path=None, sets=(), params=()) -> i
                                                for k, v in PLAN_CFG.items()},
                                      "tracking": {k: config.to_dict(c) for k, (_, c) in runs.items()}})
     summary["pendubot"] = {"plan": artifacts.plan_summary(bench_cfg, bench_sol), "track": bench_summary}
+    summary["robustness"] = rob["scores"]
     write_json(out / "summary.json", summary)
-    write_text(out / "report.html", _html(arm, tables, plans, summaries, paths, anim, wall, summary["pendubot"]))
+    write_text(out / "report.html", _html(arm, tables, plans, summaries, paths, anim, wall, summary["pendubot"],
+                                          rob["scores"]))
     progress(f"report.html written; all done in {wall:.1f} s")
     ok = ok and traces["swingup_lqr_small"].ok and traces["swingup_mpc_set1_terminal"].ok
     print(f"open {out / 'report.html'}")
@@ -196,7 +217,7 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _html(arm, tables, plans, tracks, paths, anim, wall, pendubot) -> str:
+def _html(arm, tables, plans, tracks, paths, anim, wall, pendubot, robustness) -> str:
     css = ("body{font-family:system-ui,sans-serif;max-width:1000px;margin:2em auto;padding:0 1em;color:#222}"
            "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}td,th{border:1px solid #ccc;padding:3px 8px}"
            "th{background:#eef}figure{margin:1em 0}img{max-width:100%}figcaption{font-size:0.85em;color:#555}"
@@ -248,6 +269,15 @@ def _html(arm, tables, plans, tracks, paths, anim, wall, pendubot) -> str:
                        pendubot["track"]["status"], pendubot["track"]["max_abs_u"]]]),
               _table(list(pendubot["track"]["criteria"]), [list(pendubot["track"]["criteria"].values())]),
               figs("pendubot"),
+              "<h2>Beyond the report — robustness of the controllers on the swing-up</h2>",
+              "<p>The criteria of the double-pendulum benchmark suite's robustness benchmark (21 values per "
+              "sweep, 10 seeds per noise level, 50 push profiles; success: the final state within "
+              "[0.35, 0.35, 1, 1] of upright). lqr: TV-LQR (P3 weights); mpc: N = 5 with the TV-LQR terminal "
+              "cost; mpc-report: N = 5 with the report's terminal Q_T (P4 weights). The constrained (OSQP) MPC's "
+              "campaign takes minutes: <code>flexarm robustness --controller mpc-osqp</code>.</p>",
+              _table(["criterion"] + list(robustness),
+                     [[c] + [robustness[n].get(c) for n in robustness] for c in next(iter(robustness.values()))]),
+              figs("robustness"),
               "<h2>Task 5 — animation of the arm executing task 3</h2>",
               "<p>TV-LQR on the swing-up from x0* + [0.3, −0.4, 0, 0]: the real arm in colour, the optimal "
               "reference in grey, the tip's trail in orange.</p>", _img(anim, "animation"),

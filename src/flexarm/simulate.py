@@ -1,15 +1,18 @@
 """Closed-loop simulation of a controller on a *true plant* that may differ from the controller's model.
 
-The plant may have other parameters, another integrator or finer substeps, additive process noise,
-measurement noise, a torque limit and an input delay of k samples. Per sample t:
+The plant may have other parameters, another integrator or finer substeps, noise, a torque limit,
+delays, a torque response lag and torque pushes. Per sample t:
 
-    y_t = x_t + v_t                        (measurement, v_t ~ N(0, diag σ_meas²))
+    y_t = x_{t−d_m} + v_t                    (measurement delay d_m samples, v_t ~ N(0, diag σ_meas²))
     u_cmd,t = controller(t, y_t)
-    u_t = clip(u_cmd,t−k, ±u_max)          (delay k: the first k samples apply the reference input)
-    x_{t+1} = F_true(x_t, u_t) + w_t       (w_t ~ N(0, diag σ_proc²); F_true with `substeps` sub-steps)
+    τ_des = clip(u_cmd,t−k, ±u_max)          (input delay k: the first k samples apply the reference input)
+    τ_t = τ_{t−1} + κ (τ_des − τ_{t−1})      (torque response lag κ; κ = 1: none)
+    τ1 = τ_t + σ_τ n_t + push_1(t),  τ2 = push_2(t)        (noise and pushes come after the limit)
+    x_{t+1} = F_true(x_t, τ1, τ2) + w_t      (w_t ~ N(0, diag σ_proc²); `substeps` sub-steps per period)
 
-A run stops as diverged at the first non-finite state or runaway (|θ̇| > ``max_speed``), and the
-trace says where. Noise is drawn from ``seed`` before the run, so a run is reproducible.
+A run stops as diverged at the first non-finite state or runaway (|θ̇| > ``max_speed``), and the trace
+says where. The noise comes from a counter-based generator seeded per run, inside the kernels, so a
+run is the same whether simulated alone, in a batch, on another thread or on another machine.
 """
 from __future__ import annotations
 
@@ -17,7 +20,7 @@ import time as _time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from . import _kernels as _k
 from .discretize import Integrator
@@ -27,7 +30,7 @@ from .solution import Trace
 
 @dataclass(frozen=True)
 class Plant:
-    """The true plant of a closed-loop run (problems.md P3/P4: the nominal arm, no noise)."""
+    """The true plant of a closed-loop run (problems.md P3/P4: the nominal arm, nothing else)."""
 
     params: ArmParams = field(default_factory=ArmParams)
     """Its physical parameters (may differ from the controller's model)."""
@@ -45,6 +48,14 @@ class Plant:
     """Torque limit [N m] (saturation), or None."""
     delay: int = 0
     """Input delay [samples]."""
+    measurement_delay: int = 0
+    """Measurement delay [samples]."""
+    torque_noise: float = 0.0
+    """Standard deviation of the noise on the applied torque [N m]."""
+    torque_lag: float = 1.0
+    """κ of the torque response τ_t = τ_{t−1} + κ (τ_des − τ_{t−1}); 1 is an instant response."""
+    pushes: tuple[tuple[float, float, float, float], ...] = ()
+    """Gaussian torque pulses (joint 1 or 2, centre [s], width σ [s], amplitude [N m])."""
     seed: int = 0
     """Seed of the noise."""
     max_speed: float = 200.0
@@ -57,27 +68,31 @@ class Plant:
             raise ValueError(f"Plant.integrator must be 'euler' or 'rk4', got {self.integrator!r}") from None
         if not self.dt > 0:
             raise ValueError(f"Plant.dt must be > 0, got {self.dt!r}")
-        for name in ("substeps", "delay", "seed"):
-            v = getattr(self, name)
-            if int(v) != v or v < (1 if name == "substeps" else 0):
-                raise ValueError(f"Plant.{name} must be an integer >= {1 if name == 'substeps' else 0}, got {v!r}")
+        for name in ("substeps", "delay", "measurement_delay", "seed"):
+            v, low = getattr(self, name), (1 if name == "substeps" else 0)
+            if int(v) != v or v < low:
+                raise ValueError(f"Plant.{name} must be an integer >= {low}, got {v!r}")
         for name in ("process_noise", "measurement_noise"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (4,) or np.any(v < 0) or not np.all(np.isfinite(v)):
                 raise ValueError(f"Plant.{name} must be 4 non-negative standard deviations, got {getattr(self, name)!r}")
         if self.u_max is not None and not self.u_max > 0:
             raise ValueError(f"Plant.u_max must be > 0 or None, got {self.u_max!r}")
+        if not self.torque_noise >= 0:
+            raise ValueError(f"Plant.torque_noise must be >= 0, got {self.torque_noise!r}")
+        if not 0 < self.torque_lag <= 2:
+            raise ValueError(f"Plant.torque_lag must be in (0, 2], got {self.torque_lag!r}")
+        for push in self.pushes:
+            if len(push) != 4 or push[0] not in (1, 2) or not push[2] > 0:
+                raise ValueError(f"Plant.pushes holds (joint 1|2, centre, width > 0, amplitude), got {push!r}")
 
     @property
     def method(self) -> int:
         return _k.EULER if self.integrator == "euler" else _k.RK4
 
-    def noises(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(measurement (n, 4), process (n, 4)) noise samples for a run of n steps."""
-        rng = np.random.default_rng(self.seed)
-        meas = rng.standard_normal((n, 4)) * np.asarray(self.measurement_noise)
-        proc = rng.standard_normal((n, 4)) * np.asarray(self.process_noise)
-        return meas, proc
+    def arrays(self) -> "PlantArrays":
+        """The plant as the kernels take it (one run)."""
+        return PlantArrays.stack([self])
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -85,50 +100,207 @@ class Plant:
         return d
 
 
+@dataclass(frozen=True)
+class PlantArrays:
+    """Per-run plant settings stacked for R runs (a batch): the kernels' view of Plant."""
+
+    p: np.ndarray          # (R, 7) kernel parameter vectors
+    sig_meas: np.ndarray   # (R, 4)
+    sig_proc: np.ndarray   # (R, 4)
+    sig_tau: np.ndarray    # (R,)
+    lag: np.ndarray        # (R,)
+    u_max: np.ndarray      # (R,) (inf: none)
+    delay: np.ndarray      # (R,) int
+    mdelay: np.ndarray     # (R,) int
+    pushes: np.ndarray     # (R, P, 4): joint, centre, width, amplitude (joint 0: no pulse)
+    seed: np.ndarray       # (R,) uint64
+    dt: float
+    method: int
+    substeps: int
+    max_speed: float
+
+    @classmethod
+    def stack(cls, plants, p: np.ndarray | None = None) -> "PlantArrays":
+        """Stack Plants sharing dt, integrator and substeps; ``p`` (R, 7) may replace their parameter
+        vectors (parameter sweeps act on the derived constants directly)."""
+        first = plants[0]
+        for pl in plants:
+            if (pl.dt, pl.integrator, pl.substeps, pl.max_speed) != (first.dt, first.integrator, first.substeps,
+                                                                    first.max_speed):
+                raise ValueError("plants of one batch must share dt, integrator, substeps and max_speed")
+        P = max([len(pl.pushes) for pl in plants] + [1])
+        pushes = np.zeros((len(plants), P, 4))
+        for i, pl in enumerate(plants):
+            if pl.pushes:
+                pushes[i, : len(pl.pushes)] = pl.pushes
+        return cls(p=np.ascontiguousarray(p if p is not None else [pl.params.vector() for pl in plants], float),
+                   sig_meas=np.array([pl.measurement_noise for pl in plants], float),
+                   sig_proc=np.array([pl.process_noise for pl in plants], float),
+                   sig_tau=np.array([pl.torque_noise for pl in plants], float),
+                   lag=np.array([pl.torque_lag for pl in plants], float),
+                   u_max=np.array([np.inf if pl.u_max is None else pl.u_max for pl in plants], float),
+                   delay=np.array([pl.delay for pl in plants], np.int64),
+                   mdelay=np.array([pl.measurement_delay for pl in plants], np.int64),
+                   pushes=pushes, seed=np.array([pl.seed for pl in plants], np.uint64),
+                   dt=first.dt, method=first.method, substeps=first.substeps, max_speed=first.max_speed)
+
+
+# ---- the plant's step, shared by every loop -------------------------------------------------------
+
 @njit(cache=True)
-def plant_step(x, u, p, dt, method, substeps, out):
-    """One control period of the true plant: ``substeps`` steps of dt/substeps, into out (4,)."""
+def _next_uniform(rng):
+    """SplitMix64: advance rng[0] and return a uniform in (0, 1). Counter-based, so each run's noise
+    depends on its seed alone."""
+    rng[0] += np.uint64(0x9E3779B97F4A7C15)
+    z = rng[0]
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    z = z ^ (z >> np.uint64(31))
+    return (float(z >> np.uint64(11)) + 0.5) * (1.0 / 9007199254740992.0)
+
+
+@njit(cache=True)
+def _normal(rng):
+    """A standard normal by Box-Muller (one of the pair; simple and reproducible)."""
+    u1, u2 = _next_uniform(rng), _next_uniform(rng)
+    return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
+
+
+@njit(cache=True)
+def _f_pushed(x1, x2, x3, x4, u, tau2, p):
+    """ẋ with torques (u, τ2) on the joints: the model's q̈ plus M⁻¹[0, τ2]."""
+    a1, a2 = _k.accel(x1, x2, x3, x4, u, p)
+    if tau2 != 0.0:
+        a, b, c = p[0], p[1], p[2]
+        cb = b * np.cos(x2)
+        det = c * (a - c) - cb * cb
+        a1 += -(c + cb) * tau2 / det
+        a2 += (a + 2.0 * cb) * tau2 / det
+    return x3, x4, a1, a2
+
+
+@njit(cache=True)
+def _plant_step(x, u, tau2, p, dt, method, substeps):
+    """One control period, in place on x (4,): ``substeps`` Euler or RK4 steps of dt/substeps."""
     h = dt / substeps
     x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
     for _ in range(substeps):
-        x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method)
-    out[0], out[1], out[2], out[3] = x1, x2, x3, x4
+        if tau2 == 0.0:
+            x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method)
+            continue
+        k1 = _f_pushed(x1, x2, x3, x4, u, tau2, p)
+        if method == _k.EULER:
+            x1, x2, x3, x4 = x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3]
+            continue
+        g = 0.5 * h
+        k2 = _f_pushed(x1 + g * k1[0], x2 + g * k1[1], x3 + g * k1[2], x4 + g * k1[3], u, tau2, p)
+        k3 = _f_pushed(x1 + g * k2[0], x2 + g * k2[1], x3 + g * k2[2], x4 + g * k2[3], u, tau2, p)
+        k4 = _f_pushed(x1 + h * k3[0], x2 + h * k3[1], x3 + h * k3[2], x4 + h * k3[3], u, tau2, p)
+        s = h / 6.0
+        x1 += s * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
+        x2 += s * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
+        x3 += s * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
+        x4 += s * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+    x[0], x[1], x[2], x[3] = x1, x2, x3, x4
 
 
 @njit(cache=True)
-def _diverged(x, max_speed) -> bool:
+def _push(pushes, joint, t):
+    tau = 0.0
+    for i in range(pushes.shape[0]):
+        if pushes[i, 0] == joint:
+            z = (t - pushes[i, 1]) / pushes[i, 2]
+            if abs(z) < 8.0:
+                tau += pushes[i, 3] * np.exp(-0.5 * z * z)
+    return tau
+
+
+@njit(cache=True)
+def _measure(hist, t, mdelay, sig_meas, rng, y):
+    """y = x_{t − d_m} (x_0 before the start) + noise; hist holds the states seen so far (T, 4)."""
+    s = t - mdelay if t >= mdelay else 0
+    for i in range(4):
+        y[i] = hist[s, i] + (sig_meas[i] * _normal(rng) if sig_meas[i] > 0 else 0.0)
+
+
+@njit(cache=True)
+def _apply(xs, us, cmd, t, u_ref_t, delay, u_max, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
+           max_speed, rng, tau_prev):
+    """From the commands so far, apply the torque at sample t and advance xs[t] → xs[t+1].
+    Returns True when the run has diverged."""
+    u = cmd[t - delay] if t >= delay else u_ref_t
+    u = min(max(u, -u_max), u_max)
+    tau = tau_prev[0] + lag * (u - tau_prev[0]) if t > 0 else u
+    tau_prev[0] = tau
+    time = t * dt
+    tau1 = tau + (sig_tau * _normal(rng) if sig_tau > 0 else 0.0) + _push(pushes, 1.0, time)
+    tau2 = _push(pushes, 2.0, time)
+    us[t, 0] = tau1
+    xs[t + 1] = xs[t]
+    _plant_step(xs[t + 1], tau1, tau2, p, dt, method, substeps)
+    for i in range(4):
+        if sig_proc[i] > 0:
+            xs[t + 1, i] += sig_proc[i] * _normal(rng)
+    x = xs[t + 1]
     return not (np.isfinite(x[0] + x[1] + x[2] + x[3]) and abs(x[2]) <= max_speed and abs(x[3]) <= max_speed)
 
 
 @njit(cache=True)
-def simulate_gains(xs_ref, us_ref, K, x0, p, dt, method, substeps, meas, proc, u_max, delay, max_speed,
-                   xs, us):
-    """The closed loop of u_t = ū_t + K_t (y_t − x̄_t) on the true plant, in one kernel (see the module
-    docstring for the plant). Writes xs (T, 4), us (T-1, 1); returns the first diverged sample or -1."""
+def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+               dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of u = ū + K (y − x̄); fills xs (T, 4), us (T-1, 1). Returns the first
+    diverged sample or -1."""
     N = us.shape[0]
-    xs[0] = x0
+    rng = np.array([seed], dtype=np.uint64)
     cmd = np.empty(N)
     y = np.empty(4)
+    tau_prev = np.zeros(1)
+    xs[0] = x0
     for t in range(N):
-        for i in range(4):
-            y[i] = xs[t, i] + meas[t, i]
+        _measure(xs, t, mdelay, sig_meas, rng, y)
         v = us_ref[t, 0]
         for j in range(4):
             v += K[t, 0, j] * (y[j] - xs_ref[t, j])
         cmd[t] = v
-        u = cmd[t - delay] if t >= delay else us_ref[t, 0]
-        if u_max > 0:
-            u = min(max(u, -u_max), u_max)
-        us[t, 0] = u
-        plant_step(xs[t], u, p, dt, method, substeps, xs[t + 1])
-        for i in range(4):
-            xs[t + 1, i] += proc[t, i]
-        if _diverged(xs[t + 1], max_speed):
+        if _apply(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, dt, method,
+                  substeps, max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
             us[t + 1:] = np.nan
             return t + 1
     return -1
 
+
+@njit(cache=True, parallel=True)
+def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+              dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
+    """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
+    (R, 4), first diverged sample (R,) and whether it was ever within eps of goal (angles wrapped)."""
+    R, T = X0.shape[0], xs_ref.shape[0]
+    for r in prange(R):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = _run_gains(xs_ref, us_ref, K, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], u_max[r],
+                         delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
+        diverged_at[r] = bad
+        last = T - 1 if bad < 0 else bad - 1
+        final[r] = xs[last]
+        hit = False
+        for t in range(last + 1):
+            inside = True
+            for i in range(4):
+                d = xs[t, i] - goal[i]
+                if i < 2:
+                    d = (d + np.pi) % (2 * np.pi) - np.pi
+                if abs(d) > eps[i]:
+                    inside = False
+                    break
+            if inside:
+                hit = True
+                break
+        reached[r] = hit
+
+
+# ---- single runs ----------------------------------------------------------------------------------
 
 def _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, extra=None) -> Trace:
     T = xs_ref.shape[0]
@@ -142,9 +314,10 @@ def _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, extra=No
 def simulate(controller, x0, plant: Plant | None = None) -> Trace:
     """Run ``controller`` along its own reference from x0 on ``plant`` (default: the nominal arm).
 
-    Controllers with fixed gains (TV-LQR) run as one compiled kernel (their solve time per step is
-    then the kernel's time divided by the steps, and ``info['solve_time']`` says 'amortized'); others
-    are called once per sample through ``controller.control(t, y)`` and timed one by one.
+    Controllers whose law is a fixed gain schedule (``controller.gains``: TV-LQR, and unconstrained
+    LQ-MPC through ``gain_schedule``) run as one compiled kernel; their solve time per step is then the
+    kernel's time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once
+    per sample through ``controller.control(t, y)`` and timed one by one.
     """
     plant = plant or Plant(dt=controller.dt)
     if abs(plant.dt - controller.dt) > 1e-15:
@@ -154,35 +327,30 @@ def simulate(controller, x0, plant: Plant | None = None) -> Trace:
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (4,) or not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be a finite state of shape (4,), got {x0!r}")
-    meas, proc = plant.noises(T - 1)
-    p = plant.params.vector()
-    u_max = -1.0 if plant.u_max is None else float(plant.u_max)
+    a = plant.arrays()
+    args = (a.p[0], a.sig_meas[0], a.sig_proc[0], a.sig_tau[0], a.lag[0], a.u_max[0], a.delay[0], a.mdelay[0],
+            a.pushes[0], a.seed[0], a.dt, a.method, a.substeps, a.max_speed)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     gains = getattr(controller, "gains", None)
     if gains is not None:
         t0 = _time.perf_counter()
-        bad = simulate_gains(xs_ref, us_ref, gains, x0, p, plant.dt, plant.method, plant.substeps, meas, proc,
-                             u_max, plant.delay, plant.max_speed, xs, us)
+        bad = _run_gains(xs_ref, us_ref, gains, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad,
                        {"solve_time": "amortized"})
-    solve_time = np.zeros(T - 1)
-    cmd = np.empty(T - 1)
+    p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed = args[:10]
+    rng = np.array([seed], dtype=np.uint64)
+    solve_time, cmd, y, tau_prev = np.zeros(T - 1), np.empty(T - 1), np.empty(4), np.zeros(1)
     xs[0] = x0
     bad = -1
-    for t in range(T - 1):  # one controller call per sample; the plant is a compiled step
-        y = xs[t] + meas[t]
+    for t in range(T - 1):  # one controller call per sample; the plant's parts are compiled
+        _measure(xs, t, mdelay, sig_meas, rng, y)
         t0 = _time.perf_counter()
-        cmd[t] = controller.control(t, y)
+        cmd[t] = controller.control(t, y.copy())
         solve_time[t] = _time.perf_counter() - t0
-        u = cmd[t - plant.delay] if t >= plant.delay else us_ref[t, 0]
-        if plant.u_max is not None:
-            u = min(max(u, -plant.u_max), plant.u_max)
-        us[t, 0] = u
-        plant_step(xs[t], u, p, plant.dt, plant.method, plant.substeps, xs[t + 1])
-        xs[t + 1] += proc[t]
-        if _diverged(xs[t + 1], plant.max_speed):
+        if _apply(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, a.dt, a.method,
+                  a.substeps, a.max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
             us[t + 1:] = np.nan
             bad = t + 1

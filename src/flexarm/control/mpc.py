@@ -54,6 +54,9 @@ class MPCOptions:
     """Real-time iteration: re-linearize along the predicted trajectory each sample (Riccati only)."""
     eps: float = 1e-8
     """Absolute and relative tolerance of the QP solvers."""
+    shortcut: bool = True
+    """OSQP: skip the QP when its unconstrained optimum (the Riccati input) already meets every bound,
+    which is then exactly the QP's solution; False always calls the solver (as the benchmark does)."""
 
     def __post_init__(self):
         if int(self.horizon) != self.horizon or self.horizon < 1:
@@ -115,6 +118,20 @@ def mpc_riccati_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, K, P):
 
 
 @njit(cache=True)
+def mpc_gain_schedule(As, Bs, Q, R, P_end, N, out):
+    """The first gain of every sample's window LQ, out (T-1, 1, 4): with no affine terms and no
+    constraints the MPC law is u_t = ū_t + K^(N)_t (y_t − x̄_t), K^(N)_t independent of the state."""
+    K = np.empty((N, 1, 4))
+    P = np.empty((N + 1, 4, 4))
+    y = np.zeros(4)
+    zx = np.zeros((As.shape[0] + 1, 4))
+    zu = np.zeros((As.shape[0] + 1, 1))
+    for t in range(As.shape[0]):
+        mpc_riccati_step(As, Bs, Q, R, P_end, zx, zu, t, N, y, K, P)
+        out[t] = K[0]
+
+
+@njit(cache=True)
 def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, P):
     """One real-time iteration on the window [t, e): predict from y under u = ū + Kprev (x − x̄),
     linearize there, solve the LQ in deviations from the prediction, return the first input."""
@@ -168,6 +185,15 @@ class LQMPC(_MPC):
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
             self._p = model.params.vector()
             self._method = _k.EULER if model.integrator.value == "euler" else _k.RK4
+
+    def gain_schedule(self) -> np.ndarray:
+        """(T-1, 1, 4): this MPC as the equivalent time-varying gains (batched simulation uses them).
+        Not for ``relinearize=True``, whose law depends on the state."""
+        if self.options.relinearize:
+            raise ValueError("a real-time-iteration MPC has no fixed gain schedule")
+        out = np.empty((self.T - 1, 1, 4))
+        mpc_gain_schedule(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, out)
+        return out
 
     def control(self, t: int, y) -> float:
         if self.options.relinearize:
@@ -302,6 +328,10 @@ class OSQPMPC(_MPC):
         qp = self._solvers.get(n) or self._solvers.setdefault(n, self._build(n))
         Ax, lo, hi = self._data(qp, t, np.asarray(y, float) - self.xs_ref[t])
         solver = qp["solver"]
+        if self.options.shortcut and np.all(lo <= 0.0) and np.all(hi >= 0.0):
+            solver.warm_start(x=np.zeros(n), y=np.zeros(qp["nrows"]))  # w = 0 is the optimum
+            self.skipped += 1
+            return float(self.us_ref[t, 0] + qp["g"][0])
         solver.update(Ax=Ax, l=lo, u=hi)
         res = solver.solve(raise_error=False)
         if res.info.status_val != 1:  # not 'solved': use the iterate if it is one, and count it
@@ -318,11 +348,11 @@ class OSQPMPC(_MPC):
 
     def reset(self) -> None:
         self._solvers = {}
-        self.inaccurate = 0
-        """Samples at which OSQP stopped before its tolerance (its last iterate was applied)."""
+        self.inaccurate = 0  # samples at which OSQP stopped before its tolerance (its last iterate applied)
+        self.skipped = 0     # samples whose unconstrained optimum met the bounds (no QP solved)
 
     def describe(self) -> dict:
-        return {**super().describe(), "inaccurate_solves": self.inaccurate}
+        return {**super().describe(), "inaccurate_solves": self.inaccurate, "qp_skipped": self.skipped}
 
 
 class CvxpyMPC(_MPC):

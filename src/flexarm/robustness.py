@@ -1,0 +1,376 @@
+"""Robustness campaigns: how much model error, noise, lag, delay and push each controller survives.
+
+The criteria are those of the robustness benchmark of the open double-pendulum (pendubot/acrobot)
+benchmark suite, implemented for this package's plants and controllers. Each criterion sweeps one
+disturbance over ``n_values`` values with the controller always built on the nominal model; a run
+succeeds when every component of its final state is within ``eps`` of the goal (angles wrapped), or,
+with ``any_time``, when it gets there at some sample.
+
+* model: one parameter at a time, m1r1, I1, m2r2, m2, I2 over 0.75–1.25 × nominal (the benchmark's
+  parameterization: inertias about the joints, mass × centre-of-mass products) and the viscous
+  frictions f1, f2 over an additive range; score = successes / runs.
+* velocity_noise, torque_noise: Gaussian σ over 0–0.5 rad/s and 0–1.1 N m, ``seeds`` runs each; a σ
+  counts when more than half its seeds succeed; score = counted σ / values.
+* torque_lag: τ_t = τ_{t−1} + κ (τ_des − τ_{t−1}), κ over 0.1–2.0; score = successes / values.
+* delay: measurement delay over 0–0.04 s; score = successes / values.
+* pushes: ``n_pushes`` profiles of three Gaussian torque pulses per joint (width σ in [0.05, 0.1] s,
+  amplitude 0.5–5 N m with a random sign, centres at least 1 s apart), after the torque limit.
+* region: the initial-state grid δθ1 × δθ2 of the P3 kind, reported beside the overall score.
+
+overall = the mean of the first six scores. Runs of a gain-schedule controller (TV-LQR, and LQ-MPC
+through its equivalent gains) go through one compiled kernel over the whole batch; the constrained
+(OSQP) MPC runs one by one in worker processes. ``scheduler='tcp://host:port'`` sends the same runs to
+a Dask distributed cluster; the noise is seeded per run, so results are identical either way.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import multiprocessing as mp
+import dataclasses
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import ArmParams
+from .simulate import Plant, PlantArrays, run_batch, simulate
+
+CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
+MODEL_PARAMS = ("m1r1", "I1", "m2r2", "m2", "I2", "f1", "f2")
+CONTROLLERS = ("lqr", "mpc", "mpc-report", "mpc-osqp")
+
+
+@dataclass(frozen=True)
+class RobustnessConfig:
+    """A campaign; every number is the benchmark suite's default unless noted."""
+
+    problem: str = "swingup"
+    preset: str | None = None
+    controllers: tuple[str, ...] = CONTROLLERS
+    criteria: tuple[str, ...] = CRITERIA + ("region",)
+    n_values: int = 21
+    seeds: int = 10
+    n_pushes: int = 50
+    eps: tuple[float, ...] = (0.35, 0.35, 1.0, 1.0)
+    any_time: bool = False
+    model_scale: tuple[float, ...] = (0.75, 1.25)
+    friction_offset: tuple[float, ...] = (-0.1, 0.1)
+    velocity_noise_max: float = 0.5
+    torque_noise_max: float = 1.1
+    torque_lag: tuple[float, ...] = (0.1, 2.0)
+    delay_max: float = 0.04
+    push_width: tuple[float, ...] = (0.05, 0.1)
+    push_amplitude: tuple[float, ...] = (0.5, 5.0)
+    push_gap: float = 1.0
+    region_theta1: tuple[float, ...] = (-1.0, 1.0)
+    region_theta2: tuple[float, ...] = (-1.0, 1.0)
+    region_n: int = 21
+    torque_limit: float | None = None
+    """The plant's saturation [N m] (a preset's limit when it has one)."""
+    seed: int = 0
+    chunk: int = 64
+    """Runs per task when the campaign is split over processes or a Dask cluster."""
+
+    def __post_init__(self):
+        bad = sorted(set(self.controllers) - set(CONTROLLERS))
+        if bad:
+            raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS)}")
+        bad = sorted(set(self.criteria) - set(CRITERIA) - {"region"})
+        if bad:
+            raise ValueError(f"unknown criteria {bad}; expected some of {list(CRITERIA) + ['region']}")
+        for name in ("n_values", "seeds", "n_pushes", "region_n", "chunk"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if len(self.eps) != 4 or min(self.eps) <= 0:
+            raise ValueError(f"eps must be 4 positive tolerances, got {self.eps!r}")
+
+
+QUICK = RobustnessConfig(controllers=("lqr", "mpc", "mpc-report"), n_values=5, seeds=3, n_pushes=6, region_n=5)
+
+
+def derived_vector(params: ArmParams, factor: dict[str, float] | None = None,
+                   offset: dict[str, float] | None = None) -> np.ndarray:
+    """The kernels' [a, b, c, d, e, f1, f2] from the benchmark's parameters (J1, J2 about the joints,
+    m1r1, m2r2, m2, l1, g, f1, f2), with some scaled by ``factor`` or shifted by ``offset``.
+    a = J1 + J2 + m2 l1², b = l1 m2r2, c = J2, d = g (m1r1 + m2 l1), e = g m2r2."""
+    J1, J2 = params.joint_inertias()
+    v = {"I1": J1, "I2": J2, "m1r1": params.m1 * params.r1, "m2r2": params.m2 * params.r2, "m2": params.m2,
+         "f1": params.f1, "f2": params.f2}
+    for k, f in (factor or {}).items():
+        v[k] *= f
+    for k, o in (offset or {}).items():
+        v[k] += o
+    l1, g = params.l1, params.g
+    return np.array([v["I1"] + v["I2"] + v["m2"] * l1**2, l1 * v["m2r2"], v["I2"], g * (v["m1r1"] + v["m2"] * l1),
+                     g * v["m2r2"], v["f1"], v["f2"]])
+
+
+def push_profiles(n: int, T_end: float, cfg: RobustnessConfig, rng) -> list[tuple]:
+    """n profiles of three pulses per joint, centres in [0.5, T_end − 0.5] s at least push_gap apart."""
+    out = []
+    for _ in range(n):
+        pulses = []
+        for joint in (1, 2):
+            while True:
+                centres = np.sort(rng.uniform(0.5, T_end - 0.5, 3))
+                if np.all(np.diff(centres) >= cfg.push_gap):
+                    break
+            for c in centres:
+                amp = rng.uniform(*cfg.push_amplitude) * rng.choice([-1.0, 1.0])
+                pulses.append((float(joint), float(c), float(rng.uniform(*cfg.push_width)), float(amp)))
+        out.append(tuple(pulses))
+    return out
+
+
+@dataclass
+class Runs:
+    """The campaign's runs, one row each: labels and the plant and start of every run."""
+
+    criterion: list
+    label: list      # the swept parameter (model) or ''
+    value: list      # the swept value
+    seed: list
+    x0: list
+    plants: list
+    p: list
+
+
+def build_runs(cfg: RobustnessConfig, params: ArmParams, dt: float, integrator: str, x0: np.ndarray,
+               T_end: float) -> Runs:
+    """Every run of the campaign (deterministic in cfg.seed)."""
+    rng = np.random.default_rng(cfg.seed)
+    base = Plant(params=params, dt=dt, integrator=integrator, u_max=cfg.torque_limit)
+    nominal = derived_vector(params)
+    runs = Runs([], [], [], [], [], [], [])
+
+    def add(criterion, label, value, seed, plant, p=nominal, start=x0):
+        runs.criterion.append(criterion); runs.label.append(label); runs.value.append(float(value))
+        runs.seed.append(int(seed)); runs.x0.append(np.asarray(start, float)); runs.plants.append(plant)
+        runs.p.append(p)
+
+    n = cfg.n_values
+    seeds = rng.integers(1, 2**62, size=cfg.seeds)
+    for criterion in cfg.criteria:
+        if criterion == "model":
+            for name in MODEL_PARAMS:
+                friction = name in ("f1", "f2")
+                values = np.linspace(*(cfg.friction_offset if friction else cfg.model_scale), n)
+                for v in values:
+                    p = derived_vector(params, offset={name: v}) if friction else derived_vector(params, {name: v})
+                    add("model", name, v, 0, base, p)
+        elif criterion in ("velocity_noise", "torque_noise"):
+            top = cfg.velocity_noise_max if criterion == "velocity_noise" else cfg.torque_noise_max
+            for v in np.linspace(0.0, top, n):
+                for s in seeds:
+                    plant = (dataclasses.replace(base, measurement_noise=(0.0, 0.0, v, v), seed=int(s))
+                             if criterion == "velocity_noise" else
+                             dataclasses.replace(base, torque_noise=float(v), seed=int(s)))
+                    add(criterion, "", v, s, plant)
+        elif criterion == "torque_lag":
+            for v in np.linspace(*cfg.torque_lag, n):
+                add(criterion, "", v, 0, dataclasses.replace(base, torque_lag=float(v)))
+        elif criterion == "delay":
+            for v in np.linspace(0.0, cfg.delay_max, n):
+                add(criterion, "", v, 0, dataclasses.replace(base, measurement_delay=int(round(v / dt))))
+        elif criterion == "pushes":
+            for i, prof in enumerate(push_profiles(cfg.n_pushes, T_end, cfg, rng)):
+                add(criterion, "", i, 0, dataclasses.replace(base, pushes=prof))
+        elif criterion == "region":
+            for d1 in np.linspace(*cfg.region_theta1, cfg.region_n):
+                for d2 in np.linspace(*cfg.region_theta2, cfg.region_n):
+                    add(criterion, f"{d2:.6g}", d1, 0, base, start=x0 + np.array([d1, d2, 0.0, 0.0]))
+    return runs
+
+
+# ---- running a campaign -----------------------------------------------------------------------------
+
+def _batch_chunk(job):
+    """Run one chunk of gain-schedule runs; a plain function so processes and Dask workers can call it."""
+    xs_ref, us_ref, K, X0, a, goal, eps = job
+    R = X0.shape[0]
+    final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
+    run_batch(xs_ref, us_ref, K, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.u_max, a.delay, a.mdelay,
+              a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged, reached)
+    return final, diverged, reached
+
+
+def _osqp_chunk(job):
+    """Run constrained-MPC runs one by one (OSQP cannot go inside a compiled kernel)."""
+    from .control import MPCOptions, OSQPMPC
+    from .discretize import discretize
+    from .model import TwoLinkArm
+
+    params, dt, integrator, xs_ref, us_ref, options, starts, plants, goal, eps = job
+    model = discretize(TwoLinkArm(ArmParams(**params)), dt, integrator)
+    ctrl = OSQPMPC(model, xs_ref, us_ref, MPCOptions(**options))
+    out = []
+    for x0, plant in zip(starts, plants):
+        tr = simulate(ctrl, x0, plant)
+        last = len(tr.xs) - 1 if tr.ok else tr.diverged_at - 1
+        err = np.abs(_wrap_error(tr.xs[: last + 1], goal))
+        out.append((tr.xs[last], tr.diverged_at, bool(np.any(np.all(err <= eps, axis=1)))))
+    return out
+
+
+def _wrap_error(xs, goal):
+    d = np.asarray(xs) - goal
+    d[..., :2] = (d[..., :2] + np.pi) % (2 * np.pi) - np.pi
+    return d
+
+
+class _Executor:
+    """Where chunks run: this process's threads (the kernel's), local processes, or a Dask cluster."""
+
+    def __init__(self, scheduler: str | None, workers: int | None):
+        self.scheduler, self.workers = scheduler, workers or os.cpu_count() or 1
+        self.client, self.owned = None, False
+        if scheduler:
+            try:
+                from distributed import Client
+            except ImportError:
+                raise ValueError("--scheduler needs Dask distributed: pip install 'flexarm[dask]'") from None
+            self.owned = isinstance(scheduler, str)
+            self.client = Client(scheduler) if self.owned else scheduler
+
+    def close(self) -> None:
+        if self.owned:
+            self.client.close()
+
+    def map(self, fn, jobs, threaded: bool):
+        if self.client is not None:
+            return self.client.gather(self.client.map(fn, jobs, pure=False))
+        if threaded or self.workers == 1 or len(jobs) == 1:  # the kernel already uses every core
+            return [fn(j) for j in jobs]
+        # spawn, not fork: the parent's compiled kernels run OpenMP threads, which fork would break
+        with cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn")) as pool:
+            return list(pool.map(fn, jobs))
+
+
+def controller_gains(name: str, model, xs_ref, us_ref):
+    """The gain schedule (T-1, 1, 4) of a gain-type controller of the campaign."""
+    from .control import LQMPC, TVLQR
+    from .presets import P3, P4
+
+    if name == "lqr":
+        Q = np.diag(P3.Q)
+        return TVLQR(model, xs_ref, us_ref, Q, P3.R, Q).gains
+    terminal = "Q_T" if name == "mpc-report" else "tvlqr"
+    return LQMPC(model, xs_ref, us_ref, dataclasses.replace(P4.mpc_options, terminal=terminal)).gain_schedule()
+
+
+def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, progress=None, scheduler=None,
+                 workers: int | None = None) -> dict:
+    """Run every controller of ``cfg`` on the campaign's runs. Returns {'runs': rows, 'scores': ...}."""
+    from .presets import P4
+
+    T = xs_ref.shape[0]
+    goal, eps = xs_ref[-1].copy(), np.asarray(cfg.eps, float)
+    runs = build_runs(cfg, model.params, model.dt, model.integrator.value, xs_ref[0].copy(), (T - 1) * model.dt)
+    R = len(runs.criterion)
+    arrays = PlantArrays.stack(runs.plants, p=np.array(runs.p))
+    X0 = np.array(runs.x0)
+    exe = _Executor(scheduler, workers)
+    chunks = [slice(i, min(i + cfg.chunk, R)) for i in range(0, R, cfg.chunk)]
+    rows, scores = [], {}
+    for name in cfg.controllers:
+        if progress:
+            progress(f"{name}: {R} runs")
+        if name == "mpc-osqp":
+            options = dataclasses.asdict(dataclasses.replace(P4.mpc_options, solver="osqp",
+                                                             u_max=float(1.2 * np.max(np.abs(us_ref)))))
+            jobs = [(model.params.to_dict(), model.dt, model.integrator.value, xs_ref, us_ref, options,
+                     X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
+            parts = exe.map(_osqp_chunk, jobs, threaded=False)
+            flat = [r for part in parts for r in part]
+            final = np.array([f for f, _, _ in flat])
+            diverged = np.array([d for _, d, _ in flat])
+            reached = np.array([h for _, _, h in flat])
+        else:
+            K = controller_gains(name, model, xs_ref, us_ref)
+            jobs = [(xs_ref, us_ref, K, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
+            parts = exe.map(_batch_chunk, jobs, threaded=True)
+            final = np.concatenate([p[0] for p in parts])
+            diverged = np.concatenate([p[1] for p in parts])
+            reached = np.concatenate([p[2] for p in parts])
+        err = np.abs(_wrap_error(final, goal))
+        ok_final = (diverged < 0) & np.all(err <= eps, axis=1)
+        success = reached if cfg.any_time else ok_final
+        for i in range(R):
+            rows.append({"controller": name, "criterion": runs.criterion[i], "parameter": runs.label[i],
+                         "value": runs.value[i], "seed": runs.seed[i], "success": bool(success[i]),
+                         "final_error": float(np.linalg.norm(err[i])) if diverged[i] < 0 else float("inf")})
+        scores[name] = score(cfg, [r for r in rows if r["controller"] == name])
+    exe.close()
+    return {"runs": rows, "scores": scores}
+
+
+def _plant_of(runs: Runs, i: int) -> Plant:
+    """Run i's Plant for the one-by-one path (its parameters rebuilt from the swept vector)."""
+    pl = runs.plants[i]
+    return pl if np.array_equal(runs.p[i], pl.params.vector()) else _VectorPlant(pl, runs.p[i])
+
+
+@dataclass(frozen=True)
+class _VectorPlant:
+    """A Plant whose kernel parameter vector is given directly (a model sweep may leave ArmParams'
+    validity, e.g. a negative friction). Has what ``simulate`` asks of a plant."""
+
+    plant: Plant
+    p: np.ndarray
+
+    @property
+    def dt(self) -> float:
+        return self.plant.dt
+
+    def arrays(self) -> PlantArrays:
+        return PlantArrays.stack([self.plant], p=np.asarray(self.p, float)[None])
+
+    def to_dict(self) -> dict:
+        return {**self.plant.to_dict(), "vector": np.asarray(self.p).tolist()}
+
+
+def _slice_arrays(a: PlantArrays, c: slice) -> PlantArrays:
+    return dataclasses.replace(a, **{f: getattr(a, f)[c] for f in ("p", "sig_meas", "sig_proc", "sig_tau", "lag",
+                                                                      "u_max", "delay", "mdelay", "pushes", "seed")})
+
+
+def score(cfg: RobustnessConfig, rows: list[dict]) -> dict:
+    """The criteria scores of one controller's rows, their mean ``overall`` over the six benchmark
+    criteria present, and the region's success fraction beside it."""
+    out = {}
+    for criterion in cfg.criteria:
+        rs = [r for r in rows if r["criterion"] == criterion]
+        if not rs:
+            continue
+        if criterion in ("velocity_noise", "torque_noise"):
+            values = sorted({r["value"] for r in rs})
+            counted = [np.mean([r["success"] for r in rs if r["value"] == v]) > 0.5 for v in values]
+            out[criterion] = float(np.mean(counted))
+        else:
+            out[criterion] = float(np.mean([r["success"] for r in rs]))
+    present = [out[c] for c in CRITERIA if c in out]
+    out["overall"] = float(np.mean(present)) if present else float("nan")
+    return out
+
+
+def success_curves(cfg: RobustnessConfig, rows: list[dict]) -> dict:
+    """Per controller and criterion (and model parameter): swept values and success fraction — the data
+    behind the figures, plain lists (JSON)."""
+    curves = {}
+    for name in dict.fromkeys(r["controller"] for r in rows):
+        mine = [r for r in rows if r["controller"] == name]
+        c = {}
+        for criterion in cfg.criteria:
+            if criterion == "region":
+                continue
+            rs = [r for r in mine if r["criterion"] == criterion]
+            keys = sorted({r["parameter"] for r in rs})
+            for key in keys:
+                sub = [r for r in rs if r["parameter"] == key]
+                values = sorted({r["value"] for r in sub})
+                c[criterion + (f":{key}" if key else "")] = {
+                    "values": values, "success": [float(np.mean([r["success"] for r in sub if r["value"] == v]))
+                                                  for v in values]}
+        curves[name] = c
+    return curves

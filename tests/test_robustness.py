@@ -1,0 +1,124 @@
+"""Robustness campaigns: the batched kernel against single runs, the criteria, Dask, the quick suite."""
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexarm.presets import P2, P3, P4, build_controller, solve_plan
+from flexarm.robustness import (QUICK, RobustnessConfig, build_runs, controller_gains, derived_vector,
+                                push_profiles, run_campaign, score, success_curves, _plant_of)
+from flexarm.simulate import simulate
+
+BASELINE = Path(__file__).parent / "data" / "robustness_quick.json"
+
+
+@pytest.fixture(scope="module")
+def p2():
+    problem, sol = solve_plan(P2)
+    return problem.model, sol
+
+
+def test_derived_vector_is_the_models_and_scales_the_benchmarks_parameters():
+    from flexarm.params import ArmParams
+
+    p = ArmParams()
+    assert np.allclose(derived_vector(p), p.vector(), rtol=1e-14)
+    v = derived_vector(p, {"m2": 1.2})  # m2 enters a (m2 l1²) and d (m2 l1) in this parameterization
+    assert v[0] - p.a == pytest.approx(0.2 * p.m2 * p.l1**2) and v[3] - p.d == pytest.approx(0.2 * p.g * p.m2 * p.l1)
+    assert v[1] == p.b and v[2] == p.c and v[4] == p.e
+    v = derived_vector(p, {"m1r1": 0.5})
+    assert v[3] == pytest.approx(p.g * (0.5 * p.m1 * p.r1 + p.m2 * p.l1)) and v[0] == p.a
+    assert derived_vector(p, offset={"f1": -0.05})[5] == pytest.approx(0.05)
+
+
+def test_push_profiles_follow_the_benchmark():
+    cfg = RobustnessConfig()
+    for prof in push_profiles(20, 20.0, cfg, np.random.default_rng(3)):
+        assert len(prof) == 6
+        for joint in (1.0, 2.0):
+            centres = sorted(c for j, c, w, a in prof if j == joint)
+            assert len(centres) == 3 and np.all(np.diff(centres) >= 1.0)
+        assert all(0.05 <= w <= 0.1 and 0.5 <= abs(a) <= 5.0 for _, _, w, a in prof)
+
+
+def test_batched_runs_equal_single_runs_through_the_simulator(p2):
+    """Every kind of disturbance: the batch kernel and simulate() give the same final states."""
+    model, sol = p2
+    cfg = dataclasses.replace(QUICK, n_values=3, seeds=2, n_pushes=2, region_n=2)
+    res = run_campaign(dataclasses.replace(cfg, controllers=("lqr",), any_time=False), model, sol.xs, sol.us)
+    runs = build_runs(cfg, model.params, model.dt, model.integrator.value, sol.xs[0].copy(), 19.999)
+    lqr = build_controller(P3, model, sol.xs, sol.us)
+    goal = sol.xs[-1]
+    for i in range(0, len(runs.criterion), 3):
+        tr = simulate(lqr, runs.x0[i], _plant_of(runs, i))
+        d = tr.xs[-1] - goal
+        d[:2] = (d[:2] + np.pi) % (2 * np.pi) - np.pi
+        expected = tr.ok and bool(np.all(np.abs(d) <= np.array(cfg.eps)))
+        assert res["runs"][i]["success"] == expected, (runs.criterion[i], runs.value[i])
+        if tr.ok:
+            assert res["runs"][i]["final_error"] == pytest.approx(np.linalg.norm(d), rel=1e-9, abs=1e-12)
+
+
+def test_mpc_gain_schedule_is_the_per_sample_mpc(p2):
+    model, sol = p2
+    K = controller_gains("mpc-report", model, sol.xs, sol.us)
+    mpc = build_controller(dataclasses.replace(P4, terminal="Q_T"), model, sol.xs, sol.us)
+    rng = np.random.default_rng(2)
+    for t in (0, 7700, 8300, 16000):
+        y = sol.xs[t] + rng.normal(0, 0.1, 4)
+        assert mpc.control(t, y) == pytest.approx(sol.us[t, 0] + K[t, 0] @ (y - sol.xs[t]), rel=1e-12, abs=1e-9)
+
+
+def test_scores_follow_the_benchmarks_rules():
+    cfg = RobustnessConfig(criteria=("model", "velocity_noise", "region"))
+    rows = ([{"criterion": "model", "value": v, "success": s} for v, s in ((1.0, True), (1.1, False))]
+            + [{"criterion": "velocity_noise", "value": 0.1, "success": s} for s in (True, True, False)]
+            + [{"criterion": "velocity_noise", "value": 0.2, "success": s} for s in (True, False)]
+            + [{"criterion": "region", "value": 0, "success": s} for s in (True, False, False, False)])
+    sc = score(cfg, rows)
+    assert sc["model"] == 0.5
+    assert sc["velocity_noise"] == 0.5  # 2/3 of seeds at 0.1 counts, 1/2 at 0.2 does not
+    assert sc["region"] == 0.25
+    assert sc["overall"] == pytest.approx(0.5)  # region stays beside the overall score
+
+
+def test_quick_suite_matches_the_stored_scorecard(p2):
+    """The reduced fixed-seed campaign of `flexarm robustness --quick`: a change that breaks robustness
+    changes these numbers. Runs are deterministic; the tolerance allows one run in five to flip."""
+    model, sol = p2
+    res = run_campaign(QUICK, model, sol.xs, sol.us)
+    stored = json.loads(BASELINE.read_text())
+    for name, sc in stored["scores"].items():
+        for criterion, value in sc.items():
+            assert res["scores"][name][criterion] == pytest.approx(value, abs=0.21), (name, criterion)
+    curves = success_curves(QUICK, res["runs"])
+    for name, cs in stored["curves"].items():
+        for key, c in cs.items():
+            assert np.allclose(curves[name][key]["values"], c["values"])
+            assert np.allclose(curves[name][key]["success"], c["success"], atol=0.34), (name, key)
+    assert res["scores"]["lqr"]["overall"] > res["scores"]["mpc-report"]["overall"]
+
+
+def test_dask_cluster_gives_the_same_results_seed_for_seed(p2):
+    distributed = pytest.importorskip("distributed", reason="needs Dask distributed (flexarm[dask])")
+    model, sol = p2
+    cfg = dataclasses.replace(QUICK, controllers=("lqr",), criteria=("velocity_noise", "pushes"), n_values=3,
+                              seeds=2, n_pushes=3, chunk=4)
+    local = run_campaign(cfg, model, sol.xs, sol.us)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc, \
+            distributed.Client(lc) as client:
+        remote = run_campaign(cfg, model, sol.xs, sol.us, scheduler=client)
+    assert [r["success"] for r in local["runs"]] == [r["success"] for r in remote["runs"]]
+    assert np.allclose([r["final_error"] for r in local["runs"]], [r["final_error"] for r in remote["runs"]],
+                       rtol=0, atol=0)
+
+
+def test_bad_campaign_settings_are_named():
+    with pytest.raises(ValueError, match="unknown controller"):
+        RobustnessConfig(controllers=("pid",))
+    with pytest.raises(ValueError, match="unknown criteria"):
+        RobustnessConfig(criteria=("wind",))
+    with pytest.raises(ValueError, match="seeds"):
+        RobustnessConfig(seeds=0)
