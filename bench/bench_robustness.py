@@ -4,7 +4,6 @@ schedule) against simulate()'s per-sample loop on a sample of the runs.
 
 Run: python bench/bench_robustness.py
 """
-import dataclasses
 import time
 
 import numpy as np

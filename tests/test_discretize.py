@@ -46,7 +46,7 @@ def test_rollout_and_linearize_match_per_step_calls(arm, integrator):
 
 
 def test_rk4_is_fourth_order_and_euler_first(arm):
-    x0, us = np.array([0.5, -0.3, 0.0, 0.0]), np.zeros((1, 1))
+    x0 = np.array([0.5, -0.3, 0.0, 0.0])
     ref = rk4(arm, 1e-5).rollout(x0, np.zeros((2000, 1)))[-1]  # 0.02 s
     err = {}
     for name, make in (("euler", euler), ("rk4", rk4)):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from flexarm import ArmParams, TwoLinkArm, equilibrium, equilibrium_family
+from flexarm import ArmParams, equilibrium, equilibrium_family
 from flexarm.equilibria import named_equilibrium
 
 

@@ -29,7 +29,6 @@ def dense_kkt(A, B, Q, R, S, q, r, c, QT, qT, dx0):
     H, g = np.zeros((nz, nz)), np.zeros(nz)
     ui = lambda t: slice(t * m, (t + 1) * m)
     xi = lambda t: slice(N * m + (t - 1) * n, N * m + t * n)  # t = 1..N
-    const_x0_lin = np.zeros(nz)
     for t in range(N):
         H[ui(t), ui(t)] += R[t]
         g[ui(t)] += r[t]

@@ -135,7 +135,6 @@ def _reference_for_tracking(args):
     from .discretize import discretize
     from .model import TwoLinkArm
     from .params import ArmParams
-    from .presets import PROBLEMS, build_problem, solve_plan, with_preset
     from .solution import Solution
 
     if args.solution:
@@ -147,16 +146,23 @@ def _reference_for_tracking(args):
                            info.get("integrator", "euler"))
         print(f"tracking {args.solution} ({sol.status.value}, cost {sol.cost:.6g})")
         return model, sol.xs, sol.us, info.get("u_max")
-    cfg = PROBLEMS[args.problem]
-    if args.preset:
-        cfg = with_preset(cfg, args.preset)
-    if args.param:
-        cfg = dataclasses.replace(cfg, params=cfg.params.with_overrides(args.param))
-    print(f"solving {args.problem} first ...", flush=True)
-    _, sol = solve_plan(cfg)
+    cfg, model, sol = _solve_nominal(args.problem, args.preset, args.param)
+    return model, sol.xs, sol.us, cfg.u_max
+
+
+def _solve_nominal(problem: str, preset: str | None, params):
+    """Solve a canonical plan (on a preset plant, with --param overrides) for a controller to track:
+    (plan config, nominal model, solution)."""
+    from .presets import PROBLEMS, solve_plan, with_preset
+
+    cfg = PROBLEMS[problem] if preset is None else with_preset(PROBLEMS[problem], preset)
+    if params:
+        cfg = dataclasses.replace(cfg, params=cfg.params.with_overrides(params))
+    print(f"solving {problem} on the nominal model ...", flush=True)
+    plan, sol = solve_plan(cfg)
     if not sol.success:
-        raise ValueError(f"the {args.problem} plan did not converge ({sol.message}); nothing to track")
-    return build_problem(cfg).model, sol.xs, sol.us, cfg.u_max
+        raise ValueError(f"the {problem} plan did not converge ({sol.message}); nothing to track")
+    return cfg, plan.model, sol
 
 
 TRACK_FLAGS = ("delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
@@ -222,7 +228,6 @@ def cmd_presets(args) -> int:
 
 def cmd_robustness(args) -> int:
     from ._io import save_figure, write_json
-    from .presets import PROBLEMS, build_problem, solve_plan, with_preset
     from .robustness import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
     from . import plotting
 
@@ -235,18 +240,9 @@ def cmd_robustness(args) -> int:
         cli["criteria"] = tuple(args.criteria.split(","))
     cfg = config.apply(cfg, {k: v for k, v in cli.items() if v is not None})
     out = artifacts.prepare_dir(args.out, args.force)
-    plan = PROBLEMS[cfg.problem]
-    if cfg.preset:
-        plan = with_preset(plan, cfg.preset)
-        if cfg.torque_limit is None and plan.u_max is not None:
-            cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
-    if args.param:
-        plan = dataclasses.replace(plan, params=plan.params.with_overrides(args.param))
-    print(f"solving {cfg.problem} on the nominal model ...", flush=True)
-    _, sol = solve_plan(plan)
-    if not sol.success:
-        raise ValueError(f"the {cfg.problem} plan did not converge ({sol.message}); nothing to test")
-    model = build_problem(plan).model
+    plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, args.param)
+    if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
+        cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
     t0 = time.perf_counter()
     res = run_campaign(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
                        progress=lambda s: print(f"  {s} ({time.perf_counter() - t0:.1f} s)", flush=True))

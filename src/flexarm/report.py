@@ -14,7 +14,6 @@ from . import artifacts, config, plotting
 from ._io import save_figure, write_json, write_text, write_toml
 from .animation import export
 from .equilibria import equilibrium_family
-from .metrics import tracking_metrics
 from .params import ArmParams
 from .presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, SimulateConfig, TrackConfig, run_track,
                       solve_plan, with_preset)
