@@ -76,6 +76,16 @@ def test_frame_shows_both_arms(scene):
     assert _count(last, COLORS["ref"]) < 0.5 * _count(first, COLORS["ref"])
 
 
+def test_animate_command_exports_a_trace(tmp_path):
+    from flexarm.cli import main
+
+    make_trace().save(tmp_path / "trace.npz")
+    assert main(["animate", "--trace", str(tmp_path / "trace.npz"), "--save", str(tmp_path / "a.gif"),
+                 "--fps", "5"]) == 0
+    assert (tmp_path / "a.gif").stat().st_size > 1000
+    assert main(["animate", "--trace", str(tmp_path / "missing.npz")]) == 2
+
+
 def test_window_runs_headless():
     player = run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5)
     assert player.sample == 0 and not player.playing

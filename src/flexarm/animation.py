@@ -168,7 +168,8 @@ def run_window(trace: Trace, params: ArmParams, size=(800, 600), fps: int = 60, 
     ``max_frames`` frames, for tests)."""
     import pygame
 
-    pygame.init()
+    pygame.display.init()  # display and fonts only: no audio device is needed
+    pygame.font.init()
     try:
         screen = pygame.display.set_mode(size)
     except pygame.error as exc:

@@ -269,6 +269,39 @@ def cmd_robustness(args) -> int:
     return 0
 
 
+def cmd_animate(args) -> int:
+    from .params import ArmParams
+    from .presets import TRACKS, run_track
+    from .solution import Trace
+
+    if args.trace:
+        trace = Trace.load(args.trace)
+        p = trace.info.get("plant", {}).get("params")
+        params = ArmParams(**p) if p else ArmParams()
+    else:
+        plan, model, sol = _solve_nominal(args.problem, args.preset, args.param)
+        cfg = TRACKS[args.controller]
+        if args.delta is not None:
+            cfg = dataclasses.replace(cfg, delta=args.delta)
+        print(f"tracking by {args.controller} from x0* + {list(cfg.delta)} ...", flush=True)
+        trace = run_track(cfg, model, sol.xs, sol.us)
+        params = model.params
+    if args.save:
+        from .animation import export
+
+        path = export(trace, params, args.save, fps=args.fps, realtime=args.realtime,
+                      progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        return 0
+    from .animation import run_window
+
+    try:
+        run_window(trace, params)
+    except RuntimeError as exc:
+        raise ValueError(str(exc)) from None
+    return 0
+
+
 def cmd_all(args) -> int:
     from .report import run_all
 
@@ -351,6 +384,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="local worker processes for the constrained MPC")
     _common(p, out="robustness")
     p.set_defaults(func=cmd_robustness)
+
+    p = sub.add_parser("animate", help="the arm executing a tracking run: a window (UP, RESTART) or --save")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track'")
+    src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="plan and track it first")
+    p.add_argument("--controller", choices=("lqr", "mpc"), default="lqr")
+    p.add_argument("--delta", type=_state, help="initial perturbation (default P3's)")
+    p.add_argument("--preset", help="plant preset")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument("--save", metavar="FILE", help="write a GIF or MP4 instead of opening a window")
+    p.add_argument("--fps", type=int, default=20, help="frames per second of the export")
+    p.add_argument("--realtime", type=float, default=1.0, help="playback speed of the export (2: twice as fast)")
+    p.set_defaults(func=cmd_animate)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results")
