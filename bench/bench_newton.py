@@ -103,7 +103,7 @@ def main():
     opts = NewtonOptions(keep_iterates=False)
     solve_newton(problem, opts)  # warm: loads the compiled kernels
     walls = []
-    for _ in range(7):
+    for _ in range(15):
         t = time.perf_counter()
         sol = solve_newton(problem, opts)
         walls.append(time.perf_counter() - t)
@@ -125,7 +125,7 @@ def main():
         J_ip = n_ip = t_ip = status_ip = None
 
     print(f"P1: T = {problem.T}, regularized Newton, tol 1e-5 (directions include the final one; "
-          f"flexarm's wall time is the median of 7 solves, the others' a single one)")
+          f"flexarm's wall time is the median of 15 solves, the others' a single one)")
     print(f"{'solver':<22} {'directions':>10} {'final cost':>20} {'wall [s]':>10} {'per direction [ms]':>19}")
     print(f"{'flexarm':<22} {n_fast:>10} {sol.cost:>20.10f} {t_fast:>10.4f} {t_fast / n_fast * 1e3:>19.3f}")
     print(f"{'numpy per-timestep':<22} {n_slow:>10} {J_slow:>20.10f} {t_slow:>10.3f} {t_slow / n_slow * 1e3:>19.1f}")

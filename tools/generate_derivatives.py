@@ -33,7 +33,7 @@ def emit(name, doc, outputs, returns: bool):
     subs, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("w"))
     args = "x1, x2, x3, x4, u, p" + ("" if returns else ", out")
     lines = [
-        "@njit(cache=True, error_model=\"numpy\")",
+        "@njit(cache=True, error_model=\"numpy\", fastmath={\"contract\"})",
         f"def {name}({args}):",
         f'    """{doc}"""',
         "    a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]",

@@ -9,7 +9,7 @@ from math import cos, sin
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def accel(x1, x2, x3, x4, u, p):
     """Angular accelerations (θ̈1, θ̈2)."""
     a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
@@ -27,7 +27,7 @@ def accel(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def accel_jac(x1, x2, x3, x4, u, p):
     """Jacobian of the accelerations w.r.t. (x, u), 2×5 flattened."""
     a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
@@ -72,7 +72,7 @@ def accel_jac(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def accel_hess(x1, x2, x3, x4, u, p, out):
     """Hessians of the accelerations w.r.t. (x, u), 2×5×5 flattened."""
     a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
