@@ -5,6 +5,7 @@ import json
 import os
 import tempfile
 from contextlib import contextmanager
+from enum import Enum
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ def write_text(path, text: str) -> None:
 
 
 def write_json(path, data) -> None:
-    write_text(path, json.dumps(data, indent=2, default=_jsonable) + "\n")
+    write_text(path, json.dumps(data, indent=2, default=jsonable) + "\n")
 
 
 def write_toml(path, data: dict) -> None:
@@ -60,13 +61,28 @@ def save_figure(fig, path) -> None:
         fig.savefig(tmp, dpi=110)
 
 
-def _jsonable(obj):
+def read_npz(path, required: set[str], kind: str) -> dict:
+    """All arrays of an .npz written by this package, refusing a missing file or one without ``required``."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no {kind} file at {str(path)!r}")
+    with np.load(path, allow_pickle=False) as z:
+        missing = set(required) - set(z.files)
+        if missing:
+            raise ValueError(f"{str(path)!r} is not a flexarm {kind}: missing {sorted(missing)}")
+        return {k: z[k] for k in z.files}
+
+
+def jsonable(obj):
+    """``default`` for json.dumps: arrays, numpy scalars, paths and enums as plain values."""
     if isinstance(obj, np.ndarray):
         return obj.tolist()
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, Path):
         return str(obj)
+    if isinstance(obj, Enum):
+        return obj.value
     raise TypeError(f"cannot write {type(obj).__name__} to JSON")
 
 

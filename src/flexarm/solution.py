@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import write_npz
+from ._io import jsonable, read_npz, write_npz
 
 
 class Status(str, Enum):
@@ -117,14 +117,7 @@ class Solution:
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
         """Read what :meth:`save` wrote (iterate snapshots come back on their iterations)."""
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"no solution file at {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            missing = {"xs", "us", "xs_ref", "us_ref", "meta"} - set(z.files)
-            if missing:
-                raise ValueError(f"{str(path)!r} is not a flexarm solution: missing {sorted(missing)}")
-            data = {k: z[k] for k in z.files}
+        data = read_npz(path, {"xs", "us", "xs_ref", "us_ref", "meta"}, "solution")
         meta = json.loads(str(data["meta"]))
         snaps = {int(i): (x[:n], u[:n]) for i, n, x, u in
                  zip(data["iterate_index"], data["iterate_length"], data["iterate_xs"], data["iterate_us"])}
@@ -142,13 +135,8 @@ class Solution:
 
 
 def _plain(v):
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, Enum):
-        return v.value
-    return v
+    """Plain data for JSON, leaving what already is (``jsonable`` raises on the unknown)."""
+    return v if isinstance(v, (str, int, float, bool, type(None), list, dict)) else jsonable(v)
 
 
 @dataclass(frozen=True)
@@ -187,14 +175,7 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | Path) -> "Trace":
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"no trace file at {str(path)!r}")
-        with np.load(path, allow_pickle=False) as z:
-            missing = {"time", "xs", "us", "xs_ref", "us_ref"} - set(z.files)
-            if missing:
-                raise ValueError(f"{str(path)!r} is not a flexarm trace: missing {sorted(missing)}")
-            data = {k: z[k] for k in z.files}
+        data = read_npz(path, {"time", "xs", "us", "xs_ref", "us_ref"}, "trace")
         meta = json.loads(str(data.pop("meta"))) if "meta" in data else {"controller": "unknown"}
         solve_time = data.pop("solve_time", np.zeros(len(data["time"]) - 1))
         return cls(solve_time=solve_time, **data, **meta)
