@@ -48,6 +48,20 @@ def test_up_starts_and_restart_returns_to_the_perturbed_start(scene):
     assert player.sample == 0  # paused: time does not move
 
 
+def test_pause_and_speed_buttons(scene):
+    player = Player(n_samples=400, dt=0.01)
+    click(scene, player, "UP")
+    click(scene, player, "PAUSE")
+    assert not player.playing
+    click(scene, player, "+")
+    assert player.speed == 2.0
+    click(scene, player, "PAUSE")
+    player.advance(0.5)
+    assert player.playing and player.sample == 100  # twice real time
+    click(scene, player, "-"), click(scene, player, "-")
+    assert player.speed == 0.5
+
+
 def test_keys_pause_speed_and_quit(scene):
     player = Player(n_samples=400, dt=0.01)
     key = lambda k: handle_event(pygame.event.Event(pygame.KEYDOWN, key=k), player, scene)

@@ -2,7 +2,8 @@
 with UP (start) and RESTART buttons, pause and speed keys, and a headless GIF/MP4 export of the same
 scene. The real arm is drawn in colour, the optimal reference arm in grey, to scale.
 
-Keys: space pauses, ↑/↓ (or +/−) change the speed, u starts, r restarts, q or Esc quits.
+Buttons UP, RESTART, PAUSE, − and + (speed); keys: space pauses, ↑/↓ (or +/−) change the speed, u
+starts, r restarts, q or Esc quits.
 """
 from __future__ import annotations
 
@@ -88,7 +89,9 @@ class Scene:
         self.valid = valid
         self.buttons = {}
         if buttons:
-            self.buttons = {"UP": pygame.Rect(10, 10, 70, 30), "RESTART": pygame.Rect(90, 10, 100, 30)}
+            self.buttons = {"UP": pygame.Rect(10, 10, 60, 30), "RESTART": pygame.Rect(78, 10, 90, 30),
+                            "PAUSE": pygame.Rect(176, 10, 70, 30), "-": pygame.Rect(254, 10, 30, 30),
+                            "+": pygame.Rect(290, 10, 30, 30)}
 
     def to_px(self, p) -> tuple[int, int]:
         return int(self.origin[0] + self.scale * p[0]), int(self.origin[1] - self.scale * p[1])
@@ -126,7 +129,8 @@ class Scene:
             img = self.font.render(text, True, COLORS["text"])
             surf.blit(img, (w - img.get_width() - 10, 10 + 20 * i))
         for name, rect in self.buttons.items():
-            active = player is not None and name == "UP" and player.playing
+            active = player is not None and ((name == "UP" and player.playing)
+                                             or (name == "PAUSE" and not player.playing and player.index > 0))
             pg.draw.rect(surf, COLORS["button_on"] if active else COLORS["button"], rect, border_radius=5)
             pg.draw.rect(surf, COLORS["text"], rect, 1, border_radius=5)
             img = self.font.render(name, True, COLORS["text"])
@@ -145,10 +149,11 @@ def handle_event(event, player: Player, scene: Scene) -> bool:
     if event.type == pg.QUIT:
         return False
     if event.type == pg.MOUSEBUTTONDOWN and event.button == 1:
-        if scene.buttons.get("UP") and scene.buttons["UP"].collidepoint(event.pos):
-            player.up()
-        elif scene.buttons.get("RESTART") and scene.buttons["RESTART"].collidepoint(event.pos):
-            player.restart()
+        clicks = {"UP": player.up, "RESTART": player.restart, "PAUSE": player.toggle_pause,
+                  "-": lambda: player.faster(-1), "+": lambda: player.faster(1)}
+        for name, rect in scene.buttons.items():
+            if rect.collidepoint(event.pos):
+                clicks[name]()
     elif event.type == pg.KEYDOWN:
         key = event.key
         if key in (pg.K_q, pg.K_ESCAPE):
