@@ -1,4 +1,8 @@
 """flexarm: optimal control of an underactuated planar two-link arm (a pendubot)."""
+from ._cache import use_versioned_cache
+
+use_versioned_cache()  # before any kernel is defined
+
 from .discretize import DiscreteModel, Integrator, discretize, euler, rk4
 from .equilibria import Equilibrium, equilibrium, equilibrium_family
 from .errors import ConfigError, ShapeError

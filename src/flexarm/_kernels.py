@@ -267,8 +267,9 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, 
 
 
 @njit(cache=True, parallel=True)
-def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT):
-    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md).
+def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
+    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md),
+    plus the soft velocity bound Σ_t Σ_{i=3,4} ½ρ max(0, |x_t,i| − vmax)² (vmax = inf: none).
     Qs (T-1 or 1, n, n) and Rs (T-1 or 1, 1, 1): a leading dimension of 1 means constant."""
     T, n = xs.shape[0], NX
     J = 0.0
@@ -280,10 +281,18 @@ def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT):
             dxi = xs[t, i] - xs_ref[t, i]
             for j in range(n):
                 acc += dxi * Qs[tq, i, j] * (xs[t, j] - xs_ref[t, j])
+        for i in range(2, 4):
+            over = abs(xs[t, i]) - vmax
+            if over > 0.0:
+                acc += rho * over * over
         J += 0.5 * acc
     for i in range(n):
         for j in range(n):
             J += 0.5 * (xs[T - 1, i] - xs_ref[T - 1, i]) * QT[i, j] * (xs[T - 1, j] - xs_ref[T - 1, j])
+    for i in range(2, 4):
+        over = abs(xs[T - 1, i]) - vmax
+        if over > 0.0:
+            J += 0.5 * rho * over * over
     return J
 
 
@@ -409,8 +418,9 @@ def costate(A, q, qT):
 
 
 @njit(cache=True, parallel=True)
-def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
-    """q_t = Q_t (x_t − x̄_t), r_t = R_t (u_t − ū_t) for t < T-1, q_T = Q_T (x_{T-1} − x̄_{T-1})."""
+def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
+    """q_t = Q_t (x_t − x̄_t), r_t = R_t (u_t − ū_t) for t < T-1, q_T = Q_T (x_{T-1} − x̄_{T-1}), each q
+    with the soft velocity bound's ρ (|x_i| − vmax) sign(x_i) where it is active."""
     T, n, m = xs.shape[0], NX, NU
     q, r, qT = np.empty((T - 1, n)), np.empty((T - 1, m)), np.empty(n)
     for t in prange(T - 1):
@@ -419,7 +429,7 @@ def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
             acc = 0.0
             for j in range(n):
                 acc += Qs[tq, i, j] * (xs[t, j] - xs_ref[t, j])
-            q[t, i] = acc
+            q[t, i] = acc + _bound_slope(xs[t, i], vmax, rho) * (i >= 2)
         for i in range(m):
             acc = 0.0
             for j in range(m):
@@ -429,8 +439,14 @@ def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT):
         acc = 0.0
         for j in range(n):
             acc += QT[i, j] * (xs[T - 1, j] - xs_ref[T - 1, j])
-        qT[i] = acc
+        qT[i] = acc + _bound_slope(xs[T - 1, i], vmax, rho) * (i >= 2)
     return q, r, qT
+
+
+@njit(cache=True)
+def _bound_slope(v, vmax, rho):
+    over = abs(v) - vmax
+    return rho * over * np.sign(v) if over > 0.0 else 0.0
 
 
 @njit(cache=True)

@@ -93,7 +93,7 @@ def cmd_simulate(args) -> int:
 
 
 PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": int, "integrator": str,
-              "u_max": float}
+              "u_max": float, "velocity_max": float}
 
 
 def _plan_config(args):
@@ -338,6 +338,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--integrator", choices=("euler", "rk4"))
     p.add_argument("--preset", help="plant preset (see 'flexarm presets'): parameters, step, horizon, limit")
     p.add_argument("--u-max", dest="u_max", type=float, help="torque bound |u| ≤ U inside the optimizer [N m]")
+    p.add_argument("--velocity-max", dest="velocity_max", type=float,
+                   help="soft bound |θ̇1|, |θ̇2| ≤ V inside the optimizer [rad/s] (penalty: --set velocity_penalty=…)")
     _common(p, out="plan")
     p.set_defaults(func=cmd_plan)
 

@@ -55,9 +55,9 @@ class TrackingCost:
 
     def value(self, xs, us, xs_ref, us_ref) -> float:
         Qs, Rs = self.stage_weights(xs.shape[0])
-        return _k.tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T)
+        return _k.tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T, np.inf, 0.0)
 
     def gradients(self, xs, us, xs_ref, us_ref) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q (T-1, 4), r (T-1, 1), q_T (4,)): ∂J/∂x_t, ∂J/∂u_t for t < T-1, and ∂J/∂x_{T-1}."""
         Qs, Rs = self.stage_weights(xs.shape[0])
-        return _k.tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T)
+        return _k.tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T, np.inf, 0.0)

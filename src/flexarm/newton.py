@@ -92,6 +92,13 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
         model._linearize_into(xs, u, As, Bs)
     q, r, q_T = problem.gradients(xs, u)
     Qs, Rs = problem.weights
+    Q_T = problem.cost.Q_T
+    curv = problem.velocity_curvature(xs)
+    if curv is not None and curv.any():  # the soft velocity bound's curvature where it is active
+        Qs = np.repeat(Qs, u.shape[0], axis=0) if Qs.shape[0] == 1 else Qs.copy()
+        Qs[:, 2, 2] += curv[:-1, 0]
+        Qs[:, 3, 3] += curv[:-1, 1]
+        Q_T = Q_T + np.diag([0.0, 0.0, curv[-1, 0], curv[-1, 1]])
     S = None
     if exact:
         lam = _k.costate(As, q, q_T)
@@ -103,7 +110,7 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     box = None
     if problem.u_max is not None:  # the feed-forward keeps u + σ inside the bound (control-limited DDP)
         box = (-problem.u_max - u, problem.u_max - u)
-    lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=q_T, S=S,
+    lq = solve_lq(As, Bs, Qs, Rs, Q_T, q=q, r=r, q_T=q_T, S=S,
                   out=None if work is None else work.lq, du_bounds=box)
     slope = float(np.sum(q * lq.dxs[:-1]) + np.sum(r * lq.dus) + q_T @ lq.dxs[-1])
     return lq, slope
@@ -182,6 +189,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     params = problem.model.params
     info = {"problem": problem.name, "options": asdict(options), "T": T, "dt": problem.dt,
             "params": None if params is None else params.to_dict(), "u_max": problem.u_max,
+            "velocity_max": problem.velocity_max,
             "integrator": problem.model.integrator.value}
     if bad >= 0:
         return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,

@@ -53,6 +53,9 @@ class PlanConfig:
     tails: tuple[int, ...] = (400, 800, 1600, 3200, 6400)
     u_max: float | None = None
     """Torque bound inside the optimizer [N m], or None."""
+    velocity_max: float | None = None
+    """Soft bound on |θ̇1|, |θ̇2| inside the optimizer [rad/s] (penalty ``velocity_penalty``), or None."""
+    velocity_penalty: float = 1e6
     # cost
     Q: tuple[float, ...] = _diag(1000, 1000, 10, 10)
     R: float = 1.0
@@ -105,7 +108,8 @@ def build_problem(cfg: PlanConfig) -> OCProblem:
         ref = swing_up(cfg.params, cfg.dt, cfg.T, cfg.n_rest, cfg.n_range)
     Q = np.diag(cfg.Q)
     Q_T = Q if cfg.Q_T is None else np.diag(cfg.Q_T)
-    return OCProblem(model, ref, TrackingCost(Q, np.array([[cfg.R]]), Q_T), name=cfg.problem, u_max=cfg.u_max)
+    return OCProblem(model, ref, TrackingCost(Q, np.array([[cfg.R]]), Q_T), name=cfg.problem, u_max=cfg.u_max,
+                     velocity_max=cfg.velocity_max, velocity_penalty=cfg.velocity_penalty)
 
 
 def continuation_horizons(problem: OCProblem, tails) -> list[int]:

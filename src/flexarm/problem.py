@@ -30,6 +30,8 @@ class OCProblem:
     x0: np.ndarray | None = None
     name: str = ""
     u_max: float | None = None
+    velocity_max: float | None = None
+    velocity_penalty: float = 1e6
 
     def __post_init__(self):
         ref = self.reference
@@ -43,6 +45,10 @@ class OCProblem:
         object.__setattr__(self, "x0", x0)
         if self.u_max is not None and not (np.isfinite(self.u_max) and self.u_max > 0):
             raise ValueError(f"u_max must be a positive number of N m or None, got {self.u_max!r}")
+        if self.velocity_max is not None and not (np.isfinite(self.velocity_max) and self.velocity_max > 0):
+            raise ValueError(f"velocity_max must be a positive number of rad/s or None, got {self.velocity_max!r}")
+        if not self.velocity_penalty > 0:
+            raise ValueError(f"velocity_penalty must be > 0, got {self.velocity_penalty!r}")
         for W, name in ((self.cost.Q, "Q"), (self.cost.R, "R")):
             if W.ndim == 3 and W.shape[0] != ref.T - 1:
                 raise ShapeError(f"time-varying {name} has {W.shape[0]} stages; the horizon has {ref.T - 1}")
@@ -56,6 +62,16 @@ class OCProblem:
         return self.model.dt
 
     @property
+    def _soft(self) -> tuple[float, float]:
+        return (np.inf, 0.0) if self.velocity_max is None else (float(self.velocity_max), float(self.velocity_penalty))
+
+    def velocity_curvature(self, xs) -> np.ndarray | None:
+        """The soft velocity bound's Gauss-Newton curvature ρ on the active samples: (T, 2), or None."""
+        if self.velocity_max is None:
+            return None
+        return self.velocity_penalty * (np.abs(xs[:, 2:]) > self.velocity_max)
+
+    @property
     def bound(self) -> float:
         """u_max, or inf for the kernels when there is none."""
         return np.inf if self.u_max is None else float(self.u_max)
@@ -67,12 +83,13 @@ class OCProblem:
     def cost_of(self, xs, us) -> float:
         """J of a trajectory (xs (T, 4), us with at least T-1 rows)."""
         Qs, Rs = self.weights
-        return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T)
+        return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T, *self._soft)
 
     def gradients(self, xs, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q (T-1, 4), r (T-1, 1), q_T (4,)): the cost's gradients at a trajectory."""
         Qs, Rs = self.weights
-        return _k.tracking_gradients(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T)
+        return _k.tracking_gradients(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T,
+                                     *self._soft)
 
     def truncated(self, T: int) -> "OCProblem":
         """The same problem on the first T samples (time-varying weights cut likewise)."""
@@ -84,4 +101,5 @@ class OCProblem:
                             xs_model=cut(ref.xs_model), us_model=cut(ref.us_model))
         Q = self.cost.Q[: T - 1] if self.cost.Q.ndim == 3 else self.cost.Q
         R = self.cost.R[: T - 1] if self.cost.R.ndim == 3 else self.cost.R
-        return OCProblem(self.model, new_ref, TrackingCost(Q, R, self.cost.Q_T), self.x0, self.name, self.u_max)
+        return OCProblem(self.model, new_ref, TrackingCost(Q, R, self.cost.Q_T), self.x0, self.name, self.u_max,
+                         self.velocity_max, self.velocity_penalty)

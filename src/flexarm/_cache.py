@@ -1,0 +1,29 @@
+"""Where the compiled kernels are cached.
+
+numba's cache checks each function against its own source file only: a kernel whose callee, in another
+file, changed (an upgrade of flexarm, a local edit) is loaded stale, and can crash. So the kernels are
+cached in a directory named by a hash of all of flexarm's sources: any change gives a fresh cache.
+A NUMBA_CACHE_DIR set by the user is left alone.
+"""
+import hashlib
+import os
+from pathlib import Path
+
+
+def use_versioned_cache() -> None:
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return
+    import numba
+
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(here.rglob("*.py")):
+        digest.update(path.relative_to(here).as_posix().encode())
+        digest.update(path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "flexarm" / "numba"
+    target = base / digest.hexdigest()[:16]
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return  # not writable: numba's default (beside the sources) still works
+    numba.config.CACHE_DIR = str(target)
