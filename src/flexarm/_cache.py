@@ -24,6 +24,16 @@ def use_versioned_cache() -> None:
     target = base / digest.hexdigest()[:16]
     try:
         target.mkdir(parents=True, exist_ok=True)
+        _prune(base, keep=target)
     except OSError:
         return  # not writable: numba's default (beside the sources) still works
     numba.config.CACHE_DIR = str(target)
+
+
+def _prune(base: Path, keep: Path, n: int = 3) -> None:
+    """Remove all but the n most recently used cache directories (always keeping ``keep``)."""
+    import shutil
+
+    dirs = sorted((d for d in base.iterdir() if d.is_dir() and d != keep), key=lambda d: d.stat().st_mtime)
+    for d in dirs[: max(0, len(dirs) - (n - 1))]:
+        shutil.rmtree(d, ignore_errors=True)

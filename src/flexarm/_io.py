@@ -47,7 +47,7 @@ def write_toml(path, data: dict) -> None:
 
 def write_npz(path, **arrays) -> None:
     with atomic_path(path, suffix=".npz") as tmp:
-        np.savez(tmp, **arrays)
+        np.savez_compressed(tmp, **arrays)
 
 
 def write_csv(path, header: list[str], columns: np.ndarray) -> None:
