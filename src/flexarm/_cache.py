@@ -20,13 +20,13 @@ def use_versioned_cache() -> None:
     for path in sorted(here.rglob("*.py")):
         digest.update(path.relative_to(here).as_posix().encode())
         digest.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "flexarm" / "numba"
-    target = base / digest.hexdigest()[:16]
     try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "flexarm" / "numba"
+        target = base / digest.hexdigest()[:16]
         target.mkdir(parents=True, exist_ok=True)
         _prune(base, keep=target)
-    except OSError:
-        return  # not writable: numba's default (beside the sources) still works
+    except (OSError, RuntimeError):  # no home or not writable: numba's default (beside the sources) still works
+        return
     numba.config.CACHE_DIR = str(target)
 
 
