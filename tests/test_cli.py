@@ -1,0 +1,68 @@
+"""The `flexarm` command end to end: each subcommand writes what it says, and user errors exit 2."""
+import json
+
+import numpy as np
+import pytest
+
+from flexarm.cli import main
+
+
+def test_equilibria_prints_the_four_family_members(capsys):
+    assert main(["equilibria", "--theta1", "-20", "--deg"]) == 0
+    out = capsys.readouterr().out
+    for name in ("down-down", "down-up", "up-down", "up-up"):
+        assert name in out
+    assert "-7.5492" in out
+
+
+def test_simulate_writes_data_plot_and_config(tmp_path, capsys):
+    out = tmp_path / "sim"
+    assert main(["simulate", "--x0", "0.5,-0.5,0,0", "--duration", "1", "--integrator", "rk4", "--out", str(out)]) == 0
+    with np.load(out / "trajectory.npz") as z:
+        assert z["xs"].shape == (1001, 4)
+    assert (out / "trajectory.csv").exists() and (out / "figures" / "simulation.png").exists()
+    assert 'integrator = "rk4"' in (out / "config.toml").read_text()
+
+
+def test_plan_track_score_chain(tmp_path, capsys):
+    plan, track = tmp_path / "p1", tmp_path / "lqr"
+    assert main(["plan", "p1", "--out", str(plan), "--set", "tol=1e-6"]) == 0
+    s = json.loads((plan / "summary.json").read_text())
+    assert s["converged"] and s["problem"] == "p1" and s["cost"] == pytest.approx(2245.5772, rel=1e-6)
+    assert {"iterations", "final_state", "wall_time_s", "status"} <= set(s)
+    assert (plan / "figures" / "p1_armijo_00.png").exists() and "tol = 1e-06" in (plan / "config.toml").read_text()
+    assert main(["track", "lqr", "--solution", str(plan / "solution.npz"), "--delta", "0.3,-0.4,0,0",
+                 "--out", str(track)]) == 0
+    t = json.loads((track / "summary.json").read_text())
+    assert t["status"] == "ok" and t["final_error"] < 1e-3 and "criteria" in t
+    with np.load(track / "trace.npz") as z:
+        assert {"time", "xs", "us", "xs_ref", "us_ref", "solve_time"} <= set(z.files)
+    capsys.readouterr()
+    assert main(["score", "--trace", str(track / "trace.npz")]) == 0
+    assert "swingup_time" in capsys.readouterr().out
+
+
+def test_presets_and_quick_robustness(tmp_path, capsys):
+    assert main(["presets"]) == 0
+    assert "dp-c1.1" in capsys.readouterr().out
+    out = tmp_path / "rob"
+    assert main(["robustness", "--quick", "--controller", "lqr", "--criteria", "delay,torque_lag", "--out", str(out)]) == 0
+    scores = json.loads((out / "scores.json").read_text())
+    assert set(scores["lqr"]) == {"delay", "torque_lag", "overall"}
+    assert (out / "runs.csv").read_text().startswith("controller,criterion,parameter,value,seed,success")
+    assert (out / "figures" / "scorecard.png").exists()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["plan", "p1", "--set", "tol=abc"], "tol = 'abc'"),
+    (["plan", "p1", "--set", "tolerance=1"], "unknown setting 'tolerance'"),
+    (["plan", "p1", "--param", "m1=-1"], "m1 must be > 0"),
+    (["plan", "swingup", "--preset", "acrobot"], "unknown preset 'acrobot'"),
+    (["track", "lqr", "--solution", "no/such/solution.npz"], "no solution file"),
+    (["score", "--trace", "missing.npz"], "no trace file"),
+    (["simulate", "--dt", "-1"], "dt"),
+])
+def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
+    assert main(argv + ["--out", str(tmp_path / "x")] if argv[0] not in ("score",) else argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("flexarm: error:") and message in err and err.count("\n") == 1
