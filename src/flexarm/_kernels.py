@@ -6,7 +6,7 @@ Euler and 1 for RK4, states are (4,), inputs (1,), trajectories carry time on th
 The public wrappers in ``model.py`` and ``discretize.py`` validate inputs and pack results.
 """
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ._generated import accel, accel_hess, accel_jac
 
@@ -208,17 +208,18 @@ def linearize(xs, us, p, dt, method):
     return As, Bs
 
 
-@njit(cache=True, parallel=True)
+@njit(**FAST)
 def linearize_into(xs, us, p, dt, method, As, Bs):
     """``linearize`` writing into preallocated As, Bs (reused across Newton iterations: fresh large
-    arrays cost page faults on every call). The stages are independent: threads share them."""
+    arrays cost page faults on every call). Serial on purpose: two threads halved it on a quiet
+    machine (0.4 against 0.8 ms at T = 20000) but stalled to 3 ms when this 2-core VM was busy."""
     N = us.shape[0]
     if method != EULER:
         buf = np.zeros((7, NX, NZ))
         for t in range(N):
             step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf)
         return
-    for t in prange(N):  # Euler, written out: A = I + dt ∂f/∂x, B = dt ∂f/∂u
+    for t in range(N):  # Euler, written out: A = I + dt ∂f/∂x, B = dt ∂f/∂u
         j = accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p)
         As[t, 0, 0], As[t, 0, 1], As[t, 0, 2], As[t, 0, 3] = 1.0, 0.0, dt, 0.0
         As[t, 1, 0], As[t, 1, 1], As[t, 1, 2], As[t, 1, 3] = 0.0, 1.0, 0.0, dt
@@ -266,14 +267,14 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, 
     return -1
 
 
-@njit(cache=True, parallel=True)
+@njit(**FAST)
 def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
     """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md),
     plus the soft velocity bound Σ_t Σ_{i=3,4} ½ρ max(0, |x_t,i| − vmax)² (vmax = inf: none).
     Qs (T-1 or 1, n, n) and Rs (T-1 or 1, 1, 1): a leading dimension of 1 means constant."""
     T, n = xs.shape[0], NX
     J = 0.0
-    for t in prange(T - 1):
+    for t in range(T - 1):  # serial: threads saved ~0.1 ms but stalled for ms on a busy 2-core machine
         tq, tr = _stage(Qs, t), _stage(Rs, t)
         du = us[t, 0] - us_ref[t, 0]
         acc = Rs[tr, 0, 0] * du * du
@@ -299,7 +300,7 @@ def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
 @njit(cache=True)
 def _stage(W, t):
     """Index of stage t in a per-stage array whose leading dimension 1 means constant."""
-    return np.int64(t) if W.shape[0] > 1 else np.int64(0)  # one type, also for prange's unsigned t
+    return np.int64(t) if W.shape[0] > 1 else np.int64(0)  # one type, whatever t's integer type
 
 
 @njit(**FAST)
@@ -417,13 +418,13 @@ def costate(A, q, qT):
     return lam
 
 
-@njit(cache=True, parallel=True)
+@njit(**FAST)
 def tracking_gradients(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
     """q_t = Q_t (x_t − x̄_t), r_t = R_t (u_t − ū_t) for t < T-1, q_T = Q_T (x_{T-1} − x̄_{T-1}), each q
     with the soft velocity bound's ρ (|x_i| − vmax) sign(x_i) where it is active."""
     T, n, m = xs.shape[0], NX, NU
     q, r, qT = np.empty((T - 1, n)), np.empty((T - 1, m)), np.empty(n)
-    for t in prange(T - 1):
+    for t in range(T - 1):
         tq, tr = _stage(Qs, t), _stage(Rs, t)
         for i in range(n):
             acc = 0.0
@@ -466,3 +467,17 @@ def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new, u_
                 acc += A[i, j] * xs_new[t, j]
             xs_new[t + 1, i] = acc
     return -1
+
+
+@njit(**FAST)
+def linear_cost(q, r, qT, dxs, dus):
+    """Σ q_tᵀΔx_t + r_tᵀΔu_t + q_Tᵀ Δx_N of an LQ solution (Newton's Armijo slope), without temporaries."""
+    N, n = dus.shape[0], NX
+    slope = 0.0
+    for t in range(N):
+        for i in range(n):
+            slope += q[t, i] * dxs[t, i]
+        slope += r[t, 0] * dus[t, 0]
+    for i in range(n):
+        slope += qT[i] * dxs[N, i]
+    return slope

@@ -112,7 +112,7 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
         box = (-problem.u_max - u, problem.u_max - u)
     lq = solve_lq(As, Bs, Qs, Rs, Q_T, q=q, r=r, q_T=q_T, S=S,
                   out=None if work is None else work.lq, du_bounds=box)
-    slope = float(np.sum(q * lq.dxs[:-1]) + np.sum(r * lq.dus) + q_T @ lq.dxs[-1])
+    slope = _k.linear_cost(q, r, q_T, lq.dxs, lq.dus)
     return lq, slope
 
 
@@ -204,7 +204,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
     for it in range(options.max_iter):
         lq, slope = _direction(problem, xs, us, options.hessian == "exact", work)
-        descent = float(np.sum(lq.dus**2))
+        descent = float(lq.dus[:, 0] @ lq.dus[:, 0])
         converged = descent < options.tol
 
         def phi(gamma):
