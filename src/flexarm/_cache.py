@@ -3,7 +3,8 @@
 numba's cache checks each function against its own source file only: a kernel whose callee, in another
 file, changed (an upgrade of flexarm, a local edit) is loaded stale, and can crash. So the kernels are
 cached in a directory named by a hash of all of flexarm's sources: any change gives a fresh cache.
-A NUMBA_CACHE_DIR set by the user is left alone.
+A NUMBA_CACHE_DIR set by the user is left alone. (numba has one cache setting per process: other
+packages' kernels compiled after importing flexarm are cached there too, which is harmless.)
 """
 import hashlib
 import os
