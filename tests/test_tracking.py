@@ -65,6 +65,58 @@ def test_three_mpc_solvers_agree_without_active_constraints(p2):
         assert abs(u[1] - u[0]) < tol and abs(u[2] - u[0]) < tol
 
 
+def test_condensed_window_predicts_the_pre_stabilized_inputs_and_velocities():
+    """g + G v and vg + V v equal a direct simulation of Δx_{s+1} = A Δx + B (K Δx + v)."""
+    from flexarm.control.mpc import condense_window
+
+    rng = np.random.default_rng(4)
+    n = 6
+    A = np.eye(4) + 0.1 * rng.standard_normal((n, 4, 4))
+    B = rng.standard_normal((n, 4, 1))
+    K = rng.standard_normal((n, 1, 4))
+    dx, v = rng.standard_normal(4), rng.standard_normal(n)
+    G, g, V, vg = np.zeros((n, n)), np.zeros(n), np.zeros((2 * n, n)), np.zeros(2 * n)
+    condense_window(A, B, K, dx, G, g, V, vg)
+    x, du, vel = dx.copy(), [], []
+    for s in range(n):
+        u = K[s, 0] @ x + v[s]
+        x = A[s] @ x + B[s, :, 0] * u
+        du.append(u)
+        vel += [x[2], x[3]]
+    assert np.allclose(g + G @ v, du, rtol=1e-12) and np.allclose(vg + V @ v, vel, rtol=1e-12)
+
+
+def test_osqp_window_predicts_the_riccati_windows_inputs(p2):
+    """The QP's free response g is the input sequence of the window's own Riccati policy (a doubled
+    feedback here once made later-stage bounds act on inputs 12 N m off)."""
+    model, sol = p2
+    osq = OSQPMPC(model, sol.xs, sol.us, MPCOptions(horizon=30, u_max=38.0, solver="osqp"))
+    t, y = 7900, sol.xs[7900] + 0.01
+    osq.control(t, y)
+    g, K = osq._solvers[30]["g"], osq._riccati._K[:30]
+    x, pred = y - sol.xs[t], []
+    for s in range(30):
+        pred.append(K[s, 0] @ x)
+        x = osq.As[t + s] @ x + osq.Bs[t + s, :, 0] * pred[-1]
+    assert np.allclose(g, pred, rtol=1e-10, atol=1e-10)
+
+
+def test_osqp_and_cvxpy_agree_with_active_bounds(p2):
+    """Two independent formulations of the constrained window QP: the same first input where the torque
+    bound is active over the window."""
+    model, sol = p2
+    opts = MPCOptions(horizon=8, u_max=30.0)
+    osq = OSQPMPC(model, sol.xs, sol.us, dataclasses.replace(opts, solver="osqp", eps=1e-10))
+    cvx = CvxpyMPC(model, sol.xs, sol.us, dataclasses.replace(opts, solver="cvxpy", eps=1e-10))
+    free = LQMPC(model, sol.xs, sol.us, MPCOptions(horizon=8))
+    for t, d in ((0, [0.1, -0.1, 0, 0]), (7700, [0.05, 0.0, 0.3, -0.2]), (8300, [-0.02, 0.03, 0.1, 0.1])):
+        y = sol.xs[t] + np.array(d)
+        u_osqp, u_cvx = osq.control(t, y), cvx.control(t, y)
+        assert abs(free.control(t, y)) > 30.0  # the bound matters here
+        assert abs(u_osqp) <= 30.0 + 1e-6
+        assert u_osqp == pytest.approx(u_cvx, abs=1e-4)
+
+
 def test_mpc_with_the_tvlqr_terminal_cost_is_tvlqr(p2):
     """By dynamic programming, the window LQ with the TV-LQR cost-to-go as terminal weight has the
     TV-LQR's first gain: the two controllers give the same input."""

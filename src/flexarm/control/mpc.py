@@ -206,43 +206,36 @@ class LQMPC(_MPC):
 
 
 @njit(cache=True)
+def _closed_loop_stage(As, Bs, K, s, x):
+    """(K_s x, (A_s + B_s K_s) x): one stage of the pre-stabilized dynamics."""
+    kx = 0.0
+    for j in range(4):
+        kx += K[s, 0, j] * x[j]
+    xn = np.empty(4)
+    for i in range(4):
+        a = Bs[s, i, 0] * kx
+        for j in range(4):
+            a += As[s, i, j] * x[j]
+        xn[i] = a
+    return kx, xn
+
+
+@njit(cache=True)
 def condense_window(As, Bs, K, dx, G, g, V, vg):
     """The window in the pre-stabilized input v: with Δu_s = K_s Δx_s + v_s, write Δu_s = g_s + Σ_j G_sj v_j
     and the velocity deviations of Δx_{s+1} as vg + V v (rows (stage, joint)). G is lower triangular
-    with unit diagonal."""
+    with unit diagonal. As, Bs are the window's open-loop stages; the feedback K is added here."""
     n = K.shape[0]
     x = dx.copy()
-    z = np.empty(4)
     for s in range(n):  # free response
-        acc = 0.0
-        for j in range(4):
-            acc += K[s, 0, j] * x[j]
-        g[s] = acc
-        xn = np.empty(4)
-        for i in range(4):
-            a = Bs[s, i, 0] * acc
-            for j in range(4):
-                a += As[s, i, j] * x[j]
-            xn[i] = a
-        x = xn
+        g[s], x = _closed_loop_stage(As, Bs, K, s, x)
         vg[2 * s], vg[2 * s + 1] = x[2], x[3]
     for c in range(n):  # response to v_c, which enters at stage c
         G[c, c] = 1.0
-        for i in range(4):
-            z[i] = Bs[c, i, 0]
+        z = Bs[c, :, 0].copy()
         V[2 * c, c], V[2 * c + 1, c] = z[2], z[3]
         for s in range(c + 1, n):
-            acc = 0.0
-            for j in range(4):
-                acc += K[s, 0, j] * z[j]
-            G[s, c] = acc
-            zn = np.empty(4)
-            for i in range(4):
-                a = Bs[s, i, 0] * acc
-                for j in range(4):
-                    a += As[s, i, j] * z[j]
-                zn[i] = a
-            z[:] = zn
+            G[s, c], z = _closed_loop_stage(As, Bs, K, s, z)
             V[2 * s, c], V[2 * s + 1, c] = z[2], z[3]
 
 
@@ -307,8 +300,7 @@ class OSQPMPC(_MPC):
                          self.xs_ref[t], r._K, r._P)
         K, B = r._K[:n], self.Bs[t:t + n]
         W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], r._P[1:n + 1], B[:, :, 0])
-        Acl = np.ascontiguousarray(self.As[t:t + n] + B @ K)
-        condense_window(Acl, B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"])
+        condense_window(self.As[t:t + n], B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"])
         scale = 1.0 / np.sqrt(W)
         M = np.vstack([qp["G"], qp["V"]]) if qp["nrows"] > n else qp["G"]
         Ax = M[qp["rows"], qp["cols"]] * scale[qp["cols"]]
