@@ -1,6 +1,9 @@
 import pytest
 
+import numpy as np
+
 from flexarm import ArmParams, TwoLinkArm
+from flexarm.newton import _direction, trial_cost
 
 
 @pytest.fixture
@@ -19,3 +22,13 @@ def random_params(rng) -> ArmParams:
                              g=9.81, f1=rng.uniform(0, 0.5), f2=rng.uniform(0, 0.5))
         except ValueError:
             continue
+
+
+def slope_and_derivative(problem, xs, us, eps):
+    """(Newton's Armijo slope at the feasible (xs, us), the central difference of the true cost along
+    the closed-loop update): the two must agree."""
+    lq, slope = _direction(problem, xs, us, exact=False)
+    T = problem.T
+    xs_try, us_try = np.empty((T, 4)), np.empty((T - 1, 1))
+    phi = lambda g: trial_cost(problem, xs, us, lq, g, xs_try, us_try)
+    return slope, (phi(eps) - phi(-eps)) / (2 * eps)

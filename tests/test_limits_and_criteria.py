@@ -38,15 +38,10 @@ def test_soft_velocity_bound_inside_the_optimizer():
     assert np.max(np.abs(sol.xs[:, 2:])) <= 1.01 * bound  # an exterior penalty: within 1 % here
     assert np.allclose(sol.xs[-1, :2], [np.deg2rad(30), -np.deg2rad(30)], atol=0.01)
     # The penalty's gradient is consistent with its value: the Armijo slope matches the cost's derivative.
-    from flexarm.newton import _direction
+    from conftest import slope_and_derivative
 
-    it = sol.history[1]
-    lq, slope = _direction(problem, it.xs, it.us, exact=False)
-    xs_try, us_try = np.empty_like(it.xs), np.empty_like(it.us[:-1])
-    def phi(g):
-        problem.model._closed_loop(it.xs, it.us[:-1], lq.K, lq.sigma, g, xs_try, us_try)
-        return problem.cost_of(xs_try, us_try)
-    assert (phi(1e-6) - phi(-1e-6)) / 2e-6 == pytest.approx(slope, rel=1e-4)
+    slope, derivative = slope_and_derivative(problem, sol.history[1].xs, sol.history[1].us, 1e-6)
+    assert derivative == pytest.approx(slope, rel=1e-4)
 
 
 def test_box_lq_clamps_the_feed_forward_and_drops_the_feedback():

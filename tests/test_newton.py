@@ -8,11 +8,12 @@ from flexarm.cost import TrackingCost
 from flexarm.discretize import LinearModel
 from flexarm.linesearch import ArmijoOptions
 from flexarm.lq import solve_lq
-from flexarm.newton import NewtonOptions, _direction, solve_newton
+from flexarm.newton import NewtonOptions, solve_newton
 from flexarm.presets import P1, P2, build_problem, solve_plan
 from flexarm.problem import OCProblem
 from flexarm.reference import Reference
 from flexarm.solution import Solution, Status
+from conftest import slope_and_derivative
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +69,8 @@ def test_p1_optimum_is_dynamically_feasible(p1):
 def test_armijo_slope_matches_the_derivative_along_the_closed_loop_update(p1):
     problem, sol = p1
     it = sol.history[1]
-    lq, slope = _direction(problem, it.xs, it.us, exact=False)
-    xs_try, us_try = np.empty_like(it.xs), np.empty_like(it.us[:-1])
-    def phi(g):
-        problem.model._closed_loop(it.xs, it.us[:-1], lq.K, lq.sigma, g, xs_try, us_try)
-        return problem.cost_of(xs_try, us_try)
-    eps = 1e-6
-    assert (phi(eps) - phi(-eps)) / (2 * eps) == pytest.approx(slope, rel=1e-5)
+    slope, derivative = slope_and_derivative(problem, it.xs, it.us, 1e-6)
+    assert derivative == pytest.approx(slope, rel=1e-5)
     assert slope < 0
 
 
@@ -132,13 +128,8 @@ def test_p2_slope_is_stable_on_the_long_unstable_tail(p2):
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     problem.model._closed_loop(sol.xs, sol.us[:-1] + bump, sol.K, sol.sigma, 0.0, xs, us)
     assert np.all(np.isfinite(xs))
-    lq, slope = _direction(problem, xs, us, exact=False)
-    xs_try, us_try = np.empty_like(xs), np.empty_like(us)
-    def phi(g):
-        problem.model._closed_loop(xs, us, lq.K, lq.sigma, g, xs_try, us_try)
-        return problem.cost_of(xs_try, us_try)
-    eps = 1e-3
-    assert (phi(eps) - phi(-eps)) / (2 * eps) == pytest.approx(slope, rel=1e-4)
+    slope, derivative = slope_and_derivative(problem, xs, us, 1e-3)
+    assert derivative == pytest.approx(slope, rel=1e-4)
     assert slope < -1.0
 
 

@@ -152,6 +152,15 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     return xs_new, us_new, bad
 
 
+def trial_cost(problem: OCProblem, xs, us, lq: LQSolution, gamma: float, xs_try, us_try) -> float:
+    """J after the closed-loop update with step γ from the feasible (xs, us[:T-1]) along ``lq``
+    (inf if it blows up); the update is left in xs_try, us_try."""
+    u = us[: problem.T - 1]
+    if problem.model._closed_loop(xs, u, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
+        return np.inf
+    return problem.cost_of(xs_try, us_try)
+
+
 def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess=None,
                  progress: Progress | None = None) -> Solution:
     """Minimize the problem's cost by Newton's method from ``guess``.
@@ -195,7 +204,6 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
         return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,
                        f"initial guess blows up at sample {bad}", 0, [], info, started)
 
-    model = problem.model
     cost = problem.cost_of(xs, us)
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     history: list[IterationRecord] = []
@@ -208,9 +216,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
         converged = descent < options.tol
 
         def phi(gamma):
-            if model._closed_loop(xs, us, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
-                return np.inf
-            return problem.cost_of(xs_try, us_try)
+            return trial_cost(problem, xs, us, lq, gamma, xs_try, us_try)
 
         if converged:
             record, step = None, 0.0
