@@ -34,7 +34,7 @@ def test_plan_track_score_chain(tmp_path, capsys):
     assert main(["track", "lqr", "--solution", str(plan / "solution.npz"), "--delta", "0.3,-0.4,0,0",
                  "--out", str(track)]) == 0
     t = json.loads((track / "summary.json").read_text())
-    assert t["status"] == "ok" and t["final_error"] < 1e-3 and "criteria" in t
+    assert t["status"] == "success" and t["final_error"] < 1e-3 and "criteria" in t
     with np.load(track / "trace.npz") as z:
         assert {"time", "xs", "us", "xs_ref", "us_ref", "solve_time"} <= set(z.files)
     capsys.readouterr()

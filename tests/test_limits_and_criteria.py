@@ -96,7 +96,7 @@ def hand_trace(xs, us, dt=0.5, diverged_at=-1):
     T = len(xs)
     return Trace(time=np.arange(T) * dt, xs=np.array(xs, float), us=np.array(us, float)[:, None],
                  xs_ref=np.zeros((T, 4)), us_ref=np.zeros((T, 1)), solve_time=np.zeros(T - 1),
-                 controller="x", diverged_at=diverged_at)
+                 controller="x", stopped_at=diverged_at)
 
 
 def test_each_criterion_on_a_hand_computed_trace():

@@ -52,12 +52,13 @@ def test_batched_runs_equal_single_runs_through_the_simulator(p2):
     lqr = build_controller(P3, model, sol.xs, sol.us)
     goal = sol.xs[-1]
     for i in range(0, len(runs.criterion), 3):
-        tr = simulate(lqr, runs.x0[i], _plant_of(runs, i))
+        tr = simulate(lqr, runs.x0[i], _plant_of(runs, i), cfg.eps)
         d = tr.xs[-1] - goal
         d[:2] = (d[:2] + np.pi) % (2 * np.pi) - np.pi
-        expected = tr.ok and bool(np.all(np.abs(d) <= np.array(cfg.eps)))
+        expected = tr.stopped_at < 0 and bool(np.all(np.abs(d) < np.array(cfg.eps)))
+        assert tr.ok == expected
         assert res["runs"][i]["success"] == expected, (runs.criterion[i], runs.value[i])
-        if tr.ok:
+        if tr.stopped_at < 0:
             assert res["runs"][i]["final_error"] == pytest.approx(np.linalg.norm(d), rel=1e-9, abs=1e-12)
 
 

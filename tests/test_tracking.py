@@ -182,8 +182,8 @@ def test_divergence_is_reported_not_raised(p2):
     assert trace.status == "diverged" or np.max(np.abs(trace.xs[-1] - UPRIGHT)) > 1.0
     weird = Plant(params=model.params.with_overrides(["m2=50", "I2=50"]), max_speed=5.0)
     trace = simulate(lqr, sol.xs[0] + 0.5, weird)
-    assert trace.status == "diverged" and trace.diverged_at > 0
-    assert np.all(np.isnan(trace.xs[trace.diverged_at + 1:]))
+    assert trace.status == "diverged" and trace.stopped_at > 0
+    assert np.all(np.isnan(trace.xs[trace.stopped_at + 1:]))
     m = tracking_metrics(trace)
     assert m["status"] == "diverged" and m["final_error"] == np.inf
 
@@ -223,7 +223,7 @@ def test_trace_round_trip(p2, tmp_path):
     trace = run_track(P3, model, sol.xs, sol.us)
     trace.save(tmp_path / "trace.npz")
     back = Trace.load(tmp_path / "trace.npz")
-    assert np.array_equal(back.xs, trace.xs) and back.controller == "tvlqr" and back.status == "ok"
+    assert np.array_equal(back.xs, trace.xs) and back.controller == "tvlqr" and back.status == "success"
     with np.load(tmp_path / "trace.npz") as z:
         assert {"time", "xs", "us", "xs_ref", "us_ref", "solve_time"} <= set(z.files)
 

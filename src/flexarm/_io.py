@@ -4,6 +4,7 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+import zipfile
 from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
@@ -38,7 +39,21 @@ def write_text(path, text: str) -> None:
 
 
 def write_json(path, data) -> None:
-    write_text(path, json.dumps(data, indent=2, default=jsonable) + "\n")
+    """Strict JSON: an infinite or NaN number is written as null (the writer says what null means)."""
+    write_text(path, json.dumps(_finite(data), indent=2, default=jsonable, allow_nan=False) + "\n")
+
+
+def _finite(obj):
+    """``obj`` with every non-finite float replaced by None, arrays and numpy scalars made plain."""
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    if isinstance(obj, (np.ndarray, np.generic)):
+        return _finite(obj.tolist())
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
 
 
 def write_toml(path, data: dict) -> None:
@@ -62,15 +77,22 @@ def save_figure(fig, path) -> None:
 
 
 def read_npz(path, required: set[str], kind: str) -> dict:
-    """All arrays of an .npz written by this package, refusing a missing file or one without ``required``."""
+    """All arrays of an .npz written by this package, refusing a missing, unreadable or truncated file,
+    or one without ``required``, with a message naming it."""
     path = Path(path)
-    if not path.exists():
+    if not path.is_file():
         raise FileNotFoundError(f"no {kind} file at {str(path)!r}")
-    with np.load(path, allow_pickle=False) as z:
-        missing = set(required) - set(z.files)
-        if missing:
-            raise ValueError(f"{str(path)!r} is not a flexarm {kind}: missing {sorted(missing)}")
-        return {k: z[k] for k in z.files}
+    try:
+        z = np.load(path, allow_pickle=False)
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise ValueError("a single array, not an .npz archive")
+        with z:
+            missing = set(required) - set(z.files)
+            if missing:
+                raise ValueError(f"missing {sorted(missing)}")
+            return {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{str(path)!r} is not a readable flexarm {kind} ({exc})") from None
 
 
 def jsonable(obj):

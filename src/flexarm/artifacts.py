@@ -4,6 +4,9 @@ Every file is written atomically; a directory that already holds files is refuse
 """
 from __future__ import annotations
 
+import shutil
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -14,15 +17,50 @@ from .metrics import benchmark_criteria, tracking_metrics
 from .solution import Solution
 
 
-def prepare_dir(out: str | Path, force: bool) -> Path:
-    """Create ``out``; refuse one that already has files unless ``force`` (nothing is deleted)."""
+@contextmanager
+def output_dir(out: str | Path, force: bool):
+    """Where a command writes its results: yields a fresh staging directory beside ``out`` (with a
+    ``figures/`` subdirectory) that becomes ``out`` when the block ends without an exception.
+
+    A directory ``out`` that already has files is refused unless ``force``, which replaces it whole
+    (no old figure stays beside new ones). If the block fails or is interrupted, the staging directory
+    and any parent directories made for it are removed: nothing is left at ``out``.
+    """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"output path {str(out)!r} exists and is not a directory")
-    if out.exists() and any(out.iterdir()) and not force:
-        raise ValueError(f"output directory {str(out)!r} already has files; pass --force to overwrite them")
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    return out
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise ValueError(f"output directory {str(out)!r} already has files; pass --force to replace them")
+    made = [p for p in [out.parent, *out.parent.parents] if not p.exists()]
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.partial-"))
+        (stage / "figures").mkdir()
+    except OSError as exc:
+        _remove_empty(made)
+        raise ValueError(f"cannot write the output directory {str(out)!r}: {exc.strerror or exc}") from None
+    try:
+        yield stage
+        if out.is_dir():
+            old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+            out.rename(old / "dir")
+            stage.rename(out)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            stage.rename(out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        _remove_empty(made)
+        raise
+
+
+def _remove_empty(dirs) -> None:
+    """Remove the directories ``dirs`` (deepest first) where they are empty."""
+    for d in dirs:
+        try:
+            d.rmdir()
+        except OSError:
+            break
 
 
 def versions() -> dict[str, str]:
@@ -103,6 +141,13 @@ def write_plan(out: Path, cfg, sol: Solution, figures: bool = True) -> dict:
     return summary
 
 
+NULL_MEANS = {
+    "final_error": "the run stopped early (diverged, or its solver failed): no final state",
+    "criteria.swingup_time": "the tip never stayed above 0.9 (l1 + l2) until the end: no swing-up",
+    "stopped_at_s": "the run went to its end"}
+"""What a null in a summary.json stands for (JSON has no infinity)."""
+
+
 def criteria_of(trace) -> dict:
     """The benchmark criteria of a trace, with the link lengths of the plant it ran on."""
     p = trace.info.get("plant", {}).get("params")
@@ -120,7 +165,7 @@ def write_track(out: Path, cfg, trace, figures: bool = True) -> dict:
     trace.save(out / "trace.npz")
     trajectory_csv(out / "trace.csv", trace.time, trace.xs, trace.us, trace.xs_ref, trace.us_ref)
     summary = {**tracking_metrics(trace), "criteria": criteria_of(trace)}
-    write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", {**summary, "null_means": NULL_MEANS})
     write_config(out, cfg, "track")
     if figures:
         save_figures(out, track_figures(trace, f"{trace.controller}_{trace.solver}"))

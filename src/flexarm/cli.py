@@ -3,8 +3,11 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import re
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -29,15 +32,19 @@ def _state(text: str) -> tuple[float, ...]:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def _common(p: argparse.ArgumentParser, out: str | None = None) -> None:
-    p.add_argument("--config", metavar="FILE", help="TOML file with [arm] and this command's table")
+def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = True,
+            param_help: str = "override one arm parameter") -> None:
+    p.add_argument("--config", metavar="FILE", help="TOML file with [arm] and this command's table "
+                                                    "(a config.toml that flexarm wrote reproduces its run)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="override one arm parameter (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2)")
-    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override any setting of this command's config")
+                   help=param_help + " (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2)")
+    if sets:
+        p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                       help="override any setting of this command's config")
     if out is not None:
         p.add_argument("--out", default=out, metavar="DIR", help=f"output directory (default {out})")
-        p.add_argument("--force", action="store_true", help="write into a directory that already has files")
+        p.add_argument("--force", action="store_true",
+                       help="replace a directory that already has files (its old contents are removed)")
 
 
 def cmd_equilibria(args) -> int:
@@ -46,6 +53,8 @@ def cmd_equilibria(args) -> int:
 
     params = ArmParams.load(args.config) if args.config else ArmParams()
     params = params.with_overrides(args.param)
+    if not np.isfinite(args.theta1):
+        raise ValueError(f"--theta1 must be a finite angle, got {args.theta1!r}")
     theta1 = np.deg2rad(args.theta1) if args.deg else args.theta1
     unit, conv = ("deg", np.rad2deg) if args.deg else ("rad", lambda v: v)
     print(f"{'name':<10} {'θ1 [' + unit + ']':>10} {'θ2 [' + unit + ']':>10} {'u_E [N m]':>10} "
@@ -65,30 +74,29 @@ def cmd_simulate(args) -> int:
     from .model import TwoLinkArm
     from .presets import SimulateConfig
 
-    cfg = SimulateConfig()
     cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
                              ("integrator", args.integrator)) if v is not None}
-    cfg = config.load(cfg, args.config, "simulate", args.set, args.param)
+    cfg = config.load(SimulateConfig(), args.config, "simulate", args.set, args.param)
     cfg = config.apply(cfg, cli)
-    out = artifacts.prepare_dir(args.out, args.force)
-    dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
-    n = int(round(cfg.duration / cfg.dt))
-    us = np.full((n, 1), cfg.u)
-    xs = dm.rollout(np.array(cfg.x0), us)
-    bad = np.flatnonzero(~np.all(np.isfinite(xs), axis=1))
-    if bad.size:
-        raise ValueError(f"the simulation blew up at t = {bad[0] * cfg.dt:.4g} s; try a smaller dt or rk4")
-    time_ = np.arange(n + 1) * cfg.dt
-    us_full = np.vstack([us, us[-1:]])
-    write_npz(out / "trajectory.npz", time=time_, xs=xs, us=us_full)
-    artifacts.trajectory_csv(out / "trajectory.csv", time_, xs, us_full)
-    artifacts.write_config(out, cfg, "simulate")
-    title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
-    save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
+    with artifacts.output_dir(args.out, args.force) as out:
+        dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
+        n = int(round(cfg.duration / cfg.dt))
+        us = np.full((n, 1), cfg.u)
+        xs = dm.rollout(np.array(cfg.x0), us)
+        bad = np.flatnonzero(~np.all(np.isfinite(xs), axis=1))
+        if bad.size:
+            raise ValueError(f"the simulation blew up at t = {bad[0] * cfg.dt:.4g} s; try a smaller dt or rk4")
+        time_ = np.arange(n + 1) * cfg.dt
+        us_full = np.vstack([us, us[-1:]])
+        write_npz(out / "trajectory.npz", time=time_, xs=xs, us=us_full)
+        artifacts.trajectory_csv(out / "trajectory.csv", time_, xs, us_full)
+        artifacts.write_config(out, cfg, "simulate")
+        title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
+        save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
     energy = dm.arm.energy(xs)
     print(f"simulated {cfg.duration:g} s ({n} steps, {cfg.integrator}); final state "
           f"{np.array2string(xs[-1], precision=4)}; energy {energy[0]:.4f} -> {energy[-1]:.4f} J")
-    print(f"wrote {out}/trajectory.npz, trajectory.csv, config.toml, figures/simulation.png")
+    print(f"wrote {args.out}/trajectory.npz, trajectory.csv, config.toml, figures/simulation.png")
     return 0
 
 
@@ -103,6 +111,8 @@ def _plan_config(args):
     if args.preset:
         base = with_preset(base, args.preset)
     cfg = config.load(base, args.config, "plan", args.set, args.param)
+    if cfg.problem != args.problem:
+        raise ConfigError(f"{args.config!r} is a config of problem {cfg.problem!r}, not {args.problem!r}")
     cli = {k: getattr(args, k) for k in PLAN_FLAGS if getattr(args, k) is not None}
     return config.apply(cfg, cli)
 
@@ -118,46 +128,45 @@ def cmd_plan(args) -> int:
     from .presets import solve_plan
 
     cfg = _plan_config(args)
-    out = artifacts.prepare_dir(args.out, args.force)
-    print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.hessian} Hessian, tol {cfg.tol:g})")
-    staged = cfg.problem == "swingup"
-    _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec))
-    summary = artifacts.write_plan(out, cfg, sol)
+    with artifacts.output_dir(args.out, args.force) as out:
+        print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.hessian} Hessian, tol {cfg.tol:g})")
+        staged = cfg.problem == "swingup"
+        _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec))
+        summary = artifacts.write_plan(out, cfg, sol)
     print(f"{sol.status.value}: {sol.message}")
     print(f"cost {sol.cost:.10g} after {sol.nit} iterations in {summary['wall_time_s']:.3f} s; "
           f"final state {np.array2string(sol.xs[-1], precision=5)}")
-    print(f"wrote {out}/solution.npz, solution.csv, summary.json, config.toml, figures/")
+    print(f"wrote {args.out}/solution.npz, solution.csv, summary.json, config.toml, figures/")
     return 0 if sol.success else 1
 
 
-def _reference_for_tracking(args):
-    """(model, xs*, us*) from --solution FILE, or by solving --problem first."""
+def _reference(cfg):
+    """(model, xs*, us*, torque bound of the plan) that a TrackConfig tracks: its solution file, or
+    its problem solved here."""
     from .discretize import discretize
     from .model import TwoLinkArm
     from .params import ArmParams
     from .solution import Solution
 
-    if args.solution:
-        sol = Solution.load(args.solution)
+    if cfg.solution:
+        sol = Solution.load(cfg.solution)
         info = sol.info
         if info.get("params") is None:
-            raise ValueError(f"{args.solution!r} does not record the arm's parameters")
+            raise ValueError(f"{cfg.solution!r} does not record the arm's parameters")
         model = discretize(TwoLinkArm(ArmParams(**info["params"])), info.get("dt", sol.dt),
                            info.get("integrator", "euler"))
-        print(f"tracking {args.solution} ({sol.status.value}, cost {sol.cost:.6g})")
+        print(f"tracking {cfg.solution} ({sol.status.value}, cost {sol.cost:.6g})")
         return model, sol.xs, sol.us, info.get("u_max")
-    cfg, model, sol = _solve_nominal(args.problem, args.preset, args.param)
-    return model, sol.xs, sol.us, cfg.u_max
+    plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
+    return model, sol.xs, sol.us, plan.u_max
 
 
 def _solve_nominal(problem: str, preset: str | None, params):
-    """Solve a canonical plan (on a preset plant, with --param overrides) for a controller to track:
+    """Solve a canonical plan (on a preset plant, on ``params`` when given) for a controller to track:
     (plan config, nominal model, solution)."""
-    from .presets import PROBLEMS, solve_plan, with_preset
+    from .presets import nominal_plan, solve_plan
 
-    cfg = PROBLEMS[problem] if preset is None else with_preset(PROBLEMS[problem], preset)
-    if params:
-        cfg = dataclasses.replace(cfg, params=cfg.params.with_overrides(params))
+    cfg = nominal_plan(problem, preset, params)
     print(f"solving {problem} on the nominal model ...", flush=True)
     plan, sol = solve_plan(cfg)
     if not sol.success:
@@ -165,7 +174,18 @@ def _solve_nominal(problem: str, preset: str | None, params):
     return cfg, plan.model, sol
 
 
-TRACK_FLAGS = ("delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
+def _with_params(cfg, assignments):
+    """``cfg`` with ``--param`` assignments applied to its nominal arm (its problem's or preset's when
+    it names none)."""
+    if not assignments:
+        return cfg
+    from .presets import nominal_plan
+
+    base = cfg.params if cfg.params is not None else nominal_plan(cfg.problem, cfg.preset, None).params
+    return config.apply(cfg, {"arm": {**base.to_dict(), **config.parse_assignments(assignments)}}, "arm")
+
+
+TRACK_FLAGS = ("problem", "preset", "delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
                "measurement_noise", "process_noise", "torque_limit", "seed", "velocity_max")
 
 
@@ -173,27 +193,34 @@ def cmd_track(args) -> int:
     from .presets import TRACKS, run_track
 
     cfg = config.load(TRACKS[args.controller], args.config, "track", args.set)
-    cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) not in (None, False)}
+    if cfg.controller != args.controller:
+        raise ConfigError(f"{args.config!r} is a config of controller {cfg.controller!r}, not {args.controller!r}")
+    cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
     if args.mismatch:
         cli["mismatch"] = tuple(args.mismatch)
-    cfg = config.apply(cfg, cli)
-    out = artifacts.prepare_dir(args.out, args.force)
-    model, xs_ref, us_ref, u_max = _reference_for_tracking(args)
-    if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
-        cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
-        print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
-    print(f"{cfg.controller} ({cfg.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
-          f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
-    t0 = time.perf_counter()
-    trace = run_track(cfg, model, xs_ref, us_ref)
-    wall = time.perf_counter() - t0
-    s = artifacts.write_track(out, cfg, trace)
-    print(f"{trace.status}: final error {s['final_error']:.3e}, RMS error "
+    if args.solution is not None:
+        cli["solution"] = str(Path(args.solution).resolve())
+    elif args.problem is not None:
+        cli["solution"] = None
+    cfg = _with_params(config.apply(cfg, cli), args.param)
+    with artifacts.output_dir(args.out, args.force) as out:
+        model, xs_ref, us_ref, u_max = _reference(cfg)
+        if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
+            cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
+            print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
+        print(f"{cfg.controller} ({cfg.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
+              f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
+        t0 = time.perf_counter()
+        trace = run_track(cfg, model, xs_ref, us_ref)
+        wall = time.perf_counter() - t0
+        s = artifacts.write_track(out, cfg, trace)
+    print(f"{trace.status.value}: {trace.message}; final error {s['final_error']:.3e} "
+          f"(tolerance {list(cfg.goal_tolerance)}), RMS error "
           f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
           f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
           f"(budget {s['step_budget_s'] * 1e6:.0f} µs); {wall:.2f} s in all")
     print_criteria(s["criteria"])
-    print(f"wrote {out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
+    print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
     return 0 if trace.ok else 1
 
 
@@ -207,6 +234,7 @@ def cmd_score(args) -> int:
 
     trace = Trace.load(args.trace)
     c = artifacts.criteria_of(trace)
+    print(f"run status: {trace.status.value} ({trace.message})")
     width = max(len(k) for k in c)
     for k, v in c.items():
         print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
@@ -231,41 +259,43 @@ def cmd_robustness(args) -> int:
     from .robustness import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
     from . import plotting
 
-    cfg = QUICK if args.quick else RobustnessConfig()
-    cfg = config.load(cfg, args.config, "robustness", args.set)
+    cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set)
     cli = {"problem": args.problem, "preset": args.preset}
     if args.controller:
         cli["controllers"] = CONTROLLERS if args.controller == "all" else (args.controller,)
     if args.criteria:
         cli["criteria"] = tuple(args.criteria.split(","))
-    cfg = config.apply(cfg, {k: v for k, v in cli.items() if v is not None})
-    out = artifacts.prepare_dir(args.out, args.force)
-    plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, args.param)
-    if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
-        cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
-    t0 = time.perf_counter()
-    res = run_campaign(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
-                       progress=lambda s: print(f"  {s} ({time.perf_counter() - t0:.1f} s)", flush=True))
-    wall = time.perf_counter() - t0
-    curves = success_curves(cfg, res["runs"])
-    write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(res["runs"])})
-    write_json(out / "curves.json", curves)
-    rows = res["runs"]
-    artifacts.write_table_csv(out / "runs.csv", rows)
-    artifacts.write_config(out, cfg, "robustness")
-    for criterion in cfg.criteria:
-        if criterion != "region":
-            save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
-    if "region" in cfg.criteria:
-        for name in cfg.controllers:
-            save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
-    save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
+    cfg = _with_params(config.apply(cfg, {k: v for k, v in cli.items() if v is not None}), args.param)
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    with artifacts.output_dir(args.out, args.force) as out:
+        plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
+        if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
+            cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
+        t0 = time.perf_counter()
+        res = run_campaign(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
+                           progress=lambda s: print(f"  {s}", flush=True))
+        wall = time.perf_counter() - t0
+        curves = success_curves(cfg, res["runs"])
+        write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(res["runs"])})
+        write_json(out / "curves.json", curves)
+        rows = res["runs"]
+        artifacts.write_table_csv(out / "runs.csv", rows)
+        artifacts.write_config(out, cfg, "robustness")
+        for criterion in cfg.criteria:
+            if criterion != "region":
+                save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
+        if "region" in cfg.criteria:
+            for name in cfg.controllers:
+                save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
+        save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
     names = list(res["scores"])
     crit = list(next(iter(res["scores"].values())))
     print(f"{'criterion':<16}" + "".join(f"{n:>12}" for n in names))
     for c in crit:
         print(f"{c:<16}" + "".join(f"{res['scores'][n].get(c, float('nan')):>12.3f}" for n in names))
-    print(f"{len(rows)} runs in {wall:.1f} s; wrote {out}/scores.json, runs.csv, curves.json, figures/, config.toml")
+    print(f"{len(rows)} runs in {wall:.1f} s; wrote {args.out}/scores.json, runs.csv, curves.json, figures/, "
+          "config.toml")
     return 0
 
 
@@ -279,7 +309,10 @@ def cmd_animate(args) -> int:
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
     else:
-        plan, model, sol = _solve_nominal(args.problem, args.preset, args.param)
+        from .presets import nominal_plan
+
+        params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
+        plan, model, sol = _solve_nominal(args.problem, args.preset, params)
         cfg = TRACKS[args.controller]
         if args.delta is not None:
             cfg = dataclasses.replace(cfg, delta=args.delta)
@@ -305,11 +338,15 @@ def cmd_animate(args) -> int:
 def cmd_all(args) -> int:
     from .report import run_all
 
-    return run_all(args.out, force=args.force, config_path=args.config, sets=args.set, params=args.param)
+    return run_all(args.out, force=args.force, config_path=args.config, params=args.param)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="flexarm", description=__doc__)
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="flexarm", description=__doc__, epilog=EXIT_CODES,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"flexarm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("equilibria", help="the four equilibria near θ1, their stability and controllability")
@@ -346,14 +383,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("track", help="track an optimal trajectory by TV-LQR or MPC on a (perturbed) plant")
     p.add_argument("controller", choices=("lqr", "mpc"))
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="solve this plan first")
-    src.add_argument("--solution", metavar="FILE", help="a solution.npz written by 'flexarm plan'")
+    src.add_argument("--problem", choices=("p1", "swingup"),
+                     help="solve this plan first (default swingup; --param and --preset change its arm)")
+    src.add_argument("--solution", metavar="FILE",
+                     help="a solution.npz written by 'flexarm plan' (it brings its own arm: no --param/--preset)")
     p.add_argument("--delta", type=_state, help="initial perturbation δθ1,δθ2,δθ̇1,δθ̇2")
     p.add_argument("--solver", choices=("riccati", "osqp", "cvxpy"), help="MPC solver")
     p.add_argument("--horizon", type=int, help="MPC horizon [samples]")
     p.add_argument("--u-max", dest="u_max", type=float, help="MPC torque bound [N m] (osqp, cvxpy)")
     p.add_argument("--terminal", choices=("tvlqr", "Q_T"), help="MPC terminal cost (Q_T: the report's)")
-    p.add_argument("--relinearize", action="store_true", help="MPC real-time iteration (riccati)")
+    p.add_argument("--relinearize", action="store_true", default=None, help="MPC real-time iteration (riccati)")
     p.add_argument("--mismatch", action="append", default=[], metavar="NAME=VALUE",
                    help="true plant parameter differing from the model, e.g. m2=1.8")
     p.add_argument("--noise", dest="measurement_noise", type=_state, metavar="S1,S2,S3,S4",
@@ -363,7 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", type=int, help="input delay [samples]")
     p.add_argument("--seed", type=int)
     p.add_argument("--preset", help="plant preset of the plan when solved here with --problem")
-    _common(p, out="track")
+    _common(p, out="track", param_help="override one parameter of the nominal arm that the plan is solved on "
+                                       "(not with --solution; the true plant: --mismatch)")
     p.set_defaults(func=cmd_track)
 
     p = sub.add_parser("score", help="the pendubot benchmark's performance criteria and score of a trace")
@@ -374,7 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_presets)
 
     p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, lag, delay, pushes, region")
-    p.add_argument("--problem", choices=("p1", "swingup"), default="swingup")
+    p.add_argument("--problem", choices=("p1", "swingup"), help="the plan tracked (default swingup)")
     p.add_argument("--controller", choices=("lqr", "mpc", "mpc-report", "mpc-osqp", "all"),
                    help="mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; "
                         "mpc-osqp: constrained, |u| ≤ 1.2 max|u*|")
@@ -401,22 +441,48 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_animate)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
-    _common(p, out="results")
+    _common(p, out="results", sets=False)
     p.set_defaults(func=cmd_all)
     return parser
 
 
+EXIT_CODES = """exit codes:
+  0  done, and the result reached its goal (a plan converged, a run succeeded)
+  1  done, but the result missed its goal (a plan did not converge, a run missed or diverged)
+  2  a user's mistake: a bad value, file or option (one line on stderr, nothing written)
+  3  an internal error (a bug: set FLEXARM_DEBUG=1 for the traceback)
+  130  interrupted (nothing written)"""
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--x0 -0.5,0.5,0,0`` as ``--x0=-0.5,0.5,0,0``: argparse would take a value that starts with a
+    minus sign for an option (no flexarm option starts with a digit, so this is never ambiguous)."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"-\.?\d", arg):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def main(argv=None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, ConfigError) as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("flexarm: interrupted", file=sys.stderr)
+        print("flexarm: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug: one line for the user, the traceback on request
+        if os.environ.get("FLEXARM_DEBUG"):
+            raise
+        print(f"flexarm: internal error: {type(exc).__name__}: {exc} (set FLEXARM_DEBUG=1 for the traceback)",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -54,7 +54,8 @@ def apply(config, values: dict, section: str = ""):
     changes = {}
     for key, value in values.items():
         if key in ("arm", "params") and isinstance(value, dict) and "params" in names:
-            changes["params"] = ArmParams.from_dict({**config.params.to_dict(), **value})
+            base = config.params if config.params is not None else ArmParams()
+            changes["params"] = _arm(base, value)
             continue
         if key not in names or key == "params":
             where = f" in [{section}]" if section else ""
@@ -68,6 +69,21 @@ def apply(config, values: dict, section: str = ""):
         raise ConfigError(str(exc)) from None
 
 
+def _arm(base: ArmParams, values: dict) -> ArmParams:
+    """``base`` with the arm parameters ``values`` (numbers, or strings from a command line)."""
+    names = {f.name for f in dataclasses.fields(ArmParams)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ConfigError(f"unknown arm parameter(s) {unknown}; expected some of {sorted(names)}")
+    coerced = {}
+    for k, v in values.items():
+        try:
+            coerced[k] = float(v)
+        except (TypeError, ValueError):
+            raise ConfigError(f"arm parameter {k} = {v!r} is not a number") from None
+    return ArmParams.from_dict({**base.to_dict(), **coerced})
+
+
 def parse_assignments(items) -> dict[str, str]:
     out = {}
     for item in items or ():
@@ -79,17 +95,23 @@ def parse_assignments(items) -> dict[str, str]:
 
 
 def load(config, path: str | Path | None, section: str, sets=(), params=()):
-    """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param`` and ``--set``."""
+    """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param`` and ``--set``.
+
+    A file may also hold ``[versions]`` (provenance that flexarm writes beside every run; not applied);
+    any other table is refused by name.
+    """
     if path is not None:
         data = read_toml(path)
-        unknown = sorted(set(data) - {"arm", section} - KNOWN_SECTIONS)
+        unknown = sorted(set(data) - {"arm", section, "versions"})
         if unknown:
             raise ConfigError(f"unknown table(s) {unknown} in {str(path)!r}; expected [arm] and [{section}]")
-        if "arm" in data and hasattr(config, "params"):
+        if "arm" in data:
+            if "params" not in {f.name for f in dataclasses.fields(config)}:
+                raise ConfigError(f"{str(path)!r} has an [arm] table, which [{section}] does not take")
             config = apply(config, {"arm": data["arm"]}, "arm")
         config = apply(config, data.get(section, {}), section)
     if params:
-        config = dataclasses.replace(config, params=config.params.with_overrides(list(params)))
+        config = apply(config, {"arm": parse_assignments(params)}, "arm")
     return apply(config, parse_assignments(sets))
 
 
@@ -108,5 +130,3 @@ def to_dict(config) -> dict:
             out[f.name] = v
     return out
 
-
-KNOWN_SECTIONS = {"plan", "simulate", "track", "robustness", "all"}

@@ -7,3 +7,8 @@ class ConfigError(ValueError):
 
 class ShapeError(ValueError):
     """An array of the wrong shape, or holding NaN or inf."""
+
+
+class SolverError(RuntimeError):
+    """A solver that could not give an answer (a QP it cannot solve, an infeasible bound): not the user's
+    mistake, so a run that meets one ends with a failed status and this message instead of a traceback."""

@@ -3,34 +3,36 @@ from __future__ import annotations
 
 import numpy as np
 
+from .goal import wrapped_error
 from .solution import Trace
-
-
-def wrap(angle):
-    """Angles into [−π, π)."""
-    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
 
 
 def tracking_metrics(trace: Trace) -> dict:
     """RMS and final tracking error per state, the norm of the final error, max |u|, control effort
     Σ u² dt [N² m² s], and the controller's time per step (median, 99th percentile) against the budget dt.
 
-    A diverged run's errors are computed over the samples before it diverged and flagged by ``status``.
+    The final error is the last state's difference to the goal (the reference's last state), angles
+    wrapped into [−π, π): what the success test of :mod:`flexarm.goal` compares with the tolerance. A
+    run that stopped early (diverged, solver failed) has its errors computed over the samples before
+    the stop and an infinite final error.
     """
-    T = trace.xs.shape[0] if trace.diverged_at < 0 else trace.diverged_at
+    stopped = trace.stopped_at >= 0
+    T = trace.stopped_at if stopped else trace.xs.shape[0]
     dt = float(trace.time[1] - trace.time[0])
     err = trace.xs[:T] - trace.xs_ref[:T]
     u = trace.us[: max(T - 1, 1), 0]
-    final = trace.xs[T - 1] - trace.xs_ref[-1] if trace.diverged_at < 0 else np.full(4, np.inf)
+    final = np.full(4, np.inf) if stopped else wrapped_error(trace.xs[-1], trace.xs_ref[-1])
     st = trace.solve_time[: max(T - 1, 1)]
     return {
         "controller": trace.controller,
         "solver": trace.solver,
-        "status": trace.status,
-        "diverged_at_s": None if trace.diverged_at < 0 else float(trace.time[trace.diverged_at]),
+        "status": trace.status.value,
+        "message": trace.message,
+        "stopped_at_s": float(trace.time[trace.stopped_at]) if stopped else None,
         "rms_error": np.sqrt(np.mean(err**2, axis=0)).tolist(),
         "final_error": float(np.linalg.norm(final)),
         "final_error_per_state": final.tolist(),
+        "goal_tolerance": trace.info.get("goal_tolerance"),
         "max_abs_u": float(np.max(np.abs(u))),
         "control_effort": float(np.sum(u**2) * dt),
         "step_time_median_s": float(np.median(st)),
@@ -58,7 +60,7 @@ def benchmark_criteria(trace: Trace, l1: float, l2: float, height: float = 0.9) 
     dt = float(t[1] - t[0])
     tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
     above = np.isfinite(tip_y) & (tip_y > height * (l1 + l2))
-    if trace.diverged_at >= 0 or not above[-1]:
+    if trace.stopped_at >= 0 or not above[-1]:
         swingup_time = np.inf
     else:
         below = np.flatnonzero(~above)

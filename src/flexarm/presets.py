@@ -13,6 +13,7 @@ import numpy as np
 from .cost import TrackingCost
 from .discretize import discretize
 from .equilibria import equilibrium
+from .goal import DEFAULT_TOLERANCE
 from .linesearch import ArmijoOptions
 from .model import TwoLinkArm
 from .newton import NewtonOptions, solve_continuation, solve_newton
@@ -77,6 +78,15 @@ class PlanConfig:
             raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got Q = {self.Q!r}, Q_T = {self.Q_T!r}")
         if int(self.T) != self.T or self.T < 2:
             raise ValueError(f"T must be an integer number of samples >= 2, got {self.T!r}")
+        if self.T > MAX_SAMPLES:
+            raise ValueError(f"T = {self.T} samples would need about {self.T * BYTES_PER_SAMPLE / 1e9:.0f} GB of "
+                             f"memory; at most {MAX_SAMPLES} samples are accepted")
+        for name in ("u_max", "velocity_max"):
+            v = getattr(self, name)
+            if v is not None and not v > 0:
+                raise ValueError(f"{name} must be > 0 (or none for no bound), got {v!r}")
+        if not self.dt > 0:
+            raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
         self.newton_options  # validates the solver settings now, not at solve time
 
     @property
@@ -87,6 +97,11 @@ class PlanConfig:
             initial_rollout="closed_loop" if self.problem == "swingup" else "open_loop",
             armijo_curve_points=self.armijo_curve_points)
 
+
+MAX_SAMPLES = 5_000_000
+"""The longest horizon accepted: a solve keeps about ``BYTES_PER_SAMPLE`` bytes per sample."""
+BYTES_PER_SAMPLE = 2500
+"""Memory of a Newton solve per sample [bytes]: states, inputs, gains, linearization, workspaces."""
 
 P1 = PlanConfig(problem="p1")
 P2 = PlanConfig(problem="swingup", Q=_diag(1e5, 1e5, 0.01, 0.01), R=100.0)
@@ -159,11 +174,18 @@ class SimulateConfig:
 class TrackConfig:
     """A tracking run (problems.md P3: TV-LQR; P4: MPC) on a true plant derived from the nominal one.
 
+    The trajectory tracked is a ``solution`` file written by ``flexarm plan``, or else the canonical
+    ``problem`` solved first on ``params`` (None: the problem's own arm) moved onto plant ``preset``.
     ``Q``, ``R``, ``Q_T`` are the regulator's (diagonals; Q_T None means Q). ``mismatch`` holds
-    ``NAME=VALUE`` parameter overrides of the true plant; noise is given as standard deviations.
+    ``NAME=VALUE`` parameter overrides of the true plant; noise is given as standard deviations. The
+    run succeeds when its final state is within ``goal_tolerance`` of the trajectory's last state.
     """
 
     controller: str = "lqr"
+    problem: str = "swingup"
+    preset: str | None = None
+    solution: str | None = None
+    params: ArmParams | None = None
     delta: tuple[float, ...] = (0.3, -0.4, 0.0, 0.0)
     Q: tuple[float, ...] = _diag(1e4, 1e4, 100, 100)
     R: float = 1.0
@@ -184,14 +206,30 @@ class TrackConfig:
     torque_limit: float | None = None
     delay: int = 0
     seed: int = 0
+    goal_tolerance: tuple[float, ...] = DEFAULT_TOLERANCE
 
     def __post_init__(self):
         if self.controller not in ("lqr", "mpc"):
             raise ValueError(f"controller must be 'lqr' or 'mpc', got {self.controller!r}")
+        if self.problem not in PROBLEM_NAMES:
+            raise ValueError(f"unknown problem {self.problem!r}; expected one of {list(PROBLEM_NAMES)}")
+        if self.preset is not None and self.preset not in PLANTS:
+            raise ValueError(f"unknown preset {self.preset!r}; expected one of {sorted(PLANTS)}")
+        if self.solution is not None and (self.preset is not None or self.params is not None):
+            raise ValueError("a solution file brings its own arm: preset and arm parameters apply only to a "
+                             "problem solved here (for the true plant, use mismatch)")
         if len(self.delta) != 4:
             raise ValueError(f"delta must have 4 values, got {self.delta!r}")
         if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
             raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
+        if self.torque_limit is not None and not self.torque_limit > 0:
+            raise ValueError(f"torque_limit must be > 0 (or none for no limit), got {self.torque_limit!r}")
+        if len(self.goal_tolerance) != 4 or not min(self.goal_tolerance) > 0:
+            raise ValueError(f"goal_tolerance must be 4 positive numbers, got {self.goal_tolerance!r}")
+        for name in ("delay", "substeps", "seed"):
+            v = getattr(self, name)
+            if int(v) != v or v < (1 if name == "substeps" else 0):
+                raise ValueError(f"{name} must be an integer >= {1 if name == 'substeps' else 0}, got {v!r}")
         self.mpc_options  # validates the MPC settings now
 
     @property
@@ -235,7 +273,7 @@ def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
     from .simulate import simulate
 
     controller = build_controller(cfg, model, xs_ref, us_ref)
-    return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model))
+    return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model), cfg.goal_tolerance)
 
 
 @dataclass(frozen=True)
@@ -271,6 +309,15 @@ PLANTS = {
                                       f1=0.0, f2=0.0, g=9.81),
         0.002, "rk4", 5001, 6.0, 500, (200, 400, 800, 1600)),
 }
+
+
+def nominal_plan(problem: str, preset: str | None = None, params: ArmParams | None = None) -> PlanConfig:
+    """The canonical plan ``problem`` moved onto plant ``preset`` (None: the report's arm), on ``params``
+    when given: the plan that ``track`` and ``robustness`` solve before tracking it."""
+    if problem not in PROBLEMS:
+        raise ValueError(f"unknown problem {problem!r}; expected one of {list(PROBLEMS)}")
+    cfg = PROBLEMS[problem] if preset is None else with_preset(PROBLEMS[problem], preset)
+    return cfg if params is None else dataclasses.replace(cfg, params=params)
 
 
 def with_preset(cfg: PlanConfig, name: str) -> PlanConfig:

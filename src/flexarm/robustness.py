@@ -3,8 +3,8 @@
 The criteria are those of the robustness benchmark of the open double-pendulum (pendubot/acrobot)
 benchmark suite, implemented for this package's plants and controllers. Each criterion sweeps one
 disturbance over ``n_values`` values with the controller always built on the nominal model; a run
-succeeds when every component of its final state is within ``eps`` of the goal (angles wrapped), or,
-with ``any_time``, when it gets there at some sample.
+succeeds by the one success test of :mod:`flexarm.goal`: its final state strictly within ``eps`` of
+the goal (angles wrapped), or, with ``any_time``, some sample after the start.
 
 * model: one parameter at a time, m1r1, I1, m2r2, m2, I2 over 0.75–1.25 × nominal (the benchmark's
   parameterization: inertias about the joints, mass × centre-of-mass products) and the viscous
@@ -28,10 +28,12 @@ import concurrent.futures as cf
 import multiprocessing as mp
 import dataclasses
 import os
+import time
 from dataclasses import dataclass
 
 import numpy as np
 
+from .goal import final_success, first_within, wrapped_error
 from .params import ArmParams
 from .simulate import Plant, PlantArrays, run_batch, simulate
 
@@ -46,6 +48,8 @@ class RobustnessConfig:
 
     problem: str = "swingup"
     preset: str | None = None
+    params: ArmParams | None = None
+    """The nominal arm the plan is solved on (None: the problem's or the preset's)."""
     controllers: tuple[str, ...] = CONTROLLERS
     criteria: tuple[str, ...] = CRITERIA + ("region",)
     n_values: int = 21
@@ -196,7 +200,8 @@ def _batch_chunk(job):
 
 
 def _osqp_chunk(job):
-    """Run constrained-MPC runs one by one (OSQP cannot go inside a compiled kernel)."""
+    """Run constrained-MPC runs one by one (OSQP cannot go inside a compiled kernel). A run whose QP
+    fails stops there and counts as failed."""
     from .control import MPCOptions, OSQPMPC
     from .discretize import discretize
     from .model import TwoLinkArm
@@ -206,17 +211,16 @@ def _osqp_chunk(job):
     ctrl = OSQPMPC(model, xs_ref, us_ref, MPCOptions(**options))
     out = []
     for x0, plant in zip(starts, plants):
-        tr = simulate(ctrl, x0, plant)
-        last = len(tr.xs) - 1 if tr.ok else tr.diverged_at - 1
-        err = np.abs(_wrap_error(tr.xs[: last + 1], goal))
-        out.append((tr.xs[last], tr.diverged_at, bool(np.any(np.all(err <= eps, axis=1)))))
+        tr = simulate(ctrl, x0, plant, tuple(eps))
+        last = len(tr.xs) - 1 if tr.stopped_at < 0 else tr.stopped_at - 1
+        out.append((tr.xs[last], tr.stopped_at, first_within(tr.xs, goal, eps, 1, last + 1) >= 0))
     return out
 
 
-def _wrap_error(xs, goal):
-    d = np.asarray(xs) - goal
-    d[..., :2] = (d[..., :2] + np.pi) % (2 * np.pi) - np.pi
-    return d
+PROGRESS_EVERY = 5.0
+"""Seconds between progress lines of a campaign."""
+SCHEDULER_TIMEOUT = 10
+"""Seconds to wait for a Dask scheduler to answer before giving up."""
 
 
 class _Executor:
@@ -231,20 +235,42 @@ class _Executor:
             except ImportError:
                 raise ValueError("--scheduler needs Dask distributed: pip install 'flexarm[dask]'") from None
             self.owned = isinstance(scheduler, str)
-            self.client = Client(scheduler) if self.owned else scheduler
+            if self.owned:
+                try:
+                    self.client = Client(scheduler, timeout=SCHEDULER_TIMEOUT)
+                except (OSError, TimeoutError, ValueError) as exc:
+                    raise ValueError(f"no Dask scheduler answered at {scheduler!r} within "
+                                     f"{SCHEDULER_TIMEOUT} s ({type(exc).__name__})") from None
+            else:
+                self.client = scheduler
 
     def close(self) -> None:
         if self.owned:
             self.client.close()
 
-    def map(self, fn, jobs, threaded: bool):
+    def map(self, fn, jobs, threaded: bool, progress=None):
+        """[fn(job) for job in jobs], in order; ``progress(done, total)`` after each job."""
+        done = 0
+
+        def tick(result):
+            nonlocal done
+            done += 1
+            if progress:
+                progress(done, len(jobs))
+            return result
+
         if self.client is not None:
-            return self.client.gather(self.client.map(fn, jobs, pure=False))
+            from distributed import as_completed
+
+            futures = self.client.map(fn, jobs, pure=False)
+            for _ in as_completed(futures):
+                tick(None)
+            return self.client.gather(futures)
         if threaded or self.workers == 1 or len(jobs) == 1:  # the kernel already uses every core
-            return [fn(j) for j in jobs]
+            return [tick(fn(j)) for j in jobs]
         # spawn, not fork: the parent's compiled kernels run OpenMP threads, which fork would break
         with cf.ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn")) as pool:
-            return list(pool.map(fn, jobs))
+            return [tick(r) for r in pool.map(fn, jobs)]
 
 
 def controller_gains(name: str, model, xs_ref, us_ref):
@@ -273,33 +299,37 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, progress=None, sc
     exe = _Executor(scheduler, workers)
     chunks = [slice(i, min(i + cfg.chunk, R)) for i in range(0, R, cfg.chunk)]
     rows, scores = [], {}
-    for name in cfg.controllers:
-        if progress:
-            progress(f"{name}: {R} runs")
+    started, shown = time.perf_counter(), [0.0]
+    for k, name in enumerate(cfg.controllers):
+        def tick(done, total, k=k, name=name):
+            elapsed = time.perf_counter() - started
+            if progress and (done == total or elapsed - shown[0] >= PROGRESS_EVERY):
+                shown[0] = elapsed
+                frac = (k + done / total) / len(cfg.controllers)
+                progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {elapsed:.0f} s elapsed, "
+                         f"about {elapsed / frac - elapsed:.0f} s left")
         if name == "mpc-osqp":
             options = dataclasses.asdict(dataclasses.replace(P4.mpc_options, solver="osqp",
                                                              u_max=float(1.2 * np.max(np.abs(us_ref)))))
             jobs = [(model.params.to_dict(), model.dt, model.integrator.value, xs_ref, us_ref, options,
                      X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
-            parts = exe.map(_osqp_chunk, jobs, threaded=False)
-            flat = [r for part in parts for r in part]
+            flat = [r for part in exe.map(_osqp_chunk, jobs, threaded=False, progress=tick) for r in part]
             final = np.array([f for f, _, _ in flat])
-            diverged = np.array([d for _, d, _ in flat])
+            stopped = np.array([d for _, d, _ in flat])
             reached = np.array([h for _, _, h in flat])
         else:
             K = controller_gains(name, model, xs_ref, us_ref)
             jobs = [(xs_ref, us_ref, K, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
-            parts = exe.map(_batch_chunk, jobs, threaded=True)
+            parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
             final = np.concatenate([p[0] for p in parts])
-            diverged = np.concatenate([p[1] for p in parts])
+            stopped = np.concatenate([p[1] for p in parts])
             reached = np.concatenate([p[2] for p in parts])
-        err = np.abs(_wrap_error(final, goal))
-        ok_final = (diverged < 0) & np.all(err <= eps, axis=1)
-        success = reached if cfg.any_time else ok_final
+        success = reached if cfg.any_time else final_success(final, stopped, goal, eps)
+        err = np.linalg.norm(wrapped_error(final, goal), axis=1)
         for i in range(R):
             rows.append({"controller": name, "criterion": runs.criterion[i], "parameter": runs.label[i],
                          "value": runs.value[i], "seed": runs.seed[i], "success": bool(success[i]),
-                         "final_error": float(np.linalg.norm(err[i])) if diverged[i] < 0 else float("inf")})
+                         "final_error": float(err[i]) if stopped[i] < 0 else float("inf")})
         scores[name] = score(cfg, [r for r in rows if r["controller"] == name])
     exe.close()
     return {"runs": rows, "scores": scores}

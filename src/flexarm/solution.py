@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ._io import jsonable, read_npz, write_npz
+from .goal import RunStatus
 
 
 class Status(str, Enum):
@@ -116,22 +117,32 @@ class Solution:
 
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
-        """Read what :meth:`save` wrote (iterate snapshots come back on their iterations)."""
-        data = read_npz(path, {"xs", "us", "xs_ref", "us_ref", "meta"}, "solution")
-        meta = json.loads(str(data["meta"]))
-        snaps = {int(i): (x[:n], u[:n]) for i, n, x, u in
-                 zip(data["iterate_index"], data["iterate_length"], data["iterate_xs"], data["iterate_us"])}
-        history = []
-        for i, (c, d, s) in enumerate(zip(data["cost"], data["descent"], data["step"])):
-            a = meta["armijo"][i]
-            rec = None if a is None else ArmijoRecord(**{k: (np.array(v) if isinstance(v, list) else v)
-                                                         for k, v in a.items()})
-            x, u = snaps.get(i, (None, None))
-            history.append(IterationRecord(float(c), float(d), float(s), rec, x, u))
-        return cls(xs=data["xs"], us=data["us"], K=data["K"], sigma=data["sigma"], xs_ref=data["xs_ref"],
-                   us_ref=data["us_ref"], dt=float(meta["dt"]), cost=float(meta["final_cost"]),
-                   status=Status(meta["status"]), message=meta["message"], nit=int(meta["nit"]),
-                   history=tuple(history), info=meta["info"])
+        """Read what :meth:`save` wrote (iterate snapshots come back on their iterations); refuses
+        anything else with a message naming the file."""
+        required = {"xs", "us", "xs_ref", "us_ref", "K", "sigma", "cost", "descent", "step", "iterate_index",
+                    "iterate_length", "iterate_xs", "iterate_us", "meta"}
+        data = read_npz(path, required, "solution")
+        try:
+            meta = json.loads(str(data["meta"]))
+            snaps = {int(i): (x[:n], u[:n]) for i, n, x, u in
+                     zip(data["iterate_index"], data["iterate_length"], data["iterate_xs"], data["iterate_us"])}
+            history = []
+            for i, (c, d, s) in enumerate(zip(data["cost"], data["descent"], data["step"])):
+                a = meta["armijo"][i]
+                rec = None if a is None else ArmijoRecord(**{k: (np.array(v) if isinstance(v, list) else v)
+                                                             for k, v in a.items()})
+                x, u = snaps.get(i, (None, None))
+                history.append(IterationRecord(float(c), float(d), float(s), rec, x, u))
+            sol = cls(xs=data["xs"], us=data["us"], K=data["K"], sigma=data["sigma"], xs_ref=data["xs_ref"],
+                      us_ref=data["us_ref"], dt=float(meta["dt"]), cost=float(meta["final_cost"]),
+                      status=Status(meta["status"]), message=meta["message"], nit=int(meta["nit"]),
+                      history=tuple(history), info=meta["info"])
+        except (ValueError, TypeError, KeyError, IndexError) as exc:
+            raise ValueError(f"{str(path)!r} is not a flexarm solution ({exc})") from None
+        T = sol.xs.shape[0]
+        if sol.xs.shape != (T, 4) or T < 2 or sol.us.shape != (T, 1) or sol.xs_ref.shape != (T, 4):
+            raise ValueError(f"{str(path)!r} is not a flexarm solution: its arrays' shapes do not fit together")
+        return sol
 
 
 def _plain(v):
@@ -147,7 +158,10 @@ class Trace:
     ----------
     time : (T,) [s];  xs : (T, 4) true states;  us : (T, 1) applied torques (the last row repeats)
     xs_ref, us_ref : the trajectory tracked;  solve_time : (T-1,) controller time per step [s]
-    controller, solver : names;  status : 'ok' or 'diverged';  diverged_at : first bad sample or -1
+    controller, solver : names
+    status : how the run ended, by the one success test of :mod:`flexarm.goal`
+    stopped_at : the first sample without a valid state (the run diverged, or its solver failed), or -1
+    message : why it ended so, in words
     info : the plant and controller settings, as plain data
     """
 
@@ -159,23 +173,34 @@ class Trace:
     solve_time: np.ndarray
     controller: str
     solver: str = ""
-    status: str = "ok"
-    diverged_at: int = -1
+    status: RunStatus = RunStatus.SUCCESS
+    stopped_at: int = -1
+    message: str = ""
     info: dict = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
-        return self.status == "ok"
+        """The run reached its goal."""
+        return self.status is RunStatus.SUCCESS
 
     def save(self, path: str | Path) -> None:
-        meta = {"controller": self.controller, "solver": self.solver, "status": self.status,
-                "diverged_at": self.diverged_at, "info": self.info}
+        meta = {"controller": self.controller, "solver": self.solver, "status": self.status.value,
+                "stopped_at": self.stopped_at, "message": self.message, "info": self.info}
         write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
                   solve_time=self.solve_time, meta=np.array(json.dumps(meta, default=_plain)))
 
     @classmethod
     def load(cls, path: str | Path) -> "Trace":
-        data = read_npz(path, {"time", "xs", "us", "xs_ref", "us_ref"}, "trace")
-        meta = json.loads(str(data.pop("meta"))) if "meta" in data else {"controller": "unknown"}
-        solve_time = data.pop("solve_time", np.zeros(len(data["time"]) - 1))
-        return cls(solve_time=solve_time, **data, **meta)
+        """Read what :meth:`save` wrote; refuses anything else with a message naming the file."""
+        data = read_npz(path, {"time", "xs", "us", "xs_ref", "us_ref", "solve_time", "meta"}, "trace")
+        try:
+            meta = json.loads(str(data.pop("meta")))
+            meta["status"] = RunStatus(meta["status"])
+            trace = cls(**data, **meta)
+        except (ValueError, TypeError, KeyError) as exc:
+            raise ValueError(f"{str(path)!r} is not a flexarm trace ({exc})") from None
+        T = trace.time.shape
+        if (len(T) != 1 or T[0] < 2 or trace.xs.shape != (T[0], 4) or trace.us.shape != (T[0], 1)
+                or trace.xs_ref.shape != (T[0], 4) or trace.solve_time.shape != (T[0] - 1,)):
+            raise ValueError(f"{str(path)!r} is not a flexarm trace: its arrays' shapes do not fit together")
+        return trace

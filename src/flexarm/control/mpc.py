@@ -26,6 +26,7 @@ from numba import njit
 
 from .. import _kernels as _k
 from ..cost import _as_weight
+from ..errors import SolverError
 from ..lq import solve_lq
 from .tvlqr import Tracker
 
@@ -89,6 +90,12 @@ class _MPC(Tracker):
             self.P_end = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).P  # (T, 4, 4)
         else:
             self.P_end = np.ascontiguousarray(np.broadcast_to(self.Q_T, (self.T, 4, 4)))
+
+    def _bounded(self, u: float) -> float:
+        """The torque sent to the plant: a QP solver meets its bound only to its tolerance, an actuator
+        exactly, so the solver's input is clipped to ±u_max."""
+        ub = self.options.u_max
+        return float(u) if ub is None else float(min(max(u, -ub), ub))
 
     def window(self, t: int) -> tuple[int, int]:
         return t, min(t + self.N, self.T - 1)
@@ -323,12 +330,12 @@ class OSQPMPC(_MPC):
         if self.options.shortcut and np.all(lo <= 0.0) and np.all(hi >= 0.0):
             solver.warm_start(x=np.zeros(n), y=np.zeros(qp["nrows"]))  # w = 0 is the optimum
             self.skipped += 1
-            return float(self.us_ref[t, 0] + qp["g"][0])
+            return self._bounded(self.us_ref[t, 0] + qp["g"][0])
         solver.update(Ax=Ax, l=lo, u=hi)
         res = solver.solve(raise_error=False)
         if res.info.status_val != 1:  # not 'solved': use the iterate if it is one, and count it
             if res.x is None or not np.all(np.isfinite(res.x)):
-                raise RuntimeError(f"OSQP failed at sample {t}: {res.info.status}")
+                raise SolverError(f"OSQP failed at sample {t}: {res.info.status}")
             self.inaccurate += 1
         # Warm-start the next sample from this solution with its tiny entries set to zero: where the
         # bounds are inactive the optimum is w = 0, and ADMM iterates decaying towards it become
@@ -336,7 +343,7 @@ class OSQPMPC(_MPC):
         solver.warm_start(x=np.where(np.abs(res.x) < 1e-150, 0.0, res.x),
                           y=np.where(np.abs(res.y) < 1e-150, 0.0, res.y))
         v0 = res.x[0] * qp["scale"][0]
-        return float(self.us_ref[t, 0] + qp["g"][0] + v0)
+        return self._bounded(self.us_ref[t, 0] + qp["g"][0] + v0)
 
     def reset(self) -> None:
         self._solvers = {}
@@ -403,8 +410,8 @@ class CvxpyMPC(_MPC):
         qp["prob"].solve(solver=self._cp.CLARABEL, tol_gap_abs=self.options.eps, tol_gap_rel=self.options.eps,
                          tol_feas=self.options.eps)
         if qp["prob"].status not in ("optimal", "optimal_inaccurate"):
-            raise RuntimeError(f"cvxpy failed at sample {t}: {qp['prob'].status}")
-        return float(self.us_ref[t, 0] + qp["du"].value[0, 0])
+            raise SolverError(f"cvxpy failed at sample {t}: {qp['prob'].status}")
+        return self._bounded(self.us_ref[t, 0] + qp["du"].value[0, 0])
 
     def reset(self) -> None:
         self._problems = {}
