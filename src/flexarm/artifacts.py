@@ -32,6 +32,9 @@ def output_dir(out: str | Path, force: bool):
     if out.is_dir() and any(out.iterdir()) and not force:
         raise ValueError(f"output directory {str(out)!r} already has files; pass --force to replace them")
     made = [p for p in [out.parent, *out.parent.parents] if not p.exists()]
+    existing = next(p for p in [out.parent, *out.parent.parents] if p.exists())
+    if not existing.is_dir():
+        raise ValueError(f"cannot write the output directory {str(out)!r}: {str(existing)!r} is not a directory")
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.partial-"))

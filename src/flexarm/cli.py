@@ -185,6 +185,7 @@ def _with_params(cfg, assignments):
     return config.apply(cfg, {"arm": {**base.to_dict(), **config.parse_assignments(assignments)}}, "arm")
 
 
+MPC_FLAGS = ("solver", "horizon", "u_max", "terminal", "relinearize")
 TRACK_FLAGS = ("problem", "preset", "delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
                "measurement_noise", "process_noise", "torque_limit", "seed", "velocity_max")
 
@@ -196,6 +197,10 @@ def cmd_track(args) -> int:
     if cfg.controller != args.controller:
         raise ConfigError(f"{args.config!r} is a config of controller {cfg.controller!r}, not {args.controller!r}")
     cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
+    mpc_only = sorted(k for k in MPC_FLAGS if k in cli)
+    if args.controller == "lqr" and mpc_only:
+        raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} set the MPC; "
+                          "TV-LQR ('track lqr') does not take them")
     if args.mismatch:
         cli["mismatch"] = tuple(args.mismatch)
     if args.solution is not None:
@@ -341,13 +346,20 @@ def cmd_all(args) -> int:
     return run_all(args.out, force=args.force, config_path=args.config, params=args.param)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (the usage is one ``--help`` away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    parser = argparse.ArgumentParser(prog="flexarm", description=__doc__, epilog=EXIT_CODES,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _Parser(prog="flexarm", description=__doc__, epilog=EXIT_CODES,
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"flexarm {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     p = sub.add_parser("equilibria", help="the four equilibria near θ1, their stability and controllability")
     p.add_argument("--theta1", type=float, default=0.0, help="angle of link 1 (rad, or deg with --deg)")
@@ -467,8 +479,12 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv=None) -> int:
+    """Run the command ``argv`` (default: the process's arguments); returns the exit code."""
     parser = build_parser()
-    args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    try:
+        args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
+    except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
+        return int(exc.code or 0)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, ConfigError) as exc:

@@ -1,0 +1,266 @@
+"""Results tell the truth and every input gets a clear answer: statuses, bounds, JSON, config round trips,
+bad inputs, nothing left behind."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from flexarm import discretize, TwoLinkArm
+from flexarm._io import write_json
+from flexarm.artifacts import output_dir
+from flexarm.cli import main
+from flexarm.control import TVLQR, MPCOptions, OSQPMPC
+from flexarm.errors import SolverError
+from flexarm.goal import DEFAULT_TOLERANCE, RunStatus, run_status, within
+from flexarm.presets import PLANTS
+from flexarm.robustness import QUICK, run_campaign
+from flexarm.simulate import Plant, simulate
+from flexarm.solution import Solution
+
+UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
+
+
+# ---- the one success test --------------------------------------------------------------------------
+
+def test_within_is_strict_and_wraps_the_angles():
+    eps = np.array(DEFAULT_TOLERANCE)
+    assert within(UPRIGHT + [2 * np.pi, -2 * np.pi, 0, 0], UPRIGHT, eps)
+    assert within(UPRIGHT + [0.349, -0.349, 0.99, -0.99], UPRIGHT, eps)
+    assert not within(UPRIGHT + [0.35, 0, 0, 0], UPRIGHT, eps)      # strict, as the benchmark suite's
+    assert not within(UPRIGHT + [0, 0, 0, 1.0], UPRIGHT, eps)
+    assert not within(np.array([np.nan, 0, 0, 0]), UPRIGHT, eps)
+
+
+def test_run_status_never_counts_the_start_and_names_each_ending():
+    at_goal, away = UPRIGHT, UPRIGHT + [1.0, 0, 0, 0]
+    assert run_status([away, at_goal], UPRIGHT) is RunStatus.SUCCESS
+    assert run_status([away, away], UPRIGHT) is RunStatus.MISSED
+    assert run_status([at_goal, away, away], UPRIGHT, any_time=True) is RunStatus.MISSED  # t = 0 is no success
+    assert run_status([away, at_goal, away], UPRIGHT, any_time=True) is RunStatus.SUCCESS
+    assert run_status([at_goal], UPRIGHT) is RunStatus.MISSED
+    assert run_status([away, [np.nan] * 4], UPRIGHT, stopped_at=1) is RunStatus.DIVERGED
+    assert run_status([away, [np.nan] * 4], UPRIGHT, stopped_at=1, solver_failed=True) is RunStatus.SOLVER_FAILED
+
+
+# ---- simulate() and the controllers ----------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def pendubot_reference():
+    """An open-loop trajectory of the benchmark pendubot (RK4, 2 ms): a reference it follows exactly."""
+    pr = PLANTS["dp-c1.1"]
+    model = discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator)
+    us = np.full((600, 1), 0.3)
+    return model, model.rollout(np.array([0.2, -0.1, 0.0, 0.0]), us), np.vstack([us, us[-1:]])
+
+
+def test_simulate_without_a_plant_runs_the_controllers_own_model(pendubot_reference):
+    model, xs, us = pendubot_reference
+    ctrl = TVLQR(model, xs, us, np.eye(4), 1.0, np.eye(4))
+    trace = simulate(ctrl, xs[0])
+    assert trace.info["plant"]["integrator"] == "rk4" and trace.info["plant"]["dt"] == model.dt
+    assert trace.info["plant"]["params"] == model.params.to_dict()
+    np.testing.assert_allclose(trace.xs, xs, atol=1e-9)  # the model's own rollout, so no error at all
+    assert trace.ok
+
+
+def test_constrained_mpc_sends_exactly_the_bound(pendubot_reference):
+    model, xs, us = pendubot_reference
+    ctrl = OSQPMPC(model, xs, us, MPCOptions(solver="osqp", horizon=20, u_max=0.35, R=1e-2, shortcut=False))
+    trace = simulate(ctrl, xs[0] + [0.3, -0.3, 0, 0])
+    assert np.max(np.abs(trace.us)) == 0.35  # the bound was active, and met exactly
+
+
+class _FailsAt:
+    """A controller whose solver fails at sample ``k``."""
+
+    name, solver = "failing", "test"
+
+    def __init__(self, inner, k):
+        self.inner, self.k = inner, k
+        self.model, self.dt, self.xs_ref, self.us_ref = inner.model, inner.dt, inner.xs_ref, inner.us_ref
+
+    def reset(self):
+        pass
+
+    def describe(self):
+        return {"controller": self.name}
+
+    def control(self, t, y):
+        if t == self.k:
+            raise SolverError(f"QP infeasible at sample {t}")
+        return self.inner.control(t, y)
+
+
+def test_a_solver_failure_ends_the_run_with_a_failed_status(pendubot_reference):
+    model, xs, us = pendubot_reference
+    trace = simulate(_FailsAt(TVLQR(model, xs, us, np.eye(4), 1.0, np.eye(4)), 100), xs[0])
+    assert trace.status is RunStatus.SOLVER_FAILED and not trace.ok
+    assert trace.stopped_at == 101 and "QP infeasible at sample 100" in trace.message
+    assert np.all(np.isfinite(trace.xs[:101])) and np.all(np.isnan(trace.xs[101:]))
+
+
+def test_strict_json_writes_null_for_infinity(tmp_path):
+    write_json(tmp_path / "s.json", {"swingup_time": float("inf"), "x": [1.0, float("nan")], "y": np.inf})
+
+    def refuse(name):
+        raise ValueError(name)
+
+    data = json.loads((tmp_path / "s.json").read_text(), parse_constant=refuse)
+    assert data == {"swingup_time": None, "x": [1.0, None], "y": None}
+
+
+# ---- output directories ----------------------------------------------------------------------------
+
+def test_a_failing_block_leaves_nothing_behind(tmp_path):
+    out = tmp_path / "a" / "b" / "out"
+    with pytest.raises(KeyboardInterrupt):
+        with output_dir(out, force=False) as stage:
+            (stage / "figures" / "half.png").write_text("x")
+            raise KeyboardInterrupt
+    assert not (tmp_path / "a").exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_force_replaces_the_old_results(tmp_path):
+    out = tmp_path / "out"
+    (out / "figures").mkdir(parents=True)
+    (out / "figures" / "old.png").write_text("old")
+    with pytest.raises(ValueError, match="already has files"):
+        with output_dir(out, force=False):
+            pass
+    with output_dir(out, force=True) as stage:
+        (stage / "new.txt").write_text("new")
+    assert sorted(p.name for p in out.rglob("*")) == ["figures", "new.txt"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+# ---- the command line ------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def p1_files(tmp_path_factory):
+    """A P1 plan and a TV-LQR run of it written by the CLI, with broken files beside them."""
+    d = tmp_path_factory.mktemp("cli")
+    assert main(["plan", "p1", "--set", "tol=1e-3", "--out", str(d / "p1")]) == 0
+    assert main(["track", "lqr", "--solution", str(d / "p1" / "solution.npz"), "--out", str(d / "tr")]) == 0
+    raw = (d / "p1" / "solution.npz").read_bytes()
+    (d / "trunc.npz").write_bytes(raw[: len(raw) // 2])
+    np.save(d / "arr.npy", np.zeros(3))
+    with np.load(d / "tr" / "trace.npz") as z:
+        np.savez(d / "short.npz", **{k: (z[k][:1] if k != "meta" else z[k]) for k in z.files})
+    (d / "bad.toml").write_text("[plan\nx = 1\n")
+    (d / "typo.toml").write_text("[plan]\ntoll = 1\n")
+    (d / "adir").mkdir()
+    (d / "afile").write_text("x")
+    return d
+
+
+BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
+    ("equilibria --theta1 nan", "--theta1 must be a finite angle"),
+    ("equilibria --param m1=abc", "'m1' must be a number"),
+    ("equilibria --config {d}/adir", "cannot be read"),
+    ("simulate --x0 1,2,3", "4 comma-separated numbers"),
+    ("simulate --out /dev/null/x", "is not a directory"),
+    ("simulate --out {d}/afile", "is not a directory"),
+    ("simulate --config {d}/bad.toml", "not valid TOML"),
+    ("plan p1 --T 1000000000", "GB of memory"),
+    ("plan p1 --u-max 0", "u_max must be > 0"),
+    ("plan p1 --config {d}/typo.toml", "unknown setting 'toll'"),
+    ("plan swingup --config {d}/p1/config.toml", "config of problem 'p1'"),
+    ("track lqr --solution {d}/trunc.npz", "not a readable flexarm solution"),
+    ("track lqr --solution {d}/tr/trace.npz", "it is a trace"),
+    ("track lqr --solution {d}/arr.npy", "not an .npz archive"),
+    ("track lqr --solution {d}/p1/solution.npz --param m1=abc", "m1 = 'abc' is not a number"),
+    ("track lqr --solution {d}/p1/solution.npz --param m1=2", "brings its own arm"),
+    ("track lqr --solution {d}/p1/solution.npz --preset dp-c1.1", "brings its own arm"),
+    ("track mpc --solution {d}/p1/solution.npz --u-max 0", "u_max must be > 0"),
+    ("track mpc --solution {d}/p1/solution.npz --horizon 0", "horizon must be a positive integer"),
+    ("track lqr --solution {d}/p1/solution.npz --torque-limit 0", "torque_limit must be > 0"),
+    ("track lqr --solution {d}/p1/solution.npz --relinearize", "does not take them"),
+    ("score --trace {d}/p1/solution.npz", "it is a solution"),
+    ("animate --trace {d}/short.npz --save {d}/a.gif", "shapes do not fit"),
+    ("robustness --quick --workers 0", "--workers must be >= 1"),
+    ("all --config {d}/adir", "cannot be read"),
+]
+
+
+@pytest.mark.parametrize("argv, message", BAD, ids=[a for a, _ in BAD])
+def test_bad_input_is_one_line_exit_2_and_nothing_written(p1_files, tmp_path, capsys, argv, message):
+    args = argv.format(d=p1_files).split()
+    out = tmp_path / "out"
+    if args[0] not in ("equilibria", "score", "animate") and "--out" not in args:
+        args += ["--out", str(out)]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_argparse_errors_are_one_line_too(capsys):
+    assert main(["simulate", "--integrator", "rk5"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_vectors_may_start_with_a_minus_sign(tmp_path):
+    out = tmp_path / "sim"
+    assert main(["simulate", "--x0", "-0.5,0.5,0,0", "--duration", "0.01", "--out", str(out)]) == 0
+    with np.load(out / "trajectory.npz") as z:
+        assert z["xs"][0].tolist() == [-0.5, 0.5, 0.0, 0.0]
+
+
+def test_a_lost_run_says_so_and_exits_1(p1_files, tmp_path, capsys):
+    out = tmp_path / "weak"
+    argv = ["track", "lqr", "--solution", str(p1_files / "p1" / "solution.npz"), "--torque-limit", "0.5",
+            "--out", str(out)]
+    assert main(argv) == 1
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] in ("missed", "diverged") and s["status"] in capsys.readouterr().out
+    assert s["final_error"] is None or s["final_error"] > 0.35
+
+
+def _summary(path: Path) -> dict:
+    return json.loads((path / "summary.json").read_text())
+
+
+def test_every_config_written_reproduces_its_run(p1_files, tmp_path):
+    d, sol = p1_files, str(p1_files / "p1" / "solution.npz")
+    runs = {
+        "simulate": ["simulate", "--x0", "-0.5,0.5,0,0", "--duration", "0.5", "--integrator", "rk4",
+                     "--param", "m2=1.3"],
+        "plan": ["plan", "p1", "--set", "tol=1e-3", "--param", "m2=1.2", "--set", "R=2"],
+        "track": ["track", "mpc", "--solution", sol, "--delta", "-0.1,0.2,0,0", "--mismatch", "m2=1.1",
+                  "--noise", "0,0,0.01,0.01", "--seed", "3", "--horizon", "7"],
+        "track-plan": ["track", "lqr", "--problem", "p1", "--param", "m1=1.1", "--delta", "0.2,0,0,0"],
+        "robustness": ["robustness", "--quick", "--problem", "p1", "--controller", "lqr", "--criteria",
+                       "delay,torque_noise", "--param", "m2=1.1"],
+    }
+    for name, argv in runs.items():
+        first, again = tmp_path / name, tmp_path / f"{name}-again"
+        assert main(argv + ["--out", str(first)]) == 0, name
+        assert main([argv[0]] + ([argv[1]] if argv[0] in ("plan", "track") else [])
+                    + ["--config", str(first / "config.toml"), "--out", str(again)]) == 0, name
+        if name == "simulate":
+            with np.load(first / "trajectory.npz") as a, np.load(again / "trajectory.npz") as b:
+                assert np.array_equal(a["xs"], b["xs"])
+        elif name == "robustness":
+            a, b = (json.loads((p / "scores.json").read_text()) for p in (first, again))
+            assert a["lqr"] == b["lqr"]
+        else:
+            a, b = _summary(first), _summary(again)
+            keys = ("cost", "final_state") if name == "plan" else ("final_error", "rms_error", "max_abs_u")
+            assert {k: a[k] for k in keys} == {k: b[k] for k in keys}, name
+
+
+def test_the_campaign_reports_progress_with_the_time_left(pendubot_reference):
+    model, xs, us = pendubot_reference
+    import dataclasses
+
+    lines = []
+    cfg = dataclasses.replace(QUICK, controllers=("lqr",), criteria=("delay", "torque_lag"), chunk=2)
+    run_campaign(cfg, model, xs, us, progress=lines.append)
+    assert lines and "left" in lines[-1] and lines[-1].startswith("lqr: ")
+
+
+def test_version_flag(capsys):
+    assert main(["--version"]) == 0 and capsys.readouterr().out.startswith("flexarm ")
