@@ -1,4 +1,4 @@
-"""The quadratic tracking cost of problems.md, its gradients and Hessians.
+"""The quadratic tracking cost of docs/problems.md, its gradients and Hessians.
 
 .. math::
     J = \\sum_{t=0}^{T-2} \\tfrac12‖x_t − \\bar x_t‖²_{Q_t} + \\tfrac12‖u_t − \\bar u_t‖²_{R_t}

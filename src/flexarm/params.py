@@ -1,4 +1,4 @@
-"""Physical parameters of the two-link arm (problems.md, the report's Table 1.1 "set 3")."""
+"""Physical parameters of the two-link arm (docs/problems.md, the report's Table 1.1 "set 3")."""
 from __future__ import annotations
 
 import dataclasses
@@ -15,7 +15,7 @@ from .errors import ConfigError
 @dataclass(frozen=True)
 class ArmParams:
     """Masses [kg], lengths [m], inertias about the centres of mass [kg m²], g [m/s²], viscous
-    frictions [N m s/rad]. Defaults are the report's set 3 with I2 = I1 (problems.md).
+    frictions [N m s/rad]. Defaults are the report's set 3 with I2 = I1 (docs/problems.md).
 
     Raises
     ------
@@ -61,7 +61,7 @@ class ArmParams:
                 f"mass matrix not positive definite for every θ2: c(a − c) − b² = {margin:.6g} <= 0 "
                 f"(check I1, I2, m1, m2, r1, r2, l1)")
 
-    # Derived constants of problems.md.
+    # Derived constants of docs/problems.md.
     @property
     def a(self) -> float:
         return self.I1 + self.I2 + self.m1 * self.r1**2 + self.m2 * (self.l1**2 + self.r2**2)

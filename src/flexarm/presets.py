@@ -1,4 +1,4 @@
-"""The canonical problems P1..P5 of problems.md: the only place their numbers are written.
+"""The canonical problems P1..P5 of docs/problems.md: the only place their numbers are written.
 
 Every number is a default of a frozen config dataclass; ``dataclasses.replace`` (or ``config.py``'s
 TOML and ``--set`` overrides) changes any of them.
@@ -31,7 +31,7 @@ def _diag(*v):
 
 @dataclass(frozen=True)
 class PlanConfig:
-    """A trajectory-generation problem: P1 ('p1') or P2 ('swingup'), with every number of problems.md.
+    """A trajectory-generation problem: P1 ('p1') or P2 ('swingup'), with every number of docs/problems.md.
 
     Weights are given by their diagonals. ``tails`` are P2's continuation stages (samples after the
     transition); the full horizon is always the last stage.
@@ -135,7 +135,7 @@ def continuation_horizons(problem: OCProblem, tails) -> list[int]:
 
 def solve_plan(cfg: PlanConfig, progress=None):
     """Solve P1 (Newton from the held first reference sample) or P2 (continuation over the horizon,
-    started from the reference's model-consistent curve with a closed-loop rollout), as problems.md says.
+    started from the reference's model-consistent curve with a closed-loop rollout), as docs/problems.md says.
 
     Returns (problem, solution). ``progress`` gets (stage, iteration, IterationRecord).
     """
@@ -172,7 +172,7 @@ class SimulateConfig:
 
 @dataclass(frozen=True)
 class TrackConfig:
-    """A tracking run (problems.md P3: TV-LQR; P4: MPC) on a true plant derived from the nominal one.
+    """A tracking run (docs/problems.md P3: TV-LQR; P4: MPC) on a true plant derived from the nominal one.
 
     The trajectory tracked is a ``solution`` file written by ``flexarm plan``, or else the canonical
     ``problem`` solved first on ``params`` (None: the problem's own arm) moved onto plant ``preset``.
@@ -299,7 +299,7 @@ class PlantPreset:
 
 
 PLANTS = {
-    "report": PlantPreset("the report's set 3 with I2 = I1 (problems.md); Euler at 1 ms over 20 s, no limit",
+    "report": PlantPreset("the report's set 3 with I2 = I1 (docs/problems.md); Euler at 1 ms over 20 s, no limit",
                           ArmParams(), 1e-3, "euler", 20000, None, 7500, (400, 800, 1600, 3200, 6400)),
     "dp-c1.1": PlantPreset(
         "the pendubot of the double-pendulum benchmark suite, design C.1, model 1.1 (inertias given about the "

@@ -129,7 +129,7 @@ def _search_transition(p, dt, n_min, n_max):
 
 def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 7500,
              n_range: tuple[int, int] = (100, 10000), n_transition: int | None = None) -> Reference:
-    """The report's swing-up curve (§3.1, problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0).
+    """The report's swing-up curve (§3.1, docs/problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0).
 
     θ̄1 rests at 0 for n_rest samples, then follows a cubic 0 → π over n transition samples; θ̄2 and ū
     follow from the model in the Euler sense, so up to the transition's last sample (θ̄1, θ̄2, θ̇1, θ̇2, ū)

@@ -32,7 +32,7 @@ from .solution import Trace
 
 @dataclass(frozen=True)
 class Plant:
-    """The true plant of a closed-loop run (problems.md P3/P4: the nominal arm, nothing else)."""
+    """The true plant of a closed-loop run (docs/problems.md P3/P4: the nominal arm, nothing else)."""
 
     params: ArmParams = field(default_factory=ArmParams)
     """Its physical parameters (may differ from the controller's model)."""

@@ -4,7 +4,7 @@
 
 with (x̄, ū) the trajectory tracked. TV-LQR's law is Δu_t = K_t (y_t − x̄_t) with the gains of the
 shared Riccati solver (``flexarm.lq``) on the linearization along (x̄, ū) — the sign of K is that of
-problems.md. MPC solves, each sample, the LQ problem over a window of N samples on the same
+docs/problems.md. MPC solves, each sample, the LQ problem over a window of N samples on the same
 linearization and applies its first input.
 """
 from .mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, make_mpc

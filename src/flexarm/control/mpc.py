@@ -38,7 +38,7 @@ class MPCOptions:
     horizon: int = 5
     """Prediction horizon N [samples] (the report's: 5)."""
     Q: tuple[float, ...] = (1e4, 1e4, 100.0, 100.0)
-    """Diagonal of the state weight (problems.md P4, first set)."""
+    """Diagonal of the state weight (docs/problems.md P4, first set)."""
     R: float = 1e-3
     """Input weight."""
     Q_T: tuple[float, ...] | None = None

@@ -48,7 +48,7 @@ class TVLQR(Tracker):
     ----------
     model : the controller's (nominal) DiscreteModel
     xs_ref, us_ref : (T, 4), (T, 1) trajectory to track, usually a Newton Solution's
-    Q, R, Q_T : regulator weights (matrices or diagonals); problems.md P3: diag(1e4, 1e4, 100, 100), 1, Q
+    Q, R, Q_T : regulator weights (matrices or diagonals); docs/problems.md P3: diag(1e4, 1e4, 100, 100), 1, Q
     """
 
     name = "tvlqr"
