@@ -264,3 +264,14 @@ def test_the_campaign_reports_progress_with_the_time_left(pendubot_reference):
 
 def test_version_flag(capsys):
     assert main(["--version"]) == 0 and capsys.readouterr().out.startswith("flexarm ")
+
+
+def test_the_package_says_what_it_is():
+    from importlib.metadata import metadata
+
+    import flexarm
+
+    meta = metadata("flexarm")
+    assert meta["License-Expression"] == "MIT" and "Topic :: Scientific/Engineering" in meta.get_all("Classifier")
+    assert (Path(flexarm.__file__).parent / "py.typed").exists()
+    assert str(flexarm.solution.Status.CONVERGED) == "converged" and str(RunStatus.MISSED) == "missed"

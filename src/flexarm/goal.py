@@ -21,6 +21,9 @@ DEFAULT_TOLERANCE = (0.35, 0.35, 1.0, 1.0)
 class RunStatus(str, Enum):
     """How a closed-loop run ended."""
 
+    def __str__(self) -> str:
+        return self.value
+
     SUCCESS = "success"
     """It reached the goal."""
     MISSED = "missed"

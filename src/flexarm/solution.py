@@ -13,6 +13,11 @@ from .goal import RunStatus
 
 
 class Status(str, Enum):
+    """How a Newton solve ended."""
+
+    def __str__(self) -> str:
+        return self.value
+
     CONVERGED = "converged"
     MAX_ITERATIONS = "max_iterations"
     LINE_SEARCH_FAILED = "line_search_failed"
