@@ -275,3 +275,10 @@ def test_the_package_says_what_it_is():
     assert meta["License-Expression"] == "MIT" and "Topic :: Scientific/Engineering" in meta.get_all("Classifier")
     assert (Path(flexarm.__file__).parent / "py.typed").exists()
     assert str(flexarm.solution.Status.CONVERGED) == "converged" and str(RunStatus.MISSED) == "missed"
+
+
+def test_an_infeasible_velocity_bound_fails_the_run_not_the_command(pendubot_reference):
+    model, xs, us = pendubot_reference
+    ctrl = OSQPMPC(model, xs, us, MPCOptions(solver="osqp", horizon=10, velocity_max=1e-3))
+    trace = simulate(ctrl, xs[0] + [0, 0, 0.5, 0.5])
+    assert trace.status is RunStatus.SOLVER_FAILED and "infeasible" in trace.message

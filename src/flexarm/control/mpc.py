@@ -271,6 +271,8 @@ class OSQPMPC(_MPC):
         import scipy.sparse as sp
 
         self._osqp, self._sp = osqp, sp
+        self._solved = osqp.SolverStatus.OSQP_SOLVED
+        self._usable = {osqp.SolverStatus.OSQP_SOLVED_INACCURATE, osqp.SolverStatus.OSQP_MAX_ITER_REACHED}
         self._riccati = LQMPC(model, xs_ref, us_ref, dataclasses.replace(options, solver="riccati"))
         self.reset()  # one QP per window length (only the last N samples shrink it), built on demand
 
@@ -333,8 +335,9 @@ class OSQPMPC(_MPC):
             return self._bounded(self.us_ref[t, 0] + qp["g"][0])
         solver.update(Ax=Ax, l=lo, u=hi)
         res = solver.solve(raise_error=False)
-        if res.info.status_val != 1:  # not 'solved': use the iterate if it is one, and count it
-            if res.x is None or not np.all(np.isfinite(res.x)):
+        if res.info.status_val != self._solved:  # an inaccurate or unfinished solve's iterate is used and
+            usable = res.info.status_val in self._usable  # counted; an infeasible QP ends the run
+            if not usable or res.x is None or not np.all(np.isfinite(res.x)):
                 raise SolverError(f"OSQP failed at sample {t}: {res.info.status}")
             self.inaccurate += 1
         # Warm-start the next sample from this solution with its tiny entries set to zero: where the
