@@ -4,12 +4,14 @@ import dataclasses
 import numpy as np
 import pytest
 
+from flexarm import ArmParams, TwoLinkArm
 from flexarm.cost import TrackingCost
-from flexarm.discretize import LinearModel
+from flexarm.discretize import LinearModel, euler
 from flexarm.linesearch import ArmijoOptions
-from flexarm.lq import solve_lq
-from flexarm.newton import NewtonOptions, solve_newton
-from flexarm.presets import P1, P2, build_problem, solve_plan
+from flexarm.lq import NotConvexError, solve_lq
+from flexarm.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
+                            trial_cost)
+from flexarm.presets import P1, P2, build_problem, continuation_horizons, solve_plan
 from flexarm.problem import OCProblem
 from flexarm.reference import Reference
 from flexarm.solution import Solution, Status
@@ -24,6 +26,11 @@ def p1():
 @pytest.fixture(scope="module")
 def p2():
     return solve_plan(P2)
+
+
+@pytest.fixture(scope="module")
+def p2_exact():
+    return solve_plan(dataclasses.replace(P2, hessian="exact"))
 
 
 def test_newton_solves_a_linear_quadratic_problem_in_one_step():
@@ -168,3 +175,117 @@ def test_solution_round_trips_through_npz(p1, tmp_path):
     with np.load(tmp_path / "solution.npz") as z:
         assert {"time", "xs", "us", "xs_ref", "us_ref", "cost", "descent", "step"} <= set(z.files)
         assert z["xs"].shape == (20000, 4) and z["us"].shape == (20000, 1)
+
+
+def test_p2_exact_hessian_reaches_the_regularized_optimum(p2, p2_exact):
+    _, reg = p2
+    problem, sol = p2_exact
+    assert sol.success, sol.message
+    assert sol.cost == pytest.approx(1.4945162558e7, rel=1e-6)
+    assert sol.cost == pytest.approx(reg.cost, rel=1e-9)
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-8)
+    assert np.abs(sol.us - reg.us).max() < 1e-5 * np.abs(reg.us).max()
+    assert sol.info["stages"][-1]["mu_max"] == 0.0  # no damping needed near the optimum
+
+
+def test_p2_exact_hessian_needs_fewer_directions_near_the_optimum(p2):
+    """From the regularized optimum with its inputs perturbed (tracked in closed loop, so feasible along
+    the unstable tail), the exact Hessian converges quadratically, the cost-only one linearly. c = 1e-4
+    so that Armijo takes full steps: with c = ½ an exact Newton step on a near-quadratic cost is
+    accepted only by the cubic terms' grace."""
+    problem, reg = p2
+    T = problem.T
+    bump = 0.1 * np.sin(2 * np.pi * np.arange(T) / 3000.0)[:, None]
+    guess = (reg.xs, reg.us + bump)
+    sols = {}
+    for hessian in ("regularized", "exact"):
+        opts = NewtonOptions(tol=1e-8, hessian=hessian, armijo=ArmijoOptions(c=1e-4),
+                             initial_rollout="closed_loop", keep_iterates=False)
+        sols[hessian] = solve_newton(problem, opts, guess=guess)
+        assert sols[hessian].success, sols[hessian].message
+    assert sols["exact"].cost == pytest.approx(sols["regularized"].cost, rel=1e-11)
+    assert sols["exact"].cost < reg.cost  # tighter than the fixture's tol = 1e-5
+    assert len(sols["exact"].history) < len(sols["regularized"].history)
+    assert max(sols["exact"].info["mu"]) == 0.0
+
+
+def test_continuation_retries_a_failed_stage_and_damps_nonconvex_steps(p2):
+    """P2 with too long a jump (400 → 3200 samples after the transition): the 11681-sample stage fails
+    from the extended 8881-sample solution and is retried after shorter stages, whose exact LQ steps meet
+    stages with Q_uu ≤ 0 (the Levenberg–Marquardt μ is raised instead of a ValueError escaping)."""
+    problem, reg = p2
+    ref = problem.reference
+    horizons = continuation_horizons(problem, (400, 3200))
+    assert horizons == [8881, 11681, 20000]
+    opts = dataclasses.replace(P2, hessian="exact").newton_options
+    sol = solve_continuation(problem, horizons, opts, guess=(ref.xs_model, ref.us_model))
+    assert sol.success, sol.message
+    stages = sol.info["stages"]
+    retried = [st for st in stages if not st["in_history"]]
+    assert retried and all("retried after a shorter stage" in st["status"] for st in retried)
+    assert [st["T"] for st in stages if st["in_history"]][-2:] == [11681, 20000]
+    assert len(sol.history) == sum(st["directions"] for st in stages if st["in_history"])
+    assert any(st["mu_max"] > 0 for st in stages if st["status"] == "converged")
+    assert sol.cost == pytest.approx(reg.cost, rel=1e-9)
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-8)
+
+
+def short_swing_up():
+    """A 1 s swing-up on a 50 ms grid, from rest under a sine torque: far from any optimum, where the
+    exact Hessian of the cost in the inputs is indefinite. Returns (problem, guess inputs (T, 1))."""
+    T, dt = 20, 0.05
+    ref = Reference(xs=np.tile([np.pi, 0.0, 0.0, 0.0], (T, 1)), us=np.zeros((T, 1)))
+    W = np.diag([1e3, 1e3, 1.0, 1.0])
+    problem = OCProblem(euler(TwoLinkArm(ArmParams()), dt), ref, TrackingCost(W, np.array([[1e-3]]), W),
+                        x0=np.zeros(4))
+    return problem, np.sin(2 * np.pi * dt * np.arange(T))[:, None]
+
+
+def test_levenberg_marquardt_gives_a_descent_direction_where_the_exact_step_is_not_convex():
+    problem, us_guess = short_swing_up()
+    xs, us, bad = feasible_guess(problem, None, us_guess, "open_loop")
+    assert bad < 0
+    with pytest.raises(NotConvexError):
+        _direction(problem, xs, us, exact=True)
+    damping = _Damping(1e-3)
+    lq, slope = _direction(problem, xs, us, exact=True, damping=damping)
+    assert damping.mu > 0
+    T = problem.T
+    xs_try, us_try = np.empty((T, 4)), np.empty((T - 1, 1))
+    phi = lambda g: trial_cost(problem, xs, us, lq, g, xs_try, us_try)
+    eps = 1e-6
+    assert slope < 0
+    assert (phi(eps) - phi(-eps)) / (2 * eps) == pytest.approx(slope, rel=1e-5)
+    # The whole solve: damped where it must be, undamped at the end, the cost decreasing throughout.
+    sol = solve_newton(problem, NewtonOptions(hessian="exact"), guess=(None, us_guess))
+    assert sol.success, sol.message
+    mus = sol.info["mu"]
+    assert mus[0] > 0 and mus[-1] == 0.0
+    assert np.all(np.diff(sol.costs) < 0)
+    assert sol.cost == pytest.approx(30348.5812, rel=1e-6)
+    assert np.allclose(sol.xs[-1], [3.1331, -0.0041, -0.3134, -0.1520], atol=1e-3)
+
+
+def test_newton_with_a_torque_bound_reaches_the_box_qp_optimum():
+    """On a linear model the bounded problem is a convex QP: Newton with the boxed LQ step (a heuristic
+    step, see test_lq) and the clipped update converges to cvxpy's solution of it, bounds active."""
+    cp = pytest.importorskip("cvxpy")
+    rng = np.random.default_rng(1)
+    T, u_max = 30, 0.4
+    A = np.eye(4) + 0.05 * rng.standard_normal((4, 4))
+    B = rng.standard_normal((4, 1))
+    xs_ref = np.cumsum(0.3 * rng.standard_normal((T, 4)), axis=0)
+    Q, R = np.diag([3.0, 2.0, 1.0, 0.5]), np.array([[0.1]])
+    x0 = np.array([1.0, -0.5, 0.3, 0.2])
+    problem = OCProblem(LinearModel(A, B), Reference(xs=xs_ref, us=np.zeros((T, 1))), TrackingCost(Q, R, Q),
+                        x0=x0, u_max=u_max)
+    sol = solve_newton(problem, NewtonOptions(tol=1e-20))
+    assert sol.success, sol.message
+    x, u = cp.Variable((T, 4)), cp.Variable(T - 1)
+    cost = 0.5 * sum(cp.quad_form(x[t] - xs_ref[t], Q) for t in range(T)) + 0.5 * R[0, 0] * cp.sum_squares(u)
+    cons = [x[0] == x0, cp.abs(u) <= u_max] + [x[t + 1] == A @ x[t] + B[:, 0] * u[t] for t in range(T - 1)]
+    qp = cp.Problem(cp.Minimize(cost), cons)
+    qp.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
+    assert np.sum(np.abs(u.value) > u_max - 1e-6) >= 5
+    assert np.allclose(sol.us[:-1, 0], u.value, atol=1e-6)
+    assert sol.cost == pytest.approx(qp.value, rel=1e-9)

@@ -229,6 +229,14 @@ def linearize_into(xs, us, p, dt, method, As, Bs):
 
 
 @njit(cache=True)
+def step_hessians_into(xs, us, p, dt, method, out):
+    """∂²F/∂z² at (xs[t], us[t]) for t < N = len(us) into out (N, 4, 5, 5): the exact Newton's
+    dynamics curvature, which its Riccati sweep weights stage by stage."""
+    for t in range(us.shape[0]):
+        step_hess(xs[t], us[t, 0], p, dt, method, out[t])
+
+
+@njit(cache=True)
 def weighted_hessians(xs, us, lams, p, dt, method):
     """H_t = Σ_i λ_{t+1,i} ∂²F_i/∂z² (z = (x, u)) for t < N = len(us): (N, 5, 5)."""
     N = us.shape[0]
@@ -269,7 +277,7 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, 
 
 @njit(**FAST)
 def tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho):
-    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (problems.md),
+    """J = Σ_{t<T-1} ½‖x_t − x̄_t‖²_Q + ½‖u_t − ū_t‖²_R + ½‖x_{T-1} − x̄_{T-1}‖²_{Q_T} (docs/problems.md),
     plus the soft velocity bound Σ_t Σ_{i=3,4} ½ρ max(0, |x_t,i| − vmax)² (vmax = inf: none).
     Qs (T-1 or 1, n, n) and Rs (T-1 or 1, 1, 1): a leading dimension of 1 means constant."""
     T, n = xs.shape[0], NX
@@ -304,13 +312,18 @@ def _stage(W, t):
 
 
 @njit(**FAST)
-def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
+def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi, Fzz=None):
     """Difference Riccati sweep of the affine LQ problem (see ``lq.py`` for the maths).
 
     Shapes: A (N,n,n), B (N,n,1), Q (N,n,n), R (N,1,1), S (N,1,n), q (N,n), r (N,1), c (N,n),
     QT (n,n), qT (n,); writes K (N,1,n), sig (N,1), P (N+1,n,n), pv (N+1,n). Q, R, S and c may have
     a leading dimension of 1, meaning constant. Returns -1, or the stage t at which
-    Q_uu,t = R + BᵀPB is not positive.
+    Q_uu,t = R + BᵀPB (+ the curvature's uu entry) is not positive.
+
+    Fzz (N,n,n+1,n+1), optional: the dynamics' second derivatives ∂²F_i/∂z², z = (x, u). Stage t's
+    Hessian [[Q, Sᵀ], [S, R]] then gets Σ_i p_{t+1,i} Fzz[t, i], weighted by the value function's
+    gradient from the stage after, as DDP does. Without it (None) numba prunes those branches at compile
+    time: the plain sweep does the same arithmetic as before the option existed, to the bit.
 
     lo, hi (N or 1, 1) box the feed-forward, lo_t ≤ σ_t ≤ hi_t (±inf: none), as control-limited DDP
     does: a clamped σ_t gets K_t = 0 (the input sits on its bound whatever Δx), and the cost-to-go is
@@ -327,8 +340,17 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
     PB = np.empty(n)
     pc = np.empty(n)
     Qux = np.empty(n)
+    if Fzz is not None:
+        H = np.empty((NZ, NZ))
     for t in range(N - 1, -1, -1):
         tq, tr, ts, tc = _stage(Q, t), _stage(R, t), _stage(S, t), _stage(c, t)
+        if Fzz is not None:  # p_{t+1}, not the open-loop co-state: the closed-loop sweep keeps it bounded
+            for j in range(NZ):
+                for l in range(j, NZ):
+                    acc = 0.0
+                    for i in range(n):
+                        acc += pv[t + 1, i] * Fzz[t, i, j, l]
+                    H[j, l] = acc
         for i in range(n):
             acc_c = pv[t + 1, i]
             acc_b = 0.0
@@ -343,6 +365,8 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
                     acc += P[t + 1, i, l] * A[t, l, j]
                 PA[i, j] = acc
         quu = R[tr, 0, 0]
+        if Fzz is not None:
+            quu += H[NX, NX]
         qu = r[t, 0]
         for l in range(n):
             quu += B[t, l, 0] * PB[l]
@@ -352,6 +376,8 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
         inv = 1.0 / quu
         for j in range(n):
             acc = S[ts, 0, j]
+            if Fzz is not None:
+                acc += H[j, NX]
             for l in range(n):
                 acc += B[t, l, 0] * PA[l, j]
             Qux[j] = acc
@@ -370,7 +396,10 @@ def lq_backward(A, B, Q, R, S, q, r, c, QT, qT, K, sig, P, pv, lo, hi):
                 acc += A[t, l, i] * pc[l]
             pv[t, i] = acc
             for j in range(i, n):
-                acc = Q[tq, i, j] + Qux[i] * K[t, 0, j]
+                qxx = Q[tq, i, j]
+                if Fzz is not None:
+                    qxx += H[i, j]
+                acc = qxx + Qux[i] * K[t, 0, j]
                 for l in range(n):
                     acc += A[t, l, i] * PA[l, j]
                 P[t, i, j] = acc
@@ -397,25 +426,6 @@ def lq_forward(A, B, c, K, sig, dx0, dx, du):
             for j in range(m):
                 acc += B[t, i, j] * du[t, j]
             dx[t + 1, i] = acc
-
-
-@njit(cache=True)
-def costate(A, q, qT):
-    """λ_{N} = q_T, λ_t = A_tᵀ λ_{t+1} + q_t: the open-loop co-state (N+1, n).
-
-    Beware (problems.md): along an unstable stretch this recursion amplifies round-off; it is used only
-    to weight second derivatives, never for the Armijo slope.
-    """
-    N, n = A.shape[0], A.shape[1]
-    lam = np.empty((N + 1, n))
-    lam[N] = qT
-    for t in range(N - 1, -1, -1):
-        for i in range(n):
-            acc = q[t, i]
-            for l in range(n):
-                acc += A[t, l, i] * lam[t + 1, l]
-            lam[t, i] = acc
-    return lam
 
 
 @njit(**FAST)

@@ -17,6 +17,13 @@ With P_N = Q_T, p_N = q_T and, backwards, Q_uu = R + BᵀPB, Q_ux = S + BᵀPA, 
 and the optimal input is the feedback law **Δu_t = K_t Δx_t + σ_t** (the sign used throughout
 flexarm: a tracking controller applies u_t = u*_t + K_t (x_t − x*_t)). P_t, p_t define the optimal
 cost-to-go ½ΔxᵀP_tΔx + p_tᵀΔx (+ const). Report §2.3 and §4.1.
+
+Given the dynamics' second derivatives F_zz, the sweep is DDP's: stage t's Hessian [[Q, Sᵀ], [S, R]]
+gets Σ_i p_{t+1,i} ∂²F_i/∂z² (z = (x, u)) as it is reached, so the exact Newton's curvature is weighted by
+the value function's gradient, which the closed-loop recursion p_t = q + Kᵀr + (A + BK)ᵀp_{t+1}
+(c = 0) keeps bounded, rather than by the open-loop co-state λ_t = q + Aᵀλ_{t+1}, which amplifies
+round-off along an unstable stretch. Stage Hessians may then be indefinite: the problem is still convex
+in the inputs as long as every Q_uu,t is positive.
 """
 from __future__ import annotations
 
@@ -25,6 +32,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels as _k
+
+
+class NotConvexError(ValueError):
+    """Some Q_uu,t = R + BᵀPB (+ curvature) is not positive: the LQ problem has no minimum in the inputs.
+    ``stage`` is the first such t met by the backward sweep (the last in time)."""
+
+    def __init__(self, stage: int):
+        super().__init__(f"LQ problem not convex: R + BᵀPB is not positive definite at stage {stage}")
+        self.stage = stage
 
 
 @dataclass(frozen=True)
@@ -53,7 +69,7 @@ def stagewise(M, N: int, shape: tuple[int, ...], name: str) -> np.ndarray:
 
 
 def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None,
-             out: LQSolution | None = None, du_bounds=None) -> LQSolution:
+             out: LQSolution | None = None, du_bounds=None, F_zz=None) -> LQSolution:
     """Solve the affine LQ problem above.
 
     Parameters
@@ -64,13 +80,18 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
         Optional; zero when omitted.
     du_bounds : optional (lo, hi), each (N, 1): a box on the feed-forward σ_t, as in control-limited
         DDP (a clamped stage gets K_t = 0); ``dus`` is then the forward pass of that clamped policy.
+    F_zz : optional (N, n, n+m, n+m): ∂²F_i/∂z² of the dynamics at each stage, contracted in the sweep
+        with p_{t+1} and added to stage t's Hessian (DDP, see Notes above). Without it the sweep is
+        the plain one, to the bit.
     out : an LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
         fresh multi-megabyte arrays cost page faults at every call). It is returned.
 
     Raises
     ------
+    NotConvexError
+        If some Q_uu,t is not positive definite (a ValueError naming the stage).
     ValueError
-        On a shape mismatch, or if some Q_uu,t is not positive definite (the stage is named).
+        On a shape mismatch.
     """
     A = np.ascontiguousarray(A, dtype=float)
     B = np.ascontiguousarray(B, dtype=float)
@@ -96,9 +117,14 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
         lo, hi = np.full((1, 1), -np.inf), np.full((1, 1), np.inf)
     else:
         lo, hi = (_vectors(b, (N, m), name) for b, name in zip(du_bounds, ("du_bounds[0]", "du_bounds[1]")))
-    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, out.K, out.sigma, out.P, out.p, lo, hi)
+    if F_zz is not None:
+        F_zz = np.asarray(F_zz, dtype=float)
+        if F_zz.shape != (N, n, n + m, n + m):
+            raise ValueError(f"F_zz must have shape {(N, n, n + m, n + m)}, got {F_zz.shape}")
+        F_zz = np.ascontiguousarray(F_zz)
+    bad = _k.lq_backward(A, B, Q, R, S, q, r, c, Q_T, q_T, out.K, out.sigma, out.P, out.p, lo, hi, F_zz)
     if bad >= 0:
-        raise ValueError(f"LQ problem not convex: R + BᵀPB is not positive definite at stage {bad}")
+        raise NotConvexError(bad)
     _k.lq_forward(A, B, c, out.K, out.sigma, dx0, out.dxs, out.dus)
     return out
 

@@ -5,15 +5,21 @@ Notes
 At a feasible iterate (x^k, u^k) the direction solves the LQ problem of ``lq.py`` on the linearization
 A_t, B_t with the cost gradients q_t = Q(x_t − x̄_t), r_t = R(u_t − ū_t) and, as Hessian, the cost's own
 (Q_t, R_t, Q_T): the *regularized* Newton of the report. The *exact* variant adds the dynamics'
-second derivatives weighted by the co-state, Σ_i λ_{t+1,i} ∇²F_i, projected stage by stage onto the
-positive-definite cone where it is not. The update is the closed-loop one,
+second derivatives as DDP does, inside the Riccati sweep: stage t's Hessian gets Σ_i p_{t+1,i} ∇²F_i,
+weighted by the value function's gradient p_{t+1} of the stage after (``lq.py``), not by the open-loop
+co-state, which round-off blows up along P2's unstable tail (‖λ_8000‖ ≈ 4e16 against ‖p_8000‖ ≈ 1e7 at
+its optimum). Stage Hessians are left as they are, indefinite or not; where some Q_uu,t is not positive
+the sweep is restarted with a Levenberg–Marquardt damping μ added to every R_t (raised until the sweep
+succeeds, lowered after each accepted step; Tassa, Erez & Todorov 2012), which makes the step
+−(H + μI)⁻¹∇J, H the LQ model's Hessian in the inputs. The μ of each direction is in
+``Solution.info['mu']``. The update is the closed-loop one,
 
     u⁺_t = u_t + γ σ_t + K_t (x⁺_t − x_t),   x⁺_{t+1} = F(x⁺_t, u⁺_t),   x⁺_0 = x_0,
 
 with γ from Armijo on the true cost. The Armijo slope ∇J·Δu is computed as
 Σ q_tᵀΔx_t + r_tᵀΔu_t + q_Tᵀ Δx_T from the LQ solution's own (stable, closed-loop) Δx, Δu: never from
-the co-state, which round-off amplifies along an unstable tail (problems.md, P2). Iteration stops when
-Σ_t ‖Δu_t‖² < tol.
+the co-state, which round-off amplifies along an unstable tail (docs/problems.md, P2). Iteration stops when
+Σ_t ‖Δu_t‖² < tol with μ = 0 (a damped step is short, not zero).
 
 With a torque bound (``OCProblem.u_max``) the LQ step boxes its feed-forward so that u + σ stays within
 the bound and zeroes the feedback of clamped stages (control-limited DDP, Tassa et al. 2014), and the
@@ -28,8 +34,9 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 
 from . import _kernels as _k
+from .discretize import LinearModel
 from .linesearch import ArmijoOptions, armijo
-from .lq import LQSolution, solve_lq
+from .lq import LQSolution, NotConvexError, solve_lq
 from .problem import OCProblem
 from .solution import IterationRecord, Solution, Status
 
@@ -39,11 +46,11 @@ Progress = Callable[[int, IterationRecord], None]
 @dataclass(frozen=True)
 class NewtonOptions:
     tol: float = 1e-5
-    """Stop when Σ_t ‖Δu_t‖² falls below this."""
+    """Stop when Σ_t ‖Δu_t‖² of an undamped step falls below this."""
     max_iter: int = 100
     """Most directions computed before giving up with status max_iterations."""
     hessian: Literal["regularized", "exact"] = "regularized"
-    """'regularized': the cost Hessian only (the report's); 'exact': plus co-state-weighted dynamics curvature."""
+    """'regularized': the cost Hessian only (the report's); 'exact': plus the dynamics' curvature, DDP's."""
     fixed_step: float | None = None
     """A constant step γ instead of Armijo."""
     armijo: ArmijoOptions = field(default_factory=ArmijoOptions)
@@ -73,16 +80,54 @@ class NewtonOptions:
 class _Workspace:
     """Arrays reused across iterations: fresh multi-megabyte arrays cost page faults at every call."""
 
-    def __init__(self, T: int):
+    def __init__(self, T: int, exact: bool):
         N = T - 1
         self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
+        self.F_zz = np.empty((N, 4, 5, 5)) if exact else None
         self.lq = LQSolution(K=np.empty((N, 1, 4)), sigma=np.empty((N, 1)), P=np.empty((T, 4, 4)),
                              p=np.empty((T, 4)), dxs=np.empty((T, 4)), dus=np.empty((N, 1)))
 
 
-def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None = None
-               ) -> tuple[LQSolution, float]:
-    """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu."""
+class _Damping:
+    """The Levenberg–Marquardt μ ≥ 0 added to every R_t, with Tassa, Erez & Todorov's (2012) schedule:
+    the factor itself grows while μ is raised, so a large μ is reached in a few restarts, and μ drops to 0
+    once below ``mu_min``. μ is in the units of R; ``scale`` (the largest R_t) sets its range."""
+
+    factor = 2.0
+
+    def __init__(self, scale: float):
+        # The μ needed can be many decades above R (4e13 R seen on a short arm problem far from its
+        # optimum): the ceiling only stops a sweep whose numbers no finite damping fixes.
+        self.mu_min, self.mu_max = 1e-6 * scale, 1e20 * scale
+        self.mu, self._delta = 0.0, 1.0
+
+    def increase(self) -> bool:
+        """Raise μ; False once it passes mu_max."""
+        self._delta = max(self.factor, self._delta * self.factor)
+        self.mu = max(self.mu_min, self.mu * self._delta)
+        return self.mu <= self.mu_max
+
+    def decrease(self) -> None:
+        self._delta = min(1.0 / self.factor, self._delta / self.factor)
+        self.mu = self.mu * self._delta if self.mu * self._delta >= self.mu_min else 0.0
+
+
+def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None = None,
+               damping: _Damping | None = None) -> tuple[LQSolution, float]:
+    """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu.
+
+    Parameters
+    ----------
+    xs : (T, 4);  us : (T or T-1, 1);  exact : add the dynamics' curvature (DDP's)
+    work : arrays to reuse, or None
+    damping : the Levenberg–Marquardt state: its μ is added to every R_t, and raised (the sweep restarted)
+        while some Q_uu,t is not positive. None: no damping.
+
+    Raises
+    ------
+    NotConvexError
+        If some Q_uu,t is not positive (with ``damping``: even at its largest μ).
+    """
     model = problem.model
     u = us[: problem.T - 1]
     if work is None:
@@ -99,33 +144,32 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
         Qs[:, 2, 2] += curv[:-1, 0]
         Qs[:, 3, 3] += curv[:-1, 1]
         Q_T = Q_T + np.diag([0.0, 0.0, curv[-1, 0], curv[-1, 1]])
-    S = None
-    if exact:
-        lam = _k.costate(As, q, q_T)
-        H = model._weighted_hessians(xs, u, lam)
-        H[:, :4, :4] += Qs
-        H[:, 4:, 4:] += Rs
-        H = _project_pd(H)
-        Qs, S, Rs = H[:, :4, :4], H[:, 4:, :4], H[:, 4:, 4:]
+    F_zz = _dynamics_curvature(model, xs, u, None if work is None else work.F_zz) if exact else None
     box = None
     if problem.u_max is not None:  # the feed-forward keeps u + σ inside the bound (control-limited DDP)
         box = (-problem.u_max - u, problem.u_max - u)
-    lq = solve_lq(As, Bs, Qs, Rs, Q_T, q=q, r=r, q_T=q_T, S=S,
-                  out=None if work is None else work.lq, du_bounds=box)
+    out = None if work is None else work.lq
+    while True:
+        mu = 0.0 if damping is None else damping.mu
+        try:
+            lq = solve_lq(As, Bs, Qs, Rs + mu if mu else Rs, Q_T, q=q, r=r, q_T=q_T, out=out, du_bounds=box,
+                          F_zz=F_zz)
+            break
+        except NotConvexError:
+            if damping is None or not damping.increase():
+                raise
     slope = _k.linear_cost(q, r, q_T, lq.dxs, lq.dus)
     return lq, slope
 
 
-def _project_pd(H: np.ndarray, rel: float = 1e-8) -> np.ndarray:
-    """Stage Hessians (N, 5, 5) with eigenvalues below rel·max|λ| raised to it (others untouched)."""
-    w, V = np.linalg.eigh(H)
-    floor = rel * np.maximum(1.0, np.abs(w).max(axis=1, keepdims=True))
-    bad = (w < floor).any(axis=1)
-    if bad.any():
-        wb = np.maximum(w[bad], floor[bad])
-        H = H.copy()
-        H[bad] = np.einsum("tij,tj,tkj->tik", V[bad], wb, V[bad])
-    return np.ascontiguousarray(H)
+def _dynamics_curvature(model, xs, u, out: np.ndarray | None) -> np.ndarray | None:
+    """∂²F_i/∂z² along the trajectory, (T-1, 4, 5, 5) (into ``out`` if given); None for a linear model."""
+    if isinstance(model, LinearModel):
+        return None
+    if out is None:
+        out = np.empty((u.shape[0], 4, 5, 5))
+    _k.step_hessians_into(xs, u, model._p, model.dt, model._method, out)
+    return out
 
 
 def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
@@ -199,7 +243,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     info = {"problem": problem.name, "options": asdict(options), "T": T, "dt": problem.dt,
             "params": None if params is None else params.to_dict(), "u_max": problem.u_max,
             "velocity_max": problem.velocity_max,
-            "integrator": problem.model.integrator.value}
+            "integrator": problem.model.integrator.value, "mu": []}
     if bad >= 0:
         return _finish(problem, xs, us, None, np.inf, Status.DIVERGED,
                        f"initial guess blows up at sample {bad}", 0, [], info, started)
@@ -208,12 +252,20 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     history: list[IterationRecord] = []
     lq = None
-    work = _Workspace(T)
+    exact = options.hessian == "exact"
+    work = _Workspace(T, exact)
+    damping = _Damping(float(np.abs(problem.weights[1]).max()))
+    mus = info["mu"]  # the Levenberg–Marquardt μ of each direction
     status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
     for it in range(options.max_iter):
-        lq, slope = _direction(problem, xs, us, options.hessian == "exact", work)
+        try:
+            lq, slope = _direction(problem, xs, us, exact, work, damping)
+        except NotConvexError as exc:
+            return _finish(problem, xs, us, None, cost, Status.DIVERGED,
+                           f"{exc} at iteration {it}, even with μ = {damping.mu:.3g}", it, history, info, started)
+        mus.append(damping.mu)
         descent = float(lq.dus[:, 0] @ lq.dus[:, 0])
-        converged = descent < options.tol
+        converged = descent < options.tol and damping.mu == 0.0
 
         def phi(gamma):
             return trial_cost(problem, xs, us, lq, gamma, xs_try, us_try)
@@ -245,6 +297,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
         xs, xs_try = xs_try, xs
         us, us_try = us_try, us
         cost = new_cost
+        damping.decrease()
     return _finish(problem, xs, us, lq, cost, status, message, len(history) - (status is Status.CONVERGED),
                    history, info, started)
 
@@ -274,8 +327,9 @@ def solve_continuation(problem: OCProblem, horizons: Sequence[int], options: New
     retried after a stage halfway between it and the last solved horizon, up to ``max_splits`` times in
     a row: the extension then asks less of the closed-loop rollout. ``progress`` gets (stage, iteration,
     record). The returned Solution is the last stage's, with the history of every solved stage
-    concatenated and ``info['stages']`` giving each attempted stage's horizon, directions, status and
-    whether its directions are in the history (``in_history``; a retried stage's are not).
+    concatenated and ``info['stages']`` giving each attempted stage's horizon, directions, status,
+    whether its directions are in the history (``in_history``; a retried stage's are not) and its
+    largest Levenberg–Marquardt μ (``mu_max``).
     """
     pending = [int(h) for h in horizons]
     if not pending or pending[-1] != problem.T or any(b <= a for a, b in zip(pending, pending[1:])):
@@ -296,7 +350,7 @@ def solve_continuation(problem: OCProblem, horizons: Sequence[int], options: New
         cb = None if progress is None else (lambda it, rec, s=s: progress(s, it, rec))
         attempt = solve_newton(problem.truncated(Th), options, guess=g, progress=cb)
         stages.append({"T": Th, "directions": len(attempt.history), "status": attempt.status.value,
-                       "cost": attempt.cost, "in_history": True})
+                       "cost": attempt.cost, "in_history": True, "mu_max": max(attempt.info["mu"], default=0.0)})
         last = sol.xs.shape[0] if sol is not None else None
         if attempt.success:
             sol, splits = attempt, 0
