@@ -1,5 +1,8 @@
 """The animation, headless: the window's buttons and keys, the drawn pixels, and the GIF/MP4 export."""
 import os
+import subprocess
+import sys
+import time as wall
 
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 os.environ["SDL_AUDIODRIVER"] = "dummy"
@@ -8,7 +11,7 @@ import numpy as np
 import pygame
 import pytest
 
-from flexarm.animation import COLORS, Player, Scene, export, handle_event, run_window
+from flexarm.animation import COLORS, Player, Scene, export, handle_event, missing_display, run_window
 from flexarm.params import ArmParams
 from flexarm.solution import Trace
 
@@ -101,8 +104,43 @@ def test_animate_command_exports_a_trace(tmp_path):
 
 
 def test_window_runs_headless():
-    player = run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5)
+    player = run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5, headless=True)
     assert player.sample == 0 and not player.playing
+
+
+@pytest.mark.parametrize("env, unusable", [
+    ({"SDL_VIDEODRIVER": "dummy", "DISPLAY": ":0"}, True),
+    ({"SDL_VIDEODRIVER": "offscreen"}, True),
+    ({"SDL_VIDEODRIVER": "x11", "DISPLAY": ":0"}, False),
+    ({"SDL_VIDEODRIVER": "kmsdrm"}, False),  # a console framebuffer needs no X11 or Wayland
+    ({"DISPLAY": ":0"}, False),
+    ({"WAYLAND_DISPLAY": "wayland-0"}, False),
+    ({}, True),
+])
+def test_which_displays_are_usable(monkeypatch, env, unusable):
+    monkeypatch.setattr(sys, "platform", "linux")
+    for name in ("SDL_VIDEODRIVER", "DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(name, raising=False)
+    for name, value in env.items():
+        monkeypatch.setenv(name, value)
+    assert bool(missing_display()) is unusable
+
+
+def test_a_window_with_no_display_is_refused_not_drawn_to_nowhere():
+    # SDL_VIDEODRIVER=dummy (set above) and no headless: nobody could see or close the window.
+    with pytest.raises(ValueError, match="use --save"):
+        run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="DISPLAY tells of a display on Linux only")
+def test_animate_without_a_display_says_save_within_seconds(tmp_path):
+    make_trace().save(tmp_path / "trace.npz")
+    env = {k: v for k, v in os.environ.items() if k not in ("SDL_VIDEODRIVER", "DISPLAY", "WAYLAND_DISPLAY")}
+    t0 = wall.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "flexarm.cli", "animate", "--trace", str(tmp_path / "trace.npz")],
+                          env=env, capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and wall.perf_counter() - t0 < 30
+    assert done.stderr.startswith("flexarm: error:") and "--save" in done.stderr and done.stderr.count("\n") == 1
 
 
 @pytest.mark.parametrize("suffix", [".gif", ".mp4"])
@@ -115,6 +153,29 @@ def test_export(tmp_path, suffix):
         from PIL import Image
 
         with Image.open(path) as im:
-            assert im.n_frames == 21  # 4 s at 2× real time, 10 frames/s, plus the last sample
+            assert im.n_frames == 20  # 3.99 s at 2× real time, 10 frames/s; the last shows the final sample
     with pytest.raises(ValueError, match="must end in .gif or .mp4"):
         export(make_trace(), ArmParams(), tmp_path / "run.avi")
+
+
+def gif_duration_ms(path) -> int:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        total = 0
+        for i in range(im.n_frames):
+            im.seek(i)
+            total += im.info["duration"]
+    return total
+
+
+@pytest.mark.parametrize("samples, dt, fps, realtime", [
+    (20000, 1e-3, 15, 1.0),  # the report's: 1000 / 15 ms per frame played as 60 ms, 10 % fast
+    (400, 0.01, 10, 2.0),    # a whole frame too many: 5 % slow
+    (400, 0.01, 7, 0.5),     # slow motion
+])
+def test_a_gif_lasts_the_run_divided_by_the_playback_speed(tmp_path, samples, dt, fps, realtime):
+    trace = make_trace(samples, dt)
+    path = export(trace, ArmParams(), tmp_path / "run.gif", fps=fps, realtime=realtime, size=(80, 60))
+    want = 1000 * (trace.time[-1] - trace.time[0]) / realtime
+    assert gif_duration_ms(path) == pytest.approx(want, rel=0.01)

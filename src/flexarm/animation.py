@@ -8,6 +8,7 @@ starts, r restarts, q or Esc quits.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -167,18 +168,69 @@ def handle_event(event, player: Player, scene: Scene) -> bool:
     return True
 
 
-def run_window(trace: Trace, params: ArmParams, size=(800, 600), fps: int = 60, max_frames: int | None = None
-               ) -> Player:
-    """Open the interactive window; returns the final player state when it is closed (or after
-    ``max_frames`` frames, for tests)."""
+OFFSCREEN_DRIVERS = ("dummy", "offscreen")
+"""SDL video drivers that draw to memory only: a window there is seen by no one."""
+
+
+def missing_display() -> str:
+    """Why no window opened here could be seen, or '' when one can.
+
+    SDL told to draw off screen (``SDL_VIDEODRIVER`` dummy or offscreen) has no display; on Linux and
+    the BSDs with no driver named, neither does a session with DISPLAY (X11) and WAYLAND_DISPLAY unset,
+    where SDL would fall back to drawing off screen. Elsewhere a desktop is assumed.
+    """
+    drivers = [d.strip().lower() for d in os.environ.get("SDL_VIDEODRIVER", "").split(",") if d.strip()]
+    if drivers and all(d in OFFSCREEN_DRIVERS for d in drivers):
+        return f"SDL_VIDEODRIVER={os.environ['SDL_VIDEODRIVER']} draws off screen"
+    if (not drivers and sys.platform.startswith(("linux", "freebsd", "openbsd", "netbsd"))
+            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+        return "no display to open a window on (DISPLAY and WAYLAND_DISPLAY are unset)"
+    return ""
+
+
+def run_window(trace: Trace, params: ArmParams, size=(800, 600), fps: int = 60, max_frames: int | None = None,
+               headless: bool = False) -> Player:
+    """Open the interactive window and play ``trace`` until it is closed.
+
+    Parameters
+    ----------
+    trace, params : the run and the arm it ran on
+    size : (width, height) of the window [px]
+    fps : frames drawn per second of wall time
+    max_frames : stop after this many frames (tests), or None to run until closed
+    headless : draw on SDL's off-screen driver, seen by no one (tests). Without it, a machine with no
+        usable display (:func:`missing_display`) is refused at once instead of drawing to nowhere and
+        waiting forever for a close that cannot come.
+
+    Returns
+    -------
+    Player
+        The playback state when the window closed.
+
+    Raises
+    ------
+    ValueError
+        If there is no usable display (and not ``headless``): the message says to use ``--save``.
+    RuntimeError
+        If SDL cannot open the window.
+    """
     import pygame
 
-    pygame.display.init()  # display and fonts only: no audio device is needed
-    pygame.font.init()
+    advice = "; use --save FILE.gif (or .mp4) to write the animation instead"
+    reason = "" if headless else missing_display()
+    if reason:
+        raise ValueError(reason + advice)
     try:
+        pygame.display.init()  # display and fonts only: no audio device is needed
+        driver = pygame.display.get_driver()
+        if not headless and driver in OFFSCREEN_DRIVERS:  # SDL fell back to drawing off screen
+            pygame.quit()
+            raise ValueError(f"no usable display (SDL chose its {driver!r} video driver){advice}")
+        pygame.font.init()
         screen = pygame.display.set_mode(size)
     except pygame.error as exc:
-        raise RuntimeError(f"cannot open a window ({exc}); use --save run.gif for a headless export") from None
+        pygame.quit()
+        raise RuntimeError(f"cannot open a window ({exc}){advice}") from None
     pygame.display.set_caption("flexarm: the arm executing a tracking run")
     scene = Scene(trace, params, size)
     player = Player(n_samples=len(trace.time), dt=float(trace.time[1] - trace.time[0]))
@@ -197,11 +249,48 @@ def run_window(trace: Trace, params: ArmParams, size=(800, 600), fps: int = 60, 
     return player
 
 
+def frame_plan(time, fps: float, realtime: float, gif: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The samples an export draws, and how long each frame is shown [ms].
+
+    The frames together last the run's duration ``time[-1] - time[0]`` divided by ``realtime``: frame
+    i shows the sample i frame intervals × realtime into the run, and the last frame shows the final
+    sample for what remains of the duration (to within half an interval in an MP4, whose frames all
+    last 1 / fps). A GIF's delays are whole centiseconds (Pillow truncates milliseconds: 1000 / 15 ms
+    would play as 60 ms, 10 % fast), so its interval is the whole number of centiseconds nearest
+    100 / fps, at least 2 (browsers play shorter delays as 10 cs).
+
+    Parameters
+    ----------
+    time : (T,) sample times of the run [s], evenly spaced
+    fps : frames per second asked for
+    realtime : playback speed (2.0: twice as fast as the run)
+    gif : round the delays to whole centiseconds
+
+    Returns
+    -------
+    samples : (n,) int indices into ``time``
+    durations : (n,) display time of each frame [ms] (whole centiseconds for a GIF)
+    """
+    dt = float(time[1] - time[0])
+    interval = 10.0 * max(2, round(100.0 / fps)) if gif else 1000.0 / fps
+    total = 1000.0 * float(time[-1] - time[0]) / realtime
+    n = max(1, round(total / interval))
+    samples = np.minimum(np.round(np.arange(n) * interval * realtime / (1000.0 * dt)), len(time) - 1).astype(int)
+    samples[-1] = len(time) - 1
+    durations = np.full(n, interval)
+    durations[-1] = total - (n - 1) * interval
+    if gif:
+        durations[-1] = 10.0 * max(2, round(durations[-1] / 10.0))
+    return samples, durations
+
+
 def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, realtime: float = 1.0,
            size=(480, 360), progress=None) -> Path:
     """Write the scene to a GIF (Pillow) or MP4 (imageio-ffmpeg), with no display needed.
 
-    ``realtime`` is the playback speed: 2.0 plays the run twice as fast. Written atomically.
+    ``realtime`` is the playback speed: 2.0 plays the run twice as fast; the file lasts the run's
+    duration / realtime (:func:`frame_plan`; a GIF's frame rate is the nearest that whole-centisecond
+    delays allow). Written atomically.
     """
     from ._io import atomic_path
 
@@ -211,10 +300,7 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
         raise ValueError(f"export path must end in .gif or .mp4, got {str(path)!r}")
     if not (fps > 0 and realtime > 0):
         raise ValueError(f"fps and realtime must be > 0, got fps = {fps!r}, realtime = {realtime!r}")
-    dt = float(trace.time[1] - trace.time[0])
-    step = realtime / (fps * dt)
-    samples = np.arange(0, len(trace.time) - 1e-9, step).round().astype(int)
-    samples = np.append(samples[samples < len(trace.time)], len(trace.time) - 1)
+    samples, durations = frame_plan(trace.time, fps, realtime, gif=suffix == ".gif")
     scene = Scene(trace, params, size, buttons=False)
     frames = []
     for i, k in enumerate(samples):
@@ -226,8 +312,8 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
             from PIL import Image
 
             imgs = [Image.fromarray(f).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for f in frames]
-            imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=int(round(1000 / fps)), loop=0,
-                         optimize=True)
+            imgs[0].save(tmp, save_all=True, append_images=imgs[1:], duration=durations.astype(int).tolist(),
+                         loop=0, optimize=True)
         else:
             try:
                 import imageio.v2 as imageio

@@ -4,6 +4,7 @@ Every file is written atomically; a directory that already holds files is refuse
 """
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 from contextlib import contextmanager
@@ -38,6 +39,7 @@ def output_dir(out: str | Path, force: bool):
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.partial-"))
+        os.chmod(stage, 0o777 & ~_umask())  # mkdtemp makes 0700; a results directory is an ordinary one
         (stage / "figures").mkdir()
     except OSError as exc:
         _remove_empty(made)
@@ -55,6 +57,12 @@ def output_dir(out: str | Path, force: bool):
         shutil.rmtree(stage, ignore_errors=True)
         _remove_empty(made)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _remove_empty(dirs) -> None:

@@ -33,9 +33,10 @@ def _state(text: str) -> tuple[float, ...]:
 
 
 def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = True,
-            param_help: str = "override one arm parameter") -> None:
-    p.add_argument("--config", metavar="FILE", help="TOML file with [arm] and this command's table "
-                                                    "(a config.toml that flexarm wrote reproduces its run)")
+            param_help: str = "override one arm parameter",
+            config_help: str = "TOML file with [arm] and this command's table") -> None:
+    p.add_argument("--config", metavar="FILE",
+                   help=config_help + " (a config.toml that flexarm wrote reproduces its run)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help=param_help + " (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2)")
     if sets:
@@ -453,7 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_animate)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
-    _common(p, out="results", sets=False)
+    _common(p, out="results", sets=False,
+            config_help="TOML file with [arm], [plans.p1], [plans.swingup] and [tracking.<run>] tables")
     p.set_defaults(func=cmd_all)
     return parser
 

@@ -3,7 +3,11 @@ matplotlib Figure, built without pyplot so nothing is shown or kept globally; th
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
+from matplotlib.ticker import MaxNLocator
 
 from .solution import Solution
 
@@ -60,7 +64,7 @@ def iterations(sol: Solution, which: list[int] | None = None,
     """Report §2.3.4 / §3.2.2: chosen intermediate iterates, the optimum and the desired curve."""
     which = snapshot_iterations(sol) if which is None else which
     fig, axes = _rows(5, title)
-    cmap = __import__("matplotlib").colormaps["viridis"]
+    cmap = colormaps["viridis"]
     for k, it in enumerate(which):
         h = sol.history[it]
         if h.xs is None:
@@ -89,7 +93,8 @@ def convergence(sol: Solution, title: str = "Descent direction norm and cost alo
         ax1.legend(fontsize=8)
     ax2.semilogy(k, sol.costs, "o-", ms=3, color="tab:orange")
     ax2.set_ylabel("cost J")
-    ax2.set_xlabel("iteration")
+    ax2.set_xlabel("iteration (one Newton direction each, numbered from 0)")
+    ax2.xaxis.set_major_locator(MaxNLocator(integer=True))
     start = 0
     kept = [s for s in sol.info.get("stages", []) if s.get("in_history", True)]
     for s in kept[:-1]:
@@ -180,40 +185,98 @@ def compare_controllers(traces: dict, title: str = "Controllers on one perturbat
     return fig
 
 
+SWEEP_AXES = {
+    "model:m1r1": r"$m_1 r_1$ [× nominal]", "model:I1": r"$J_1$ about the joint [× nominal]",
+    "model:m2r2": r"$m_2 r_2$ [× nominal]", "model:m2": r"$m_2$ [× nominal]",
+    "model:I2": r"$J_2$ about the joint [× nominal]", "model:f1": r"$f_1$ − nominal [N m s/rad]",
+    "model:f2": r"$f_2$ − nominal [N m s/rad]", "velocity_noise": r"velocity measurement noise σ [rad/s]",
+    "torque_noise": "torque noise σ [N m]", "torque_lag": r"torque lag gain κ (1: no lag) [–]",
+    "delay": "measurement delay [s]", "pushes": "push profile (drawn at random, in no order)"}
+"""The x-axis of each criterion of the robustness campaign, with its unit."""
+
+OUTCOME_COLORS = {"reached the goal": "#1a9850", "missed": "#d73027"}
+"""The colours of a run's outcome in the robustness figures (and their key)."""
+_OUTCOME_CMAP = ListedColormap([OUTCOME_COLORS["missed"], OUTCOME_COLORS["reached the goal"]])
+SEEDED = ("velocity_noise", "torque_noise")
+"""Criteria with several seeded runs per value (the others have one run per value)."""
+
+
 def robustness_curves(curves: dict, criterion: str) -> Figure:
-    """Success fraction against the swept value of one criterion, a line per controller (for 'model',
-    one panel per parameter)."""
+    """The outcomes of one criterion of a robustness campaign (for 'model', a panel per parameter).
+
+    The noise criteria draw, per controller, the fraction of seeds that reach the goal at each noise
+    level (a level counts when it is above one half). The others have one run per value: each run is
+    a cell, green when it reached the goal and red when it missed, a row per controller, so that no
+    outcome hides behind another controller's; the pushes' cells are their random profiles, in no order.
+    """
     keys = sorted({k for c in curves.values() for k in c if k.split(":")[0] == criterion})
-    fig = Figure(figsize=(9.0, 2.2 * len(keys) + 0.8) if len(keys) > 1 else (7.0, 3.6), layout="constrained")
+    names = [n for n, c in curves.items() if any(k in c for k in keys)]
+    seeded = criterion in SEEDED
+    panel = 2.2 if seeded else 0.32 * len(names) + 0.9
+    fig = Figure(figsize=(9.0, panel * len(keys) + 0.9), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(keys), 1))
     for ax, key in zip(axes, keys):
-        for name, c in curves.items():
-            if key in c:
-                ax.plot(c[key]["values"], c[key]["success"], "o-", ms=3, label=name)
-        ax.set_ylim(-0.05, 1.05)
-        ax.set_ylabel("success")
-        ax.set_xlabel(key.replace(":", ": "))
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
+        if seeded:
+            for i, name in enumerate(names):  # thinner lines later, so that one on top of another shows
+                ax.plot(curves[name][key]["values"], curves[name][key]["success"], marker="os^dv"[i % 5], ms=4,
+                        lw=max(3.0 - 0.9 * i, 0.8), label=name)
+            ax.axhline(0.5, color="0.5", ls=":", lw=1.0, label="a level counts above this")
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_ylabel("fraction of seeds\nreaching the goal")
+            ax.grid(alpha=0.3)
+        else:
+            _outcome_cells(ax, {n: curves[n][key] for n in names if key in curves[n]}, ordered=criterion != "pushes")
+        ax.set_xlabel(SWEEP_AXES.get(key, key))
+    if seeded:
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8,
+                   title="controller")
+    else:
+        _outcome_key(fig)
     fig.suptitle(f"Robustness: {criterion.replace('_', ' ')}")
     return fig
 
 
+def _outcome_cells(ax, rows: dict, ordered: bool) -> None:
+    """One row of outcome cells per controller; columns at the swept values (``ordered``) or numbered."""
+    values = np.asarray(next(iter(rows.values()))["values"], dtype=float)
+    grid = np.array([r["success"] for r in rows.values()], dtype=float)
+    if ordered and len(values) > 1:
+        mid = (values[1:] + values[:-1]) / 2
+        edges = np.concatenate([[2 * values[0] - mid[0]], mid, [2 * values[-1] - mid[-1]]])
+    else:
+        edges = np.arange(len(values) + 1) - 0.5
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.pcolormesh(edges, np.arange(len(rows) + 1) - 0.5, grid, cmap=_OUTCOME_CMAP, vmin=0, vmax=1,
+                  edgecolors="w", linewidth=0.5)
+    ax.set_yticks(range(len(rows)), [f"{n} ({g.mean():.0%})" for n, g in zip(rows, grid)])
+    ax.set_ylim(len(rows) - 0.5, -0.5)  # the first controller on top
+
+
+def _outcome_key(fig: Figure) -> None:
+    """The key of the outcome colours, below the figure."""
+    fig.legend([Patch(color=c) for c in OUTCOME_COLORS.values()], list(OUTCOME_COLORS), loc="outside lower right",
+               ncol=2, fontsize=8)
+
+
 def robustness_region(rows: list[dict], controller: str) -> Figure:
-    """Heat map of success over the initial-state grid δθ1 × δθ2."""
+    """Which starts x0* + (δθ1, δθ2, 0, 0) of the campaign's grid reach the goal: green and red cells,
+    with their key."""
     rs = [r for r in rows if r["controller"] == controller and r["criterion"] == "region"]
     d1 = sorted({r["value"] for r in rs})
     d2 = sorted({float(r["parameter"]) for r in rs})
     grid = np.zeros((len(d2), len(d1)))
     for r in rs:
         grid[d2.index(float(r["parameter"])), d1.index(r["value"])] = r["success"]
-    fig = Figure(figsize=(5.0, 4.2), layout="constrained")
+    fig = Figure(figsize=(5.0, 4.6), layout="constrained")
     ax = fig.subplots()
-    ax.imshow(grid, origin="lower", cmap="RdYlGn", vmin=0, vmax=1, aspect="auto",
-              extent=(d1[0], d1[-1], d2[0], d2[-1]) if len(d1) > 1 and len(d2) > 1 else None)
-    ax.set_xlabel(r"$\delta\theta_1$ [rad]")
-    ax.set_ylabel(r"$\delta\theta_2$ [rad]")
-    ax.set_title(f"{controller}: success over the initial-state grid ({grid.mean():.0%})")
+    h1 = (d1[-1] - d1[0]) / (len(d1) - 1) if len(d1) > 1 else 1.0
+    h2 = (d2[-1] - d2[0]) / (len(d2) - 1) if len(d2) > 1 else 1.0
+    ax.imshow(grid, origin="lower", cmap=_OUTCOME_CMAP, vmin=0, vmax=1, aspect="auto", interpolation="nearest",
+              extent=(d1[0] - h1 / 2, d1[-1] + h1 / 2, d2[0] - h2 / 2, d2[-1] + h2 / 2))
+    ax.set_xlabel(r"$\delta\theta_1$ of the start [rad]")
+    ax.set_ylabel(r"$\delta\theta_2$ of the start [rad]")
+    ax.set_title(f"{controller}: start x0* + (δθ1, δθ2, 0, 0); {grid.mean():.0%} reach the goal", fontsize=10)
+    _outcome_key(fig)
     return fig
 
 
@@ -230,8 +293,8 @@ def robustness_bars(scores: dict) -> Figure:
                label=name)
     ax.set_xticks(x, [c.replace("_", "\n") for c in criteria], fontsize=8)
     ax.set_ylim(0, 1.05)
-    ax.set_ylabel("score")
+    ax.set_ylabel("score (0: none survive, 1: all)")
     ax.grid(alpha=0.3, axis="y")
-    ax.legend(fontsize=8)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8, title="controller")
     ax.set_title("Robustness scorecard (region is reported beside the overall score)")
     return fig
