@@ -9,9 +9,10 @@ import time
 import numpy as np
 
 from flexarm.control import LQMPC
-from flexarm.presets import P2, P3, P4, build_controller, solve_plan
-from flexarm.robustness import controller_gains
-from flexarm.simulate import Plant, PlantArrays, run_batch, simulate
+from flexarm.app.presets import P2, P3, P4, build_controller, solve_plan
+from flexarm.robustness.campaign import controller_gains
+from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.plant import Plant, PlantArrays
 
 
 def batched(K, sol, plants, X0, goal, eps):

@@ -3,7 +3,7 @@ import pytest
 import numpy as np
 
 from flexarm import ArmParams, TwoLinkArm
-from flexarm.newton import _direction, trial_cost
+from flexarm.ocp.newton import _direction, trial_cost
 
 
 @pytest.fixture

@@ -11,9 +11,9 @@ import numpy as np
 import pygame
 import pytest
 
-from flexarm.animation import COLORS, Player, Scene, export, handle_event, missing_display, run_window
-from flexarm.params import ArmParams
-from flexarm.solution import Trace
+from flexarm.viz.animation import COLORS, Player, Scene, export, handle_event, missing_display, run_window
+from flexarm.model.params import ArmParams
+from flexarm.sim.trace import Trace
 
 
 def make_trace(T=400, dt=0.01):
@@ -94,7 +94,7 @@ def test_frame_shows_both_arms(scene):
 
 
 def test_animate_command_exports_a_trace(tmp_path):
-    from flexarm.cli import main
+    from flexarm.app.cli import main
 
     make_trace().save(tmp_path / "trace.npz")
     assert main(["animate", "--trace", str(tmp_path / "trace.npz"), "--save", str(tmp_path / "a.gif"),
@@ -137,7 +137,7 @@ def test_animate_without_a_display_says_save_within_seconds(tmp_path):
     make_trace().save(tmp_path / "trace.npz")
     env = {k: v for k, v in os.environ.items() if k not in ("SDL_VIDEODRIVER", "DISPLAY", "WAYLAND_DISPLAY")}
     t0 = wall.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "flexarm.cli", "animate", "--trace", str(tmp_path / "trace.npz")],
+    done = subprocess.run([sys.executable, "-m", "flexarm.app.cli", "animate", "--trace", str(tmp_path / "trace.npz")],
                           env=env, capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and wall.perf_counter() - t0 < 30
     assert done.stderr.startswith("flexarm: error:") and "--save" in done.stderr and done.stderr.count("\n") == 1

@@ -4,7 +4,7 @@ import json
 import numpy as np
 import pytest
 
-from flexarm.cli import main
+from flexarm.app.cli import main
 
 
 def test_equilibria_prints_the_four_family_members(capsys):

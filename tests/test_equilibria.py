@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from flexarm import ArmParams, equilibrium, equilibrium_family
-from flexarm.equilibria import named_equilibrium
+from flexarm.model.equilibria import named_equilibrium
 
 
 @pytest.mark.parametrize("theta1", [-0.35, 0.0, 0.52, 2.0, np.pi])

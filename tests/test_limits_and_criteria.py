@@ -4,11 +4,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flexarm.lq import solve_lq
-from flexarm.metrics import benchmark_criteria
-from flexarm.params import ArmParams
-from flexarm.presets import P1, P2, P3, PLANTS, run_track, solve_plan, with_preset
-from flexarm.solution import Trace
+from flexarm.ocp.lq import solve_lq
+from flexarm.sim.metrics import benchmark_criteria
+from flexarm.model.params import ArmParams
+from flexarm.app.presets import P1, P2, P3, PLANTS, run_track, solve_plan, with_preset
+from flexarm.sim.trace import Trace
 
 
 def test_swing_up_within_a_torque_bound_respects_it_and_ends_upright():

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from flexarm.lq import NotConvexError, solve_lq
+from flexarm.ocp.lq import NotConvexError, solve_lq
 
 
 def random_problem(rng, N=50, n=4, m=1, cross=True, affine=True):

@@ -5,16 +5,16 @@ import numpy as np
 import pytest
 
 from flexarm import ArmParams, TwoLinkArm
-from flexarm.cost import TrackingCost
-from flexarm.discretize import LinearModel, euler
-from flexarm.linesearch import ArmijoOptions
-from flexarm.lq import NotConvexError, solve_lq
-from flexarm.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
+from flexarm.ocp.cost import TrackingCost
+from flexarm.model.discretize import LinearModel, euler
+from flexarm.ocp.linesearch import ArmijoOptions
+from flexarm.ocp.lq import NotConvexError, solve_lq
+from flexarm.ocp.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
                             trial_cost)
-from flexarm.presets import P1, P2, build_problem, continuation_horizons, solve_plan
-from flexarm.problem import OCProblem
-from flexarm.reference import Reference
-from flexarm.solution import Solution, Status
+from flexarm.app.presets import P1, P2, build_problem, continuation_horizons, solve_plan
+from flexarm.ocp.problem import OCProblem
+from flexarm.ocp.reference import Reference
+from flexarm.ocp.solution import Solution, Status
 from conftest import slope_and_derivative
 
 

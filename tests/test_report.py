@@ -17,14 +17,16 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from flexarm import config, plotting
-from flexarm.cli import main
+from flexarm.app import config
+from flexarm.viz import plotting
+from flexarm.app.cli import main
 from flexarm.errors import ConfigError
-from flexarm.goal import RunStatus
-from flexarm.metrics import tracking_metrics
-from flexarm.presets import run_track, solve_plan
-from flexarm.report import BOUNDED_RUN, job_config, may_miss, run_all, tracking_runs
-from flexarm.solution import Solution, Trace
+from flexarm.sim.goal import RunStatus
+from flexarm.sim.metrics import tracking_metrics
+from flexarm.app.presets import run_track, solve_plan
+from flexarm.app.report import BOUNDED_RUN, job_config, may_miss, run_all, tracking_runs
+from flexarm.ocp.solution import Solution
+from flexarm.sim.trace import Trace
 
 GIVEN = """
 [plans.p1]

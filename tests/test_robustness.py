@@ -6,10 +6,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexarm.presets import P2, P3, P4, build_controller, solve_plan
-from flexarm.robustness import (QUICK, RobustnessConfig, build_runs, controller_gains, derived_vector,
+from flexarm.app.presets import P2, P3, P4, build_controller, solve_plan
+from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, controller_gains, derived_vector,
                                 push_profiles, run_campaign, score, success_curves, _plant_of)
-from flexarm.simulate import simulate
+from flexarm.sim.loop import simulate
 
 BASELINE = Path(__file__).parent / "data" / "robustness_quick.json"
 
@@ -21,7 +21,7 @@ def p2():
 
 
 def test_derived_vector_is_the_models_and_scales_the_benchmarks_parameters():
-    from flexarm.params import ArmParams
+    from flexarm.model.params import ArmParams
 
     p = ArmParams()
     assert np.allclose(derived_vector(p), p.vector(), rtol=1e-14)

@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 from flexarm.control import TVLQR, CvxpyMPC, LQMPC, MPCOptions, OSQPMPC
-from flexarm.goal import RunStatus, wrapped_error
-from flexarm.metrics import tracking_metrics
-from flexarm.presets import P1, P2, P3, P3_LARGE, P4, build_controller, run_track, solve_plan
-from flexarm.simulate import Plant, simulate
-from flexarm.solution import Trace
+from flexarm.sim.goal import RunStatus, wrapped_error
+from flexarm.sim.metrics import tracking_metrics
+from flexarm.app.presets import P1, P2, P3, P3_LARGE, P4, build_controller, run_track, solve_plan
+from flexarm.sim.loop import simulate
+from flexarm.sim.plant import Plant
+from flexarm.sim.trace import Trace
 
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 

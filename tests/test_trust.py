@@ -7,17 +7,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexarm import discretize, TwoLinkArm
+from flexarm import TwoLinkArm, discretize
 from flexarm._io import write_json
-from flexarm.artifacts import output_dir
-from flexarm.cli import main
+from flexarm.app.artifacts import output_dir
+from flexarm.app.cli import main
 from flexarm.control import TVLQR, MPCOptions, OSQPMPC
 from flexarm.errors import SolverError
-from flexarm.goal import DEFAULT_TOLERANCE, RunStatus, run_status, within
-from flexarm.presets import PLANTS
-from flexarm.robustness import QUICK, run_campaign
-from flexarm.simulate import Plant, simulate
-from flexarm.solution import Solution
+from flexarm.sim.goal import DEFAULT_TOLERANCE, RunStatus, run_status, within
+from flexarm.app.presets import PLANTS
+from flexarm.robustness.campaign import QUICK, run_campaign
+from flexarm.sim.loop import simulate
+from flexarm.sim.plant import Plant
+from flexarm.ocp.solution import Solution
 
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 
@@ -274,7 +275,7 @@ def test_the_package_says_what_it_is():
     meta = metadata("flexarm")
     assert meta["License-Expression"] == "MIT" and "Topic :: Scientific/Engineering" in meta.get_all("Classifier")
     assert (Path(flexarm.__file__).parent / "py.typed").exists()
-    assert str(flexarm.solution.Status.CONVERGED) == "converged" and str(RunStatus.MISSED) == "missed"
+    assert str(flexarm.ocp.solution.Status.CONVERGED) == "converged" and str(RunStatus.MISSED) == "missed"
 
 
 def test_an_infeasible_velocity_bound_fails_the_run_not_the_command(pendubot_reference):

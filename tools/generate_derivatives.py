@@ -10,7 +10,7 @@ from pathlib import Path
 
 import sympy as sp
 
-OUT = Path(__file__).resolve().parents[1] / "src" / "flexarm" / "_generated.py"
+OUT = Path(__file__).resolve().parents[1] / "src" / "flexarm" / "model" / "_generated.py"
 
 
 def accelerations():

@@ -1,13 +1,13 @@
 """flexarm: optimal control of an underactuated planar two-link arm (a pendubot)."""
-from ._cache import use_versioned_cache
+from flexarm._cache import use_versioned_cache
 
 use_versioned_cache()  # before any kernel is defined
 
-from .discretize import DiscreteModel, Integrator, discretize, euler, rk4
-from .equilibria import Equilibrium, equilibrium, equilibrium_family
-from .errors import ConfigError, ShapeError
-from .model import TwoLinkArm
-from .params import ArmParams
+from flexarm.model.discretize import DiscreteModel, Integrator, discretize, euler, rk4
+from flexarm.model.equilibria import Equilibrium, equilibrium, equilibrium_family
+from flexarm.errors import ConfigError, ShapeError
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.params import ArmParams
 
 __version__ = "0.1.0"
 

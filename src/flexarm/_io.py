@@ -110,6 +110,11 @@ def jsonable(obj):
     raise TypeError(f"cannot write {type(obj).__name__} to JSON")
 
 
+def plain(v):
+    """Plain data for JSON, leaving what already is (``jsonable`` raises on the unknown)."""
+    return v if isinstance(v, (str, int, float, bool, type(None), list, dict)) else jsonable(v)
+
+
 def _tomlable(obj):
     if isinstance(obj, dict):
         return {str(k): _tomlable(v) for k, v in obj.items() if v is not None}

@@ -8,7 +8,7 @@ The public wrappers in ``model.py`` and ``discretize.py`` validate inputs and pa
 import numpy as np
 from numba import njit
 
-from ._generated import accel, accel_hess, accel_jac
+from flexarm.model._generated import accel, accel_hess, accel_jac
 
 EULER = 0
 RK4 = 1

@@ -1,7 +1,7 @@
 """Input checks shared by the public wrappers: shapes, finiteness, clear messages."""
 import numpy as np
 
-from .errors import ShapeError
+from flexarm.errors import ShapeError
 
 
 def as_state(x, name: str = "x") -> np.ndarray:

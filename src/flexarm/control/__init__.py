@@ -3,11 +3,11 @@
     u_t = ū_t + Δu_t,
 
 with (x̄, ū) the trajectory tracked. TV-LQR's law is Δu_t = K_t (y_t − x̄_t) with the gains of the
-shared Riccati solver (``flexarm.lq``) on the linearization along (x̄, ū) — the sign of K is that of
+shared Riccati solver (``flexarm.ocp.lq``) on the linearization along (x̄, ū) — the sign of K is that of
 docs/problems.md. MPC solves, each sample, the LQ problem over a window of N samples on the same
 linearization and applies its first input.
 """
-from .mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, make_mpc
-from .tvlqr import TVLQR
+from flexarm.control.mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, make_mpc
+from flexarm.control.tvlqr import TVLQR
 
 __all__ = ["TVLQR", "LQMPC", "OSQPMPC", "CvxpyMPC", "MPCOptions", "make_mpc"]

@@ -24,11 +24,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .. import _kernels as _k
-from ..cost import _as_weight
-from ..errors import SolverError
-from ..lq import solve_lq
-from .tvlqr import Tracker
+from flexarm import _kernels as _k
+from flexarm.ocp.cost import _as_weight
+from flexarm.errors import SolverError
+from flexarm.ocp.lq import solve_lq
+from flexarm.control.tvlqr import Tracker
 
 SOLVERS = ("riccati", "osqp", "cvxpy")
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cost import _as_weight
-from ..lq import solve_lq
+from flexarm.ocp.cost import _as_weight
+from flexarm.ocp.lq import solve_lq
 
 
 class Tracker:

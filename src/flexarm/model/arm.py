@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _kernels as K
-from ._validate import as_input, as_state
-from .params import ArmParams
+from flexarm import _kernels as K
+from flexarm._validate import as_input, as_state
+from flexarm.model.params import ArmParams
 
 
 class TwoLinkArm:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels as _k
+from flexarm import _kernels as _k
 
 
 class NotConvexError(ValueError):

@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from .solution import ArmijoRecord
+from flexarm.ocp.solution import ArmijoRecord
 
 
 @dataclass(frozen=True)

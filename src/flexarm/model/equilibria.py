@@ -9,8 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import TwoLinkArm
-from .params import ArmParams
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.params import ArmParams
 
 NAMED = {  # (θ1, absolute angle of link 2), "down" meaning hanging
     "down-down": (0.0, 0.0),

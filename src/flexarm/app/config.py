@@ -9,8 +9,8 @@ import dataclasses
 import typing
 from pathlib import Path
 
-from .errors import ConfigError
-from .params import ArmParams, read_toml
+from flexarm.errors import ConfigError
+from flexarm.model.params import ArmParams, read_toml
 
 
 def _coerce(name: str, value, annotation, current):

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .goal import wrapped_error
-from .solution import Trace
+from flexarm.sim.goal import wrapped_error
+from flexarm.sim.trace import Trace
 
 
 def tracking_metrics(trace: Trace) -> dict:
@@ -12,7 +12,7 @@ def tracking_metrics(trace: Trace) -> dict:
     Σ u² dt [N² m² s], and the controller's time per step (median, 99th percentile) against the budget dt.
 
     The final error is the last state's difference to the goal (the reference's last state), angles
-    wrapped into [−π, π): what the success test of :mod:`flexarm.goal` compares with the tolerance. A
+    wrapped into [−π, π): what the success test of :mod:`flexarm.sim.goal` compares with the tolerance. A
     run that stopped early (diverged, solver failed) has its errors computed over the samples before
     the stop and an infinite final error.
     """

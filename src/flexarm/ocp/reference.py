@@ -9,8 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from .equilibria import Equilibrium
-from .params import ArmParams
+from flexarm.model.equilibria import Equilibrium
+from flexarm.model.params import ArmParams
 
 
 def cubic(tau) -> np.ndarray:

@@ -6,11 +6,11 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _kernels as _k
-from .cost import TrackingCost
-from .discretize import DiscreteModel, LinearModel
-from .errors import ShapeError
-from .reference import Reference
+from flexarm import _kernels as _k
+from flexarm.ocp.cost import TrackingCost
+from flexarm.model.discretize import DiscreteModel, LinearModel
+from flexarm.errors import ShapeError
+from flexarm.ocp.reference import Reference
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ConfigError
+from flexarm.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ class ArmParams:
         return cls.from_dict(data.get("arm", data))
 
     def save(self, path: str | Path) -> None:
-        from ._io import write_toml
+        from flexarm._io import write_toml
 
         write_toml(path, {"arm": self.to_dict()})
 

@@ -3,7 +3,7 @@
 The criteria are those of the robustness benchmark of the open double-pendulum (pendubot/acrobot)
 benchmark suite, implemented for this package's plants and controllers. Each criterion sweeps one
 disturbance over ``n_values`` values with the controller always built on the nominal model; a run
-succeeds by the one success test of :mod:`flexarm.goal`: its final state strictly within ``eps`` of
+succeeds by the one success test of :mod:`flexarm.sim.goal`: its final state strictly within ``eps`` of
 the goal (angles wrapped), or, with ``any_time``, some sample after the start.
 
 * model: one parameter at a time, m1r1, I1, m2r2, m2, I2 over 0.75–1.25 × nominal (the benchmark's
@@ -33,9 +33,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .goal import final_success, first_within, wrapped_error
-from .params import ArmParams
-from .simulate import Plant, PlantArrays, run_batch, simulate
+from flexarm.sim.goal import final_success, first_within, wrapped_error
+from flexarm.model.params import ArmParams
+from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.plant import Plant, PlantArrays
 
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
 MODEL_PARAMS = ("m1r1", "I1", "m2r2", "m2", "I2", "f1", "f2")
@@ -202,9 +203,9 @@ def _batch_chunk(job):
 def _osqp_chunk(job):
     """Run constrained-MPC runs one by one (OSQP cannot go inside a compiled kernel). A run whose QP
     fails stops there and counts as failed."""
-    from .control import MPCOptions, OSQPMPC
-    from .discretize import discretize
-    from .model import TwoLinkArm
+    from flexarm.control import MPCOptions, OSQPMPC
+    from flexarm.model.discretize import discretize
+    from flexarm.model.arm import TwoLinkArm
 
     params, dt, integrator, xs_ref, us_ref, options, starts, plants, goal, eps = job
     model = discretize(TwoLinkArm(ArmParams(**params)), dt, integrator)
@@ -275,8 +276,8 @@ class _Executor:
 
 def controller_gains(name: str, model, xs_ref, us_ref):
     """The gain schedule (T-1, 1, 4) of a gain-type controller of the campaign."""
-    from .control import LQMPC, TVLQR
-    from .presets import P3, P4
+    from flexarm.control import LQMPC, TVLQR
+    from flexarm.app.presets import P3, P4
 
     if name == "lqr":
         Q = np.diag(P3.Q)
@@ -288,7 +289,7 @@ def controller_gains(name: str, model, xs_ref, us_ref):
 def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, progress=None, scheduler=None,
                  workers: int | None = None) -> dict:
     """Run every controller of ``cfg`` on the campaign's runs. Returns {'runs': rows, 'scores': ...}."""
-    from .presets import P4
+    from flexarm.app.presets import P4
 
     T = xs_ref.shape[0]
     goal, eps = xs_ref[-1].copy(), np.asarray(cfg.eps, float)

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import artifacts, config
-from .errors import ConfigError
+from flexarm.app import artifacts, config
+from flexarm.errors import ConfigError
 
 
 def _floats(text: str, n: int | None = None, name: str = "value") -> tuple[float, ...]:
@@ -49,8 +49,8 @@ def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = Tru
 
 
 def cmd_equilibria(args) -> int:
-    from .equilibria import equilibrium_family
-    from .params import ArmParams
+    from flexarm.model.equilibria import equilibrium_family
+    from flexarm.model.params import ArmParams
 
     params = ArmParams.load(args.config) if args.config else ArmParams()
     params = params.with_overrides(args.param)
@@ -69,11 +69,11 @@ def cmd_equilibria(args) -> int:
 
 
 def cmd_simulate(args) -> int:
-    from . import plotting
-    from ._io import save_figure, write_npz
-    from .discretize import discretize
-    from .model import TwoLinkArm
-    from .presets import SimulateConfig
+    from flexarm.viz import plotting
+    from flexarm._io import save_figure, write_npz
+    from flexarm.model.discretize import discretize
+    from flexarm.model.arm import TwoLinkArm
+    from flexarm.app.presets import SimulateConfig
 
     cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
                              ("integrator", args.integrator)) if v is not None}
@@ -106,7 +106,7 @@ PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": i
 
 
 def _plan_config(args):
-    from .presets import PROBLEMS, with_preset
+    from flexarm.app.presets import PROBLEMS, with_preset
 
     base = PROBLEMS[args.problem]
     if args.preset:
@@ -126,7 +126,7 @@ def print_iteration(stage: int | None, it: int, rec) -> None:
 
 
 def cmd_plan(args) -> int:
-    from .presets import solve_plan
+    from flexarm.app.presets import solve_plan
 
     cfg = _plan_config(args)
     with artifacts.output_dir(args.out, args.force) as out:
@@ -144,10 +144,10 @@ def cmd_plan(args) -> int:
 def _reference(cfg):
     """(model, xs*, us*, torque bound of the plan) that a TrackConfig tracks: its solution file, or
     its problem solved here."""
-    from .discretize import discretize
-    from .model import TwoLinkArm
-    from .params import ArmParams
-    from .solution import Solution
+    from flexarm.model.discretize import discretize
+    from flexarm.model.arm import TwoLinkArm
+    from flexarm.model.params import ArmParams
+    from flexarm.ocp.solution import Solution
 
     if cfg.solution:
         sol = Solution.load(cfg.solution)
@@ -165,7 +165,7 @@ def _reference(cfg):
 def _solve_nominal(problem: str, preset: str | None, params):
     """Solve a canonical plan (on a preset plant, on ``params`` when given) for a controller to track:
     (plan config, nominal model, solution)."""
-    from .presets import nominal_plan, solve_plan
+    from flexarm.app.presets import nominal_plan, solve_plan
 
     cfg = nominal_plan(problem, preset, params)
     print(f"solving {problem} on the nominal model ...", flush=True)
@@ -180,7 +180,7 @@ def _with_params(cfg, assignments):
     it names none)."""
     if not assignments:
         return cfg
-    from .presets import nominal_plan
+    from flexarm.app.presets import nominal_plan
 
     base = cfg.params if cfg.params is not None else nominal_plan(cfg.problem, cfg.preset, None).params
     return config.apply(cfg, {"arm": {**base.to_dict(), **config.parse_assignments(assignments)}}, "arm")
@@ -192,7 +192,7 @@ TRACK_FLAGS = ("problem", "preset", "delta", "solver", "horizon", "u_max", "dela
 
 
 def cmd_track(args) -> int:
-    from .presets import TRACKS, run_track
+    from flexarm.app.presets import TRACKS, run_track
 
     cfg = config.load(TRACKS[args.controller], args.config, "track", args.set)
     if cfg.controller != args.controller:
@@ -236,7 +236,7 @@ def print_criteria(c: dict) -> None:
 
 
 def cmd_score(args) -> int:
-    from .solution import Trace
+    from flexarm.sim.trace import Trace
 
     trace = Trace.load(args.trace)
     c = artifacts.criteria_of(trace)
@@ -248,7 +248,7 @@ def cmd_score(args) -> int:
 
 
 def cmd_presets(args) -> int:
-    from .presets import PLANTS
+    from flexarm.app.presets import PLANTS
 
     for name, pr in PLANTS.items():
         p = pr.params
@@ -261,9 +261,9 @@ def cmd_presets(args) -> int:
 
 
 def cmd_robustness(args) -> int:
-    from ._io import save_figure, write_json
-    from .robustness import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
-    from . import plotting
+    from flexarm._io import save_figure, write_json
+    from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
+    from flexarm.viz import plotting
 
     cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set)
     cli = {"problem": args.problem, "preset": args.preset}
@@ -306,16 +306,16 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    from .params import ArmParams
-    from .presets import TRACKS, run_track
-    from .solution import Trace
+    from flexarm.model.params import ArmParams
+    from flexarm.app.presets import TRACKS, run_track
+    from flexarm.sim.trace import Trace
 
     if args.trace:
         trace = Trace.load(args.trace)
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
     else:
-        from .presets import nominal_plan
+        from flexarm.app.presets import nominal_plan
 
         params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
         plan, model, sol = _solve_nominal(args.problem, args.preset, params)
@@ -326,13 +326,13 @@ def cmd_animate(args) -> int:
         trace = run_track(cfg, model, sol.xs, sol.us)
         params = model.params
     if args.save:
-        from .animation import export
+        from flexarm.viz.animation import export
 
         path = export(trace, params, args.save, fps=args.fps, realtime=args.realtime,
                       progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         return 0
-    from .animation import run_window
+    from flexarm.viz.animation import run_window
 
     try:
         run_window(trace, params)
@@ -342,7 +342,7 @@ def cmd_animate(args) -> int:
 
 
 def cmd_all(args) -> int:
-    from .report import run_all
+    from flexarm.app.report import run_all
 
     return run_all(args.out, force=args.force, config_path=args.config, params=args.param)
 
@@ -355,7 +355,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from flexarm import __version__
 
     parser = _Parser(prog="flexarm", description=__doc__, epilog=EXIT_CODES,
                      formatter_class=argparse.RawDescriptionHelpFormatter)

@@ -10,16 +10,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cost import TrackingCost
-from .discretize import discretize
-from .equilibria import equilibrium
-from .goal import DEFAULT_TOLERANCE
-from .linesearch import ArmijoOptions
-from .model import TwoLinkArm
-from .newton import NewtonOptions, solve_continuation, solve_newton
-from .params import ArmParams
-from .problem import OCProblem
-from .reference import point_to_point, swing_up
+from flexarm.ocp.cost import TrackingCost
+from flexarm.model.discretize import discretize
+from flexarm.model.equilibria import equilibrium
+from flexarm.sim.goal import DEFAULT_TOLERANCE
+from flexarm.ocp.linesearch import ArmijoOptions
+from flexarm.model.arm import TwoLinkArm
+from flexarm.ocp.newton import NewtonOptions, solve_continuation, solve_newton
+from flexarm.model.params import ArmParams
+from flexarm.ocp.problem import OCProblem
+from flexarm.ocp.reference import point_to_point, swing_up
 
 
 PROBLEM_NAMES = ("p1", "swingup")
@@ -234,7 +234,7 @@ class TrackConfig:
 
     @property
     def mpc_options(self):
-        from .control import MPCOptions
+        from flexarm.control import MPCOptions
 
         return MPCOptions(horizon=self.horizon, Q=self.Q, R=self.R, Q_T=self.Q_T, terminal=self.terminal,
                           solver=self.solver, u_max=self.u_max, velocity_max=self.velocity_max,
@@ -250,7 +250,7 @@ TRACKS = {"lqr": P3, "mpc": P4}
 
 def build_controller(cfg: TrackConfig, model, xs_ref, us_ref):
     """The controller a TrackConfig describes, on the nominal model along (xs_ref, us_ref)."""
-    from .control import TVLQR, make_mpc
+    from flexarm.control import TVLQR, make_mpc
 
     if cfg.controller == "lqr":
         Q = np.diag(cfg.Q)
@@ -260,7 +260,7 @@ def build_controller(cfg: TrackConfig, model, xs_ref, us_ref):
 
 def true_plant(cfg: TrackConfig, model):
     """The plant of a run: the model's parameters with ``mismatch`` applied, and the noise settings."""
-    from .simulate import Plant
+    from flexarm.sim.plant import Plant
 
     return Plant(params=model.params.with_overrides(list(cfg.mismatch)), dt=model.dt,
                  integrator=cfg.plant_integrator or model.integrator.value, substeps=cfg.substeps,
@@ -270,7 +270,7 @@ def true_plant(cfg: TrackConfig, model):
 
 def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
     """Track (xs_ref, us_ref) from xs_ref[0] + delta on the true plant. Returns the Trace."""
-    from .simulate import simulate
+    from flexarm.sim.loop import simulate
 
     controller = build_controller(cfg, model, xs_ref, us_ref)
     return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model), cfg.goal_tolerance)

@@ -12,10 +12,10 @@ from enum import Enum
 
 import numpy as np
 
-from . import _kernels as K
-from ._validate import as_input, as_inputs, as_state, as_states
-from .errors import ShapeError
-from .model import TwoLinkArm
+from flexarm import _kernels as K
+from flexarm._validate import as_input, as_inputs, as_state, as_states
+from flexarm.errors import ShapeError
+from flexarm.model.arm import TwoLinkArm
 
 
 class Integrator(str, Enum):

@@ -33,12 +33,12 @@ from typing import Callable, Literal, Sequence
 
 import numpy as np
 
-from . import _kernels as _k
-from .discretize import LinearModel
-from .linesearch import ArmijoOptions, armijo
-from .lq import LQSolution, NotConvexError, solve_lq
-from .problem import OCProblem
-from .solution import IterationRecord, Solution, Status
+from flexarm import _kernels as _k
+from flexarm.model.discretize import LinearModel
+from flexarm.ocp.linesearch import ArmijoOptions, armijo
+from flexarm.ocp.lq import LQSolution, NotConvexError, solve_lq
+from flexarm.ocp.problem import OCProblem
+from flexarm.ocp.solution import IterationRecord, Solution, Status
 
 Progress = Callable[[int, IterationRecord], None]
 

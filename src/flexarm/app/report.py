@@ -19,17 +19,18 @@ from pathlib import Path
 
 import numpy as np
 
-from . import artifacts, config, plotting
-from ._io import save_figure, write_json, write_text, write_toml
-from .animation import export, frame_plan
-from .discretize import discretize
-from .equilibria import equilibrium_family
-from .errors import ConfigError
-from .model import TwoLinkArm
-from .params import ArmParams, read_toml
-from .presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig, SimulateConfig, TrackConfig,
+from flexarm.app import artifacts, config
+from flexarm.viz import plotting
+from flexarm._io import save_figure, write_json, write_text, write_toml
+from flexarm.viz.animation import export, frame_plan
+from flexarm.model.discretize import discretize
+from flexarm.model.equilibria import equilibrium_family
+from flexarm.errors import ConfigError
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.params import ArmParams, read_toml
+from flexarm.app.presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig, SimulateConfig, TrackConfig,
                       run_track, solve_plan, with_preset)
-from .robustness import RobustnessConfig, run_campaign, success_curves
+from flexarm.robustness.campaign import RobustnessConfig, run_campaign, success_curves
 
 PLAN_CFG = {"p1": P1, "swingup": P2}
 """The plans of the main job, by name (each the config of that problem)."""
@@ -180,7 +181,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     ----------
     out : str or Path
         The results directory: written whole when the job ends, or not at all
-        (:func:`flexarm.artifacts.output_dir`).
+        (:func:`flexarm.app.artifacts.output_dir`).
     force : bool
         Replace an ``out`` that already has files.
     config_path : str or Path, optional

@@ -12,10 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import __version__, config, plotting
-from ._io import save_figure, write_csv, write_json, write_toml
-from .metrics import benchmark_criteria, tracking_metrics
-from .solution import Solution
+from flexarm import __version__
+from flexarm.app import config
+from flexarm.viz import plotting
+from flexarm._io import save_figure, write_csv, write_json, write_toml
+from flexarm.sim.metrics import benchmark_criteria, tracking_metrics
+from flexarm.ocp.solution import Solution
 
 
 @contextmanager
@@ -108,7 +110,7 @@ def write_table_csv(path, rows: list[dict]) -> None:
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
     writer.writeheader()
     writer.writerows(rows)
-    from ._io import write_text
+    from flexarm._io import write_text
 
     write_text(path, buf.getvalue())
 

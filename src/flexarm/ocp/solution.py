@@ -8,8 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._io import jsonable, read_npz, write_npz
-from .goal import RunStatus
+from flexarm._io import plain, read_npz, write_npz
 
 
 class Status(str, Enum):
@@ -106,7 +105,7 @@ class Solution:
         if len(snaps) > n_iterates:
             keep = np.unique(np.linspace(0, len(snaps) - 1, n_iterates).round().astype(int))
             snaps = [snaps[i] for i in keep]
-        armijo = [None if h.armijo is None else {k: _plain(v) for k, v in h.armijo.__dict__.items()}
+        armijo = [None if h.armijo is None else {k: plain(v) for k, v in h.armijo.__dict__.items()}
                   for h in self.history]
         meta = {"dt": self.dt, "final_cost": self.cost, "status": self.status.value, "message": self.message,
                 "nit": self.nit, "info": self.info, "armijo": armijo}
@@ -118,7 +117,7 @@ class Solution:
                   K=self.K, sigma=self.sigma, cost=self.costs, descent=self.descent_norms, step=self.steps,
                   iterate_index=np.array([i for i, _ in snaps], dtype=int),
                   iterate_length=np.array([len(h.xs) for _, h in snaps], dtype=int),
-                  iterate_xs=it_xs, iterate_us=it_us, meta=np.array(json.dumps(meta, default=_plain)))
+                  iterate_xs=it_xs, iterate_us=it_us, meta=np.array(json.dumps(meta, default=plain)))
 
     @classmethod
     def load(cls, path: str | Path) -> "Solution":
@@ -148,64 +147,3 @@ class Solution:
         if sol.xs.shape != (T, 4) or T < 2 or sol.us.shape != (T, 1) or sol.xs_ref.shape != (T, 4):
             raise ValueError(f"{str(path)!r} is not a flexarm solution: its arrays' shapes do not fit together")
         return sol
-
-
-def _plain(v):
-    """Plain data for JSON, leaving what already is (``jsonable`` raises on the unknown)."""
-    return v if isinstance(v, (str, int, float, bool, type(None), list, dict)) else jsonable(v)
-
-
-@dataclass(frozen=True)
-class Trace:
-    """A closed-loop run.
-
-    Attributes
-    ----------
-    time : (T,) [s];  xs : (T, 4) true states;  us : (T, 1) applied torques (the last row repeats)
-    xs_ref, us_ref : the trajectory tracked;  solve_time : (T-1,) controller time per step [s]
-    controller, solver : names
-    status : how the run ended, by the one success test of :mod:`flexarm.goal`
-    stopped_at : the first sample without a valid state (the run diverged, or its solver failed), or -1
-    message : why it ended so, in words
-    info : the plant and controller settings, as plain data
-    """
-
-    time: np.ndarray
-    xs: np.ndarray
-    us: np.ndarray
-    xs_ref: np.ndarray
-    us_ref: np.ndarray
-    solve_time: np.ndarray
-    controller: str
-    solver: str = ""
-    status: RunStatus = RunStatus.SUCCESS
-    stopped_at: int = -1
-    message: str = ""
-    info: dict = field(default_factory=dict)
-
-    @property
-    def ok(self) -> bool:
-        """The run reached its goal."""
-        return self.status is RunStatus.SUCCESS
-
-    def save(self, path: str | Path) -> None:
-        meta = {"controller": self.controller, "solver": self.solver, "status": self.status.value,
-                "stopped_at": self.stopped_at, "message": self.message, "info": self.info}
-        write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
-                  solve_time=self.solve_time, meta=np.array(json.dumps(meta, default=_plain)))
-
-    @classmethod
-    def load(cls, path: str | Path) -> "Trace":
-        """Read what :meth:`save` wrote; refuses anything else with a message naming the file."""
-        data = read_npz(path, {"time", "xs", "us", "xs_ref", "us_ref", "solve_time", "meta"}, "trace")
-        try:
-            meta = json.loads(str(data.pop("meta")))
-            meta["status"] = RunStatus(meta["status"])
-            trace = cls(**data, **meta)
-        except (ValueError, TypeError, KeyError) as exc:
-            raise ValueError(f"{str(path)!r} is not a flexarm trace ({exc})") from None
-        T = trace.time.shape
-        if (len(T) != 1 or T[0] < 2 or trace.xs.shape != (T[0], 4) or trace.us.shape != (T[0], 1)
-                or trace.xs_ref.shape != (T[0], 4) or trace.solve_time.shape != (T[0] - 1,)):
-            raise ValueError(f"{str(path)!r} is not a flexarm trace: its arrays' shapes do not fit together")
-        return trace

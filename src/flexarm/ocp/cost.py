@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels as _k
-from .lq import stagewise
+from flexarm import _kernels as _k
+from flexarm.ocp.lq import stagewise
 
 
 def _as_weight(W, shape, name):

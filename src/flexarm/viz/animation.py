@@ -16,9 +16,9 @@ import numpy as np
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
-from .model import TwoLinkArm  # noqa: E402
-from .params import ArmParams  # noqa: E402
-from .solution import Trace  # noqa: E402
+from flexarm.model.arm import TwoLinkArm  # noqa: E402
+from flexarm.model.params import ArmParams  # noqa: E402
+from flexarm.sim.trace import Trace  # noqa: E402
 
 COLORS = {"bg": (250, 250, 250), "grid": (225, 225, 225), "ref": (150, 150, 150), "link1": (31, 119, 180),
           "link2": (214, 39, 40), "joint": (20, 20, 20), "trail": (255, 170, 60), "text": (30, 30, 30),
@@ -292,7 +292,7 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
     duration / realtime (:func:`frame_plan`; a GIF's frame rate is the nearest that whole-centisecond
     delays allow). Written atomically.
     """
-    from ._io import atomic_path
+    from flexarm._io import atomic_path
 
     path = Path(path)
     suffix = path.suffix.lower()

@@ -1,0 +1,138 @@
+"""Closed loops: one controller run on a true plant (:func:`simulate`), and many runs of one gain
+schedule at once in a compiled kernel (:func:`run_batch`). The plant's step is :mod:`flexarm.sim.plant`'s.
+"""
+from __future__ import annotations
+
+import time as _time
+
+import numpy as np
+from numba import njit, prange
+
+from flexarm.errors import SolverError
+from flexarm.sim.goal import DEFAULT_TOLERANCE, first_within, run_status
+from flexarm.sim.plant import Plant, advance, measure
+from flexarm.sim.trace import Trace
+
+
+@njit(cache=True)
+def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+               dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of u = ū + K (y − x̄); fills xs (T, 4), us (T-1, 1). Returns the first
+    diverged sample or -1."""
+    N = us.shape[0]
+    rng = np.array([seed], dtype=np.uint64)
+    cmd = np.empty(N)
+    y = np.empty(4)
+    tau_prev = np.zeros(1)
+    xs[0] = x0
+    for t in range(N):
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        v = us_ref[t, 0]
+        for j in range(4):
+            v += K[t, 0, j] * (y[j] - xs_ref[t, j])
+        cmd[t] = v
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, dt, method,
+                  substeps, max_speed, rng, tau_prev):
+            xs[t + 2:] = np.nan
+            us[t + 1:] = np.nan
+            return t + 1
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+              dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
+    """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
+    (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
+    one success test of :mod:`flexarm.sim.goal`)."""
+    R, T = X0.shape[0], xs_ref.shape[0]
+    for r in prange(R):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = _run_gains(xs_ref, us_ref, K, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], u_max[r],
+                         delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
+        diverged_at[r] = bad
+        last = T - 1 if bad < 0 else bad - 1
+        final[r] = xs[last]
+        reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+
+
+# ---- single runs ----------------------------------------------------------------------------------
+
+def _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, stopped, tolerance, extra=None,
+            failure: str = "") -> Trace:
+    T = xs_ref.shape[0]
+    us_full = np.vstack([us, us[-1:]])
+    info = {"plant": plant.to_dict(), **controller.describe(), "goal_tolerance": list(tolerance), **(extra or {})}
+    status = run_status(xs, xs_ref[-1], tolerance, stopped, solver_failed=bool(failure))
+    message = failure or {
+        "success": "reached the goal (the final reference state within the tolerance)",
+        "missed": "ended outside the goal's tolerance",
+        "diverged": f"diverged at t = {stopped * plant.dt:.4g} s"}[status.value]
+    return Trace(time=np.arange(T) * plant.dt, xs=xs, us=us_full, xs_ref=xs_ref, us_ref=us_ref,
+                 solve_time=solve_time, controller=controller.name, solver=getattr(controller, "solver", ""),
+                 status=status, stopped_at=int(stopped), message=message, info=info)
+
+
+def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLERANCE) -> Trace:
+    """Run ``controller`` along its own reference from x0 on ``plant``.
+
+    With no plant given, the true plant is the controller's own model (parameters, step, integrator)
+    and nothing else. The run's status is the one success test of :mod:`flexarm.sim.goal`: its final state
+    within ``tolerance`` (4,) of the reference's last state. A controller whose solver fails
+    (:class:`~flexarm.errors.SolverError`) ends the run there with status ``solver_failed``.
+
+    Controllers whose law is a fixed gain schedule (``controller.gains``: TV-LQR, and unconstrained
+    LQ-MPC through ``gain_schedule``) run as one compiled kernel; their solve time per step is then the
+    kernel's time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once
+    per sample through ``controller.control(t, y)`` and timed one by one.
+    """
+    if plant is None:
+        model = controller.model
+        plant = Plant(params=model.params, dt=model.dt, integrator=model.integrator.value)
+    if abs(plant.dt - controller.dt) > 1e-15:
+        raise ValueError(f"plant.dt = {plant.dt} differs from the controller's dt = {controller.dt}")
+    xs_ref, us_ref = controller.xs_ref, controller.us_ref
+    T = xs_ref.shape[0]
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (4,) or not np.all(np.isfinite(x0)):
+        raise ValueError(f"x0 must be a finite state of shape (4,), got {x0!r}")
+    tolerance = tuple(float(e) for e in tolerance)
+    if len(tolerance) != 4 or not all(e > 0 for e in tolerance):
+        raise ValueError(f"tolerance must be 4 positive numbers, got {tolerance!r}")
+    a = plant.arrays()
+    args = (a.p[0], a.sig_meas[0], a.sig_proc[0], a.sig_tau[0], a.lag[0], a.u_max[0], a.delay[0], a.mdelay[0],
+            a.pushes[0], a.seed[0], a.dt, a.method, a.substeps, a.max_speed)
+    xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
+    controller.reset()
+    gains = getattr(controller, "gains", None)
+    if gains is not None:
+        t0 = _time.perf_counter()
+        bad = _run_gains(xs_ref, us_ref, gains, x0, *args, xs, us)
+        per_step = (_time.perf_counter() - t0) / (T - 1)
+        return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
+                       {"solve_time": "amortized"})
+    p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed = args[:10]
+    rng = np.array([seed], dtype=np.uint64)
+    solve_time, cmd, y, tau_prev = np.zeros(T - 1), np.empty(T - 1), np.empty(4), np.zeros(1)
+    xs[0] = x0
+    bad, failure = -1, ""
+    for t in range(T - 1):  # one controller call per sample; the plant's parts are compiled
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        t0 = _time.perf_counter()
+        try:
+            cmd[t] = controller.control(t, y.copy())
+        except SolverError as exc:
+            failure, bad = str(exc), t + 1  # the state at t stands; nothing after it was simulated
+            xs[t + 1:] = np.nan
+            us[t:] = np.nan
+            break
+        solve_time[t] = _time.perf_counter() - t0
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, a.dt, a.method,
+                  a.substeps, a.max_speed, rng, tau_prev):
+            xs[t + 2:] = np.nan
+            us[t + 1:] = np.nan
+            bad = t + 1
+            break
+    return _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, tolerance,
+                   {"solve_time": "per step"}, failure)
