@@ -81,7 +81,7 @@ def kernel_times(problem, sol, repeats=30):
         "linearization": med(lambda: K.linearize(xs, us, p, dt, 0)),
         "cost gradients": med(lambda: problem.gradients(xs, us)),
         "backward pass (Riccati + forward Δx)": med(lambda: solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=qT)),
-        "closed-loop rollout (one Armijo trial)": med(lambda: problem.model._closed_loop(xs, us, lq.K, lq.sigma, 0.5, xn, un)),
+        "closed-loop rollout (one Armijo trial)": med(lambda: problem.model.closed_loop_into(xs, us, lq.K, lq.sigma, 0.5, xn, un)),
         "cost": med(lambda: problem.cost_of(xs, us)),
     }
 

@@ -6,7 +6,9 @@ import pytest
 
 from flexarm import ArmParams, TwoLinkArm
 from flexarm.ocp.cost import TrackingCost
-from flexarm.model.discretize import LinearModel, euler
+from flexarm.model.discretize import euler
+
+from doubles import LinearModel
 from flexarm.ocp.linesearch import ArmijoOptions
 from flexarm.ocp.lq import NotConvexError, solve_lq
 from flexarm.ocp.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
@@ -133,7 +135,7 @@ def test_p2_slope_is_stable_on_the_long_unstable_tail(p2):
     T = problem.T
     bump = 0.3 * np.sin(2 * np.pi * np.arange(T - 1) / 3000.0)[:, None]
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
-    problem.model._closed_loop(sol.xs, sol.us[:-1] + bump, sol.K, sol.sigma, 0.0, xs, us)
+    problem.model.closed_loop_into(sol.xs, sol.us[:-1] + bump, sol.K, sol.sigma, 0.0, xs, us)
     assert np.all(np.isfinite(xs))
     slope, derivative = slope_and_derivative(problem, xs, us, 1e-3)
     assert derivative == pytest.approx(slope, rel=1e-4)

@@ -97,7 +97,7 @@ def test_osqp_window_predicts_the_riccati_windows_inputs(p2):
     osq = OSQPMPC(model, sol.xs, sol.us, MPCOptions(horizon=30, u_max=38.0, solver="osqp"))
     t, y = 7900, sol.xs[7900] + 0.01
     osq.control(t, y)
-    g, K = osq._solvers[30]["g"], osq._riccati._K[:30]
+    g, K = osq._solvers[30]["g"], osq._K[:30]
     x, pred = y - sol.xs[t], []
     for s in range(30):
         pred.append(K[s, 0] @ x)
@@ -145,7 +145,7 @@ class _PerSample:
     """A TV-LQR seen through the generic per-sample loop (no compiled fast path)."""
 
     def __init__(self, lqr):
-        self.lqr, self.name, self.dt = lqr, "tvlqr-loop", lqr.dt
+        self.lqr, self.name, self.dt, self.model = lqr, "tvlqr-loop", lqr.dt, lqr.model
         self.xs_ref, self.us_ref = lqr.xs_ref, lqr.us_ref
 
     def control(self, t, y):
@@ -153,6 +153,9 @@ class _PerSample:
 
     def reset(self):
         pass
+
+    def gain_schedule(self):
+        return None
 
     def describe(self):
         return {}
@@ -241,3 +244,13 @@ def test_bad_plant_settings_are_named():
         MPCOptions(horizon=0)
     with pytest.raises(ValueError, match="relinearize"):
         MPCOptions(relinearize=True, solver="osqp")
+
+
+def test_lq_mpc_runs_as_its_gain_schedule_in_the_compiled_loop(p2):
+    """LQ-MPC declares its gain schedule, so simulate() runs it compiled: the same run as per sample."""
+    model, sol = p2
+    mpc = build_controller(P4, model, sol.xs, sol.us)
+    fast = simulate(mpc, sol.xs[0] + np.array(P4.delta))
+    slow = simulate(_PerSample(mpc), sol.xs[0] + np.array(P4.delta))
+    assert fast.info["solve_time"] == "amortized" and slow.info["solve_time"] == "per step"
+    np.testing.assert_allclose(fast.xs, slow.xs, rtol=0, atol=1e-9)

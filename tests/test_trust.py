@@ -85,6 +85,9 @@ class _FailsAt:
     def reset(self):
         pass
 
+    def gain_schedule(self):
+        return None
+
     def describe(self):
         return {"controller": self.name}
 

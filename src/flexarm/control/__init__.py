@@ -8,6 +8,7 @@ docs/problems.md. MPC solves, each sample, the LQ problem over a window of N sam
 linearization and applies its first input.
 """
 from flexarm.control.mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, make_mpc
+from flexarm.control.tracker import Tracker
 from flexarm.control.tvlqr import TVLQR
 
-__all__ = ["TVLQR", "LQMPC", "OSQPMPC", "CvxpyMPC", "MPCOptions", "make_mpc"]
+__all__ = ["Tracker", "TVLQR", "LQMPC", "OSQPMPC", "CvxpyMPC", "MPCOptions", "make_mpc"]

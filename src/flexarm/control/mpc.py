@@ -18,17 +18,16 @@ trajectory predicted from y_t under the previous feedback and takes one Newton s
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from flexarm import _kernels as _k
-from flexarm.ocp.cost import _as_weight
+from flexarm.ocp.cost import as_weight
 from flexarm.errors import SolverError
 from flexarm.ocp.lq import solve_lq
-from flexarm.control.tvlqr import Tracker
+from flexarm.control.tracker import Tracker
 
 SOLVERS = ("riccati", "osqp", "cvxpy")
 
@@ -83,9 +82,12 @@ class _MPC(Tracker):
         super().__init__(model, xs_ref, us_ref)
         self.options = options
         self.N = int(options.horizon)
-        self.Q = _as_weight(np.asarray(options.Q, float), (4, 4), "Q")
+        self.Q = as_weight(np.asarray(options.Q, float), (4, 4), "Q")
         self.R = np.array([[float(options.R)]])
-        self.Q_T = self.Q if options.Q_T is None else _as_weight(np.asarray(options.Q_T, float), (4, 4), "Q_T")
+        self.Q_T = self.Q if options.Q_T is None else as_weight(np.asarray(options.Q_T, float), (4, 4), "Q_T")
+        # the window's stage weights and, filled by each sample's sweep, its gains and cost-to-go
+        self._Qs, self._Rs = self.Q[None].copy(), self.R[None].copy()
+        self._K, self._P = np.empty((self.N, 1, 4)), np.empty((self.N + 1, 4, 4))
         if options.terminal == "tvlqr":
             self.P_end = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).P  # (T, 4, 4)
         else:
@@ -185,19 +187,16 @@ class LQMPC(_MPC):
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
         super().__init__(model, xs_ref, us_ref, options)
-        N = self.N
-        self._K, self._P = np.empty((N, 1, 4)), np.empty((N + 1, 4, 4))  # the last window's gains, cost-to-go
-        self._Qs, self._Rs = self.Q[None].copy(), self.R[None].copy()
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
             self._p = model.params.vector()
             self._method = _k.EULER if model.integrator.value == "euler" else _k.RK4
 
-    def gain_schedule(self) -> np.ndarray:
-        """(T-1, 1, 4): this MPC as the equivalent time-varying gains (batched simulation uses them).
-        Not for ``relinearize=True``, whose law depends on the state."""
+    def gain_schedule(self) -> np.ndarray | None:
+        """(T-1, 1, 4): this MPC as the equivalent time-varying gains (simulators run them compiled).
+        None for ``relinearize=True``, whose law depends on the state."""
         if self.options.relinearize:
-            raise ValueError("a real-time-iteration MPC has no fixed gain schedule")
+            return None
         out = np.empty((self.T - 1, 1, 4))
         mpc_gain_schedule(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, out)
         return out
@@ -273,7 +272,6 @@ class OSQPMPC(_MPC):
         self._osqp, self._sp = osqp, sp
         self._solved = osqp.SolverStatus.OSQP_SOLVED
         self._usable = {osqp.SolverStatus.OSQP_SOLVED_INACCURATE, osqp.SolverStatus.OSQP_MAX_ITER_REACHED}
-        self._riccati = LQMPC(model, xs_ref, us_ref, dataclasses.replace(options, solver="riccati"))
         self.reset()  # one QP per window length (only the last N samples shrink it), built on demand
 
     def _build(self, n: int):
@@ -304,11 +302,10 @@ class OSQPMPC(_MPC):
     def _data(self, qp, t, dx):
         """The constraint matrix's data (CSC order) and the bounds at sample t from the deviation dx."""
         n = qp["n"]
-        r = self._riccati
-        mpc_riccati_step(self.As, self.Bs, r._Qs, r._Rs, self.P_end, self.xs_ref, self.us_ref, t, self.N,
-                         self.xs_ref[t], r._K, r._P)
-        K, B = r._K[:n], self.Bs[t:t + n]
-        W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], r._P[1:n + 1], B[:, :, 0])
+        mpc_riccati_step(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.xs_ref, self.us_ref, t, self.N,
+                         self.xs_ref[t], self._K, self._P)
+        K, B = self._K[:n], self.Bs[t:t + n]
+        W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], self._P[1:n + 1], B[:, :, 0])
         condense_window(self.As[t:t + n], B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"])
         scale = 1.0 / np.sqrt(W)
         M = np.vstack([qp["G"], qp["V"]]) if qp["nrows"] > n else qp["G"]

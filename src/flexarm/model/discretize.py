@@ -9,6 +9,7 @@ through the stages. Trajectory-level functions run as one compiled kernel each.
 from __future__ import annotations
 
 from enum import Enum
+from typing import Protocol
 
 import numpy as np
 
@@ -16,9 +17,12 @@ from flexarm import _kernels as K
 from flexarm._validate import as_input, as_inputs, as_state, as_states
 from flexarm.errors import ShapeError
 from flexarm.model.arm import TwoLinkArm
+from flexarm.model.params import ArmParams
 
 
 class Integrator(str, Enum):
+    """The discretization of ẋ = f(x, u) over one step dt."""
+
     EULER = "euler"
     RK4 = "rk4"
 
@@ -86,52 +90,39 @@ class DiscreteModel:
             raise ShapeError(f"xs has {xs.shape[0]} rows; expected len(us) = {us.shape[0]} or one more")
         return K.linearize(xs, us, self._p, self.dt, self._method)
 
-    def weighted_hessians(self, xs, us, lams) -> np.ndarray:
-        """Σ_i λ_{t+1,i} ∂²F_i/∂z² for t < len(us): (N, 5, 5). lams has N+1 rows."""
-        return K.weighted_hessians(as_states(xs), as_inputs(us), np.ascontiguousarray(lams, dtype=float),
-                                   self._p, self.dt, self._method)
-
-    # Unchecked kernel entry points for the solvers (arrays already validated and contiguous).
-    def _linearize(self, xs, us):
-        return K.linearize(xs, us, self._p, self.dt, self._method)
-
-    def _linearize_into(self, xs, us, As, Bs) -> None:
+    # The solvers' entry points (the SolverModel protocol): arrays already validated, C-contiguous and
+    # preallocated by the caller, so a Newton iteration allocates nothing.
+    def linearize_into(self, xs, us, As, Bs) -> None:
+        """A_t, B_t at (xs[t], us[t]) for t < N = len(us) into As (N, 4, 4), Bs (N, 4, 1)."""
         K.linearize_into(xs, us, self._p, self.dt, self._method, As, Bs)
 
-    def _weighted_hessians(self, xs, us, lams):
-        return K.weighted_hessians(xs, us, lams, self._p, self.dt, self._method)
+    def hessians_into(self, xs, us, out) -> None:
+        """∂²F/∂z² at (xs[t], us[t]), z = (x, u), for t < N = len(us) into out (N, 4, 5, 5)."""
+        K.step_hessians_into(xs, us, self._p, self.dt, self._method, out)
 
-    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
+    def closed_loop_into(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
+        """The closed-loop update u⁺_t = clip(u_t + γσ_t + K_t(x⁺_t − x_t), ±u_max), x⁺_{t+1} = F(x⁺_t, u⁺_t)
+        from x⁺_0 = xs[0], into xs_new (T, 4), us_new (T-1, 1); K_ (T-1, 1, 4), sigma (T-1, 1). Returns the
+        first sample whose state is not finite, or -1."""
         return K.closed_loop_rollout(xs, us, K_, sigma, gamma, self._p, self.dt, self._method, xs_new, us_new,
                                      u_max)
 
 
-class LinearModel:
-    """A linear time-invariant model x⁺ = A x + B u with the solver interface of DiscreteModel, for
-    checking the solvers where the exact answer is known (Newton then converges in one step)."""
+class SolverModel(Protocol):
+    """What the solvers (Newton, the continuation) need of a discretized model: :class:`DiscreteModel`
+    has it, and so can a test double (a linear model whose Newton converges in one step)."""
 
-    integrator = Integrator.EULER
+    dt: float
+    integrator: Integrator
+    params: ArmParams | None
 
-    def __init__(self, A, B, dt: float = 1e-3):
-        self.A = np.ascontiguousarray(A, dtype=float)
-        self.B = np.ascontiguousarray(B, dtype=float).reshape(-1, 1)
-        if self.A.shape != (4, 4) or self.B.shape != (4, 1):
-            raise ShapeError(f"A must be (4, 4) and B (4, 1), got {self.A.shape} and {self.B.shape}")
-        self.dt = float(dt)
-        self.params = None
+    def rollout(self, x0, us) -> np.ndarray: ...
 
-    def _linearize(self, xs, us):
-        N = us.shape[0]
-        return np.repeat(self.A[None], N, axis=0), np.repeat(self.B[None], N, axis=0)
+    def linearize_into(self, xs, us, As, Bs) -> None: ...
 
-    def _linearize_into(self, xs, us, As, Bs) -> None:
-        As[:], Bs[:] = self.A, self.B
+    def hessians_into(self, xs, us, out) -> None: ...
 
-    def _weighted_hessians(self, xs, us, lams):
-        return np.zeros((us.shape[0], 5, 5))
-
-    def _closed_loop(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
-        return K.linear_closed_loop_rollout(self.A, self.B, xs, us, K_, sigma, gamma, xs_new, us_new, u_max)
+    def closed_loop_into(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int: ...
 
 
 def euler(arm: TwoLinkArm, dt: float = 1e-3) -> DiscreteModel:

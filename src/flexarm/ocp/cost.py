@@ -14,7 +14,7 @@ from flexarm import _kernels as _k
 from flexarm.ocp.lq import stagewise
 
 
-def _as_weight(W, shape, name):
+def as_weight(W, shape, name):
     arr = np.asarray(W, dtype=float)
     if arr.ndim == 1 and arr.shape[0] == shape[0]:
         arr = np.diag(arr)
@@ -41,9 +41,9 @@ class TrackingCost:
     Q_T: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "Q", _as_weight(self.Q, (4, 4), "Q"))
-        object.__setattr__(self, "R", _as_weight(np.atleast_1d(self.R), (1, 1), "R"))
-        object.__setattr__(self, "Q_T", _as_weight(self.Q_T, (4, 4), "Q_T"))
+        object.__setattr__(self, "Q", as_weight(self.Q, (4, 4), "Q"))
+        object.__setattr__(self, "R", as_weight(np.atleast_1d(self.R), (1, 1), "R"))
+        object.__setattr__(self, "Q_T", as_weight(self.Q_T, (4, 4), "Q_T"))
         if self.Q_T.ndim != 2:
             raise ValueError(f"Q_T must be (4, 4), got {self.Q_T.shape}")
         if np.linalg.eigvalsh(self.R).min() <= 0:

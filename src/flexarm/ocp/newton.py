@@ -34,7 +34,6 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 
 from flexarm import _kernels as _k
-from flexarm.model.discretize import LinearModel
 from flexarm.ocp.linesearch import ArmijoOptions, armijo
 from flexarm.ocp.lq import LQSolution, NotConvexError, solve_lq
 from flexarm.ocp.problem import OCProblem
@@ -130,11 +129,9 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     """
     model = problem.model
     u = us[: problem.T - 1]
-    if work is None:
-        As, Bs = model._linearize(xs, u)
-    else:
-        As, Bs = work.As, work.Bs
-        model._linearize_into(xs, u, As, Bs)
+    N = u.shape[0]
+    As, Bs = (np.empty((N, 4, 4)), np.empty((N, 4, 1))) if work is None else (work.As, work.Bs)
+    model.linearize_into(xs, u, As, Bs)
     q, r, q_T = problem.gradients(xs, u)
     Qs, Rs = problem.weights
     Q_T = problem.cost.Q_T
@@ -162,13 +159,11 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     return lq, slope
 
 
-def _dynamics_curvature(model, xs, u, out: np.ndarray | None) -> np.ndarray | None:
-    """∂²F_i/∂z² along the trajectory, (T-1, 4, 5, 5) (into ``out`` if given); None for a linear model."""
-    if isinstance(model, LinearModel):
-        return None
+def _dynamics_curvature(model, xs, u, out: np.ndarray | None) -> np.ndarray:
+    """∂²F_i/∂z² along the trajectory, (T-1, 4, 5, 5) (into ``out`` if given)."""
     if out is None:
         out = np.empty((u.shape[0], 4, 5, 5))
-    _k.step_hessians_into(xs, u, model._p, model.dt, model._method, out)
+    model.hessians_into(xs, u, out)
     return out
 
 
@@ -182,17 +177,18 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     xs_new, us_new = np.empty((T, 4)), np.empty((T - 1, 1))
     if mode == "closed_loop":
         xs_guess = np.ascontiguousarray(xs_guess, dtype=float)
-        As, Bs = model._linearize(xs_guess, us_guess)
+        As, Bs = np.empty((T - 1, 4, 4)), np.empty((T - 1, 4, 1))
+        model.linearize_into(xs_guess, us_guess, As, Bs)
         Qs, Rs = problem.weights
         lq = solve_lq(As, Bs, Qs, Rs, problem.cost.Q_T)
         track = xs_guess.copy()
         track[0] = problem.x0
-        bad = model._closed_loop(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new, problem.bound)
+        bad = model.closed_loop_into(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new, problem.bound)
     else:
         zeros_K, zeros_s = np.zeros((T - 1, 1, 4)), np.zeros((T - 1, 1))
         start = np.zeros((T, 4))
         start[0] = problem.x0
-        bad = model._closed_loop(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new, problem.bound)
+        bad = model.closed_loop_into(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new, problem.bound)
     return xs_new, us_new, bad
 
 
@@ -200,7 +196,7 @@ def trial_cost(problem: OCProblem, xs, us, lq: LQSolution, gamma: float, xs_try,
     """J after the closed-loop update with step γ from the feasible (xs, us[:T-1]) along ``lq``
     (inf if it blows up); the update is left in xs_try, us_try."""
     u = us[: problem.T - 1]
-    if problem.model._closed_loop(xs, u, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
+    if problem.model.closed_loop_into(xs, u, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
         return np.inf
     return problem.cost_of(xs_try, us_try)
 

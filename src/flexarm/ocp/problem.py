@@ -8,7 +8,7 @@ import numpy as np
 
 from flexarm import _kernels as _k
 from flexarm.ocp.cost import TrackingCost
-from flexarm.model.discretize import DiscreteModel, LinearModel
+from flexarm.model.discretize import SolverModel
 from flexarm.errors import ShapeError
 from flexarm.ocp.reference import Reference
 
@@ -24,7 +24,7 @@ class OCProblem:
     name : a label for results
     """
 
-    model: DiscreteModel | LinearModel
+    model: SolverModel
     reference: Reference
     cost: TrackingCost
     x0: np.ndarray | None = None

@@ -281,7 +281,7 @@ def controller_gains(name: str, model, xs_ref, us_ref):
 
     if name == "lqr":
         Q = np.diag(P3.Q)
-        return TVLQR(model, xs_ref, us_ref, Q, P3.R, Q).gains
+        return TVLQR(model, xs_ref, us_ref, Q, P3.R, Q).gain_schedule()
     terminal = "Q_T" if name == "mpc-report" else "tvlqr"
     return LQMPC(model, xs_ref, us_ref, dataclasses.replace(P4.mpc_options, terminal=terminal)).gain_schedule()
 

@@ -82,8 +82,8 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     within ``tolerance`` (4,) of the reference's last state. A controller whose solver fails
     (:class:`~flexarm.errors.SolverError`) ends the run there with status ``solver_failed``.
 
-    Controllers whose law is a fixed gain schedule (``controller.gains``: TV-LQR, and unconstrained
-    LQ-MPC through ``gain_schedule``) run as one compiled kernel; their solve time per step is then the
+    Controllers whose law is a fixed gain schedule (``controller.gain_schedule()`` is not None: TV-LQR,
+    and unconstrained LQ-MPC) run as one compiled kernel; their solve time per step is then the
     kernel's time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once
     per sample through ``controller.control(t, y)`` and timed one by one.
     """
@@ -105,7 +105,7 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
             a.pushes[0], a.seed[0], a.dt, a.method, a.substeps, a.max_speed)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
-    gains = getattr(controller, "gains", None)
+    gains = controller.gain_schedule()
     if gains is not None:
         t0 = _time.perf_counter()
         bad = _run_gains(xs_ref, us_ref, gains, x0, *args, xs, us)

@@ -1,0 +1,52 @@
+"""The controller protocol: what every tracking controller offers a simulator or another harness.
+
+A controller holds the trajectory it tracks and its nominal model; at sample t it gets the measured
+state y_t (never the true plant's settings) and returns the torque ``control(t, y)``. One whose law is
+a fixed gain schedule says so through :meth:`Tracker.gain_schedule`, and simulators then run it as a
+compiled loop.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Tracker:
+    """What every tracking controller holds: the trajectory (x̄ (T, 4), ū (T, 1)), the nominal model
+    and its linearization along the trajectory, As (T-1, 4, 4), Bs (T-1, 4, 1)."""
+
+    name = "tracker"
+    solver = ""
+
+    def __init__(self, model, xs_ref, us_ref):
+        xs_ref = np.ascontiguousarray(xs_ref, dtype=float)
+        us_ref = np.ascontiguousarray(us_ref, dtype=float).reshape(-1, 1)
+        T = xs_ref.shape[0]
+        if xs_ref.shape != (T, 4) or us_ref.shape[0] not in (T, T - 1) or T < 2:
+            raise ValueError(f"reference must be xs (T, 4) and us (T or T-1, 1); got {xs_ref.shape}, {us_ref.shape}")
+        if us_ref.shape[0] == T - 1:
+            us_ref = np.vstack([us_ref, us_ref[-1:]])
+        if not (np.all(np.isfinite(xs_ref)) and np.all(np.isfinite(us_ref))):
+            raise ValueError("the reference to track must be finite")
+        self.model = model
+        self.dt = model.dt
+        self.xs_ref, self.us_ref = xs_ref, us_ref
+        self.As, self.Bs = model.linearize(xs_ref, us_ref[: T - 1])
+
+    @property
+    def T(self) -> int:
+        return self.xs_ref.shape[0]
+
+    def reset(self) -> None:
+        """Forget any state kept between samples (a new run starts)."""
+
+    def gain_schedule(self) -> np.ndarray | None:
+        """The gains K_t (T-1, 1, 4) when the law is u_t = ū_t + K_t (y_t − x̄_t) whatever the state, so
+        that a simulator may run it as one compiled loop; None (here) when it is not."""
+        return None
+
+    def control(self, t: int, y) -> float:
+        """The torque [N m] at sample t from the measured state y (4,)."""
+        raise NotImplementedError
+
+    def describe(self) -> dict:
+        return {"controller": self.name, "solver": self.solver}
