@@ -8,7 +8,8 @@ import time
 import numpy as np
 
 from flexarm.control import MPCOptions, make_mpc
-from flexarm.app.presets import P2, P3, run_track, solve_plan
+from flexarm.app.presets import P2, P3
+from flexarm.app.pipeline import run_track, solve_plan
 
 
 def step_times(ctrl, sol, samples, rng):

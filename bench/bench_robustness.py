@@ -9,8 +9,8 @@ import time
 import numpy as np
 
 from flexarm.control import LQMPC
-from flexarm.app.presets import P2, P3, P4, build_controller, solve_plan
-from flexarm.robustness.campaign import controller_gains
+from flexarm.app.presets import P2, P3, P4
+from flexarm.app.pipeline import build_controller, solve_plan
 from flexarm.sim.loop import run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
@@ -43,8 +43,8 @@ def main(R=1000, mpc_sample=20):
     print(f"TV-LQR, {R} swing-up runs of {sol.xs.shape[0]} samples:")
     print(f"  batched kernel   {t_batch:8.3f} s   ({t_batch / R * 1e3:.3f} ms per run)")
     print(f"  one by one       {t_single:8.3f} s   ({t_single / R * 1e3:.3f} ms per run)   ratio {t_single / t_batch:.1f}×")
-    mpc = LQMPC(model, sol.xs, sol.us, P4.mpc_options)
-    K = controller_gains("mpc", model, sol.xs, sol.us)
+    mpc = LQMPC(model, sol.xs, sol.us, P4.mpc)
+    K = mpc.gain_schedule()
     t = time.perf_counter()
     batched(K, sol, plants, X0, goal, eps)
     t_batch = time.perf_counter() - t

@@ -25,13 +25,13 @@ def test_simulate_writes_data_plot_and_config(tmp_path, capsys):
 
 
 def test_plan_track_score_chain(tmp_path, capsys):
-    plan, track = tmp_path / "p1", tmp_path / "lqr"
-    assert main(["plan", "p1", "--out", str(plan), "--set", "tol=1e-6"]) == 0
+    plan, track = tmp_path / "p1", tmp_path / "tvlqr"
+    assert main(["plan", "p1", "--out", str(plan), "--set", "newton.tol=1e-6"]) == 0
     s = json.loads((plan / "summary.json").read_text())
     assert s["converged"] and s["problem"] == "p1" and s["cost"] == pytest.approx(2245.5772, rel=1e-6)
     assert {"iterations", "final_state", "wall_time_s", "status"} <= set(s)
     assert (plan / "figures" / "p1_armijo_00.png").exists() and "tol = 1e-06" in (plan / "config.toml").read_text()
-    assert main(["track", "lqr", "--solution", str(plan / "solution.npz"), "--delta", "0.3,-0.4,0,0",
+    assert main(["track", "tvlqr", "--solution", str(plan / "solution.npz"), "--delta", "0.3,-0.4,0,0",
                  "--out", str(track)]) == 0
     t = json.loads((track / "summary.json").read_text())
     assert t["status"] == "success" and t["final_error"] < 1e-3 and "criteria" in t
@@ -46,19 +46,19 @@ def test_presets_and_quick_robustness(tmp_path, capsys):
     assert main(["presets"]) == 0
     assert "dp-c1.1" in capsys.readouterr().out
     out = tmp_path / "rob"
-    assert main(["robustness", "--quick", "--controller", "lqr", "--criteria", "delay,torque_lag", "--out", str(out)]) == 0
+    assert main(["robustness", "--quick", "--controller", "tvlqr", "--criteria", "delay,torque_lag", "--out", str(out)]) == 0
     scores = json.loads((out / "scores.json").read_text())
-    assert set(scores["lqr"]) == {"delay", "torque_lag", "overall"}
+    assert set(scores["tvlqr"]) == {"delay", "torque_lag", "overall"}
     assert (out / "runs.csv").read_text().startswith("controller,criterion,parameter,value,seed,success")
     assert (out / "figures" / "scorecard.png").exists()
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["plan", "p1", "--set", "tol=abc"], "tol = 'abc'"),
+    (["plan", "p1", "--set", "newton.tol=abc"], "tol = 'abc'"),
     (["plan", "p1", "--set", "tolerance=1"], "unknown setting 'tolerance'"),
     (["plan", "p1", "--param", "m1=-1"], "m1 must be > 0"),
     (["plan", "swingup", "--preset", "acrobot"], "unknown preset 'acrobot'"),
-    (["track", "lqr", "--solution", "no/such/solution.npz"], "no solution file"),
+    (["track", "tvlqr", "--solution", "no/such/solution.npz"], "no solution file"),
     (["score", "--trace", "missing.npz"], "no trace file"),
     (["simulate", "--dt", "-1"], "dt"),
 ])

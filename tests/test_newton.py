@@ -13,7 +13,8 @@ from flexarm.ocp.linesearch import ArmijoOptions
 from flexarm.ocp.lq import NotConvexError, solve_lq
 from flexarm.ocp.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
                             trial_cost)
-from flexarm.app.presets import P1, P2, build_problem, continuation_horizons, solve_plan
+from flexarm.app.presets import P1, P2
+from flexarm.app.pipeline import build_problem, continuation_horizons, solve_plan
 from flexarm.ocp.problem import OCProblem
 from flexarm.ocp.reference import Reference
 from flexarm.ocp.solution import Solution, Status
@@ -32,7 +33,7 @@ def p2():
 
 @pytest.fixture(scope="module")
 def p2_exact():
-    return solve_plan(dataclasses.replace(P2, hessian="exact"))
+    return solve_plan(dataclasses.replace(P2, newton=dataclasses.replace(P2.newton, hessian="exact")))
 
 
 def test_newton_solves_a_linear_quadratic_problem_in_one_step():
@@ -219,7 +220,7 @@ def test_continuation_retries_a_failed_stage_and_damps_nonconvex_steps(p2):
     ref = problem.reference
     horizons = continuation_horizons(problem, (400, 3200))
     assert horizons == [8881, 11681, 20000]
-    opts = dataclasses.replace(P2, hessian="exact").newton_options
+    opts = dataclasses.replace(P2, newton=dataclasses.replace(P2.newton, hessian="exact")).newton
     sol = solve_continuation(problem, horizons, opts, guess=(ref.xs_model, ref.us_model))
     assert sol.success, sol.message
     stages = sol.info["stages"]

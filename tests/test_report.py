@@ -23,13 +23,13 @@ from flexarm.app.cli import main
 from flexarm.errors import ConfigError
 from flexarm.sim.goal import RunStatus
 from flexarm.sim.metrics import tracking_metrics
-from flexarm.app.presets import run_track, solve_plan
+from flexarm.app.pipeline import run_track, solve_plan
 from flexarm.app.report import BOUNDED_RUN, job_config, may_miss, run_all, tracking_runs
 from flexarm.ocp.solution import Solution
 from flexarm.sim.trace import Trace
 
 GIVEN = """
-[plans.p1]
+[plans.p1.newton]
 tol = 1e-6
 
 [tracking.p1_lqr_small]
@@ -92,7 +92,7 @@ def test_every_stage_writes_its_data(results):
                  "swingup_optimal_vs_desired", "swingup_iterations", "swingup_convergence",
                  "swingup_lqr_small_tracking", "swingup_lqr_large_errors", "swingup_mpc_set1_report_tracking",
                  "swingup_mpc_set2_terminal_errors", "p1_mpc_set1_terminal_tracking", "swingup_compare",
-                 "pendubot_optimal_vs_desired", "robustness_scorecard", "robustness_region_lqr"):
+                 "pendubot_optimal_vs_desired", "robustness_scorecard", "robustness_region_tvlqr"):
         assert name in figures, name
     assert not list(results.parent.glob(".results.*"))  # the staging directory became results/
 
@@ -133,7 +133,7 @@ def test_the_job_succeeds_only_when_what_must_succeed_did(job):
 def test_the_config_file_is_honoured(results, summary, page):
     written = tomllib.loads((results / "config.toml").read_text())
     assert set(written) == {"arm", "plans", "tracking", "versions"}
-    assert written["plans"]["p1"]["tol"] == 1e-6 and written["plans"]["swingup"]["tol"] == 1e-5
+    assert written["plans"]["p1"]["newton"]["tol"] == 1e-6 and written["plans"]["swingup"]["newton"]["tol"] == 1e-5
     assert written["tracking"]["p1_lqr_small"]["delta"] == [0.2, -0.3, 0.0, 0.0]
     assert written["versions"]["flexarm"] != "0.0 (provenance only: not applied)"
     assert summary["tracking"]["p1_lqr_small"]["delta"] == [0.2, -0.3, 0.0, 0.0]
@@ -152,7 +152,7 @@ def test_the_written_config_reproduces_the_run(job, results, summary):
            {n: c for n, c in given.tracking.items() if n != BOUNDED_RUN}
     for name, cfg in again.tracking.items():  # the bound the run computed is written down
         assert config.to_dict(cfg) == summary["tracking"][name]["config"], name
-    assert again.tracking[BOUNDED_RUN].u_max is not None
+    assert again.tracking[BOUNDED_RUN].mpc.u_max is not None
     # A piece of the job, repeated from the file, gives the same numbers.
     problem, sol = solve_plan(again.plans["p1"])
     assert sol.cost == pytest.approx(summary["plans"]["p1"]["cost"], rel=1e-12)
@@ -166,15 +166,15 @@ def test_the_written_config_reproduces_the_run(job, results, summary):
     ("[plan]\ntol = 1e-6\n", "unknown table(s) ['plan']"),
     ("tol = 1e-6\n", "unknown table(s) ['tol']"),
     ("[arm]\nmass = 2.0\n", "unknown arm parameter(s) ['mass']"),
-    ("[plans.p3]\ntol = 1.0\n", "unknown plans ['p3']"),
+    ("[plans.p3.newton]\ntol = 1.0\n", "unknown plans ['p3']"),
     ("[plans.p1]\ntolerance = 1.0\n", "unknown setting 'tolerance' in [plans.p1]"),
     ("[plans.p1]\nproblem = 'swingup'\n", "[plans.p1] problem = 'swingup' is not this entry's own"),
     ("[plans.p1.arm]\nm1 = 2.0\n", "[plans.p1] cannot set the arm"),
     ("[tracking.p1_lqr_huge]\nseed = 1\n", "unknown tracking ['p1_lqr_huge']"),
     ("[tracking.p1_lqr_small]\npreset = 'dp-c1.1'\n", "[tracking.p1_lqr_small] cannot set preset"),
-    ("[tracking.p1_lqr_small]\nhorizon = 10\n", "TV-LQR run: horizon set the MPC only"),
-    ("[tracking.p1_mpc_set1_report]\nhorizon = 'x'\n", "horizon = 'x' is not a valid value"),
-    ("[tracking.p1_mpc_set1_report]\ncontroller = 'lqr'\n", "controller = 'lqr' is not this entry's own"),
+    ("[tracking.p1_lqr_small.mpc]\nhorizon = 10\n", "TV-LQR run: mpc set the MPC only"),
+    ("[tracking.p1_mpc_set1_report.mpc]\nhorizon = 'x'\n", "horizon = 'x' is not a valid value"),
+    ("[tracking.p1_mpc_set1_report]\ncontroller = 'tvlqr'\n", "controller = 'tvlqr' is not this entry's own"),
 ])
 def test_all_refuses_what_it_cannot_honour_before_any_work(tmp_path, text, message):
     path = tmp_path / "c.toml"

@@ -6,9 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexarm.app.presets import P2, P3, P4, build_controller, solve_plan
-from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, controller_gains, derived_vector,
-                                push_profiles, run_campaign, score, success_curves, _plant_of)
+from flexarm.app.presets import P2, P3, P4
+
+from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness, solve_plan
+from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, derived_vector,
+                                push_profiles, score, success_curves, _plant_of)
 from flexarm.sim.loop import simulate
 
 BASELINE = Path(__file__).parent / "data" / "robustness_quick.json"
@@ -47,7 +49,7 @@ def test_batched_runs_equal_single_runs_through_the_simulator(p2):
     """Every kind of disturbance: the batch kernel and simulate() give the same final states."""
     model, sol = p2
     cfg = dataclasses.replace(QUICK, n_values=3, seeds=2, n_pushes=2, region_n=2)
-    res = run_campaign(dataclasses.replace(cfg, controllers=("lqr",), any_time=False), model, sol.xs, sol.us)
+    res = run_robustness(dataclasses.replace(cfg, controllers=("tvlqr",), any_time=False), model, sol.xs, sol.us)
     runs = build_runs(cfg, model.params, model.dt, model.integrator.value, sol.xs[0].copy(), 19.999)
     lqr = build_controller(P3, model, sol.xs, sol.us)
     goal = sol.xs[-1]
@@ -64,8 +66,8 @@ def test_batched_runs_equal_single_runs_through_the_simulator(p2):
 
 def test_mpc_gain_schedule_is_the_per_sample_mpc(p2):
     model, sol = p2
-    K = controller_gains("mpc-report", model, sol.xs, sol.us)
-    mpc = build_controller(dataclasses.replace(P4, terminal="Q_T"), model, sol.xs, sol.us)
+    K = campaign_controllers(("mpc-report",), model, sol.xs, sol.us)["mpc-report"]().gain_schedule()
+    mpc = build_controller(dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, terminal="Q_T")), model, sol.xs, sol.us)
     rng = np.random.default_rng(2)
     for t in (0, 7700, 8300, 16000):
         y = sol.xs[t] + rng.normal(0, 0.1, 4)
@@ -89,7 +91,7 @@ def test_quick_suite_matches_the_stored_scorecard(p2):
     """The reduced fixed-seed campaign of `flexarm robustness --quick`: a change that breaks robustness
     changes these numbers. Runs are deterministic; the tolerance allows one run in five to flip."""
     model, sol = p2
-    res = run_campaign(QUICK, model, sol.xs, sol.us)
+    res = run_robustness(QUICK, model, sol.xs, sol.us)
     stored = json.loads(BASELINE.read_text())
     for name, sc in stored["scores"].items():
         for criterion, value in sc.items():
@@ -99,18 +101,18 @@ def test_quick_suite_matches_the_stored_scorecard(p2):
         for key, c in cs.items():
             assert np.allclose(curves[name][key]["values"], c["values"])
             assert np.allclose(curves[name][key]["success"], c["success"], atol=0.34), (name, key)
-    assert res["scores"]["lqr"]["overall"] > res["scores"]["mpc-report"]["overall"]
+    assert res["scores"]["tvlqr"]["overall"] > res["scores"]["mpc-report"]["overall"]
 
 
 def test_dask_cluster_gives_the_same_results_seed_for_seed(p2):
     distributed = pytest.importorskip("distributed", reason="needs Dask distributed (flexarm[dask])")
     model, sol = p2
-    cfg = dataclasses.replace(QUICK, controllers=("lqr",), criteria=("velocity_noise", "pushes"), n_values=3,
+    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("velocity_noise", "pushes"), n_values=3,
                               seeds=2, n_pushes=3, chunk=4)
-    local = run_campaign(cfg, model, sol.xs, sol.us)
+    local = run_robustness(cfg, model, sol.xs, sol.us)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc, \
             distributed.Client(lc) as client:
-        remote = run_campaign(cfg, model, sol.xs, sol.us, scheduler=client)
+        remote = run_robustness(cfg, model, sol.xs, sol.us, scheduler=client)
     assert [r["success"] for r in local["runs"]] == [r["success"] for r in remote["runs"]]
     assert np.allclose([r["final_error"] for r in local["runs"]], [r["final_error"] for r in remote["runs"]],
                        rtol=0, atol=0)

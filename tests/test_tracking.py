@@ -7,7 +7,8 @@ import pytest
 from flexarm.control import TVLQR, CvxpyMPC, LQMPC, MPCOptions, OSQPMPC
 from flexarm.sim.goal import RunStatus, wrapped_error
 from flexarm.sim.metrics import tracking_metrics
-from flexarm.app.presets import P1, P2, P3, P3_LARGE, P4, build_controller, run_track, solve_plan
+from flexarm.app.presets import P1, P2, P3, P3_LARGE, P4
+from flexarm.app.pipeline import build_controller, run_track, solve_plan
 from flexarm.sim.loop import simulate
 from flexarm.sim.plant import Plant
 from flexarm.sim.trace import Trace
@@ -41,7 +42,7 @@ def test_mpc_with_the_reports_horizon_holds_the_swing_up(p2):
 def test_the_reports_terminal_weight_loses_the_swing_up(p2):
     """problems.md: the report's MPC (terminal Q_T = Q, N = 5) lost the swing-up under this perturbation."""
     model, sol = p2
-    trace = run_track(dataclasses.replace(P4, terminal="Q_T"), model, sol.xs, sol.us)
+    trace = run_track(dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, terminal="Q_T")), model, sol.xs, sol.us)
     assert np.max(np.abs(wrapped_error(trace.xs[-1], UPRIGHT))) > 0.35 or trace.stopped_at >= 0
     assert not trace.ok and trace.status in (RunStatus.MISSED, RunStatus.DIVERGED)
     assert tracking_metrics(trace)["status"] != "success"
@@ -50,7 +51,7 @@ def test_the_reports_terminal_weight_loses_the_swing_up(p2):
 def test_constrained_mpc_holds_the_swing_up_within_its_torque_bound(p2):
     model, sol = p2
     bound = 1.2 * np.max(np.abs(sol.us))
-    trace = run_track(dataclasses.replace(P4, solver="osqp", u_max=bound), model, sol.xs, sol.us)
+    trace = run_track(dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, solver="osqp", u_max=bound)), model, sol.xs, sol.us)
     assert trace.ok and np.max(np.abs(trace.xs[-1] - UPRIGHT)) < 1e-2
     assert np.max(np.abs(trace.us)) <= bound  # exactly: the solver's input is clipped as an actuator would
     assert np.max(np.abs(trace.us)) > 0.99 * bound  # the bound was active: this is no unconstrained run
@@ -136,7 +137,7 @@ def test_mpc_with_the_tvlqr_terminal_cost_is_tvlqr(p2):
 
 def test_real_time_iteration_holds_a_large_perturbation(p2):
     model, sol = p2
-    cfg = dataclasses.replace(P4, relinearize=True, delta=(0.5, -0.6, 0.2, 0.2))
+    cfg = dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, relinearize=True), delta=(0.5, -0.6, 0.2, 0.2))
     trace = run_track(cfg, model, sol.xs, sol.us)
     assert trace.ok and np.max(np.abs(trace.xs[-1] - UPRIGHT)) < 1e-2
 

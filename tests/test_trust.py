@@ -15,7 +15,8 @@ from flexarm.control import TVLQR, MPCOptions, OSQPMPC
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, RunStatus, run_status, within
 from flexarm.app.presets import PLANTS
-from flexarm.robustness.campaign import QUICK, run_campaign
+from flexarm.app.pipeline import run_robustness
+from flexarm.robustness.campaign import QUICK
 from flexarm.sim.loop import simulate
 from flexarm.sim.plant import Plant
 from flexarm.ocp.solution import Solution
@@ -146,8 +147,8 @@ def test_force_replaces_the_old_results(tmp_path):
 def p1_files(tmp_path_factory):
     """A P1 plan and a TV-LQR run of it written by the CLI, with broken files beside them."""
     d = tmp_path_factory.mktemp("cli")
-    assert main(["plan", "p1", "--set", "tol=1e-3", "--out", str(d / "p1")]) == 0
-    assert main(["track", "lqr", "--solution", str(d / "p1" / "solution.npz"), "--out", str(d / "tr")]) == 0
+    assert main(["plan", "p1", "--set", "newton.tol=1e-3", "--out", str(d / "p1")]) == 0
+    assert main(["track", "tvlqr", "--solution", str(d / "p1" / "solution.npz"), "--out", str(d / "tr")]) == 0
     raw = (d / "p1" / "solution.npz").read_bytes()
     (d / "trunc.npz").write_bytes(raw[: len(raw) // 2])
     np.save(d / "arr.npy", np.zeros(3))
@@ -172,16 +173,16 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan p1 --u-max 0", "u_max must be > 0"),
     ("plan p1 --config {d}/typo.toml", "unknown setting 'toll'"),
     ("plan swingup --config {d}/p1/config.toml", "config of problem 'p1'"),
-    ("track lqr --solution {d}/trunc.npz", "not a readable flexarm solution"),
-    ("track lqr --solution {d}/tr/trace.npz", "it is a trace"),
-    ("track lqr --solution {d}/arr.npy", "not an .npz archive"),
-    ("track lqr --solution {d}/p1/solution.npz --param m1=abc", "m1 = 'abc' is not a number"),
-    ("track lqr --solution {d}/p1/solution.npz --param m1=2", "brings its own arm"),
-    ("track lqr --solution {d}/p1/solution.npz --preset dp-c1.1", "brings its own arm"),
+    ("track tvlqr --solution {d}/trunc.npz", "not a readable flexarm solution"),
+    ("track tvlqr --solution {d}/tr/trace.npz", "it is a trace"),
+    ("track tvlqr --solution {d}/arr.npy", "not an .npz archive"),
+    ("track tvlqr --solution {d}/p1/solution.npz --param m1=abc", "m1 = 'abc' is not a number"),
+    ("track tvlqr --solution {d}/p1/solution.npz --param m1=2", "brings its own arm"),
+    ("track tvlqr --solution {d}/p1/solution.npz --preset dp-c1.1", "brings its own arm"),
     ("track mpc --solution {d}/p1/solution.npz --u-max 0", "u_max must be > 0"),
     ("track mpc --solution {d}/p1/solution.npz --horizon 0", "horizon must be a positive integer"),
-    ("track lqr --solution {d}/p1/solution.npz --torque-limit 0", "torque_limit must be > 0"),
-    ("track lqr --solution {d}/p1/solution.npz --relinearize", "does not take them"),
+    ("track tvlqr --solution {d}/p1/solution.npz --torque-limit 0", "torque_limit must be > 0"),
+    ("track tvlqr --solution {d}/p1/solution.npz --relinearize", "does not take them"),
     ("score --trace {d}/p1/solution.npz", "it is a solution"),
     ("animate --trace {d}/short.npz --save {d}/a.gif", "shapes do not fit"),
     ("robustness --quick --workers 0", "--workers must be >= 1"),
@@ -215,7 +216,7 @@ def test_vectors_may_start_with_a_minus_sign(tmp_path):
 
 def test_a_lost_run_says_so_and_exits_1(p1_files, tmp_path, capsys):
     out = tmp_path / "weak"
-    argv = ["track", "lqr", "--solution", str(p1_files / "p1" / "solution.npz"), "--torque-limit", "0.5",
+    argv = ["track", "tvlqr", "--solution", str(p1_files / "p1" / "solution.npz"), "--torque-limit", "0.5",
             "--out", str(out)]
     assert main(argv) == 1
     s = json.loads((out / "summary.json").read_text())
@@ -232,11 +233,11 @@ def test_every_config_written_reproduces_its_run(p1_files, tmp_path):
     runs = {
         "simulate": ["simulate", "--x0", "-0.5,0.5,0,0", "--duration", "0.5", "--integrator", "rk4",
                      "--param", "m2=1.3"],
-        "plan": ["plan", "p1", "--set", "tol=1e-3", "--param", "m2=1.2", "--set", "R=2"],
+        "plan": ["plan", "p1", "--set", "newton.tol=1e-3", "--param", "m2=1.2", "--set", "R=2"],
         "track": ["track", "mpc", "--solution", sol, "--delta", "-0.1,0.2,0,0", "--mismatch", "m2=1.1",
                   "--noise", "0,0,0.01,0.01", "--seed", "3", "--horizon", "7"],
-        "track-plan": ["track", "lqr", "--problem", "p1", "--param", "m1=1.1", "--delta", "0.2,0,0,0"],
-        "robustness": ["robustness", "--quick", "--problem", "p1", "--controller", "lqr", "--criteria",
+        "track-plan": ["track", "tvlqr", "--problem", "p1", "--param", "m1=1.1", "--delta", "0.2,0,0,0"],
+        "robustness": ["robustness", "--quick", "--problem", "p1", "--controller", "tvlqr", "--criteria",
                        "delay,torque_noise", "--param", "m2=1.1"],
     }
     for name, argv in runs.items():
@@ -249,7 +250,7 @@ def test_every_config_written_reproduces_its_run(p1_files, tmp_path):
                 assert np.array_equal(a["xs"], b["xs"])
         elif name == "robustness":
             a, b = (json.loads((p / "scores.json").read_text()) for p in (first, again))
-            assert a["lqr"] == b["lqr"]
+            assert a["tvlqr"] == b["tvlqr"]
         else:
             a, b = _summary(first), _summary(again)
             keys = ("cost", "final_state") if name == "plan" else ("final_error", "rms_error", "max_abs_u")
@@ -261,9 +262,9 @@ def test_the_campaign_reports_progress_with_the_time_left(pendubot_reference):
     import dataclasses
 
     lines = []
-    cfg = dataclasses.replace(QUICK, controllers=("lqr",), criteria=("delay", "torque_lag"), chunk=2)
-    run_campaign(cfg, model, xs, us, progress=lines.append)
-    assert lines and "left" in lines[-1] and lines[-1].startswith("lqr: ")
+    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("delay", "torque_lag"), chunk=2)
+    run_robustness(cfg, model, xs, us, progress=lines.append)
+    assert lines and "left" in lines[-1] and lines[-1].startswith("tvlqr: ")
 
 
 def test_version_flag(capsys):

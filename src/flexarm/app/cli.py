@@ -101,8 +101,9 @@ def cmd_simulate(args) -> int:
     return 0
 
 
-PLAN_FLAGS = {"tol": float, "max_iter": int, "hessian": str, "dt": float, "T": int, "integrator": str,
-              "u_max": float, "velocity_max": float}
+PLAN_FLAGS = {"tol": "newton.tol", "max_iter": "newton.max_iter", "hessian": "newton.hessian", "dt": "dt",
+              "T": "T", "integrator": "integrator", "u_max": "u_max", "velocity_max": "velocity_max"}
+"""Command-line flag of ``plan`` -> the PlanConfig setting it sets."""
 
 
 def _plan_config(args):
@@ -114,7 +115,7 @@ def _plan_config(args):
     cfg = config.load(base, args.config, "plan", args.set, args.param)
     if cfg.problem != args.problem:
         raise ConfigError(f"{args.config!r} is a config of problem {cfg.problem!r}, not {args.problem!r}")
-    cli = {k: getattr(args, k) for k in PLAN_FLAGS if getattr(args, k) is not None}
+    cli = {key: getattr(args, flag) for flag, key in PLAN_FLAGS.items() if getattr(args, flag) is not None}
     return config.apply(cfg, cli)
 
 
@@ -126,11 +127,12 @@ def print_iteration(stage: int | None, it: int, rec) -> None:
 
 
 def cmd_plan(args) -> int:
-    from flexarm.app.presets import solve_plan
+    from flexarm.app.pipeline import solve_plan
 
     cfg = _plan_config(args)
     with artifacts.output_dir(args.out, args.force) as out:
-        print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.hessian} Hessian, tol {cfg.tol:g})")
+        print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.newton.hessian} Hessian, "
+              f"tol {cfg.newton.tol:g})")
         staged = cfg.problem == "swingup"
         _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec))
         summary = artifacts.write_plan(out, cfg, sol)
@@ -165,7 +167,7 @@ def _reference(cfg):
 def _solve_nominal(problem: str, preset: str | None, params):
     """Solve a canonical plan (on a preset plant, on ``params`` when given) for a controller to track:
     (plan config, nominal model, solution)."""
-    from flexarm.app.presets import nominal_plan, solve_plan
+    from flexarm.app.pipeline import nominal_plan, solve_plan
 
     cfg = nominal_plan(problem, preset, params)
     print(f"solving {problem} on the nominal model ...", flush=True)
@@ -180,28 +182,30 @@ def _with_params(cfg, assignments):
     it names none)."""
     if not assignments:
         return cfg
-    from flexarm.app.presets import nominal_plan
+    from flexarm.app.pipeline import nominal_plan
 
     base = cfg.params if cfg.params is not None else nominal_plan(cfg.problem, cfg.preset, None).params
     return config.apply(cfg, {"arm": {**base.to_dict(), **config.parse_assignments(assignments)}}, "arm")
 
 
-MPC_FLAGS = ("solver", "horizon", "u_max", "terminal", "relinearize")
-TRACK_FLAGS = ("problem", "preset", "delta", "solver", "horizon", "u_max", "delay", "terminal", "relinearize",
-               "measurement_noise", "process_noise", "torque_limit", "seed", "velocity_max")
+MPC_FLAGS = ("solver", "horizon", "u_max", "terminal", "relinearize", "velocity_max")
+"""Flags of ``track`` that set the MPC (TrackConfig.mpc)."""
+TRACK_FLAGS = ("problem", "preset", "delta", "delay", "measurement_noise", "process_noise", "torque_limit", "seed")
 
 
 def cmd_track(args) -> int:
-    from flexarm.app.presets import TRACKS, run_track
+    from flexarm.app.presets import TRACKS
+    from flexarm.app.pipeline import run_track
 
     cfg = config.load(TRACKS[args.controller], args.config, "track", args.set)
     if cfg.controller != args.controller:
         raise ConfigError(f"{args.config!r} is a config of controller {cfg.controller!r}, not {args.controller!r}")
     cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
-    mpc_only = sorted(k for k in MPC_FLAGS if k in cli)
-    if args.controller == "lqr" and mpc_only:
+    mpc_only = sorted(k for k in MPC_FLAGS if getattr(args, k, None) is not None)
+    if args.controller == "tvlqr" and mpc_only:
         raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} set the MPC; "
-                          "TV-LQR ('track lqr') does not take them")
+                          "TV-LQR ('track tvlqr') does not take them")
+    cli.update({f"mpc.{k}": getattr(args, k) for k in mpc_only})
     if args.mismatch:
         cli["mismatch"] = tuple(args.mismatch)
     if args.solution is not None:
@@ -214,7 +218,7 @@ def cmd_track(args) -> int:
         if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
             cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
             print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
-        print(f"{cfg.controller} ({cfg.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
+        print(f"{cfg.controller} ({cfg.mpc.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
               f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
         t0 = time.perf_counter()
         trace = run_track(cfg, model, xs_ref, us_ref)
@@ -262,7 +266,8 @@ def cmd_presets(args) -> int:
 
 def cmd_robustness(args) -> int:
     from flexarm._io import save_figure, write_json
-    from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, run_campaign, success_curves
+    from flexarm.app.pipeline import run_robustness
+    from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
     from flexarm.viz import plotting
 
     cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set)
@@ -279,7 +284,7 @@ def cmd_robustness(args) -> int:
         if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
             cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
         t0 = time.perf_counter()
-        res = run_campaign(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
+        res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
                            progress=lambda s: print(f"  {s}", flush=True))
         wall = time.perf_counter() - t0
         curves = success_curves(cfg, res["runs"])
@@ -307,7 +312,8 @@ def cmd_robustness(args) -> int:
 
 def cmd_animate(args) -> int:
     from flexarm.model.params import ArmParams
-    from flexarm.app.presets import TRACKS, run_track
+    from flexarm.app.presets import TRACKS
+    from flexarm.app.pipeline import run_track
     from flexarm.sim.trace import Trace
 
     if args.trace:
@@ -315,7 +321,7 @@ def cmd_animate(args) -> int:
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
     else:
-        from flexarm.app.presets import nominal_plan
+        from flexarm.app.pipeline import nominal_plan
 
         params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
         plan, model, sol = _solve_nominal(args.problem, args.preset, params)
@@ -394,7 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("track", help="track an optimal trajectory by TV-LQR or MPC on a (perturbed) plant")
-    p.add_argument("controller", choices=("lqr", "mpc"))
+    p.add_argument("controller", choices=("tvlqr", "mpc"))
     src = p.add_mutually_exclusive_group()
     src.add_argument("--problem", choices=("p1", "swingup"),
                      help="solve this plan first (default swingup; --param and --preset change its arm)")
@@ -428,7 +434,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, lag, delay, pushes, region")
     p.add_argument("--problem", choices=("p1", "swingup"), help="the plan tracked (default swingup)")
-    p.add_argument("--controller", choices=("lqr", "mpc", "mpc-report", "mpc-osqp", "all"),
+    p.add_argument("--controller", choices=("tvlqr", "mpc", "mpc-report", "mpc-osqp", "all"),
                    help="mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; "
                         "mpc-osqp: constrained, |u| ≤ 1.2 max|u*|")
     p.add_argument("--criteria", help="comma-separated: model,velocity_noise,torque_noise,torque_lag,delay,"
@@ -444,7 +450,7 @@ def build_parser() -> argparse.ArgumentParser:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track'")
     src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="plan and track it first")
-    p.add_argument("--controller", choices=("lqr", "mpc"), default="lqr")
+    p.add_argument("--controller", choices=("tvlqr", "mpc"), default="tvlqr")
     p.add_argument("--delta", type=_state, help="initial perturbation (default P3's)")
     p.add_argument("--preset", help="plant preset")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")

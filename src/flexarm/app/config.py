@@ -1,7 +1,8 @@
 """Configuration: TOML files and ``--set key=value`` overrides onto the frozen config dataclasses.
 
 A config file has an ``[arm]`` table (ArmParams) and one table per command (``[plan]``, ...), each key a
-field of that command's config dataclass. Unknown keys are refused by name.
+field of that command's config dataclass; the solver options nested in a config are sub-tables
+(``[plan.newton]``, ``[plan.newton.armijo]``, ``[track.mpc]``). Unknown keys are refused by name.
 """
 from __future__ import annotations
 
@@ -48,19 +49,37 @@ def _number(value, kind):
 
 def apply(config, values: dict, section: str = ""):
     """``dataclasses.replace(config, **values)`` with every value coerced to its field's type.
-    An ``arm`` key holding a mapping replaces the config's ``params``."""
+
+    A field that is itself an options dataclass (``newton``, ``mpc``, ``newton.armijo``) takes a mapping
+    (a TOML sub-table), or dotted keys (``newton.tol``, as ``--set`` gives them). An ``arm`` key holding a
+    mapping replaces the config's ``params``.
+    """
     names = {f.name for f in dataclasses.fields(config)}
     hints = typing.get_type_hints(type(config))
+    nested: dict[str, dict] = {}
+    for key, value in values.items():  # dotted keys become sub-tables
+        head, dot, rest = key.partition(".")
+        if dot:
+            nested.setdefault(head, {})[rest] = value
     changes = {}
-    for key, value in values.items():
+    for key, value in list(values.items()) + list(nested.items()):
+        if "." in key:
+            continue
         if key in ("arm", "params") and isinstance(value, dict) and "params" in names:
             base = config.params if config.params is not None else ArmParams()
             changes["params"] = _arm(base, value)
             continue
+        where = f" in [{section}]" if section else ""
         if key not in names or key == "params":
-            where = f" in [{section}]" if section else ""
             raise ConfigError(f"unknown setting {key!r}{where}; expected one of {sorted(names - {'params'})}")
-        changes[key] = _coerce(key, value, hints.get(key), getattr(config, key))
+        current = getattr(config, key)
+        if dataclasses.is_dataclass(current):
+            if not isinstance(value, dict):
+                raise ConfigError(f"{key}{where} is a table of settings, not a value; set e.g. {key}.NAME=VALUE")
+            inner = changes.get(key, current)
+            changes[key] = apply(inner, value, f"{section}.{key}" if section else key)
+            continue
+        changes[key] = _coerce(key, value, hints.get(key), current)
     try:
         return dataclasses.replace(config, **changes)
     except ConfigError:

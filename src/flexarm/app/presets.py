@@ -1,25 +1,20 @@
-"""The canonical problems P1..P5 of docs/problems.md: the only place their numbers are written.
+"""The canonical problems P1..P5 of docs/problems.md and the plant presets: the only place their
+numbers are written.
 
-Every number is a default of a frozen config dataclass; ``dataclasses.replace`` (or ``config.py``'s
-TOML and ``--set`` overrides) changes any of them.
+Every number is a default of a frozen config dataclass, or of the solver options nested in it
+(:class:`~flexarm.ocp.newton.NewtonOptions`, :class:`~flexarm.control.MPCOptions`): the dataclasses
+are the configuration's schema. ``dataclasses.replace`` (or :mod:`flexarm.app.config`'s TOML and
+``--set`` overrides) changes any of them; :mod:`flexarm.app.pipeline` turns them into results.
 """
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from flexarm.ocp.cost import TrackingCost
-from flexarm.model.discretize import discretize
-from flexarm.model.equilibria import equilibrium
-from flexarm.sim.goal import DEFAULT_TOLERANCE
-from flexarm.ocp.linesearch import ArmijoOptions
-from flexarm.model.arm import TwoLinkArm
-from flexarm.ocp.newton import NewtonOptions, solve_continuation, solve_newton
+from flexarm.control.mpc import MPCOptions
 from flexarm.model.params import ArmParams
-from flexarm.ocp.problem import OCProblem
-from flexarm.ocp.reference import point_to_point, swing_up
+from flexarm.ocp.newton import NewtonOptions
+from flexarm.sim.goal import DEFAULT_TOLERANCE
 
 
 PROBLEM_NAMES = ("p1", "swingup")
@@ -61,15 +56,8 @@ class PlanConfig:
     Q: tuple[float, ...] = _diag(1000, 1000, 10, 10)
     R: float = 1.0
     Q_T: tuple[float, ...] | None = None
-    # Newton
-    tol: float = 1e-5
-    max_iter: int = 100
-    hessian: str = "regularized"
-    step0: float = 1.0
-    beta: float = 0.7
-    c: float = 0.5
-    max_armijo_trials: int = 30
-    armijo_curve_points: int = 15
+    newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(armijo_curve_points=15))
+    """The solver's settings: tolerance, Hessian, Armijo line search, initial rollout."""
 
     def __post_init__(self):
         if self.problem not in PROBLEM_NAMES:
@@ -87,15 +75,6 @@ class PlanConfig:
                 raise ValueError(f"{name} must be > 0 (or none for no bound), got {v!r}")
         if not self.dt > 0:
             raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
-        self.newton_options  # validates the solver settings now, not at solve time
-
-    @property
-    def newton_options(self) -> NewtonOptions:
-        return NewtonOptions(
-            tol=self.tol, max_iter=self.max_iter, hessian=self.hessian,
-            armijo=ArmijoOptions(step0=self.step0, beta=self.beta, c=self.c, max_trials=self.max_armijo_trials),
-            initial_rollout="closed_loop" if self.problem == "swingup" else "open_loop",
-            armijo_curve_points=self.armijo_curve_points)
 
 
 MAX_SAMPLES = 5_000_000
@@ -104,50 +83,9 @@ BYTES_PER_SAMPLE = 2500
 """Memory of a Newton solve per sample [bytes]: states, inputs, gains, linearization, workspaces."""
 
 P1 = PlanConfig(problem="p1")
-P2 = PlanConfig(problem="swingup", Q=_diag(1e5, 1e5, 0.01, 0.01), R=100.0)
+P2 = PlanConfig(problem="swingup", Q=_diag(1e5, 1e5, 0.01, 0.01), R=100.0,
+                newton=NewtonOptions(initial_rollout="closed_loop", armijo_curve_points=15))
 PROBLEMS = {"p1": P1, "swingup": P2}
-
-
-def build_problem(cfg: PlanConfig) -> OCProblem:
-    """The OCProblem a PlanConfig describes."""
-    arm = TwoLinkArm(cfg.params)
-    model = discretize(arm, cfg.dt, cfg.integrator)
-    if cfg.problem == "p1":
-        start = equilibrium(arm, np.deg2rad(cfg.theta1_start_deg))
-        end = equilibrium(arm, np.deg2rad(cfg.theta1_end_deg))
-        n_after = cfg.T - cfg.n_before - cfg.n_transition
-        if n_after < 0:
-            raise ValueError(f"n_before + n_transition = {cfg.n_before + cfg.n_transition} exceeds T = {cfg.T}")
-        ref = point_to_point(start, end, cfg.n_before, cfg.n_transition, n_after, cfg.shape)
-    else:
-        ref = swing_up(cfg.params, cfg.dt, cfg.T, cfg.n_rest, cfg.n_range)
-    Q = np.diag(cfg.Q)
-    Q_T = Q if cfg.Q_T is None else np.diag(cfg.Q_T)
-    return OCProblem(model, ref, TrackingCost(Q, np.array([[cfg.R]]), Q_T), name=cfg.problem, u_max=cfg.u_max,
-                     velocity_max=cfg.velocity_max, velocity_penalty=cfg.velocity_penalty)
-
-
-def continuation_horizons(problem: OCProblem, tails) -> list[int]:
-    """P2's stages: the horizon cut ``tail`` samples after the transition, then the full T."""
-    end = problem.reference.transition[1] + 1
-    return [h for h in (end + int(t) for t in tails) if h < problem.T] + [problem.T]
-
-
-def solve_plan(cfg: PlanConfig, progress=None):
-    """Solve P1 (Newton from the held first reference sample) or P2 (continuation over the horizon,
-    started from the reference's model-consistent curve with a closed-loop rollout), as docs/problems.md says.
-
-    Returns (problem, solution). ``progress`` gets (stage, iteration, IterationRecord).
-    """
-    problem = build_problem(cfg)
-    options = cfg.newton_options
-    if cfg.problem == "p1":
-        cb = None if progress is None else (lambda it, rec: progress(0, it, rec))
-        return problem, solve_newton(problem, options, progress=cb)
-    ref = problem.reference
-    horizons = continuation_horizons(problem, cfg.tails)
-    return problem, solve_continuation(problem, horizons, options, guess=(ref.xs_model, ref.us_model),
-                                       progress=progress)
 
 
 @dataclass(frozen=True)
@@ -176,12 +114,13 @@ class TrackConfig:
 
     The trajectory tracked is a ``solution`` file written by ``flexarm plan``, or else the canonical
     ``problem`` solved first on ``params`` (None: the problem's own arm) moved onto plant ``preset``.
-    ``Q``, ``R``, ``Q_T`` are the regulator's (diagonals; Q_T None means Q). ``mismatch`` holds
+    ``Q``, ``R``, ``Q_T`` are TV-LQR's weights (diagonals; Q_T None means Q), ``mpc`` the MPC's settings
+    (its own weights, horizon, terminal cost, solver and bounds). ``mismatch`` holds
     ``NAME=VALUE`` parameter overrides of the true plant; noise is given as standard deviations. The
     run succeeds when its final state is within ``goal_tolerance`` of the trajectory's last state.
     """
 
-    controller: str = "lqr"
+    controller: str = "tvlqr"
     problem: str = "swingup"
     preset: str | None = None
     solution: str | None = None
@@ -190,13 +129,7 @@ class TrackConfig:
     Q: tuple[float, ...] = _diag(1e4, 1e4, 100, 100)
     R: float = 1.0
     Q_T: tuple[float, ...] | None = None
-    # MPC
-    solver: str = "riccati"
-    horizon: int = 5
-    terminal: str = "tvlqr"
-    u_max: float | None = None
-    velocity_max: float | None = None
-    relinearize: bool = False
+    mpc: MPCOptions = field(default_factory=MPCOptions)
     # true plant
     mismatch: tuple[str, ...] = ()
     plant_integrator: str | None = None
@@ -209,8 +142,8 @@ class TrackConfig:
     goal_tolerance: tuple[float, ...] = DEFAULT_TOLERANCE
 
     def __post_init__(self):
-        if self.controller not in ("lqr", "mpc"):
-            raise ValueError(f"controller must be 'lqr' or 'mpc', got {self.controller!r}")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller must be one of {list(CONTROLLERS)}, got {self.controller!r}")
         if self.problem not in PROBLEM_NAMES:
             raise ValueError(f"unknown problem {self.problem!r}; expected one of {list(PROBLEM_NAMES)}")
         if self.preset is not None and self.preset not in PLANTS:
@@ -230,50 +163,29 @@ class TrackConfig:
             v = getattr(self, name)
             if int(v) != v or v < (1 if name == "substeps" else 0):
                 raise ValueError(f"{name} must be an integer >= {1 if name == 'substeps' else 0}, got {v!r}")
-        self.mpc_options  # validates the MPC settings now
-
-    @property
-    def mpc_options(self):
-        from flexarm.control import MPCOptions
-
-        return MPCOptions(horizon=self.horizon, Q=self.Q, R=self.R, Q_T=self.Q_T, terminal=self.terminal,
-                          solver=self.solver, u_max=self.u_max, velocity_max=self.velocity_max,
-                          relinearize=self.relinearize)
 
 
-P3 = TrackConfig(controller="lqr")
-P3_LARGE = TrackConfig(controller="lqr", delta=(0.5, -0.6, 0.2, 0.2))
-P4 = TrackConfig(controller="mpc", delta=(0.1, -0.1, 0.0, 0.0), Q=_diag(1e4, 1e4, 100, 100), R=1e-3)
-P4_SECOND = dataclasses.replace(P4, Q=_diag(1e5, 1e5, 0.1, 0.1), Q_T=_diag(1e6, 1e6, 1.0, 1.0))
-TRACKS = {"lqr": P3, "mpc": P4}
+CONTROLLERS = ("tvlqr", "mpc")
 
+P3 = TrackConfig(controller="tvlqr")
+P3_LARGE = TrackConfig(controller="tvlqr", delta=(0.5, -0.6, 0.2, 0.2))
+P4 = TrackConfig(controller="mpc", delta=(0.1, -0.1, 0.0, 0.0),
+                 mpc=MPCOptions(horizon=5, Q=_diag(1e4, 1e4, 100, 100), R=1e-3))
+P4_SECOND = dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, Q=_diag(1e5, 1e5, 0.1, 0.1),
+                                                            Q_T=_diag(1e6, 1e6, 1.0, 1.0)))
+TRACKS = {"tvlqr": P3, "mpc": P4}
 
-def build_controller(cfg: TrackConfig, model, xs_ref, us_ref):
-    """The controller a TrackConfig describes, on the nominal model along (xs_ref, us_ref)."""
-    from flexarm.control import TVLQR, make_mpc
+OSQP_BOUND_FACTOR = 1.2
+"""The constrained (OSQP) MPC of the report and the campaigns bounds |u| by this multiple of max |u*|."""
 
-    if cfg.controller == "lqr":
-        Q = np.diag(cfg.Q)
-        return TVLQR(model, xs_ref, us_ref, Q, cfg.R, Q if cfg.Q_T is None else np.diag(cfg.Q_T))
-    return make_mpc(model, xs_ref, us_ref, cfg.mpc_options)
-
-
-def true_plant(cfg: TrackConfig, model):
-    """The plant of a run: the model's parameters with ``mismatch`` applied, and the noise settings."""
-    from flexarm.sim.plant import Plant
-
-    return Plant(params=model.params.with_overrides(list(cfg.mismatch)), dt=model.dt,
-                 integrator=cfg.plant_integrator or model.integrator.value, substeps=cfg.substeps,
-                 process_noise=cfg.process_noise, measurement_noise=cfg.measurement_noise,
-                 u_max=cfg.torque_limit, delay=cfg.delay, seed=cfg.seed)
-
-
-def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
-    """Track (xs_ref, us_ref) from xs_ref[0] + delta on the true plant. Returns the Trace."""
-    from flexarm.sim.loop import simulate
-
-    controller = build_controller(cfg, model, xs_ref, us_ref)
-    return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model), cfg.goal_tolerance)
+CAMPAIGN = {
+    "tvlqr": P3,
+    "mpc": P4,
+    "mpc-report": dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, terminal="Q_T")),
+    "mpc-osqp": dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, solver="osqp")),
+}
+"""The robustness campaign's controllers: P3's TV-LQR, P4's MPC with the TV-LQR terminal cost, with the
+report's Q_T, and constrained by OSQP to ``OSQP_BOUND_FACTOR`` max |u*|."""
 
 
 @dataclass(frozen=True)
@@ -309,15 +221,6 @@ PLANTS = {
                                       f1=0.0, f2=0.0, g=9.81),
         0.002, "rk4", 5001, 6.0, 500, (200, 400, 800, 1600)),
 }
-
-
-def nominal_plan(problem: str, preset: str | None = None, params: ArmParams | None = None) -> PlanConfig:
-    """The canonical plan ``problem`` moved onto plant ``preset`` (None: the report's arm), on ``params``
-    when given: the plan that ``track`` and ``robustness`` solve before tracking it."""
-    if problem not in PROBLEMS:
-        raise ValueError(f"unknown problem {problem!r}; expected one of {list(PROBLEMS)}")
-    cfg = PROBLEMS[problem] if preset is None else with_preset(PROBLEMS[problem], preset)
-    return cfg if params is None else dataclasses.replace(cfg, params=params)
 
 
 def with_preset(cfg: PlanConfig, name: str) -> PlanConfig:

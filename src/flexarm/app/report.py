@@ -28,15 +28,15 @@ from flexarm.model.equilibria import equilibrium_family
 from flexarm.errors import ConfigError
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.params import ArmParams, read_toml
-from flexarm.app.presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig, SimulateConfig, TrackConfig,
-                      run_track, solve_plan, with_preset)
-from flexarm.robustness.campaign import RobustnessConfig, run_campaign, success_curves
+from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
+from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
+                                 SimulateConfig, TrackConfig, with_preset)
+from flexarm.robustness.campaign import RobustnessConfig, success_curves
 
 PLAN_CFG = {"p1": P1, "swingup": P2}
 """The plans of the main job, by name (each the config of that problem)."""
 BOUNDED_RUN = "swingup_mpc_osqp_bounded"
-"""The constrained MPC run; unless its config sets ``u_max``, the bound is ``BOUND_FACTOR`` max |u*|."""
-BOUND_FACTOR = 1.2
+"""The constrained MPC run; unless its config sets ``mpc.u_max``, the bound is ``OSQP_BOUND_FACTOR`` max |u*|."""
 ANIMATION_FPS = 15
 """Frames per second asked of the report's GIF (played as the nearest whole-centisecond delay)."""
 
@@ -49,9 +49,10 @@ def tracking_runs() -> dict[str, TrackConfig]:
         runs[f"{plan}_lqr_small"] = dataclasses.replace(P3, problem=plan)
         runs[f"{plan}_lqr_large"] = dataclasses.replace(P3_LARGE, problem=plan)
         for wname, base in (("set1", P4), ("set2", P4_SECOND)):
-            runs[f"{plan}_mpc_{wname}_report"] = dataclasses.replace(base, problem=plan, terminal="Q_T")
+            runs[f"{plan}_mpc_{wname}_report"] = dataclasses.replace(
+                base, problem=plan, mpc=dataclasses.replace(base.mpc, terminal="Q_T"))
             runs[f"{plan}_mpc_{wname}_terminal"] = dataclasses.replace(base, problem=plan)
-    runs[BOUNDED_RUN] = dataclasses.replace(P4, problem="swingup", solver="osqp")
+    runs[BOUNDED_RUN] = dataclasses.replace(P4, problem="swingup", mpc=dataclasses.replace(P4.mpc, solver="osqp"))
     return runs
 
 
@@ -59,7 +60,7 @@ def may_miss(cfg: TrackConfig) -> bool:
     """Whether a run of the main job may miss its goal without failing the job: the report's MPC (its
     terminal weight Q_T) on the swing-up, which loses it (docs/problems.md P4). Every other run must
     reach its goal."""
-    return cfg.problem == "swingup" and cfg.controller == "mpc" and cfg.terminal == "Q_T"
+    return cfg.problem == "swingup" and cfg.controller == "mpc" and cfg.mpc.terminal == "Q_T"
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,7 @@ class JobConfig:
 
 _NOT_IN_ALL = ("preset", "solution", "arm")
 """TrackConfig settings that ``all`` cannot honour: each run tracks its plan of [plans], on [arm]."""
-MPC_ONLY = ("solver", "horizon", "terminal", "u_max", "velocity_max", "relinearize")
+MPC_ONLY = ("mpc",)
 """TrackConfig settings that only an MPC run uses (refused in a TV-LQR run's table)."""
 
 
@@ -127,7 +128,7 @@ def job_config(path=None, params=()) -> JobConfig:
             raise ConfigError(f"[tracking.{name}] cannot set {', '.join(refused)}: in 'flexarm all' each run "
                               "tracks its plan of [plans], on [arm]")
         mpc_only = sorted(k for k in MPC_ONLY if k in table)
-        if base.controller == "lqr" and mpc_only:
+        if base.controller == "tvlqr" and mpc_only:
             raise ConfigError(f"[tracking.{name}] is a TV-LQR run: {', '.join(mpc_only)} set the MPC only")
         tracking[name] = _apply(base, table, f"tracking.{name}", "problem", "controller")
     return JobConfig(arm, plans, tracking)
@@ -157,11 +158,14 @@ def _apply(cfg, table: dict, section: str, *fixed: str):
 def job_toml(job: JobConfig) -> dict:
     """The plain data of config.toml for ``job``, which :func:`job_config` reads back to the same job
     (a setting that is None is written as "none", so a default that is not None cannot come back)."""
-    explicit = lambda d, skip=(): {k: "none" if v is None else v for k, v in d.items() if k not in skip}
+    def explicit(d: dict, skip=()) -> dict:
+        return {k: "none" if v is None else explicit(v) if isinstance(v, dict) else v
+                for k, v in d.items() if k not in skip}
+
     return {"arm": job.arm.to_dict(),
             "plans": {k: explicit(config.to_dict(c), ("arm",)) for k, c in job.plans.items()},
             "tracking": {k: explicit(config.to_dict(c), ("preset", "solution", "params")
-                                     + (MPC_ONLY if c.controller == "lqr" else ())) for k, c in job.tracking.items()},
+                                     + (MPC_ONLY if c.controller == "tvlqr" else ())) for k, c in job.tracking.items()},
             "versions": artifacts.versions()}
 
 
@@ -237,8 +241,8 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         traces, summaries = {}, {}
         for name, cfg in runs.items():
             sol = plans[cfg.problem]
-            if name == BOUNDED_RUN and cfg.u_max is None:
-                cfg = runs[name] = dataclasses.replace(cfg, u_max=float(BOUND_FACTOR * np.max(np.abs(sol.us))))
+            if name == BOUNDED_RUN:
+                cfg = runs[name] = bounded(cfg, sol.us)
             trace = traces[name] = run_track(cfg, problems[cfg.problem].model, sol.xs, sol.us)
             d = stage / "track" / name
             d.mkdir(parents=True)
@@ -251,7 +255,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         figs["task3"], figs["task4"] = {}, {}
         for name, trace in traces.items():
             cfg = runs[name]
-            key = "task3" if cfg.controller == "lqr" else "task4"
+            key = "task3" if cfg.controller == "tvlqr" else "task4"
             title = _title(cfg)
             figs[key][f"{name}_tracking"] = (plotting.tracking(trace, title=title), (
                 f"{title}: the real states and torque (solid) and the optimal trajectory (dashed), from x0* + "
@@ -297,8 +301,8 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                  f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}")
 
         # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
-        rcfg = RobustnessConfig(controllers=("lqr", "mpc", "mpc-report"))
-        rob = run_campaign(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
+        rcfg = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"))
+        rob = run_robustness(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
         rdir = stage / "robustness"
         rdir.mkdir()
         curves = success_curves(rcfg, rob["runs"])
@@ -358,20 +362,22 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
 
 def _short(cfg: TrackConfig) -> str:
     """A run's controller in a few words (legends)."""
-    if cfg.controller == "lqr":
+    if cfg.controller == "tvlqr":
         return "TV-LQR"
-    term = "TV-LQR terminal" if cfg.terminal == "tvlqr" else "report's Q_T"
-    bound = f", {cfg.solver.upper()} |u| ≤ {_num(cfg.u_max)}" if cfg.u_max is not None else ""
-    return f"MPC N = {cfg.horizon}, {term}{bound}"
+    m = cfg.mpc
+    term = "TV-LQR terminal" if m.terminal == "tvlqr" else "report's Q_T"
+    bound = f", {m.solver.upper()} |u| ≤ {_num(m.u_max)}" if m.u_max is not None else ""
+    return f"MPC N = {m.horizon}, {term}{bound}"
 
 
 def _title(cfg: TrackConfig) -> str:
     plan = "swing-up" if cfg.problem == "swingup" else "P1 transition"
-    if cfg.controller == "lqr":
+    if cfg.controller == "tvlqr":
         return f"TV-LQR on the {plan}, δ = {_vec(cfg.delta)}"
-    term = "TV-LQR terminal cost" if cfg.terminal == "tvlqr" else "the report's terminal Q_T"
-    extra = f", {cfg.solver.upper()} |u| ≤ {_num(cfg.u_max)}" if cfg.u_max is not None else ""
-    return f"MPC (N = {cfg.horizon}, R = {_num(cfg.R)}, Q = {_diag(cfg.Q)}, {term}{extra}) on the {plan}"
+    m = cfg.mpc
+    term = "TV-LQR terminal cost" if m.terminal == "tvlqr" else "the report's terminal Q_T"
+    extra = f", {m.solver.upper()} |u| ≤ {_num(m.u_max)}" if m.u_max is not None else ""
+    return f"MPC (N = {m.horizon}, R = {_num(m.R)}, Q = {_diag(m.Q)}, {term}{extra}) on the {plan}"
 
 
 def _plan_caption(fig: str, plan: str, cfg: PlanConfig, sol) -> str:
@@ -387,11 +393,11 @@ def _plan_caption(fig: str, plan: str, cfg: PlanConfig, sol) -> str:
     if kind == "convergence":
         stages = " Grey lines separate the continuation stages." if sol.info.get("stages") else ""
         return (f"{label}: Σ‖Δu‖² of the Newton direction of each of the {len(sol.history)} iterations "
-                f"(numbered from 0; the dotted line is the tolerance {_num(cfg.tol)}) and the cost J, on log "
+                f"(numbered from 0; the dotted line is the tolerance {_num(cfg.newton.tol)}) and the cost J, on log "
                 f"scales.{stages}")
     it = int(kind.split("_")[-1])
     return (f"{label}, iteration {it}: the cost J(u + γ d) along the Newton direction d (green), the Armijo line "
-            f"J + c γ ∇J·d with c = {_num(cfg.c)} (dashed) and the tangent (red); crosses are the steps "
+            f"J + c γ ∇J·d with c = {_num(cfg.newton.armijo.c)} (dashed) and the tangent (red); crosses are the steps "
             "rejected, the dot the one accepted.")
 
 
@@ -594,7 +600,7 @@ class _Page:
                   "swing-up, so P1 rows have none.")
         out = []
         for chapter, title, controller, text in (
-                ("task3", "Task 3 — tracking by TV-LQR (P3)", "lqr",
+                ("task3", "Task 3 — tracking by TV-LQR (P3)", "tvlqr",
                  "TV-LQR: gains from the difference Riccati equation along each optimal trajectory, applied to "
                  "the nonlinear arm from x0* + δ."),
                 ("task4", "Task 4 — tracking by MPC (P4)", "mpc",
@@ -654,9 +660,9 @@ class _Page:
                 "<p>The criteria of the double-pendulum benchmark suite's robustness benchmark, with the "
                 f"controllers built on the nominal model: {r.n_values} values per sweep, {r.seeds} seeds per noise "
                 f"level, {r.n_pushes} push profiles, a {r.region_n} × {r.region_n} grid of starts; a run succeeds "
-                f"when its final state is within {_vec(r.eps)} of upright (angles wrapped). lqr: TV-LQR "
-                f"(Q = {_diag(lqr.Q)}, R = {_num(lqr.R)}); mpc: N = {mpc.horizon}, Q = {_diag(mpc.Q)}, "
-                f"R = {_num(mpc.R)}, the TV-LQR terminal cost; mpc-report: the same with the report's terminal "
+                f"when its final state is within {_vec(r.eps)} of upright (angles wrapped). tvlqr: TV-LQR "
+                f"(Q = {_diag(lqr.Q)}, R = {_num(lqr.R)}); mpc: N = {mpc.mpc.horizon}, Q = {_diag(mpc.mpc.Q)}, "
+                f"R = {_num(mpc.mpc.R)}, the TV-LQR terminal cost; mpc-report: the same with the report's terminal "
                 "Q_T. The constrained (OSQP) MPC's campaign takes minutes: "
                 "<code>flexarm robustness --controller mpc-osqp</code>.</p>",
                 _table(["criterion"] + list(scores), rows, sig=2), self.figs("robustness")]
@@ -674,13 +680,15 @@ class _Page:
 
 def _settings(cfg: TrackConfig) -> str:
     """A tracking run's controller settings in words (the legend of the tracking tables)."""
-    q_t = "Q" if cfg.Q_T is None else _diag(cfg.Q_T)
-    text = f"Q = {_diag(cfg.Q)}, R = {_num(cfg.R)}"
-    if cfg.controller == "lqr":
+    w = cfg if cfg.controller == "tvlqr" else cfg.mpc  # whose weights
+    q_t = "Q" if w.Q_T is None else _diag(w.Q_T)
+    text = f"Q = {_diag(w.Q)}, R = {_num(w.R)}"
+    if cfg.controller == "tvlqr":
         return f"TV-LQR, {text}, Q_T = {q_t}"
-    term = "the TV-LQR cost-to-go" if cfg.terminal == "tvlqr" else f"the report's Q_T = {q_t}"
-    bound = f", |u| ≤ {_num(cfg.u_max, 4)} N m" if cfg.u_max is not None else ""
-    return f"MPC, N = {cfg.horizon}, {text}, terminal weight {term}; {cfg.solver}{bound}"
+    m = cfg.mpc
+    term = "the TV-LQR cost-to-go" if m.terminal == "tvlqr" else f"the report's Q_T = {q_t}"
+    bound = f", |u| ≤ {_num(m.u_max, 4)} N m" if m.u_max is not None else ""
+    return f"MPC, N = {m.horizon}, {text}, terminal weight {term}; {m.solver}{bound}"
 
 
 def _plan_text(cfg: PlanConfig) -> str:
@@ -689,8 +697,9 @@ def _plan_text(cfg: PlanConfig) -> str:
             f"{_num(cfg.dt * 1e3)} ms)")
     weights = f"Q = {_diag(cfg.Q)}, R = {_num(cfg.R)}, Q_T = {'Q' if cfg.Q_T is None else _diag(cfg.Q_T)}"
     bound = f"; |u| ≤ {_num(cfg.u_max)} N m inside the optimizer" if cfg.u_max is not None else ""
-    newton = (f"{cfg.hessian} Newton with an Armijo line search (β = {_num(cfg.beta)}, c = {_num(cfg.c)}), stopped "
-              f"when Σ‖Δu‖² < {_num(cfg.tol)}")
+    n = cfg.newton
+    newton = (f"{n.hessian} Newton with an Armijo line search (β = {_num(n.armijo.beta)}, c = {_num(n.armijo.c)}), "
+              f"stopped when Σ‖Δu‖² < {_num(n.tol)}")
     if cfg.problem == "p1":
         return (f"From the equilibrium at θ1 = {_num(cfg.theta1_start_deg)}° to the one at "
                 f"{_num(cfg.theta1_end_deg)}° (θ2 = −θ1): the reference holds {cfg.n_before} samples, moves "

@@ -40,7 +40,8 @@ from flexarm.sim.plant import Plant, PlantArrays
 
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
 MODEL_PARAMS = ("m1r1", "I1", "m2r2", "m2", "I2", "f1", "f2")
-CONTROLLERS = ("lqr", "mpc", "mpc-report", "mpc-osqp")
+CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-osqp")
+"""The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
 
 
 @dataclass(frozen=True)
@@ -91,24 +92,22 @@ class RobustnessConfig:
             raise ValueError(f"eps must be 4 positive tolerances, got {self.eps!r}")
 
 
-QUICK = RobustnessConfig(controllers=("lqr", "mpc", "mpc-report"), n_values=5, seeds=3, n_pushes=6, region_n=5)
+QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5, seeds=3, n_pushes=6, region_n=5)
 
 
 def derived_vector(params: ArmParams, factor: dict[str, float] | None = None,
                    offset: dict[str, float] | None = None) -> np.ndarray:
-    """The kernels' [a, b, c, d, e, f1, f2] from the benchmark's parameters (J1, J2 about the joints,
-    m1r1, m2r2, m2, l1, g, f1, f2), with some scaled by ``factor`` or shifted by ``offset``.
-    a = J1 + J2 + m2 l1², b = l1 m2r2, c = J2, d = g (m1r1 + m2 l1), e = g m2r2."""
-    J1, J2 = params.joint_inertias()
-    v = {"I1": J1, "I2": J2, "m1r1": params.m1 * params.r1, "m2r2": params.m2 * params.r2, "m2": params.m2,
-         "f1": params.f1, "f2": params.f2}
+    """The kernels' [a, b, c, d, e, f1, f2] (7,) of ``params`` in the benchmark's parameterization
+    (:class:`~flexarm.model.params.JointParams`), with some of its parameters scaled by ``factor`` or
+    shifted by ``offset``, keyed as in MODEL_PARAMS: 'I1', 'I2' are the benchmark's names of J1, J2."""
+    joint = params.joint_params()
+    v = dataclasses.asdict(joint)
+    field = {"I1": "J1", "I2": "J2"}
     for k, f in (factor or {}).items():
-        v[k] *= f
+        v[field.get(k, k)] *= f
     for k, o in (offset or {}).items():
-        v[k] += o
-    l1, g = params.l1, params.g
-    return np.array([v["I1"] + v["I2"] + v["m2"] * l1**2, l1 * v["m2r2"], v["I2"], g * (v["m1r1"] + v["m2"] * l1),
-                     g * v["m2r2"], v["f1"], v["f2"]])
+        v[field.get(k, k)] += o
+    return dataclasses.replace(joint, **v).vector()
 
 
 def push_profiles(n: int, T_end: float, cfg: RobustnessConfig, rng) -> list[tuple]:
@@ -200,16 +199,12 @@ def _batch_chunk(job):
     return final, diverged, reached
 
 
-def _osqp_chunk(job):
-    """Run constrained-MPC runs one by one (OSQP cannot go inside a compiled kernel). A run whose QP
+def _per_sample_chunk(job):
+    """Run the runs of a controller that is no gain schedule one by one (a QP per sample cannot go
+    inside a compiled kernel); ``make`` builds it, here or in a worker process. A run whose solver
     fails stops there and counts as failed."""
-    from flexarm.control import MPCOptions, OSQPMPC
-    from flexarm.model.discretize import discretize
-    from flexarm.model.arm import TwoLinkArm
-
-    params, dt, integrator, xs_ref, us_ref, options, starts, plants, goal, eps = job
-    model = discretize(TwoLinkArm(ArmParams(**params)), dt, integrator)
-    ctrl = OSQPMPC(model, xs_ref, us_ref, MPCOptions(**options))
+    make, starts, plants, goal, eps = job
+    ctrl = make()
     out = []
     for x0, plant in zip(starts, plants):
         tr = simulate(ctrl, x0, plant, tuple(eps))
@@ -274,23 +269,18 @@ class _Executor:
             return [tick(r) for r in pool.map(fn, jobs)]
 
 
-def controller_gains(name: str, model, xs_ref, us_ref):
-    """The gain schedule (T-1, 1, 4) of a gain-type controller of the campaign."""
-    from flexarm.control import LQMPC, TVLQR
-    from flexarm.app.presets import P3, P4
+def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict, progress=None,
+                 scheduler=None, workers: int | None = None) -> dict:
+    """Run every controller of ``cfg`` on the campaign's runs. Returns {'runs': rows, 'scores': ...}.
 
-    if name == "lqr":
-        Q = np.diag(P3.Q)
-        return TVLQR(model, xs_ref, us_ref, Q, P3.R, Q).gain_schedule()
-    terminal = "Q_T" if name == "mpc-report" else "tvlqr"
-    return LQMPC(model, xs_ref, us_ref, dataclasses.replace(P4.mpc_options, terminal=terminal)).gain_schedule()
-
-
-def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, progress=None, scheduler=None,
-                 workers: int | None = None) -> dict:
-    """Run every controller of ``cfg`` on the campaign's runs. Returns {'runs': rows, 'scores': ...}."""
-    from flexarm.app.presets import P4
-
+    ``controllers`` maps each name of ``cfg.controllers`` to a picklable function of no arguments that
+    builds the controller on the nominal ``model`` along (xs_ref, us_ref). One whose law is a gain
+    schedule runs in the batched kernel; any other runs sample by sample, in worker processes (or on
+    the Dask cluster of ``scheduler``).
+    """
+    missing = sorted(set(cfg.controllers) - set(controllers))
+    if missing:
+        raise ValueError(f"no controller given for {missing}")
     T = xs_ref.shape[0]
     goal, eps = xs_ref[-1].copy(), np.asarray(cfg.eps, float)
     runs = build_runs(cfg, model.params, model.dt, model.integrator.value, xs_ref[0].copy(), (T - 1) * model.dt)
@@ -309,17 +299,14 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, progress=None, sc
                 frac = (k + done / total) / len(cfg.controllers)
                 progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {elapsed:.0f} s elapsed, "
                          f"about {elapsed / frac - elapsed:.0f} s left")
-        if name == "mpc-osqp":
-            options = dataclasses.asdict(dataclasses.replace(P4.mpc_options, solver="osqp",
-                                                             u_max=float(1.2 * np.max(np.abs(us_ref)))))
-            jobs = [(model.params.to_dict(), model.dt, model.integrator.value, xs_ref, us_ref, options,
-                     X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
-            flat = [r for part in exe.map(_osqp_chunk, jobs, threaded=False, progress=tick) for r in part]
+        K = controllers[name]().gain_schedule()
+        if K is None:
+            jobs = [(controllers[name], X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
+            flat = [r for part in exe.map(_per_sample_chunk, jobs, threaded=False, progress=tick) for r in part]
             final = np.array([f for f, _, _ in flat])
             stopped = np.array([d for _, d, _ in flat])
             reached = np.array([h for _, _, h in flat])
         else:
-            K = controller_gains(name, model, xs_ref, us_ref)
             jobs = [(xs_ref, us_ref, K, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
             parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
             final = np.concatenate([p[0] for p in parts])
