@@ -7,7 +7,8 @@ import pytest
 from flexarm.ocp.lq import solve_lq
 from flexarm.sim.metrics import benchmark_criteria
 from flexarm.model.params import ArmParams
-from flexarm.app.presets import P1, P2, P3, PLANTS, run_track, solve_plan, with_preset
+from flexarm.app.presets import P1, P2, P3, PLANTS, with_preset
+from flexarm.app.pipeline import run_track, solve_plan
 from flexarm.sim.trace import Trace
 
 
