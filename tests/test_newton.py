@@ -49,7 +49,7 @@ def test_newton_solves_a_linear_quadratic_problem_in_one_step():
     sol = solve_newton(problem, NewtonOptions(tol=1e-20, armijo=ArmijoOptions(c=0.4)))
     assert sol.success and sol.nit == 1
     assert sol.history[0].step == 1.0
-    assert sol.history[1].descent_norm < 1e-24
+    assert sol.history[1].du_squared < 1e-24
     exact = solve_lq(np.repeat(A[None], T - 1, 0), np.repeat(B[None], T - 1, 0), Q, R, Q, dx0=x0)
     assert np.allclose(sol.us[:-1], exact.dus, atol=1e-10)
     assert sol.cost == pytest.approx(0.5 * x0 @ exact.P[0] @ x0, rel=1e-10)
@@ -176,7 +176,7 @@ def test_solution_round_trips_through_npz(p1, tmp_path):
     assert np.array_equal(back.history[0].armijo.curve_costs, sol.history[0].armijo.curve_costs)
     assert back.history[0].xs is not None and np.array_equal(back.history[0].xs, sol.history[0].xs)
     with np.load(tmp_path / "solution.npz") as z:
-        assert {"time", "xs", "us", "xs_ref", "us_ref", "cost", "descent", "step"} <= set(z.files)
+        assert {"time", "xs", "us", "xs_ref", "us_ref", "cost", "du_squared", "step"} <= set(z.files)
         assert z["xs"].shape == (20000, 4) and z["us"].shape == (20000, 1)
 
 

@@ -219,7 +219,7 @@ def test_iteration_counts_match_the_plots(results, page):
         sol = Solution.load(results / name / "solution.npz")
         row = row_of(page, name)
         # The convergence figure draws one point per iteration, numbered from 0.
-        assert int(row[2]) == len(sol.history) == len(sol.descent_norms) and int(row[3]) == sol.nit
+        assert int(row[2]) == len(sol.history) == len(sol.du_squared) and int(row[3]) == sol.nit
         assert f"each of the {len(sol.history)} iterations" in page
 
 

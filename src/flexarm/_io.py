@@ -90,7 +90,7 @@ def read_npz(path, required: set[str], kind: str) -> dict:
             missing = set(required) - set(z.files)
             if missing:
                 other = ("a trace (from 'flexarm track')" if "solve_time" in z.files else
-                         "a solution (from 'flexarm plan')" if "descent" in z.files else None)
+                         "a solution (from 'flexarm plan')" if "du_squared" in z.files else None)
                 raise ValueError(f"it is {other}" if other else f"missing {sorted(missing)}")
             return {k: z[k] for k in z.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:

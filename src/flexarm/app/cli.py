@@ -122,7 +122,7 @@ def _plan_config(args):
 def print_iteration(stage: int | None, it: int, rec) -> None:
     """One progress line per Newton direction (``stage`` numbers continuation stages, or None)."""
     prefix = f"stage {stage + 1} " if stage is not None else ""
-    print(f"  {prefix}iter {it:3d}  cost {rec.cost:14.8g}  Σ‖Δu‖² {rec.descent_norm:10.3e}  step {rec.step:.4g}",
+    print(f"  {prefix}iter {it:3d}  cost {rec.cost:14.8g}  Σ‖Δu‖² {rec.du_squared:10.3e}  step {rec.step:.4g}",
           flush=True)
 
 

@@ -272,7 +272,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             record = armijo(phi, cost, slope, options.armijo, options.armijo_curve_points, options.fixed_step)
             step = record.accepted
         keep = options.keep_iterates
-        rec = IterationRecord(cost=cost, descent_norm=descent, step=step, armijo=record,
+        rec = IterationRecord(cost=cost, du_squared=descent, step=step, armijo=record,
                               xs=xs.copy() if keep else None, us=_pad(us) if keep else None)
         history.append(rec)
         if progress is not None:

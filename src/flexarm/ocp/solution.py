@@ -44,8 +44,11 @@ class IterationRecord:
     """One Newton iteration, taken at the iterate (xs, us): its cost, Σ_t‖Δu_t‖², the step taken."""
 
     cost: float
-    descent_norm: float
+    """J at the iterate."""
+    du_squared: float
+    """Σ_t ‖Δu_t‖² of the Newton direction computed there (the stopping test's number)."""
     step: float
+    """The step γ taken along it (0: none)."""
     armijo: ArmijoRecord | None
     xs: np.ndarray | None = field(default=None, repr=False)
     us: np.ndarray | None = field(default=None, repr=False)
@@ -91,8 +94,9 @@ class Solution:
         return np.array([h.cost for h in self.history])
 
     @property
-    def descent_norms(self) -> np.ndarray:
-        return np.array([h.descent_norm for h in self.history])
+    def du_squared(self) -> np.ndarray:
+        """Σ_t ‖Δu_t‖² of each direction (n_directions,)."""
+        return np.array([h.du_squared for h in self.history])
 
     @property
     def steps(self) -> np.ndarray:
@@ -114,7 +118,7 @@ class Solution:
         for k, (_, h) in enumerate(snaps):  # continuation stages have shorter iterates: NaN-padded
             it_xs[k, : len(h.xs)], it_us[k, : len(h.us)] = h.xs, h.us
         write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,
-                  K=self.K, sigma=self.sigma, cost=self.costs, descent=self.descent_norms, step=self.steps,
+                  K=self.K, sigma=self.sigma, cost=self.costs, du_squared=self.du_squared, step=self.steps,
                   iterate_index=np.array([i for i, _ in snaps], dtype=int),
                   iterate_length=np.array([len(h.xs) for _, h in snaps], dtype=int),
                   iterate_xs=it_xs, iterate_us=it_us, meta=np.array(json.dumps(meta, default=plain)))
@@ -123,7 +127,7 @@ class Solution:
     def load(cls, path: str | Path) -> "Solution":
         """Read what :meth:`save` wrote (iterate snapshots come back on their iterations); refuses
         anything else with a message naming the file."""
-        required = {"xs", "us", "xs_ref", "us_ref", "K", "sigma", "cost", "descent", "step", "iterate_index",
+        required = {"xs", "us", "xs_ref", "us_ref", "K", "sigma", "cost", "du_squared", "step", "iterate_index",
                     "iterate_length", "iterate_xs", "iterate_us", "meta"}
         data = read_npz(path, required, "solution")
         try:
@@ -131,7 +135,7 @@ class Solution:
             snaps = {int(i): (x[:n], u[:n]) for i, n, x, u in
                      zip(data["iterate_index"], data["iterate_length"], data["iterate_xs"], data["iterate_us"])}
             history = []
-            for i, (c, d, s) in enumerate(zip(data["cost"], data["descent"], data["step"])):
+            for i, (c, d, s) in enumerate(zip(data["cost"], data["du_squared"], data["step"])):
                 a = meta["armijo"][i]
                 rec = None if a is None else ArmijoRecord(**{k: (np.array(v) if isinstance(v, list) else v)
                                                              for k, v in a.items()})

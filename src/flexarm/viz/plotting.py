@@ -85,7 +85,7 @@ def convergence(sol: Solution, title: str = "Descent direction norm and cost alo
     fig = Figure(figsize=(9.0, 5.0), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     k = np.arange(len(sol.history))
-    ax1.semilogy(k, sol.descent_norms, "o-", ms=3)
+    ax1.semilogy(k, sol.du_squared, "o-", ms=3)
     ax1.set_ylabel(r"$\sum_t\|\Delta u_t\|^2$")
     tol = sol.info.get("options", {}).get("tol")
     if tol:
