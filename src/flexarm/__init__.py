@@ -1,4 +1,11 @@
-"""flexarm: optimal control of an underactuated planar two-link arm (a pendubot)."""
+"""flexarm: optimal control of an underactuated planar two-link arm (a pendubot).
+
+The package root owns only the public entry points of the model layer (re-exported from
+:mod:`flexarm.model` and :mod:`flexarm.errors`) and the choice of numba's cache directory, made on
+import before any kernel is compiled (:mod:`flexarm._cache`). Problems and solvers are in
+:mod:`flexarm.ocp`, controllers in :mod:`flexarm.control`, closed loops in :mod:`flexarm.sim`,
+robustness campaigns in :mod:`flexarm.robustness`, the command line and report in :mod:`flexarm.app`.
+"""
 from flexarm._cache import use_versioned_cache
 
 use_versioned_cache()  # before any kernel is defined

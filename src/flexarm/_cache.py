@@ -12,6 +12,14 @@ from pathlib import Path
 
 
 def use_versioned_cache() -> None:
+    """Point numba's cache at ``$XDG_CACHE_HOME/flexarm/numba/<hash>`` (default ``~/.cache``).
+
+    ``<hash>`` is the first 16 hex digits of a SHA-256 over the relative path and bytes of every .py
+    file of the package, so an edited or upgraded flexarm never loads kernels compiled from other
+    sources. Only the three most recently modified such directories are kept. Does nothing when
+    ``NUMBA_CACHE_DIR`` is set, and falls back to numba's default when the directory cannot be made.
+    Must run before the first kernel is defined (``flexarm/__init__.py`` calls it first).
+    """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
     import numba

@@ -1,4 +1,9 @@
-"""Atomic file output: every result is written to a temporary file and renamed into place."""
+"""Atomic file output and the reading back of flexarm's .npz files.
+
+Every result is written to a temporary file beside its target and renamed into place, so a reader
+never sees a half-written file and an interrupted run leaves none. This module also owns the
+conversion of results to plain JSON/TOML data (non-finite floats, numpy values, paths, enums).
+"""
 from __future__ import annotations
 
 import json
@@ -34,6 +39,7 @@ def atomic_path(path: str | Path, suffix: str = ""):
 
 
 def write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (parent directories are created)."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
 
@@ -57,20 +63,26 @@ def _finite(obj):
 
 
 def write_toml(path, data: dict) -> None:
+    """Write the mapping ``data`` as TOML atomically; keys whose value is None are left out (TOML has
+    no null), arrays, numpy scalars and paths are written as plain values."""
     write_text(path, tomli_w.dumps(_tomlable(data)))
 
 
 def write_npz(path, **arrays) -> None:
+    """Write ``arrays`` (name -> array) to a compressed .npz atomically."""
     with atomic_path(path, suffix=".npz") as tmp:
         np.savez_compressed(tmp, **arrays)
 
 
 def write_csv(path, header: list[str], columns: np.ndarray) -> None:
+    """Write a numeric table atomically: one header line, then ``columns`` (rows, len(header)) with
+    10 significant digits, comma-separated."""
     with atomic_path(path) as tmp:
         np.savetxt(tmp, columns, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
 
 
 def save_figure(fig, path) -> None:
+    """Save a matplotlib Figure at 110 dpi atomically, in the format of ``path``'s suffix."""
     path = Path(path)
     with atomic_path(path, suffix=path.suffix) as tmp:
         fig.savefig(tmp, dpi=110)
@@ -78,7 +90,30 @@ def save_figure(fig, path) -> None:
 
 def read_npz(path, required: set[str], kind: str) -> dict:
     """All arrays of an .npz written by this package, refusing a missing, unreadable or truncated file,
-    or one without ``required``, with a message naming it."""
+    or one without ``required``, with a message naming it.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    required : set of str
+        The array names it must hold.
+    kind : str
+        What it should be ('solution', 'trace'), for the messages.
+
+    Returns
+    -------
+    dict
+        Name -> ndarray, loaded into memory (the file is closed).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no file at ``path``.
+    ValueError
+        If it is not a readable .npz, or lacks a required array; when it is the other kind of flexarm
+        file (a trace given for a solution, or the reverse) the message says so.
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no {kind} file at {str(path)!r}")

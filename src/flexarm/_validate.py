@@ -1,11 +1,16 @@
-"""Input checks shared by the public wrappers: shapes, finiteness, clear messages."""
+"""Input checks shared by the public wrappers: shapes, finiteness, clear messages.
+
+Each function returns its argument as a float array (or float) of the documented shape, and raises
+:class:`~flexarm.errors.ShapeError` naming the argument (``name``) and what was wrong: the shape
+received, or the first non-finite value or row.
+"""
 import numpy as np
 
 from flexarm.errors import ShapeError
 
 
 def as_state(x, name: str = "x") -> np.ndarray:
-    """A length-4 finite float array."""
+    """A finite state (4,) [rad, rad, rad/s, rad/s] as a float array."""
     arr = np.asarray(x, dtype=float)
     if arr.shape != (4,):
         raise ShapeError(f"{name} must be a state of shape (4,), got shape {arr.shape}")
@@ -15,7 +20,7 @@ def as_state(x, name: str = "x") -> np.ndarray:
 
 
 def as_input(u, name: str = "u") -> float:
-    """A scalar or length-1 finite input, returned as a float."""
+    """A scalar or length-1 finite input [N m], returned as a float."""
     arr = np.asarray(u, dtype=float)
     if arr.shape not in ((), (1,)):
         raise ShapeError(f"{name} must be a scalar or shape (1,), got shape {arr.shape}")
@@ -26,7 +31,7 @@ def as_input(u, name: str = "u") -> float:
 
 
 def as_inputs(us, name: str = "us") -> np.ndarray:
-    """An (N, 1) finite input trajectory; a 1-D array of length N is accepted."""
+    """A finite input trajectory (N, 1) [N m], C-contiguous; a 1-D array of length N is accepted."""
     arr = np.asarray(us, dtype=float)
     if arr.ndim == 1:
         arr = arr[:, None]
@@ -39,7 +44,7 @@ def as_inputs(us, name: str = "us") -> np.ndarray:
 
 
 def as_states(xs, name: str = "xs") -> np.ndarray:
-    """A (T, 4) finite state trajectory."""
+    """A finite state trajectory (T, 4), C-contiguous."""
     arr = np.asarray(xs, dtype=float)
     if arr.ndim != 2 or arr.shape[1] != 4:
         raise ShapeError(f"{name} must have shape (T, 4), got shape {arr.shape}")

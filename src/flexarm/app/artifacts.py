@@ -77,6 +77,7 @@ def _remove_empty(dirs) -> None:
 
 
 def versions() -> dict[str, str]:
+    """The versions of flexarm, numpy, scipy, numba and matplotlib (the ``[versions]`` of config.toml)."""
     import matplotlib
     import numba
     import scipy
@@ -86,6 +87,8 @@ def versions() -> dict[str, str]:
 
 
 def write_config(out: Path, cfg, section: str) -> None:
+    """Write ``out/config.toml``: ``[arm]`` (when the config has an arm), the config as table
+    ``[section]`` and ``[versions]``; ``flexarm <command> --config`` reads it back."""
     data = config.to_dict(cfg)
     arm = data.pop("arm", None)
     write_toml(out / "config.toml", {**({"arm": arm} if arm else {}), section: data,
@@ -93,6 +96,18 @@ def write_config(out: Path, cfg, section: str) -> None:
 
 
 def trajectory_csv(path, time, xs, us, xs_ref=None, us_ref=None) -> None:
+    """Write a trajectory as CSV: columns time [s], θ1, θ2 [rad], θ̇1, θ̇2 [rad/s], u [N m], then the same
+    five of the reference (``_ref``) when given.
+
+    Parameters
+    ----------
+    path : str or Path
+    time : (T,) ndarray
+    xs : (T, 4) ndarray
+    us : (≥ T, 1) ndarray
+        Only the first T rows are written.
+    xs_ref, us_ref : (T, 4), (T, 1) ndarray, optional
+    """
     cols = [time[:, None], xs, us[: len(time)]]
     header = ["time", "theta1", "theta2", "dtheta1", "dtheta2", "u"]
     if xs_ref is not None:
@@ -116,6 +131,8 @@ def write_table_csv(path, rows: list[dict]) -> None:
 
 
 def plan_summary(cfg, sol: Solution) -> dict:
+    """The summary.json of a plan: problem, iterations taken and directions computed, cost, status and
+    message, final state, wall time [s] and the continuation stages (None for P1)."""
     return {"problem": cfg.problem, "iterations": sol.nit, "directions": len(sol.history),
             "cost": sol.cost, "converged": sol.success, "status": sol.status.value, "message": sol.message,
             "final_state": sol.xs[-1].tolist(), "wall_time_s": sol.info.get("wall_time_s"),
@@ -134,6 +151,7 @@ def plan_figures(sol: Solution, prefix: str) -> dict[str, object]:
 
 
 def save_figures(out: Path, figs: dict) -> list[Path]:
+    """Save each Figure of ``figs`` (name -> Figure) as ``out/figures/<name>.png``; returns the paths."""
     paths = []
     for name, fig in figs.items():
         path = out / "figures" / f"{name}.png"
@@ -170,6 +188,8 @@ def criteria_of(trace) -> dict:
 
 
 def track_figures(trace, prefix: str) -> dict:
+    """The two figures of a tracking run (states and torque against the optimum, and the errors):
+    name -> Figure."""
     return {f"{prefix}_tracking": plotting.tracking(trace), f"{prefix}_errors": plotting.tracking_errors(trace)}
 
 

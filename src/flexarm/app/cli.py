@@ -1,4 +1,8 @@
 """The ``flexarm`` command. Every user error is one line on stderr and exit code 2."""
+# The docstring above is also the parser's description (``flexarm --help``): keep it to that line.
+# This module owns the command line only: parsing, turning flags into configs, and printing; the work
+# is done by flexarm.app.pipeline, artifacts and report (most imports are inside the command that
+# needs them).
 from __future__ import annotations
 
 import argparse
@@ -16,6 +20,7 @@ from flexarm.errors import ConfigError
 
 
 def _floats(text: str, n: int | None = None, name: str = "value") -> tuple[float, ...]:
+    """Comma-separated numbers (exactly ``n`` when given); ConfigError naming ``name`` otherwise."""
     try:
         vals = tuple(float(v) for v in text.split(","))
     except ValueError:
@@ -26,6 +31,7 @@ def _floats(text: str, n: int | None = None, name: str = "value") -> tuple[float
 
 
 def _state(text: str) -> tuple[float, ...]:
+    """An argparse ``type``: four comma-separated numbers (a state or its perturbation)."""
     try:
         return _floats(text, 4, "a state")
     except ConfigError as exc:
@@ -35,6 +41,8 @@ def _state(text: str) -> tuple[float, ...]:
 def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = True,
             param_help: str = "override one arm parameter",
             config_help: str = "TOML file with [arm] and this command's table") -> None:
+    """Add the options most commands share: --config, --param, --set (if ``sets``) and, when ``out``
+    names a default directory, --out and --force."""
     p.add_argument("--config", metavar="FILE",
                    help=config_help + " (a config.toml that flexarm wrote reproduces its run)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -49,6 +57,9 @@ def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = Tru
 
 
 def cmd_equilibria(args) -> int:
+    """``flexarm equilibria``: print the four equilibria near --theta1 (rad, or deg with --deg) with their
+    holding torque, stability, controllability and the eigenvalues of the linearization. Writes nothing;
+    returns 0."""
     from flexarm.model.equilibria import equilibrium_family
     from flexarm.model.params import ArmParams
 
@@ -69,6 +80,11 @@ def cmd_equilibria(args) -> int:
 
 
 def cmd_simulate(args) -> int:
+    """``flexarm simulate``: roll the arm out open loop under a constant torque and write
+    trajectory.npz, trajectory.csv, config.toml and figures/simulation.png under --out.
+
+    Returns 0; a simulation that blows up is a ValueError (exit code 2, nothing written).
+    """
     from flexarm.viz import plotting
     from flexarm._io import save_figure, write_npz
     from flexarm.model.discretize import discretize
@@ -107,6 +123,8 @@ PLAN_FLAGS = {"tol": "newton.tol", "max_iter": "newton.max_iter", "hessian": "ne
 
 
 def _plan_config(args):
+    """The PlanConfig of ``plan``: the problem's defaults, moved onto --preset, then --config, --param,
+    --set and the flags of ``PLAN_FLAGS``, in that order."""
     from flexarm.app.presets import PROBLEMS, with_preset
 
     base = PROBLEMS[args.problem]
@@ -127,6 +145,9 @@ def print_iteration(stage: int | None, it: int, rec) -> None:
 
 
 def cmd_plan(args) -> int:
+    """``flexarm plan p1|swingup``: solve the problem by Newton's method (continuation for the swing-up),
+    printing one line per iteration, and write solution.npz, solution.csv, summary.json, config.toml and
+    figures/ under --out. Returns 0 when it converged, else 1."""
     from flexarm.app.pipeline import solve_plan
 
     cfg = _plan_config(args)
@@ -191,9 +212,16 @@ def _with_params(cfg, assignments):
 MPC_FLAGS = ("solver", "horizon", "u_max", "terminal", "relinearize", "velocity_max")
 """Flags of ``track`` that set the MPC (TrackConfig.mpc)."""
 TRACK_FLAGS = ("problem", "preset", "delta", "delay", "measurement_noise", "process_noise", "torque_limit", "seed")
+"""Flags of ``track`` that set a TrackConfig field of the same name."""
 
 
 def cmd_track(args) -> int:
+    """``flexarm track tvlqr|mpc``: track a plan (a --solution file, or --problem solved here first) from
+    x0* + delta on the true plant, and write trace.npz, trace.csv, summary.json, config.toml and
+    figures/ under --out. Prints the run's status, errors, step times and benchmark criteria.
+
+    Returns 0 when the run reached its goal, else 1. MPC-only flags given to TV-LQR are a ConfigError.
+    """
     from flexarm.app.presets import TRACKS
     from flexarm.app.pipeline import run_track
 
@@ -235,11 +263,14 @@ def cmd_track(args) -> int:
 
 
 def print_criteria(c: dict) -> None:
+    """Print the benchmark criteria ``c`` (name -> value) on one line."""
     print("benchmark criteria: " + ", ".join(
         f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in c.items()))
 
 
 def cmd_score(args) -> int:
+    """``flexarm score --trace FILE``: print the run status and the pendubot benchmark's criteria and
+    score of a saved trace. Writes nothing; returns 0."""
     from flexarm.sim.trace import Trace
 
     trace = Trace.load(args.trace)
@@ -252,6 +283,8 @@ def cmd_score(args) -> int:
 
 
 def cmd_presets(args) -> int:
+    """``flexarm presets``: print each plant preset's description, parameters, integrator, step,
+    horizon and torque limit. Returns 0."""
     from flexarm.app.presets import PLANTS
 
     for name, pr in PLANTS.items():
@@ -265,6 +298,10 @@ def cmd_presets(args) -> int:
 
 
 def cmd_robustness(args) -> int:
+    """``flexarm robustness``: solve the nominal plan, run the robustness campaign of the chosen
+    controllers and criteria (locally, in worker processes, or on a Dask cluster with --scheduler), and
+    write scores.json, curves.json, runs.csv, config.toml and figures/ under --out. Prints the score
+    table; returns 0."""
     from flexarm._io import save_figure, write_json
     from flexarm.app.pipeline import run_robustness
     from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
@@ -311,6 +348,9 @@ def cmd_robustness(args) -> int:
 
 
 def cmd_animate(args) -> int:
+    """``flexarm animate``: show a tracking run (a --trace file, or a plan solved and tracked here) in a
+    window, or write it to a GIF or MP4 with --save. Returns 0; no usable display is a ValueError
+    (exit code 2) that suggests --save."""
     from flexarm.model.params import ArmParams
     from flexarm.app.presets import TRACKS
     from flexarm.app.pipeline import run_track
@@ -348,6 +388,7 @@ def cmd_animate(args) -> int:
 
 
 def cmd_all(args) -> int:
+    """``flexarm all``: the main job, :func:`flexarm.app.report.run_all`; returns its exit code."""
     from flexarm.app.report import run_all
 
     return run_all(args.out, force=args.force, config_path=args.config, params=args.param)
@@ -361,6 +402,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of every subcommand; each sets ``func``, the ``cmd_*`` that runs it."""
     from flexarm import __version__
 
     parser = _Parser(prog="flexarm", description=__doc__, epilog=EXIT_CODES,
@@ -472,6 +514,7 @@ EXIT_CODES = """exit codes:
   2  a user's mistake: a bad value, file or option (one line on stderr, nothing written)
   3  an internal error (a bug: set FLEXARM_DEBUG=1 for the traceback)
   130  interrupted (nothing written)"""
+"""The exit codes of :func:`main`, shown at the end of ``flexarm --help``."""
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:

@@ -53,6 +53,29 @@ def apply(config, values: dict, section: str = ""):
     A field that is itself an options dataclass (``newton``, ``mpc``, ``newton.armijo``) takes a mapping
     (a TOML sub-table), or dotted keys (``newton.tol``, as ``--set`` gives them). An ``arm`` key holding a
     mapping replaces the config's ``params``.
+
+    Parameters
+    ----------
+    config : dataclass instance
+        A frozen config (PlanConfig, TrackConfig, ...), left unchanged.
+    values : dict
+        Setting -> value: TOML values, or strings from a command line ('none' for None, comma-separated
+        tuples, true/false/yes/no/1/0 for booleans).
+    section : str
+        Where the values come from (``plan``, ``plan.newton``), for the messages.
+
+    Returns
+    -------
+    dataclass instance
+        A new config of the same type.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown setting, a value that does not convert, a plain value given for an options
+        table, or a value that the config's own validation refuses.
+    ValueError
+        For an arm parameter out of its range (ArmParams').
     """
     names = {f.name for f in dataclasses.fields(config)}
     hints = typing.get_type_hints(type(config))
@@ -104,6 +127,14 @@ def _arm(base: ArmParams, values: dict) -> ArmParams:
 
 
 def parse_assignments(items) -> dict[str, str]:
+    """``["KEY=VALUE", ...]`` (as ``--set`` and ``--param`` give them) as {KEY: VALUE}, both stripped,
+    values left as strings for :func:`apply` to coerce; None is no assignments.
+
+    Raises
+    ------
+    ConfigError
+        If an item has no ``=`` or an empty key.
+    """
     out = {}
     for item in items or ():
         key, sep, value = item.partition("=")
@@ -118,6 +149,27 @@ def load(config, path: str | Path | None, section: str, sets=(), params=()):
 
     A file may also hold ``[versions]`` (provenance that flexarm writes beside every run; not applied);
     any other table is refused by name.
+
+    Parameters
+    ----------
+    config : dataclass instance
+        The defaults (a preset's config).
+    path : str or Path, optional
+        The TOML file.
+    section : str
+        The command's table name (``plan``, ``track``, ...).
+    sets : sequence of str
+        ``KEY=VALUE`` overrides of the command's settings (dotted keys reach nested options).
+    params : sequence of str
+        ``NAME=VALUE`` overrides of the arm parameters.
+
+    Raises
+    ------
+    ConfigError
+        For an unreadable file, an unknown table or setting, an ``[arm]`` table for a config without
+        an arm, or a bad value.
+    ValueError
+        For an arm parameter out of its range.
     """
     if path is not None:
         data = read_toml(path)

@@ -19,7 +19,14 @@ from flexarm.ocp.reference import point_to_point, swing_up
 
 
 def build_problem(cfg: PlanConfig) -> OCProblem:
-    """The OCProblem a PlanConfig describes."""
+    """The OCProblem a PlanConfig describes: its discretized arm, reference curve (P1's blend between
+    two equilibria or P2's swing-up), tracking cost and bounds.
+
+    Raises
+    ------
+    ValueError
+        If P1's n_before + n_transition exceeds T, or the reference cannot be built from the config.
+    """
     arm = TwoLinkArm(cfg.params)
     model = discretize(arm, cfg.dt, cfg.integrator)
     if cfg.problem == "p1":

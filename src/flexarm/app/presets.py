@@ -33,29 +33,46 @@ class PlanConfig:
     """
 
     problem: str = "p1"
+    """'p1' (the transition between two equilibria) or 'swingup'."""
     params: ArmParams = field(default_factory=ArmParams)
+    """The arm planned for."""
     dt: float = 1e-3
+    """Step of the discretization [s]."""
     integrator: str = "euler"
+    """'euler' or 'rk4'."""
     T: int = 20000
+    """Horizon [samples], at most ``MAX_SAMPLES``."""
     # P1
     theta1_start_deg: float = -20.0
+    """P1: θ1 of the start equilibrium [deg] (θ2 = −θ1: link 2 hanging)."""
     theta1_end_deg: float = 30.0
+    """P1: θ1 of the end equilibrium [deg]."""
     n_before: int = 7500
+    """P1: samples held at the start before the transition."""
     n_transition: int = 5000
+    """P1: samples of the transition (the rest of T holds the end)."""
     shape: str = "cubic"
+    """P1: the transition's shape, 'cubic', 'quintic' or 'step'."""
     # P2
     n_rest: int = 7500
+    """P2: samples at rest before the transition."""
     n_range: tuple[int, int] = (100, 10000)
+    """P2: the range searched for the transition's length [samples]."""
     tails: tuple[int, ...] = (400, 800, 1600, 3200, 6400)
+    """P2: continuation stages [samples after the transition]."""
     u_max: float | None = None
     """Torque bound inside the optimizer [N m], or None."""
     velocity_max: float | None = None
     """Soft bound on |θ̇1|, |θ̇2| inside the optimizer [rad/s] (penalty ``velocity_penalty``), or None."""
     velocity_penalty: float = 1e6
+    """ρ of the soft velocity bound's penalty ½ρ max(0, |θ̇| − velocity_max)²."""
     # cost
     Q: tuple[float, ...] = _diag(1000, 1000, 10, 10)
+    """Diagonal of the state weight."""
     R: float = 1.0
+    """The input weight."""
     Q_T: tuple[float, ...] | None = None
+    """Diagonal of the final state's weight (None: Q)."""
     newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(armijo_curve_points=15))
     """The solver's settings: tolerance, Hessian, Armijo line search, initial rollout."""
 
@@ -93,11 +110,17 @@ class SimulateConfig:
     """An open-loop simulation: constant torque u [N m] from x0 for ``duration`` seconds."""
 
     params: ArmParams = field(default_factory=ArmParams)
+    """The arm."""
     x0: tuple[float, ...] = (0.5, -0.5, 0.0, 0.0)
+    """Initial state (θ1, θ2, θ̇1, θ̇2) [rad, rad/s]."""
     u: float = 0.0
+    """Constant torque on joint 1 [N m]."""
     duration: float = 5.0
+    """Simulated time [s]."""
     dt: float = 1e-3
+    """Step [s]."""
     integrator: str = "euler"
+    """'euler' or 'rk4'."""
 
     def __post_init__(self):
         if len(self.x0) != 4:
@@ -121,25 +144,44 @@ class TrackConfig:
     """
 
     controller: str = "tvlqr"
+    """'tvlqr' or 'mpc'."""
     problem: str = "swingup"
+    """The canonical plan tracked when no ``solution`` is given: 'p1' or 'swingup'."""
     preset: str | None = None
+    """Plant preset the plan is moved onto (see ``PLANTS``), or None."""
     solution: str | None = None
+    """Path of a solution.npz to track instead of solving ``problem``."""
     params: ArmParams | None = None
+    """The nominal arm the plan is solved on (None: the problem's or preset's)."""
     delta: tuple[float, ...] = (0.3, -0.4, 0.0, 0.0)
+    """Initial perturbation added to the trajectory's first state [rad, rad, rad/s, rad/s]."""
     Q: tuple[float, ...] = _diag(1e4, 1e4, 100, 100)
+    """TV-LQR: diagonal of the state weight."""
     R: float = 1.0
+    """TV-LQR: the input weight."""
     Q_T: tuple[float, ...] | None = None
+    """TV-LQR: diagonal of the final weight (None: Q)."""
     mpc: MPCOptions = field(default_factory=MPCOptions)
+    """The MPC's settings (controller 'mpc')."""
     # true plant
     mismatch: tuple[str, ...] = ()
+    """``NAME=VALUE`` overrides of the true plant's arm parameters."""
     plant_integrator: str | None = None
+    """The true plant's integrator (None: the model's)."""
     substeps: int = 1
+    """Integration sub-steps of the true plant per control period."""
     process_noise: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    """Standard deviation per state of the noise added after each period."""
     measurement_noise: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
+    """Standard deviation per state of the noise on the measurement."""
     torque_limit: float | None = None
+    """The true plant's saturation [N m], or None."""
     delay: int = 0
+    """Input delay [samples]."""
     seed: int = 0
+    """Seed of the noise."""
     goal_tolerance: tuple[float, ...] = DEFAULT_TOLERANCE
+    """|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s] of the final error that count as success."""
 
     def __post_init__(self):
         if self.controller not in CONTROLLERS:
@@ -193,9 +235,13 @@ class PlantPreset:
     """A plant selectable by name (``--preset``): its parameters and how it is simulated and limited."""
 
     description: str
+    """What the plant is, in words (``flexarm presets`` prints it)."""
     params: ArmParams
+    """Its arm."""
     dt: float
+    """Step [s]."""
     integrator: str
+    """'euler' or 'rk4'."""
     T: int
     """Horizon [samples]."""
     torque_limit: float | None
@@ -207,6 +253,7 @@ class PlantPreset:
 
     @property
     def duration(self) -> float:
+        """Length of the horizon [s]: (T − 1) dt."""
         return (self.T - 1) * self.dt
 
 

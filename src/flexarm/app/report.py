@@ -65,7 +65,13 @@ def may_miss(cfg: TrackConfig) -> bool:
 
 @dataclass(frozen=True)
 class JobConfig:
-    """What ``flexarm all`` runs: the arm, the plans by name and the tracking runs by name."""
+    """What ``flexarm all`` runs: the arm, the plans by name and the tracking runs by name.
+
+    Attributes
+    ----------
+    arm : the arm of every plan and run;  plans : 'p1', 'swingup' -> PlanConfig
+    tracking : run name (as :func:`tracking_runs`) -> TrackConfig
+    """
 
     arm: ArmParams
     plans: dict[str, PlanConfig]
@@ -170,6 +176,8 @@ def job_toml(job: JobConfig) -> dict:
 
 
 class _Progress:
+    """Prints numbered progress lines ``[done/total] text (elapsed s)``."""
+
     def __init__(self, total: int):
         self.total, self.done, self.t0 = total, 0, time.perf_counter()
 
@@ -371,6 +379,7 @@ def _short(cfg: TrackConfig) -> str:
 
 
 def _title(cfg: TrackConfig) -> str:
+    """A tracking run's figure title: controller, plan and settings."""
     plan = "swing-up" if cfg.problem == "swingup" else "P1 transition"
     if cfg.controller == "tvlqr":
         return f"TV-LQR on the {plan}, δ = {_vec(cfg.delta)}"
@@ -381,6 +390,7 @@ def _title(cfg: TrackConfig) -> str:
 
 
 def _plan_caption(fig: str, plan: str, cfg: PlanConfig, sol) -> str:
+    """The caption of plan figure ``fig`` (named as :func:`~flexarm.app.artifacts.plan_figures` names it)."""
     label = {"p1": "P1", "swingup": "P2 (swing-up)"}[plan]
     kind = fig[len(plan) + 1:]
     if kind == "optimal_vs_desired":
@@ -407,6 +417,7 @@ _SWEPT = {"model": "each model parameter scaled (or, for the frictions, shifted)
 
 
 def _robustness_caption(criterion: str, rcfg: RobustnessConfig) -> str:
+    """The caption of the robustness figure of ``criterion``."""
     if criterion == "pushes":
         return (f"The outcome of each of the {rcfg.n_pushes} random push profiles (three torque pulses per joint) "
                 "for each controller: green reached the goal, red missed it; the fraction is beside the name.")
@@ -497,6 +508,7 @@ def _table(header, rows, sig: int = 3) -> str:
 
 
 def _img(path: Path, caption: str) -> str:
+    """A PNG or GIF embedded as a data URI in a <figure> with its caption."""
     data = base64.b64encode(path.read_bytes()).decode()
     kind = "gif" if path.suffix == ".gif" else "png"
     text = html.escape(caption)

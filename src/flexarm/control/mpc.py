@@ -9,9 +9,10 @@ At sample t, from the measured deviation Δx_t = y_t − x̄_t, each MPC solves 
 
 and applies u_t = ū_t + Δu_t. The terminal weight P_e is by default the TV-LQR cost-to-go of the same
 weights (``terminal='tvlqr'``), which makes the short report horizon N = 5 hold the swing-up;
-``terminal='Q_T'`` uses Q_T, the report's choice. Three solvers: the shared Riccati sweep (compiled,
-a few microseconds), OSQP on the sparse QP (built once, updated and warm-started every sample), and
-the report's cvxpy formulation (with Parameters, so it is not rebuilt each sample).
+``terminal='Q_T'`` uses Q_T, the report's choice. Three solvers: the shared Riccati sweep (one compiled
+call per sample, no constraints), OSQP on the condensed QP in the pre-stabilized inputs (built once per
+window length, updated and warm-started every sample; see :class:`OSQPMPC`), and the report's cvxpy
+formulation (with Parameters, so it is not rebuilt each sample).
 
 ``relinearize=True`` (Riccati only) is the real-time-iteration idea: each sample linearizes along the
 trajectory predicted from y_t under the previous feedback and takes one Newton step on the window.
@@ -34,6 +35,15 @@ SOLVERS = ("riccati", "osqp", "cvxpy")
 
 @dataclass(frozen=True)
 class MPCOptions:
+    """The settings of every MPC variant; :func:`make_mpc` picks the class by ``solver``.
+
+    Raises
+    ------
+    ValueError
+        If horizon is not a positive integer, terminal or solver is unknown, relinearize is asked of a
+        QP solver, u_max ≤ 0, or Q or Q_T is not a diagonal of 4 numbers.
+    """
+
     horizon: int = 5
     """Prediction horizon N [samples] (the report's: 5)."""
     Q: tuple[float, ...] = (1e4, 1e4, 100.0, 100.0)
@@ -100,6 +110,7 @@ class _MPC(Tracker):
         return float(u) if ub is None else float(min(max(u, -ub), ub))
 
     def window(self, t: int) -> tuple[int, int]:
+        """(t, e): the window of sample t, e = min(t + N, T − 1) (exclusive)."""
         return t, min(t + self.N, self.T - 1)
 
     def describe(self) -> dict:
@@ -180,7 +191,17 @@ def mpc_rti_step(xs_ref, us_ref, Q, R, P_end, t, N, y, Kprev, p, dt, method, K, 
 
 
 class LQMPC(_MPC):
-    """Unconstrained MPC by the shared Riccati sweep: one compiled call per sample."""
+    """Unconstrained MPC by the shared Riccati sweep: one compiled call per sample.
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The controller's nominal model.
+    xs_ref, us_ref : (T, 4), (T or T-1, 1) ndarray
+        The trajectory tracked [rad, rad/s; N m].
+    options : MPCOptions
+        Its u_max and velocity_max are not enforced here (no constraints: see :class:`OSQPMPC`).
+    """
 
     name = "mpc"
     solver = "riccati"
@@ -202,6 +223,8 @@ class LQMPC(_MPC):
         return out
 
     def control(self, t: int, y) -> float:
+        """The torque [N m] at sample t from the measured state y (4,): ū_t + the first input of the
+        window's LQ solution (after a real-time iteration with ``relinearize``)."""
         if self.options.relinearize:
             e = min(t + self.N, self.T - 1)
             return float(mpc_rti_step(self.xs_ref, self.us_ref, self._Qs, self._Rs, self.P_end, t, self.N,
@@ -247,9 +270,10 @@ def condense_window(As, Bs, K, dx, G, g, V, vg):
 
 class OSQPMPC(_MPC):
     """Constrained MPC (input bounds, optional velocity bounds) solved by OSQP; the QP is set up once
-    per window length, then updated and warm-started every sample.
+    per window length, then updated and warm-started every sample. Parameters as :class:`LQMPC`'s;
+    needs ``osqp``.
 
-    Each sample first runs the window's Riccati sweep (a few microseconds), giving gains K_τ and the
+    Each sample first runs the window's Riccati sweep (compiled), giving gains K_τ and the
     cost-to-go P_τ. With Δu_τ = K_τ Δx_τ + v_τ the window cost is exactly ½ Δx_tᵀ P_t Δx_t + Σ ½ W_τ v_τ²,
     W_τ = R + B_τᵀ P_{τ+1} B_τ (completing squares), and the inputs and predicted velocities are affine in
     v (``condense_window``). The QP, in the scaled w_τ = √W_τ v_τ, is
@@ -321,6 +345,14 @@ class OSQPMPC(_MPC):
         return Ax, lo, hi
 
     def control(self, t: int, y) -> float:
+        """The torque [N m] at sample t from the measured state y (4,), clipped to ±u_max.
+
+        Raises
+        ------
+        SolverError
+            If OSQP finds the QP infeasible or returns no usable iterate (an inaccurate solve or one
+            stopped at its iteration cap is used and counted in ``inaccurate``).
+        """
         t0, e = self.window(t)
         n = e - t0
         qp = self._solvers.get(n) or self._solvers.setdefault(n, self._build(n))
@@ -339,24 +371,29 @@ class OSQPMPC(_MPC):
             self.inaccurate += 1
         # Warm-start the next sample from this solution with its tiny entries set to zero: where the
         # bounds are inactive the optimum is w = 0, and ADMM iterates decaying towards it become
-        # subnormal floats, which made each solve ~20× slower (1.8 ms instead of 0.09 ms at N = 50).
+        # subnormal floats, which made each solve many times slower.
         solver.warm_start(x=np.where(np.abs(res.x) < 1e-150, 0.0, res.x),
                           y=np.where(np.abs(res.y) < 1e-150, 0.0, res.y))
         v0 = res.x[0] * qp["scale"][0]
         return self._bounded(self.us_ref[t, 0] + qp["g"][0] + v0)
 
     def reset(self) -> None:
+        """Drop the QPs and their warm starts, and zero the ``inaccurate`` and ``skipped`` counts."""
         self._solvers = {}
         self.inaccurate = 0  # samples at which OSQP stopped before its tolerance (its last iterate applied)
         self.skipped = 0     # samples whose unconstrained optimum met the bounds (no QP solved)
 
     def describe(self) -> dict:
+        """The settings as plain data, with the counts of inaccurate solves and of skipped QPs."""
         return {**super().describe(), "inaccurate_solves": self.inaccurate, "qp_skipped": self.skipped}
 
 
 class CvxpyMPC(_MPC):
     """The report's cvxpy formulation, with Parameters for the dynamics, the terminal weight's
-    Cholesky factor, the initial state and the bounds, so the problem is built once per window length."""
+    Cholesky factor, the initial state and the bounds, so the problem is built once per window length.
+
+    Parameters as :class:`LQMPC`'s. Raises ValueError if cvxpy is not installed.
+    """
 
     name = "mpc"
     solver = "cvxpy"
@@ -393,6 +430,13 @@ class CvxpyMPC(_MPC):
         return {"prob": prob, "A": A, "B": B, "L": L, "x0": x0, "lo": lo, "hi": hi, "du": du, "n": n}
 
     def control(self, t: int, y) -> float:
+        """The torque [N m] at sample t from the measured state y (4,), by Clarabel, clipped to ±u_max.
+
+        Raises
+        ------
+        SolverError
+            If the solve ends neither optimal nor optimal_inaccurate.
+        """
         t0, e = self.window(t)
         n = e - t0
         qp = self._problems.get(n) or self._problems.setdefault(n, self._build(n))
@@ -414,10 +458,12 @@ class CvxpyMPC(_MPC):
         return self._bounded(self.us_ref[t, 0] + qp["du"].value[0, 0])
 
     def reset(self) -> None:
+        """Drop the built problems (they are rebuilt on demand)."""
         self._problems = {}
 
 
 def make_mpc(model, xs_ref, us_ref, options: MPCOptions):
-    """The MPC of ``options.solver``."""
+    """The MPC of ``options.solver`` ('riccati': LQMPC, 'osqp': OSQPMPC, 'cvxpy': CvxpyMPC) on the
+    nominal ``model`` along xs_ref (T, 4), us_ref (T or T-1, 1)."""
     cls = {"riccati": LQMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}[options.solver]
     return cls(model, xs_ref, us_ref, options)

@@ -12,7 +12,22 @@ import numpy as np
 
 class Tracker:
     """What every tracking controller holds: the trajectory (x̄ (T, 4), ū (T, 1)), the nominal model
-    and its linearization along the trajectory, As (T-1, 4, 4), Bs (T-1, 4, 1)."""
+    and its linearization along the trajectory, As (T-1, 4, 4), Bs (T-1, 4, 1).
+
+    Parameters
+    ----------
+    model : DiscreteModel
+        The controller's nominal model (its ``dt`` [s] is the control period).
+    xs_ref : (T, 4) array_like
+        States to track [rad, rad, rad/s, rad/s], T ≥ 2.
+    us_ref : (T, 1) or (T-1, 1) array_like
+        Inputs to track [N m]; with T-1 rows the last is repeated.
+
+    Raises
+    ------
+    ValueError
+        If the shapes do not fit or the trajectory is not finite.
+    """
 
     name = "tracker"
     solver = ""
@@ -34,6 +49,7 @@ class Tracker:
 
     @property
     def T(self) -> int:
+        """Length of the tracked trajectory [samples]."""
         return self.xs_ref.shape[0]
 
     def reset(self) -> None:
@@ -49,4 +65,5 @@ class Tracker:
         raise NotImplementedError
 
     def describe(self) -> dict:
+        """The controller's name and solver (subclasses add their settings), as plain data for a Trace."""
         return {"controller": self.name, "solver": self.solver}

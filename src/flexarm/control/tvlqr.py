@@ -15,8 +15,17 @@ class TVLQR(Tracker):
     Parameters
     ----------
     model : the controller's (nominal) DiscreteModel
-    xs_ref, us_ref : (T, 4), (T, 1) trajectory to track, usually a Newton Solution's
+    xs_ref, us_ref : (T, 4), (T or T-1, 1) trajectory to track, usually a Newton Solution's
     Q, R, Q_T : regulator weights (matrices or diagonals); docs/problems.md P3: diag(1e4, 1e4, 100, 100), 1, Q
+
+    Attributes
+    ----------
+    gains : (T-1, 1, 4) the gains K_t;  P : (T, 4, 4) the cost-to-go (MPC's terminal weight)
+
+    Raises
+    ------
+    ValueError
+        If the trajectory or a weight is malformed; NotConvexError if the Riccati sweep fails.
     """
 
     name = "tvlqr"
@@ -35,8 +44,10 @@ class TVLQR(Tracker):
         return self.gains
 
     def control(self, t: int, y) -> float:
+        """ū_t + K_t (y − x̄_t) [N m] at sample t from the measured state y (4,)."""
         return float(self.us_ref[t, 0] + self.gains[t, 0] @ (np.asarray(y) - self.xs_ref[t]))
 
     def describe(self) -> dict:
+        """Name, solver and the weights' diagonals, as plain data."""
         return {**super().describe(), "Q": np.diag(self.Q).tolist(), "R": float(self.R[0, 0]),
                 "Q_T": np.diag(self.Q_T).tolist()}

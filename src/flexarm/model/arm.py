@@ -23,6 +23,16 @@ from flexarm.model.params import ArmParams
 class TwoLinkArm:
     """The continuous model ẋ = f(x, u) for one parameter set, with exact first and second derivatives.
 
+    Parameters
+    ----------
+    params : ArmParams, optional
+        The physical parameters (default: ``ArmParams()``, the report's set 3).
+
+    Raises
+    ------
+    TypeError
+        If ``params`` is not an ArmParams.
+
     Examples
     --------
     >>> arm = TwoLinkArm(ArmParams())
@@ -45,44 +55,57 @@ class TwoLinkArm:
         return self._p.copy()
 
     def f(self, x, u) -> np.ndarray:
-        """ẋ (4,) at state x (4,) and input u (scalar or (1,))."""
+        """ẋ = f(x, u) (4,) [rad/s, rad/s, rad/s², rad/s²] at state x (4,) and torque u [N m] (scalar or (1,)).
+
+        Raises
+        ------
+        ShapeError
+            If x or u has the wrong shape or is not finite.
+        """
         out = np.empty(4)
         K.cont_f(as_state(x), as_input(u), self._p, out)
         return out
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
-        """(∂f/∂x (4, 4), ∂f/∂u (4, 1))."""
+        """The Jacobians (∂f/∂x (4, 4), ∂f/∂u (4, 1)) at state x (4,) and torque u [N m] (scalar or (1,))."""
         J = np.empty((4, 5))
         K.cont_jac(as_state(x), as_input(u), self._p, J)
         return J[:, :4].copy(), J[:, 4:].copy()
 
     def hessian(self, x, u) -> np.ndarray:
-        """∂²f/∂z² (4, 5, 5) with z = (x, u)."""
+        """The second derivatives ∂²f_i/∂z² (4, 5, 5), z = (x, u), at state x (4,) and torque u [N m];
+        entry [i, j, k] is ∂²f_i/∂z_j∂z_k."""
         H = np.empty((4, 5, 5))
         K.cont_hess(as_state(x), as_input(u), self._p, H, np.empty(50))
         return H
 
     # The terms of the Euler-Lagrange equation, for users and for the tests.
     def mass_matrix(self, theta2: float) -> np.ndarray:
+        """M(θ2) (2, 2) [kg m²] = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c]] at θ2 [rad]."""
         p = self.params
         cb = p.b * np.cos(theta2)
         return np.array([[p.a + 2 * cb, p.c + cb], [p.c + cb, p.c]])
 
     def coriolis(self, x) -> np.ndarray:
+        """C(θ, θ̇) (2,) [N m] = [−b sin θ2 θ̇2 (θ̇2 + 2θ̇1), b sin θ2 θ̇1²] at state x (4,)."""
         x = as_state(x)
         sb = self.params.b * np.sin(x[1])
         return np.array([-sb * x[3] * (x[3] + 2 * x[2]), sb * x[2] ** 2])
 
     def gravity(self, theta) -> np.ndarray:
+        """G(θ) (2,) [N m] = [d sin θ1 + e sin(θ1 + θ2), e sin(θ1 + θ2)] at the angles ``theta`` = (θ1, θ2)
+        [rad] (a state's first two entries; a full state is accepted)."""
         p = self.params
         s12 = np.sin(theta[0] + theta[1])
         return np.array([p.d * np.sin(theta[0]) + p.e * s12, p.e * s12])
 
     def friction(self) -> np.ndarray:
+        """F = diag(f1, f2) (2, 2) [N m s/rad], the viscous friction matrix."""
         return np.diag([self.params.f1, self.params.f2])
 
     def energy(self, xs) -> np.ndarray:
-        """Total mechanical energy [J] of states (..., 4): ½ θ̇ᵀ M θ̇ − d cos θ1 − e cos(θ1 + θ2)."""
+        """Total mechanical energy (...,) [J] of states (..., 4): ½ θ̇ᵀ M θ̇ − d cos θ1 − e cos(θ1 + θ2)
+        (zero potential at the pivot's height)."""
         xs = np.asarray(xs, dtype=float)
         p = self.params
         th1, th2, w1, w2 = xs[..., 0], xs[..., 1], xs[..., 2], xs[..., 3]

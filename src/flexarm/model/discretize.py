@@ -33,6 +33,22 @@ _CODES = {Integrator.EULER: K.EULER, Integrator.RK4: K.RK4}
 class DiscreteModel:
     """A discretized arm: ``step``, ``jacobians``, ``hessian`` at one point; ``rollout`` and
     ``linearize`` along whole trajectories. Build it with :func:`euler` or :func:`rk4`.
+
+    Parameters
+    ----------
+    arm : TwoLinkArm
+        The continuous model.
+    dt : float
+        The step [s], finite and positive.
+    integrator : Integrator or {'euler', 'rk4'}
+        The scheme.
+
+    Raises
+    ------
+    TypeError
+        If ``arm`` is not a TwoLinkArm.
+    ValueError
+        If ``dt`` is not a positive finite number or ``integrator`` is unknown.
     """
 
     def __init__(self, arm: TwoLinkArm, dt: float, integrator: Integrator | str):
@@ -58,28 +74,30 @@ class DiscreteModel:
 
     @property
     def params(self):
+        """The arm's ArmParams."""
         return self.arm.params
 
     def step(self, x, u) -> np.ndarray:
-        """x⁺ (4,) from x (4,) and u (scalar or (1,))."""
+        """x⁺ = F(x, u) (4,) from state x (4,) and torque u [N m] (scalar or (1,)), held over one step dt."""
         out = np.empty(4)
         K.step(as_state(x), as_input(u), self._p, self.dt, self._method, out)
         return out
 
     def jacobians(self, x, u) -> tuple[np.ndarray, np.ndarray]:
-        """(A (4, 4), B (4, 1)) at (x, u)."""
+        """(A = ∂F/∂x (4, 4), B = ∂F/∂u (4, 1)) at state x (4,) and torque u [N m]."""
         A, B = np.empty((4, 4)), np.empty((4, 1))
         K.step_jac(as_state(x), as_input(u), self._p, self.dt, self._method, A, B, np.zeros((7, 4, 5)))
         return A, B
 
     def hessian(self, x, u) -> np.ndarray:
-        """∂²F/∂z² (4, 5, 5), z = (x, u)."""
+        """∂²F_i/∂z² (4, 5, 5), z = (x, u), at state x (4,) and torque u [N m]."""
         H = np.empty((4, 5, 5))
         K.step_hess(as_state(x), as_input(u), self._p, self.dt, self._method, H)
         return H
 
     def rollout(self, x0, us) -> np.ndarray:
-        """States (N+1, 4) from x0 (4,) under inputs us (N, 1). May contain inf/NaN if the arm blows up."""
+        """States (N+1, 4) from x0 (4,) under torques us (N, 1) [N m] (a 1-D array of N is accepted).
+        May contain inf/NaN if the arm blows up: check before use."""
         return K.rollout(as_state(x0, "x0"), as_inputs(us), self._p, self.dt, self._method)
 
     def linearize(self, xs, us) -> tuple[np.ndarray, np.ndarray]:
@@ -102,8 +120,32 @@ class DiscreteModel:
 
     def closed_loop_into(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
         """The closed-loop update u⁺_t = clip(u_t + γσ_t + K_t(x⁺_t − x_t), ±u_max), x⁺_{t+1} = F(x⁺_t, u⁺_t)
-        from x⁺_0 = xs[0], into xs_new (T, 4), us_new (T-1, 1); K_ (T-1, 1, 4), sigma (T-1, 1). Returns the
-        first sample whose state is not finite, or -1."""
+        from x⁺_0 = xs[0] (Newton's update; with γ = 0 and K the TV-LQR gains, tracking of (xs, us)).
+
+        Parameters
+        ----------
+        xs : (T, 4) ndarray
+            The trajectory the update starts from (only xs[0] and the deviations from it matter).
+        us : (T-1, 1) ndarray
+            Its inputs [N m].
+        K_ : (T-1, 1, 4) ndarray
+            Feedback gains (columns in N m/rad for the angles, N m s/rad for the velocities).
+        sigma : (T-1, 1) ndarray
+            Feed-forward direction [N m].
+        gamma : float
+            Step along ``sigma``.
+        xs_new : (T, 4) ndarray
+            Receives the new states (NaN after a blow-up).
+        us_new : (T-1, 1) ndarray
+            Receives the new inputs [N m].
+        u_max : float
+            Torque bound [N m]; inf for none.
+
+        Returns
+        -------
+        int
+            The first sample whose state is not finite, or -1.
+        """
         return K.closed_loop_rollout(xs, us, K_, sigma, gamma, self._p, self.dt, self._method, xs_new, us_new,
                                      u_max)
 
@@ -116,25 +158,33 @@ class SolverModel(Protocol):
     integrator: Integrator
     params: ArmParams | None
 
-    def rollout(self, x0, us) -> np.ndarray: ...
+    def rollout(self, x0, us) -> np.ndarray:
+        """States (N+1, 4) from x0 (4,) under inputs us (N, 1); see :meth:`DiscreteModel.rollout`."""
+        ...
 
-    def linearize_into(self, xs, us, As, Bs) -> None: ...
+    def linearize_into(self, xs, us, As, Bs) -> None:
+        """A_t, B_t into As (N, 4, 4), Bs (N, 4, 1); see :meth:`DiscreteModel.linearize_into`."""
+        ...
 
-    def hessians_into(self, xs, us, out) -> None: ...
+    def hessians_into(self, xs, us, out) -> None:
+        """∂²F/∂z² into out (N, 4, 5, 5); see :meth:`DiscreteModel.hessians_into`."""
+        ...
 
-    def closed_loop_into(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int: ...
+    def closed_loop_into(self, xs, us, K_, sigma, gamma, xs_new, us_new, u_max=np.inf) -> int:
+        """The closed-loop update into xs_new, us_new; see :meth:`DiscreteModel.closed_loop_into`."""
+        ...
 
 
 def euler(arm: TwoLinkArm, dt: float = 1e-3) -> DiscreteModel:
-    """Forward-Euler discretization (the report's and the default), dt in seconds."""
+    """Forward-Euler discretization (the report's and the default) of ``arm`` with step dt [s]."""
     return DiscreteModel(arm, dt, Integrator.EULER)
 
 
 def rk4(arm: TwoLinkArm, dt: float = 1e-3) -> DiscreteModel:
-    """Classical Runge-Kutta discretization, dt in seconds."""
+    """Classical four-stage Runge-Kutta discretization of ``arm`` with step dt [s]."""
     return DiscreteModel(arm, dt, Integrator.RK4)
 
 
 def discretize(arm: TwoLinkArm, dt: float = 1e-3, integrator: Integrator | str = "euler") -> DiscreteModel:
-    """Discretize by name: ``integrator`` is 'euler' or 'rk4'."""
+    """Discretize ``arm`` with step dt [s] by name: ``integrator`` is 'euler' or 'rk4'."""
     return DiscreteModel(arm, dt, integrator)

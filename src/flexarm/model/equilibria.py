@@ -57,6 +57,20 @@ def _wrap(angle: float) -> float:
 def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Equilibrium:
     """The equilibrium with θ1 given [rad] and θ2 = kπ − θ1 (k even: link 2 down; odd: up).
 
+    Parameters
+    ----------
+    params : ArmParams or TwoLinkArm
+        The arm.
+    theta1 : float
+        Angle of link 1 from the downward vertical [rad].
+    k : int
+        θ1 + θ2 = kπ.
+
+    Returns
+    -------
+    Equilibrium
+        The state, the holding torque u_E = d sin θ1 [N m] and the continuous linearization there.
+
     Raises
     ------
     ValueError
@@ -79,7 +93,13 @@ def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Eq
 
 
 def named_equilibrium(params: ArmParams | TwoLinkArm, name: str) -> Equilibrium:
-    """One of 'down-down', 'down-up', 'up-down', 'up-up' (link 1 first, then link 2 in absolute terms)."""
+    """One of 'down-down', 'down-up', 'up-down', 'up-up' (link 1 first, then link 2 in absolute terms).
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is not one of these.
+    """
     if name not in NAMED:
         raise ValueError(f"unknown equilibrium {name!r}; expected one of {sorted(NAMED)}")
     theta1, link2 = NAMED[name]
@@ -87,9 +107,10 @@ def named_equilibrium(params: ArmParams | TwoLinkArm, name: str) -> Equilibrium:
 
 
 def equilibrium_family(params: ArmParams | TwoLinkArm, theta1: float) -> dict[str, Equilibrium]:
-    """The four equilibria near θ1: link 1 at θ1 or θ1 + π, link 2 hanging or upright.
+    """The four equilibria near θ1 [rad]: link 1 at θ1 or θ1 + π, link 2 hanging or upright.
 
-    Keys follow the named configurations ('down-down' is link 1 at θ1 with link 2 hanging).
+    Keys follow the named configurations ('down-down' is link 1 at θ1 with link 2 hanging); both
+    angles are wrapped into (−π, π].
     """
     out = {}
     for name, (shift, link2) in NAMED.items():

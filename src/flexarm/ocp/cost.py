@@ -1,4 +1,5 @@
-"""The quadratic tracking cost of docs/problems.md, its gradients and Hessians.
+"""The quadratic tracking cost of docs/problems.md: its validated weights (:class:`TrackingCost`, which
+are also its Hessians), its value and its gradients (the sums run in the compiled kernels).
 
 .. math::
     J = \\sum_{t=0}^{T-2} \\tfrac12‖x_t − \\bar x_t‖²_{Q_t} + \\tfrac12‖u_t − \\bar u_t‖²_{R_t}
@@ -15,6 +16,28 @@ from flexarm.ocp.lq import stagewise
 
 
 def as_weight(W, shape, name):
+    """A validated weight matrix: constant ``shape`` or time-varying (N, *shape) as float arrays.
+
+    Parameters
+    ----------
+    W : array_like
+        The matrix, its diagonal (1-D of length ``shape[0]``), or a stack of matrices (N, *shape).
+    shape : tuple of int
+        The matrix shape, (4, 4) for state weights or (1, 1) for input weights.
+    name : str
+        For the messages.
+
+    Returns
+    -------
+    ndarray
+        ``shape`` or (N, *shape).
+
+    Raises
+    ------
+    ValueError
+        If the shape does not fit, or the matrix is not finite, symmetric and positive semi-definite
+        (to a relative 1e-12).
+    """
     arr = np.asarray(W, dtype=float)
     if arr.ndim == 1 and arr.shape[0] == shape[0]:
         arr = np.diag(arr)
@@ -33,8 +56,25 @@ def as_weight(W, shape, name):
 
 @dataclass(frozen=True)
 class TrackingCost:
-    """Weights Q (4, 4), R (1, 1), Q_T (4, 4); Q and R may be time-varying (T-1, ·, ·).
-    A 1-D array is read as a diagonal. R must be positive definite."""
+    """The weights of the tracking cost J of the module header.
+
+    Attributes
+    ----------
+    Q : (4, 4) or (T-1, 4, 4) ndarray
+        State weight of the stages t < T-1, positive semi-definite.
+    R : (1, 1) or (T-1, 1, 1) ndarray
+        Input weight, positive definite.
+    Q_T : (4, 4) ndarray
+        Weight of the last state x_{T-1}, constant.
+
+    A 1-D array is read as a diagonal, a scalar R as (1, 1).
+
+    Raises
+    ------
+    ValueError
+        If a weight has the wrong shape, is not finite, symmetric and positive semi-definite, or R is
+        not positive definite.
+    """
 
     Q: np.ndarray
     R: np.ndarray
@@ -54,6 +94,8 @@ class TrackingCost:
         return stagewise(self.Q, T - 1, (4, 4), "Q"), stagewise(self.R, T - 1, (1, 1), "R")
 
     def value(self, xs, us, xs_ref, us_ref) -> float:
+        """J of states xs (T, 4) and inputs us (at least T-1 rows, [N m]) against the reference
+        (xs_ref (T, 4), us_ref (T, 1)); no velocity bound."""
         Qs, Rs = self.stage_weights(xs.shape[0])
         return _k.tracking_cost(xs, us, xs_ref, us_ref, Qs, Rs, self.Q_T, np.inf, 0.0)
 

@@ -11,6 +11,14 @@ from flexarm.ocp.solution import ArmijoRecord
 
 @dataclass(frozen=True)
 class ArmijoOptions:
+    """The settings of the Armijo backtracking line search.
+
+    Raises
+    ------
+    ValueError
+        If step0 ≤ 0, beta or c is outside (0, 1), or max_trials is not a positive integer.
+    """
+
     step0: float = 1.0
     """First step tried (γ0)."""
     beta: float = 0.7
@@ -37,6 +45,26 @@ def armijo(phi: Callable[[float], float], phi0: float, slope: float, options: Ar
     (also when slope ≥ 0, which is not a descent direction). With ``fixed_step`` that one step is
     taken (``accepted``) whatever φ is there. ``curve_points`` > 0 first samples φ on a uniform grid
     over [0, step0] for plotting; the last call of φ is always the accepted step's (or the last trial's).
+
+    Parameters
+    ----------
+    phi : callable
+        γ -> the cost after a step γ (inf where the update blows up). Newton's φ leaves its update in
+        shared arrays, which is why the order of the calls matters.
+    phi0 : float
+        φ(0), the current cost.
+    slope : float
+        φ'(0), the directional derivative ∇J·Δu.
+    options : ArmijoOptions
+    curve_points : int
+        Number of grid samples for the figure (0: none).
+    fixed_step : float, optional
+        Take this step instead of searching.
+
+    Returns
+    -------
+    ArmijoRecord
+        Every trial with its cost, the accepted step (0: none) and the optional grid.
     """
     curve_steps = curve_costs = None
     if curve_points > 0:

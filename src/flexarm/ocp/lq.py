@@ -45,7 +45,23 @@ class NotConvexError(ValueError):
 
 @dataclass(frozen=True)
 class LQSolution:
-    """K (N, m, n), sigma (N, m), P (N+1, n, n), p (N+1, n), dxs (N+1, n), dus (N, m)."""
+    """The solution of the LQ problem of the module header.
+
+    Attributes
+    ----------
+    K : (N, m, n) ndarray
+        Feedback gains K_t (Δu_t = K_t Δx_t + σ_t).
+    sigma : (N, m) ndarray
+        Feed-forward terms σ_t.
+    P : (N+1, n, n) ndarray
+        Cost-to-go Hessians P_t (P_N = Q_T).
+    p : (N+1, n) ndarray
+        Cost-to-go gradients p_t (p_N = q_T).
+    dxs : (N+1, n) ndarray
+        The optimal Δx_t from Δx_0 = dx0, by the forward pass.
+    dus : (N, m) ndarray
+        The optimal Δu_t.
+    """
 
     K: np.ndarray
     sigma: np.ndarray
@@ -85,6 +101,11 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
         the plain one, to the bit.
     out : an LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
         fresh multi-megabyte arrays cost page faults at every call). It is returned.
+
+    Returns
+    -------
+    LQSolution
+        ``out`` when given, else new arrays.
 
     Raises
     ------

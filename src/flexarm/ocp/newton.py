@@ -44,6 +44,15 @@ Progress = Callable[[int, IterationRecord], None]
 
 @dataclass(frozen=True)
 class NewtonOptions:
+    """The settings of :func:`solve_newton` (and of each stage of :func:`solve_continuation`).
+
+    Raises
+    ------
+    ValueError
+        If tol ≤ 0, max_iter is not a positive integer, hessian or initial_rollout is unknown, or
+        fixed_step ≤ 0.
+    """
+
     tol: float = 1e-5
     """Stop when Σ_t ‖Δu_t‖² of an undamped step falls below this."""
     max_iter: int = 100
@@ -107,6 +116,7 @@ class _Damping:
         return self.mu <= self.mu_max
 
     def decrease(self) -> None:
+        """Lower μ after an accepted step; to 0 once it would fall below mu_min."""
         self._delta = min(1.0 / self.factor, self._delta / self.factor)
         self.mu = self.mu * self._delta if self.mu * self._delta >= self.mu_min else 0.0
 
@@ -169,8 +179,25 @@ def _dynamics_curvature(model, xs, u, out: np.ndarray | None) -> np.ndarray:
 
 def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[np.ndarray, np.ndarray, int]:
     """Make a guess dynamically feasible from problem.x0: open-loop rollout of its inputs, or closed-loop
-    tracking of it with the gains of the LQ problem on its linearization. Returns (xs, us, bad) with
-    bad the first non-finite sample or -1."""
+    tracking of it with the gains of the LQ problem on its linearization.
+
+    Parameters
+    ----------
+    problem : OCProblem
+    xs_guess : (T, 4) ndarray
+        Guess states (used by ``mode='closed_loop'`` only).
+    us_guess : (T or T-1, 1) ndarray
+        Guess inputs [N m].
+    mode : {'open_loop', 'closed_loop'}
+
+    Returns
+    -------
+    xs : (T, 4) ndarray
+    us : (T-1, 1) ndarray
+        The feasible trajectory, inputs clipped to ``problem.u_max``.
+    bad : int
+        The first non-finite sample, or -1.
+    """
     model = problem.model
     T = problem.T
     us_guess = np.ascontiguousarray(us_guess[: T - 1], dtype=float)
@@ -193,8 +220,8 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
 
 
 def trial_cost(problem: OCProblem, xs, us, lq: LQSolution, gamma: float, xs_try, us_try) -> float:
-    """J after the closed-loop update with step γ from the feasible (xs, us[:T-1]) along ``lq``
-    (inf if it blows up); the update is left in xs_try, us_try."""
+    """J after the closed-loop update with step γ from the feasible (xs (T, 4), us[:T-1]) along ``lq``
+    (inf if it blows up); the update is left in xs_try (T, 4), us_try (T-1, 1)."""
     u = us[: problem.T - 1]
     if problem.model.closed_loop_into(xs, u, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
         return np.inf

@@ -22,6 +22,18 @@ class OCProblem:
     model : the discrete model F;  reference : desired states (T, 4) and inputs (T, 1)
     cost : the tracking weights;  x0 : (4,) initial state, by default the reference's first state
     name : a label for results
+    u_max : torque bound |u_t| ≤ u_max [N m] enforced by the solver, or None
+    velocity_max : soft bound |θ̇1|, |θ̇2| ≤ velocity_max [rad/s], or None: J gets
+        Σ_t Σ_i ½ ρ max(0, |θ̇_i,t| − velocity_max)²
+    velocity_penalty : that ρ
+
+    Raises
+    ------
+    ShapeError
+        If the reference is not (T, 4), (T, 1) with T ≥ 2, x0 is not a finite (4,), or a time-varying
+        weight's stages do not match T − 1.
+    ValueError
+        If u_max or velocity_max is not positive and finite, or velocity_penalty is not positive.
     """
 
     model: SolverModel
@@ -55,10 +67,12 @@ class OCProblem:
 
     @property
     def T(self) -> int:
+        """Horizon [samples]: the reference's length."""
         return self.reference.T
 
     @property
     def dt(self) -> float:
+        """The model's step [s]."""
         return self.model.dt
 
     @property
@@ -78,15 +92,17 @@ class OCProblem:
 
     @cached_property
     def weights(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Qs, Rs) as the kernels take them: (T-1 or 1, 4, 4), (T-1 or 1, 1, 1); computed once."""
         return self.cost.stage_weights(self.T)
 
     def cost_of(self, xs, us) -> float:
-        """J of a trajectory (xs (T, 4), us with at least T-1 rows)."""
+        """J of a trajectory (xs (T, 4), us [N m] with at least T-1 rows), with the soft velocity bound."""
         Qs, Rs = self.weights
         return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T, *self._soft)
 
     def gradients(self, xs, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q (T-1, 4), r (T-1, 1), q_T (4,)): the cost's gradients at a trajectory."""
+        """(q (T-1, 4), r (T-1, 1), q_T (4,)): the cost's gradients (with the soft velocity bound's) at a
+        trajectory xs (T, 4), us (at least T-1 rows)."""
         Qs, Rs = self.weights
         return _k.tracking_gradients(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T,
                                      *self._soft)

@@ -1,4 +1,5 @@
-"""Result objects: what a solver returns, with its history, saved to and loaded from .npz."""
+"""Result objects of the trajectory optimizer: the Solution a Newton solve returns, the record of each
+iteration and line search, the statuses it can end with, and the Solution's .npz file format."""
 from __future__ import annotations
 
 import json
@@ -18,9 +19,13 @@ class Status(str, Enum):
         return self.value
 
     CONVERGED = "converged"
+    """Σ_t ‖Δu_t‖² of an undamped direction fell below the tolerance."""
     MAX_ITERATIONS = "max_iterations"
+    """The direction cap was reached first."""
     LINE_SEARCH_FAILED = "line_search_failed"
+    """No step gave sufficient decrease, or the direction was not one of descent."""
     DIVERGED = "diverged"
+    """A rollout blew up, or the LQ step had no minimum even with the largest damping."""
 
 
 @dataclass(frozen=True)
@@ -83,14 +88,17 @@ class Solution:
 
     @property
     def success(self) -> bool:
+        """The solve converged."""
         return self.status is Status.CONVERGED
 
     @property
     def time(self) -> np.ndarray:
+        """Sample times (T,) [s] from 0."""
         return np.arange(self.xs.shape[0]) * self.dt
 
     @property
     def costs(self) -> np.ndarray:
+        """J at the iterate of each direction (n_directions,)."""
         return np.array([h.cost for h in self.history])
 
     @property
@@ -100,11 +108,14 @@ class Solution:
 
     @property
     def steps(self) -> np.ndarray:
+        """The step γ taken along each direction (n_directions,); 0 for none (the converged one)."""
         return np.array([h.step for h in self.history])
 
     def save(self, path: str | Path, n_iterates: int = 6) -> None:
-        """Write .npz: ``time, xs, us, xs_ref, us_ref, K, sigma, cost, descent, step`` (per iteration),
-        up to ``n_iterates`` iterate snapshots, the Armijo records and the metadata as JSON."""
+        """Write .npz (atomically): ``time, xs, us, xs_ref, us_ref, K, sigma``, per direction ``cost,
+        du_squared, step``, up to ``n_iterates`` iterate snapshots spread over the history
+        (``iterate_index, iterate_length, iterate_xs, iterate_us``, NaN-padded to T) and ``meta``: dt,
+        final cost, status, message, nit, info and the Armijo records, as JSON."""
         snaps = [(i, h) for i, h in enumerate(self.history) if h.xs is not None]
         if len(snaps) > n_iterates:
             keep = np.unique(np.linspace(0, len(snaps) - 1, n_iterates).round().astype(int))

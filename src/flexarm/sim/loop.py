@@ -44,7 +44,18 @@ def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max,
               dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
-    one success test of :mod:`flexarm.sim.goal`)."""
+    one success test of :mod:`flexarm.sim.goal`).
+
+    Parameters
+    ----------
+    xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
+    X0 : (R, 4) start of each run
+    p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed : per run, as the fields of
+        :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
+    dt, method, substeps, max_speed : shared by the runs (PlantArrays' scalars)
+    goal : (4,) goal state;  eps : (4,) its tolerance
+    final : (R, 4), diverged_at : (R,) int, reached : (R,) bool: the outputs, written in place
+    """
     R, T = X0.shape[0], xs_ref.shape[0]
     for r in prange(R):
         xs = np.empty((T, 4))
@@ -75,7 +86,7 @@ def _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, stopped, tole
 
 
 def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLERANCE) -> Trace:
-    """Run ``controller`` along its own reference from x0 on ``plant``.
+    """Run ``controller`` along its own reference from x0 (4,) on ``plant``; returns the Trace.
 
     With no plant given, the true plant is the controller's own model (parameters, step, integrator)
     and nothing else. The run's status is the one success test of :mod:`flexarm.sim.goal`: its final state
@@ -86,6 +97,12 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     and unconstrained LQ-MPC) run as one compiled kernel; their solve time per step is then the
     kernel's time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once
     per sample through ``controller.control(t, y)`` and timed one by one.
+
+    Raises
+    ------
+    ValueError
+        If the plant's dt differs from the controller's, x0 is not a finite (4,), or ``tolerance`` is
+        not 4 positive numbers (|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s]).
     """
     if plant is None:
         model = controller.model

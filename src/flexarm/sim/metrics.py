@@ -15,6 +15,13 @@ def tracking_metrics(trace: Trace) -> dict:
     wrapped into [−π, π): what the success test of :mod:`flexarm.sim.goal` compares with the tolerance. A
     run that stopped early (diverged, solver failed) has its errors computed over the samples before
     the stop and an infinite final error.
+
+    Returns
+    -------
+    dict
+        Plain data (JSON): names and status of the run, ``rms_error`` (4,), ``final_error`` and
+        ``final_error_per_state`` (4,), ``max_abs_u`` [N m], ``control_effort`` [N² m² s], step times
+        and their budget [s].
     """
     stopped = trace.stopped_at >= 0
     T = trace.stopped_at if stopped else trace.xs.shape[0]
@@ -55,6 +62,20 @@ def benchmark_criteria(trace: Trace, l1: float, l2: float, height: float = 0.9) 
     Σ|Δq1 u1|; integrated torque Σ|u1| dt; torque cost Σ u1² dt; torque smoothness std(diff(u1));
     velocity cost Σ q̇ᵀq̇ dt; score S = success · (1 − ⅕ Σ tanh(π c_i / n_i)) over swing-up time,
     energy, torque cost, smoothness and velocity cost, with the normalizations of ``SCORE_NORMS``.
+
+    Parameters
+    ----------
+    trace : Trace
+    l1, l2 : float
+        Link lengths [m] of the plant the run was on.
+    height : float
+        Fraction of the reach l1 + l2 the tip must stay above (the pivot at 0, y up).
+
+    Returns
+    -------
+    dict
+        The criteria by name (times [s], torques [N m], costs in the units of their sums) and ``score``
+        in [0, 1].
     """
     t, xs, u = trace.time, trace.xs, trace.us[:-1, 0]
     dt = float(t[1] - t[0])

@@ -1,4 +1,4 @@
-"""A closed-loop run as data: what the simulator returns, saved to and loaded from .npz."""
+"""A closed-loop run as data: the Trace the simulator returns, and its .npz file format."""
 from __future__ import annotations
 
 import json
@@ -45,6 +45,8 @@ class Trace:
         return self.status is RunStatus.SUCCESS
 
     def save(self, path: str | Path) -> None:
+        """Write .npz (atomically): ``time, xs, us, xs_ref, us_ref, solve_time`` and ``meta`` (controller,
+        solver, status, stopped_at, message, info) as JSON."""
         meta = {"controller": self.controller, "solver": self.solver, "status": self.status.value,
                 "stopped_at": self.stopped_at, "message": self.message, "info": self.info}
         write_npz(path, time=self.time, xs=self.xs, us=self.us, xs_ref=self.xs_ref, us_ref=self.us_ref,

@@ -24,11 +24,19 @@ COLORS = {"bg": (250, 250, 250), "grid": (225, 225, 225), "ref": (150, 150, 150)
           "link2": (214, 39, 40), "joint": (20, 20, 20), "trail": (255, 170, 60), "text": (30, 30, 30),
           "button": (220, 230, 245), "button_on": (120, 170, 230), "pivot": (60, 60, 60)}
 SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0)
+"""The playback speeds the window steps through (1.0: real time)."""
 
 
 @dataclass
 class Player:
-    """Playback state, driven by events: UP starts, RESTART goes back to the initial (perturbed) state."""
+    """Playback state, driven by events: UP starts, RESTART goes back to the initial (perturbed) state.
+
+    Attributes
+    ----------
+    n_samples : samples of the trace;  dt : its sample time [s]
+    index : the position in samples (fractional: playback advances by wall time)
+    playing : whether it advances;  speed_level : index into ``SPEEDS``
+    """
 
     n_samples: int
     dt: float
@@ -38,24 +46,30 @@ class Player:
 
     @property
     def speed(self) -> float:
+        """The playback speed (1.0: real time)."""
         return SPEEDS[self.speed_level]
 
     @property
     def sample(self) -> int:
+        """The sample shown: ``index`` rounded down, at most the last."""
         return int(min(self.index, self.n_samples - 1))
 
     def up(self) -> None:
+        """Start playing (from the beginning when at the end)."""
         if self.sample >= self.n_samples - 1:
             self.index = 0.0
         self.playing = True
 
     def restart(self) -> None:
+        """Back to the first sample, paused."""
         self.index, self.playing = 0.0, False
 
     def toggle_pause(self) -> None:
+        """Pause, or resume."""
         self.playing = not self.playing
 
     def faster(self, step: int) -> None:
+        """Move ``step`` levels along ``SPEEDS`` (negative: slower), staying within it."""
         self.speed_level = int(np.clip(self.speed_level + step, 0, len(SPEEDS) - 1))
 
     def advance(self, seconds: float) -> None:
@@ -67,7 +81,20 @@ class Player:
 
 
 class Scene:
-    """Draws one frame of a trace onto a pygame Surface. Needs no display (headless export uses it)."""
+    """Draws one frame of a trace onto a pygame Surface. Needs no display (headless export uses it).
+
+    Parameters
+    ----------
+    trace : Trace
+        The run; states after a divergence (non-finite) are not drawn.
+    params : ArmParams
+        The arm it ran on (link lengths set the scale).
+    size : (width, height) [px]
+    trail_seconds : float
+        Length of the tip's trail [s of the run].
+    buttons : bool
+        Draw the window's buttons (not in an export).
+    """
 
     def __init__(self, trace: Trace, params: ArmParams, size=(640, 480), trail_seconds: float = 1.5,
                  buttons: bool = True):
@@ -95,6 +122,7 @@ class Scene:
                             "+": pygame.Rect(290, 10, 30, 30)}
 
     def to_px(self, p) -> tuple[int, int]:
+        """Pixel coordinates of the point p = (x, y) [m] (y up, the pivot at the origin)."""
         return int(self.origin[0] + self.scale * p[0]), int(self.origin[1] - self.scale * p[1])
 
     def _arm(self, surf, elbow, tip, c1, c2, width):
@@ -106,6 +134,9 @@ class Scene:
             pg.draw.circle(surf, COLORS["joint"], p, max(3, width // 2 + 1))
 
     def draw(self, surf, k: int, player: Player | None = None) -> None:
+        """Draw sample k onto ``surf``: reach circle, reference arm (grey), tip trail, real arm, the time
+        and error |x − x*|, and the buttons; a ``player`` adds its speed and pause state and lights the
+        active button."""
         pg = self.pg
         surf.fill(COLORS["bg"])
         reach_px = int(self.scale * (self.arm.params.l1 + self.arm.params.l2))

@@ -13,7 +13,9 @@ from flexarm.ocp.solution import Solution
 
 LABELS = (r"$\theta_1$ [rad]", r"$\theta_2$ [rad]", r"$\dot\theta_1$ [rad/s]", r"$\dot\theta_2$ [rad/s]",
           r"$u$ [N m]")
+"""Axis labels of the four states and the input, with units."""
 STYLE = {"figsize_row": (9.0, 1.7), "ref": dict(ls="--", color="0.35", lw=1.2), "lw": 1.4}
+"""Shared look: the size of one row of panels [in], the reference's dashed line, the line width."""
 
 
 def _rows(n: int, title: str) -> tuple[Figure, np.ndarray]:
@@ -33,7 +35,27 @@ def _columns(xs, us):
 
 def states_and_input(time, xs, us, xs_ref=None, us_ref=None, title: str = "", labels=("trajectory", "reference")
                      ) -> Figure:
-    """The four states and the input against time; a reference dashed when given."""
+    """The four states and the input against time; a reference dashed when given.
+
+    Parameters
+    ----------
+    time : (T,) ndarray
+        Sample times [s].
+    xs : (T, 4) ndarray
+        States [rad, rad, rad/s, rad/s].
+    us : (T, 1) or (T-1, 1) ndarray
+        Inputs [N m].
+    xs_ref, us_ref : ndarray, optional
+        A reference of the same shapes, drawn dashed.
+    title : str
+    labels : (str, str)
+        Legend entries of the trajectory and the reference.
+
+    Returns
+    -------
+    Figure
+        Five rows sharing the time axis.
+    """
     fig, axes = _rows(5, title)
     for i, (ax, y) in enumerate(zip(axes, _columns(xs, us))):
         ax.plot(time[: len(y)], y, lw=STYLE["lw"], label=labels[0])
