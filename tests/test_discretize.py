@@ -25,6 +25,9 @@ def test_euler_step_is_the_reports_formula(arm):
     dm = euler(arm, dt=1e-3)
     x, u = np.array([0.1, -0.2, 0.3, 0.4]), 2.0
     assert np.allclose(dm.step(x, u), x + 1e-3 * arm.f(x, u), rtol=0, atol=1e-15)
+    A, B = dm.jacobians(x, u)
+    Ac, Bc = arm.jacobians(x, u)
+    assert np.allclose(A, np.eye(4) + 1e-3 * Ac, rtol=0, atol=1e-15) and np.allclose(B, 1e-3 * Bc, rtol=0, atol=1e-18)
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])

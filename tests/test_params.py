@@ -2,6 +2,8 @@ import numpy as np
 import pytest
 
 from flexarm import ArmParams, ConfigError
+from flexarm.model.params import JointParams
+from conftest import random_params
 
 
 def test_defaults_give_the_derived_constants_of_problems_md():
@@ -58,3 +60,18 @@ def test_command_line_overrides():
 def test_vector_order():
     p = ArmParams()
     assert np.allclose(p.vector(), [p.a, p.b, p.c, p.d, p.e, p.f1, p.f2])
+
+
+def test_the_constants_come_from_the_benchmarks_parameterization():
+    """ArmParams and the benchmark's JointParams share one algebra; it is docs/problems.md's a..e."""
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        p = random_params(rng)
+        j = p.joint_params()
+        assert (j.J1, j.J2) == p.joint_inertias() and (j.m1r1, j.m2r2) == (p.m1 * p.r1, p.m2 * p.r2)
+        assert np.array_equal(p.vector(), j.vector()) and (p.a, p.b, p.c, p.d, p.e) == tuple(j.vector()[:5])
+        expected = [p.I1 + p.I2 + p.m1 * p.r1**2 + p.m2 * (p.l1**2 + p.r2**2), p.m2 * p.l1 * p.r2,
+                    p.I2 + p.m2 * p.r2**2, p.g * (p.m1 * p.r1 + p.m2 * p.l1), p.g * p.m2 * p.r2, p.f1, p.f2]
+        assert np.allclose(p.vector(), expected, rtol=1e-14, atol=0)
+    j = JointParams(J1=0.5, J2=0.2, m1r1=0.3, m2r2=0.25, m2=0.5, l1=1.0, g=10.0, f1=0.1, f2=0.0)
+    assert np.allclose(j.vector(), [1.2, 0.25, 0.2, 8.0, 2.5, 0.1, 0.0], rtol=1e-15)

@@ -1,4 +1,11 @@
-"""Physical parameters of the two-link arm (docs/problems.md, the report's Table 1.1 "set 3")."""
+"""Physical parameters of the two-link arm (docs/problems.md, the report's Table 1.1 "set 3"), and the
+one place the derived constants a..e (what the kernels take) are computed from them.
+
+``ArmParams`` is the arm as this package describes it (inertias about the centres of mass, validated);
+``JointParams`` is the same arm in the double-pendulum benchmark's parameterization (inertias about the
+joints, mass × centre-of-mass products), which the robustness sweep scales. a..e are written once, on
+``JointParams``; ``ArmParams`` converts and delegates.
+"""
 from __future__ import annotations
 
 import dataclasses
@@ -10,6 +17,61 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class JointParams:
+    """The arm in the parameterization of the double-pendulum benchmark suite, which determines the
+    derived constants a..e. Not validated: a robustness sweep moves these off any arm ArmParams accepts.
+
+    Notes
+    -----
+    a = J1 + J2 + m2 l1²,  b = l1 m2r2,  c = J2,  d = g (m1r1 + m2 l1),  e = g m2r2
+    (docs/problems.md's constants, with J_i = I_i + m_i r_i²).
+    """
+
+    J1: float
+    """Inertia of link 1 about joint 1 [kg m²]."""
+    J2: float
+    """Inertia of link 2 about joint 2 [kg m²]."""
+    m1r1: float
+    """m1 r1 [kg m]."""
+    m2r2: float
+    """m2 r2 [kg m]."""
+    m2: float
+    """Mass of link 2 [kg]."""
+    l1: float
+    """Length of link 1 [m]."""
+    g: float
+    """Gravity [m/s²]."""
+    f1: float
+    """Viscous friction of joint 1 [N m s/rad]."""
+    f2: float
+    """Viscous friction of joint 2 [N m s/rad]."""
+
+    @property
+    def a(self) -> float:
+        return self.J1 + self.J2 + self.m2 * self.l1**2
+
+    @property
+    def b(self) -> float:
+        return self.l1 * self.m2r2
+
+    @property
+    def c(self) -> float:
+        return self.J2
+
+    @property
+    def d(self) -> float:
+        return self.g * (self.m1r1 + self.m2 * self.l1)
+
+    @property
+    def e(self) -> float:
+        return self.g * self.m2r2
+
+    def vector(self) -> np.ndarray:
+        """``[a, b, c, d, e, f1, f2]`` (7,): what the compiled kernels take."""
+        return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2])
 
 
 @dataclass(frozen=True)
@@ -61,26 +123,26 @@ class ArmParams:
                 f"mass matrix not positive definite for every θ2: c(a − c) − b² = {margin:.6g} <= 0 "
                 f"(check I1, I2, m1, m2, r1, r2, l1)")
 
-    # Derived constants of docs/problems.md.
+    # Derived constants of docs/problems.md, computed once, by JointParams.
     @property
     def a(self) -> float:
-        return self.I1 + self.I2 + self.m1 * self.r1**2 + self.m2 * (self.l1**2 + self.r2**2)
+        return self.joint_params().a
 
     @property
     def b(self) -> float:
-        return self.m2 * self.l1 * self.r2
+        return self.joint_params().b
 
     @property
     def c(self) -> float:
-        return self.I2 + self.m2 * self.r2**2
+        return self.joint_params().c
 
     @property
     def d(self) -> float:
-        return self.g * (self.m1 * self.r1 + self.m2 * self.l1)
+        return self.joint_params().d
 
     @property
     def e(self) -> float:
-        return self.g * self.m2 * self.r2
+        return self.joint_params().e
 
     @classmethod
     def from_joint_inertias(cls, J1: float, J2: float, **values) -> "ArmParams":
@@ -99,9 +161,15 @@ class ArmParams:
         """(J1, J2) = (I1 + m1 r1², I2 + m2 r2²), the inertias about the joints."""
         return self.I1 + self.m1 * self.r1**2, self.I2 + self.m2 * self.r2**2
 
+    def joint_params(self) -> JointParams:
+        """The same arm in the benchmark's parameterization (inertias about the joints)."""
+        J1, J2 = self.joint_inertias()
+        return JointParams(J1=J1, J2=J2, m1r1=self.m1 * self.r1, m2r2=self.m2 * self.r2, m2=self.m2, l1=self.l1,
+                           g=self.g, f1=self.f1, f2=self.f2)
+
     def vector(self) -> np.ndarray:
-        """``[a, b, c, d, e, f1, f2]``: what the compiled kernels take."""
-        return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2])
+        """``[a, b, c, d, e, f1, f2]`` (7,): what the compiled kernels take."""
+        return self.joint_params().vector()
 
     def to_dict(self) -> dict[str, float]:
         return dataclasses.asdict(self)

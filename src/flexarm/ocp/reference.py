@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from flexarm.model._generated import partial_inverse_dynamics
 from flexarm.model.equilibria import Equilibrium
 from flexarm.model.params import ArmParams
 
@@ -87,9 +88,9 @@ def point_to_point(start: Equilibrium, end: Equilibrium, n_before: int = 7500, n
 
 @njit(cache=True)
 def _swingup_segment(theta1, p, dt, xs, us):
-    """Given θ1 over L+1 samples, fill xs (L, 4), us (L,): θ̇1, θ̈1 by forward differences, the second
-    dynamics row solved for θ̈2 and integrated by forward Euler from rest, the first row solved for u."""
-    a, b, c, d, e, f1, f2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+    """Given θ1 over L+1 samples, fill xs (L, 4), us (L,): θ̇1, θ̈1 by forward differences, θ̈2 from the
+    dynamics with no torque on joint 2, integrated by forward Euler from rest, and the torque u on joint 1
+    that gives θ̈1 (the model's partial inverse dynamics)."""
     L = xs.shape[0]
     th2, w2 = 0.0, 0.0
     for t in range(L):
@@ -97,12 +98,9 @@ def _swingup_segment(theta1, p, dt, xs, us):
         w1 = (theta1[t + 1] - th1) / dt
         w1n = (theta1[t + 2] - theta1[t + 1]) / dt if t + 2 < theta1.shape[0] else 0.0
         al1 = (w1n - w1) / dt
-        cb, sb = np.cos(th2), np.sin(th2)
-        s12 = np.sin(th1 + th2)
-        al2 = -((c + b * cb) * al1 + b * sb * w1 * w1 + f2 * w2 + e * s12) / c
+        al2, u = partial_inverse_dynamics(th1, th2, w1, w2, al1, 0.0, p)
         xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3] = th1, th2, w1, w2
-        us[t] = ((a + 2 * b * cb) * al1 + (c + b * cb) * al2 - b * sb * w2 * (w2 + 2 * w1)
-                 + f1 * w1 + d * np.sin(th1) + e * s12)
+        us[t] = u
         th2, w2 = th2 + dt * w2, w2 + dt * al2
 
 

@@ -165,40 +165,16 @@ def _normal(rng):
 
 
 @njit(cache=True)
-def _f_pushed(x1, x2, x3, x4, u, tau2, p):
-    """ẋ with torques (u, τ2) on the joints: the model's q̈ plus M⁻¹[0, τ2]."""
-    a1, a2 = _k.accel(x1, x2, x3, x4, u, p)
-    if tau2 != 0.0:
-        a, b, c = p[0], p[1], p[2]
-        cb = b * np.cos(x2)
-        det = c * (a - c) - cb * cb
-        a1 += -(c + cb) * tau2 / det
-        a2 += (a + 2.0 * cb) * tau2 / det
-    return x3, x4, a1, a2
-
-
-@njit(cache=True)
 def _plant_step(x, u, tau2, p, dt, method, substeps):
-    """One control period, in place on x (4,): ``substeps`` Euler or RK4 steps of dt/substeps."""
+    """One control period, in place on x (4,): ``substeps`` Euler or RK4 steps of dt/substeps [s] of the
+    kernels' one step, under the torques u on joint 1 and tau2 on joint 2 [N m]."""
     h = dt / substeps
     x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
     for _ in range(substeps):
-        if tau2 == 0.0:
+        if tau2 == 0.0:  # no push: the model's own step (accel_torques(·, 0) differs in the last bits)
             x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method)
-            continue
-        k1 = _f_pushed(x1, x2, x3, x4, u, tau2, p)
-        if method == _k.EULER:
-            x1, x2, x3, x4 = x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3]
-            continue
-        g = 0.5 * h
-        k2 = _f_pushed(x1 + g * k1[0], x2 + g * k1[1], x3 + g * k1[2], x4 + g * k1[3], u, tau2, p)
-        k3 = _f_pushed(x1 + g * k2[0], x2 + g * k2[1], x3 + g * k2[2], x4 + g * k2[3], u, tau2, p)
-        k4 = _f_pushed(x1 + h * k3[0], x2 + h * k3[1], x3 + h * k3[2], x4 + h * k3[3], u, tau2, p)
-        s = h / 6.0
-        x1 += s * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0])
-        x2 += s * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1])
-        x3 += s * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
-        x4 += s * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+        else:
+            x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method, tau2)
     x[0], x[1], x[2], x[3] = x1, x2, x3, x4
 
 

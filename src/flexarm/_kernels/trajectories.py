@@ -1,0 +1,116 @@
+"""Kernels over a horizon: rollouts (open and closed loop), linearizations and the dynamics' curvature
+along a trajectory. Each is a compiled loop over time of the one-state kernels in ``dynamics``.
+"""
+import numpy as np
+from numba import njit
+
+from flexarm._kernels.dynamics import euler_jac, step_hess, step_jac, step_scalar
+from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ
+from flexarm.model._generated import accel_jac
+
+
+@njit(cache=True)
+def rollout(x0, us, p, dt, method):
+    """Open-loop rollout: us (N, 1) from x0 (4,) gives xs (N+1, 4)."""
+    N = us.shape[0]
+    xs = np.empty((N + 1, NX))
+    x1, x2, x3, x4 = x0[0], x0[1], x0[2], x0[3]
+    xs[0] = x0
+    for t in range(N):
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, us[t, 0], p, dt, method)
+        xs[t + 1, 0], xs[t + 1, 1], xs[t + 1, 2], xs[t + 1, 3] = x1, x2, x3, x4
+    return xs
+
+
+@njit(cache=True)
+def linearize(xs, us, p, dt, method):
+    """A_t, B_t at (xs[t], us[t]) for t < N = len(us): As (N, 4, 4), Bs (N, 4, 1)."""
+    N = us.shape[0]
+    As = np.empty((N, NX, NX))
+    Bs = np.empty((N, NX, NU))
+    linearize_into(xs, us, p, dt, method, As, Bs)
+    return As, Bs
+
+
+@njit(**FAST)
+def linearize_into(xs, us, p, dt, method, As, Bs):
+    """``linearize`` writing into preallocated As, Bs (reused across Newton iterations: fresh large
+    arrays cost page faults on every call). Serial on purpose: two threads halved it on a quiet
+    machine (0.4 against 0.8 ms at T = 20000) but stalled to 3 ms when this 2-core VM was busy."""
+    N = us.shape[0]
+    if method == EULER:  # Euler needs no scratch
+        for t in range(N):
+            a, b = euler_jac(accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p), dt)
+            for i in range(NX):
+                As[t, i, 0], As[t, i, 1], As[t, i, 2], As[t, i, 3] = a[i]
+                Bs[t, i, 0] = b[i]
+        return
+    buf = np.zeros((7, NX, NZ))
+    for t in range(N):
+        step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf)
+
+
+@njit(cache=True)
+def step_hessians_into(xs, us, p, dt, method, out):
+    """∂²F/∂z² at (xs[t], us[t]) for t < N = len(us) into out (N, 4, 5, 5): the exact Newton's
+    dynamics curvature, which its Riccati sweep weights stage by stage."""
+    for t in range(us.shape[0]):
+        step_hess(xs[t], us[t, 0], p, dt, method, out[t])
+
+
+@njit(cache=True)
+def weighted_hessians(xs, us, lams, p, dt, method):
+    """H_t = Σ_i λ_{t+1,i} ∂²F_i/∂z² (z = (x, u)) for t < N = len(us): (N, 5, 5)."""
+    N = us.shape[0]
+    out = np.zeros((N, NZ, NZ))
+    Ht = np.empty((NX, NZ, NZ))
+    for t in range(N):
+        step_hess(xs[t], us[t, 0], p, dt, method, Ht)
+        for i in range(NX):
+            li = lams[t + 1, i]
+            for j in range(NZ):
+                for l in range(NZ):
+                    out[t, j, l] += li * Ht[i, j, l]
+    return out
+
+
+@njit(cache=True)
+def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max):
+    """The Newton update u⁺_t = clip(u_t + γσ_t + K_t(x⁺_t − x_t), ±u_max), x⁺_{t+1} = F(x⁺_t, u⁺_t),
+    from x⁺_0 = x_0 (u_max = inf: no bound). Also TV-LQR tracking with γ = 0 (xs, us the reference).
+    Writes xs_new (T, 4) and us_new (T-1, 1); returns the first sample whose state is not finite, or -1.
+    """
+    N = us.shape[0]
+    x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
+    xs_new[0] = xs[0]
+    for t in range(N):
+        v = (us[t, 0] + gamma * sigma[t, 0] + K[t, 0, 0] * (x1 - xs[t, 0]) + K[t, 0, 1] * (x2 - xs[t, 1])
+             + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
+        v = min(max(v, -u_max), u_max)
+        us_new[t, 0] = v
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method)
+        xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
+        if not np.isfinite(x1 + x2 + x3 + x4):
+            xs_new[t + 2:] = np.nan
+            us_new[t + 1:] = np.nan
+            return t + 1
+    return -1
+
+
+@njit(cache=True)
+def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new, u_max):
+    """``closed_loop_rollout`` for a linear model x⁺ = A x + B u (A (n, n), B (n, 1))."""
+    N, n = us.shape[0], xs.shape[1]
+    xs_new[0] = xs[0]
+    for t in range(N):
+        v = us[t, 0] + gamma * sigma[t, 0]
+        for j in range(n):
+            v += K[t, 0, j] * (xs_new[t, j] - xs[t, j])
+        v = min(max(v, -u_max), u_max)
+        us_new[t, 0] = v
+        for i in range(n):
+            acc = B[i, 0] * v
+            for j in range(n):
+                acc += A[i, j] * xs_new[t, j]
+            xs_new[t + 1, i] = acc
+    return -1
