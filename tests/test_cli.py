@@ -39,7 +39,7 @@ def test_plan_track_score_chain(tmp_path, capsys):
         assert {"time", "xs", "us", "xs_ref", "us_ref", "solve_time"} <= set(z.files)
     capsys.readouterr()
     assert main(["score", "--trace", str(track / "trace.npz")]) == 0
-    assert "swingup_time" in capsys.readouterr().out
+    assert "not a swing-up" in capsys.readouterr().out  # P1 ends at +30°: no swing-up criteria
 
 
 def test_presets_and_quick_robustness(tmp_path, capsys):

@@ -13,7 +13,7 @@ def _fd(fun, z, eps=1e-6):
 def test_step_jacobians_and_hessian_match_finite_differences(make):
     rng = np.random.default_rng(3)
     for _ in range(25):
-        dm = make(TwoLinkArm(random_params(rng)), dt=rng.uniform(1e-3, 2e-2))
+        dm = make(TwoLinkArm(random_params(rng, benchmark_terms=bool(rng.integers(2)))), dt=rng.uniform(1e-3, 2e-2))
         z = np.r_[rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2), rng.uniform(-20, 20)]
         A, B = dm.jacobians(z[:4], z[4])
         assert np.allclose(np.hstack([A, B]), _fd(lambda w: dm.step(w[:4], w[4]), z), rtol=1e-6, atol=1e-8)

@@ -34,7 +34,7 @@ def test_f_solves_the_euler_lagrange_equation(arm):
     for _ in range(50):
         x, u = rng.uniform(-3, 3, 4), rng.uniform(-10, 10)
         qdd = arm.f(x, u)[2:]
-        lhs = arm.mass_matrix(x[1]) @ qdd + arm.coriolis(x) + arm.friction() @ x[2:] + arm.gravity(x[:2])
+        lhs = arm.mass_matrix(x[1]) @ qdd + arm.coriolis(x) + arm.friction(x) + arm.gravity(x[:2])
         assert np.allclose(lhs, [u, 0.0], atol=1e-10)
 
 
@@ -45,7 +45,7 @@ def _fd_jac(fun, z, eps=1e-6):
 def test_jacobians_and_hessians_match_finite_differences_for_random_parameter_sets():
     rng = np.random.default_rng(1)
     for _ in range(40):
-        arm = TwoLinkArm(random_params(rng))
+        arm = TwoLinkArm(random_params(rng, benchmark_terms=bool(rng.integers(2))))
         z = np.r_[rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2), rng.uniform(-20, 20)]
         A, B = arm.jacobians(z[:4], z[4])
         J_fd = _fd_jac(lambda w: arm.f(w[:4], w[4]), z)

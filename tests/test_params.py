@@ -1,7 +1,9 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
-from flexarm import ArmParams, ConfigError
+from flexarm import ArmParams, TwoLinkArm, ConfigError
 from flexarm.model.params import JointParams
 from conftest import random_params
 
@@ -59,7 +61,18 @@ def test_command_line_overrides():
 
 def test_vector_order():
     p = ArmParams()
-    assert np.allclose(p.vector(), [p.a, p.b, p.c, p.d, p.e, p.f1, p.f2])
+    assert np.allclose(p.vector(), [p.a, p.b, p.c, p.d, p.e, p.f1, p.f2, 0.0, 0.0, 0.0, 1.0, 0.0])
+
+
+def test_the_benchmark_suites_motor_terms_in_the_mass_matrix():
+    """The suite's M: M00 += (gr² + 1) Ir, M01 = M10 −= gr Ir, M11 += gr² Ir; and an acrobot's actuation."""
+    base = ArmParams(m1=0.5, m2=0.6, l1=0.2, l2=0.3, r1=0.2, r2=0.25, I1=0.01, I2=0.01, f1=0.0, f2=0.0)
+    motor = dataclasses.replace(base, Ir=1e-4, gr=6.0, actuated=2)
+    Mb, Mm = TwoLinkArm(base).mass_matrix(0.3), TwoLinkArm(motor).mass_matrix(0.3)
+    assert np.allclose(Mm - Mb, [[37e-4, -6e-4], [-6e-4, 36e-4]], rtol=1e-12, atol=1e-15)
+    assert motor.vector()[10:].tolist() == [0.0, 1.0]
+    with pytest.raises(ValueError, match="actuated"):
+        ArmParams(actuated=3)
 
 
 def test_the_constants_come_from_the_benchmarks_parameterization():
@@ -72,6 +85,6 @@ def test_the_constants_come_from_the_benchmarks_parameterization():
         assert np.array_equal(p.vector(), j.vector()) and (p.a, p.b, p.c, p.d, p.e) == tuple(j.vector()[:5])
         expected = [p.I1 + p.I2 + p.m1 * p.r1**2 + p.m2 * (p.l1**2 + p.r2**2), p.m2 * p.l1 * p.r2,
                     p.I2 + p.m2 * p.r2**2, p.g * (p.m1 * p.r1 + p.m2 * p.l1), p.g * p.m2 * p.r2, p.f1, p.f2]
-        assert np.allclose(p.vector(), expected, rtol=1e-14, atol=0)
+        assert np.allclose(p.vector()[:7], expected, rtol=1e-14, atol=0)
     j = JointParams(J1=0.5, J2=0.2, m1r1=0.3, m2r2=0.25, m2=0.5, l1=1.0, g=10.0, f1=0.1, f2=0.0)
-    assert np.allclose(j.vector(), [1.2, 0.25, 0.2, 8.0, 2.5, 0.1, 0.0], rtol=1e-15)
+    assert np.allclose(j.vector(), [1.2, 0.25, 0.2, 8.0, 2.5, 0.1, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0], rtol=1e-15)

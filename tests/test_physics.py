@@ -13,18 +13,18 @@ def _cases(n, seed):
     """n random (arm, state (4,), pair of torques or accelerations (2,))."""
     rng = np.random.default_rng(seed)
     for _ in range(n):
-        arm = TwoLinkArm(random_params(rng))
+        arm = TwoLinkArm(random_params(rng, benchmark_terms=bool(rng.integers(2))))
         yield arm, np.r_[rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2)], rng.uniform(-20, 20, 2)
 
 
 def _lagrange(arm, x, qdd):
     """τ = M θ̈ + C + F θ̇ + G from the arm's terms (written independently of the generator)."""
-    return arm.mass_matrix(x[1]) @ qdd + arm.coriolis(x) + arm.friction() @ x[2:] + arm.gravity(x[:2])
+    return arm.mass_matrix(x[1]) @ qdd + arm.coriolis(x) + arm.friction(x) + arm.gravity(x[:2])
 
 
 def _f_dense(arm, x, tau):
     """ẋ under torques tau (2,) by a dense solve with the arm's mass matrix."""
-    rhs = tau - arm.coriolis(x) - arm.friction() @ x[2:] - arm.gravity(x[:2])
+    rhs = tau - arm.coriolis(x) - arm.friction(x) - arm.gravity(x[:2])
     return np.r_[x[2:], np.linalg.solve(arm.mass_matrix(x[1]), rhs)]
 
 
@@ -38,13 +38,15 @@ def test_inverse_dynamics_is_the_euler_lagrange_equation_and_inverts_the_forward
         assert np.allclose(inverse_dynamics(*x, *qdd, p), v, rtol=1e-9, atol=1e-9)
 
 
-def test_a_torque_on_joint_2_adds_its_dense_solve_with_the_mass_matrix():
+def test_the_input_drives_the_actuated_joint_and_a_push_adds_its_dense_solve():
     for arm, x, (u, tau2) in _cases(200, 1):
         p = arm.p
         base = np.array(accel(*x, u, p))
+        driven = arm.actuation() * u
+        assert np.allclose(accel_torques(*x, *driven, p), base, rtol=1e-12, atol=1e-10)
         extra = np.linalg.solve(arm.mass_matrix(x[1]), [0.0, tau2])
-        assert np.allclose(np.array(accel_torques(*x, u, tau2, p)) - base, extra, rtol=1e-9, atol=1e-9)
-        assert np.allclose(accel_torques(*x, u, 0.0, p), base, rtol=1e-13, atol=1e-12)
+        assert np.allclose(np.array(accel_torques(*x, *(driven + [0.0, tau2]), p)) - base, extra, rtol=1e-9,
+                           atol=1e-9)
 
 
 def test_partial_inverse_dynamics_gives_the_asked_acceleration_under_its_torque():
@@ -58,24 +60,24 @@ def test_partial_inverse_dynamics_gives_the_asked_acceleration_under_its_torque(
 def test_the_step_with_a_torque_on_joint_2_is_euler_and_rk4_of_the_dense_dynamics():
     for arm, x, (u, tau2) in _cases(30, 3):
         p, dt = arm.p, 1e-2
-        tau = np.array([u, tau2])
+        tau = arm.actuation() * u + [0.0, tau2]
         k1 = _f_dense(arm, x, tau)
-        assert np.allclose(K.step_scalar(*x, u, p, dt, K.EULER, tau2), x + dt * k1, rtol=1e-12, atol=1e-12)
+        assert np.allclose(K.step_scalar(*x, u, p, dt, K.EULER, (0.0, tau2)), x + dt * k1, rtol=1e-12, atol=1e-12)
         k2 = _f_dense(arm, x + 0.5 * dt * k1, tau)
         k3 = _f_dense(arm, x + 0.5 * dt * k2, tau)
         k4 = _f_dense(arm, x + dt * k3, tau)
         rk4 = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        assert np.allclose(K.step_scalar(*x, u, p, dt, K.RK4, tau2), rk4, rtol=1e-11, atol=1e-11)
+        assert np.allclose(K.step_scalar(*x, u, p, dt, K.RK4, (0.0, tau2)), rk4, rtol=1e-11, atol=1e-11)
 
 
 def test_the_plant_takes_the_models_step_with_and_without_a_push():
     for arm, x, (u, tau2) in _cases(20, 4):
         p = arm.p
         for method in (K.EULER, K.RK4):
-            for push in (0.0, tau2):
+            for push in ((0.0, 0.0), (0.3 * tau2, tau2)):
                 y = x.copy()
-                _plant_step(y, u, push, p, 1e-3, method, 3)
+                _plant_step(y, u, *push, p, 1e-3, method, 3)
                 z = x
                 for _ in range(3):
-                    z = K.step_scalar(*z, u, p, 1e-3 / 3, method, push)
+                    z = K.step_scalar(*z, u, p, 1e-3 / 3, method, push if push[1] else None)
                 assert np.allclose(y, z, rtol=1e-15, atol=1e-15)

@@ -166,7 +166,7 @@ def test_compiled_and_per_sample_loops_agree_on_a_noisy_delayed_saturated_plant(
     model, sol = p2
     lqr = build_controller(P3, model, sol.xs, sol.us)
     plant = Plant(params=model.params.with_overrides(["m2=1.6"]), substeps=2, measurement_noise=(1e-3, 1e-3, 1e-2, 1e-2),
-                  process_noise=(0, 0, 1e-4, 1e-4), u_max=60.0, delay=2, seed=7)
+                  process_noise=(0, 0, 1e-4, 1e-4), torque_limit=60.0, delay=2, seed=7)
     x0 = sol.xs[0] + np.array([0.1, -0.1, 0, 0])
     a, b = simulate(lqr, x0, plant), simulate(_PerSample(lqr), x0, plant)
     assert a.status == b.status
@@ -186,7 +186,7 @@ def test_delay_applies_the_command_k_samples_late(p2):
 def test_divergence_is_reported_not_raised(p2):
     model, sol = p2
     lqr = build_controller(P3, model, sol.xs, sol.us)
-    trace = simulate(lqr, sol.xs[0], Plant(u_max=0.5))  # far too weak to swing up or hold
+    trace = simulate(lqr, sol.xs[0], Plant(torque_limit=0.5))  # far too weak to swing up or hold
     assert trace.status == "diverged" or np.max(np.abs(trace.xs[-1] - UPRIGHT)) > 1.0
     weird = Plant(params=model.params.with_overrides(["m2=50", "I2=50"]), max_speed=5.0)
     trace = simulate(lqr, sol.xs[0] + 0.5, weird)

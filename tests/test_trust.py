@@ -154,6 +154,8 @@ def p1_files(tmp_path_factory):
     np.save(d / "arr.npy", np.zeros(3))
     with np.load(d / "tr" / "trace.npz") as z:
         np.savez(d / "short.npz", **{k: (z[k][:1] if k != "meta" else z[k]) for k in z.files})
+    with np.load(d / "p1" / "solution.npz") as z:  # every array a solution has, one of them pickled
+        np.savez(d / "pickled.npz", **{**{k: z[k] for k in z.files}, "meta": np.array([{"a": 1}], dtype=object)})
     (d / "bad.toml").write_text("[plan\nx = 1\n")
     (d / "typo.toml").write_text("[plan]\ntoll = 1\n")
     (d / "adir").mkdir()
@@ -187,6 +189,11 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("animate --trace {d}/short.npz --save {d}/a.gif", "shapes do not fit"),
     ("robustness --quick --workers 0", "--workers must be >= 1"),
     ("all --config {d}/adir", "cannot be read"),
+    ("equilibria --config {d}/p1/solution.npz", "is not a text (TOML) file"),
+    ("track tvlqr --solution {d}/pickled.npz", "holds pickled Python objects"),
+    ("simulate --set dt=2 --duration 1", "gives 0 steps"),
+    ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),
+    ("simulate --out .", "holds the working directory"),
 ]
 
 
@@ -200,6 +207,12 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(p1_files, tmp_path, ca
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["simulate", "--duration", "0.01", "--out", ""]) == 2
+    assert "must be named" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
 
 
 def test_argparse_errors_are_one_line_too(capsys):

@@ -128,7 +128,11 @@ def read_npz(path, required: set[str], kind: str) -> dict:
                          "a solution (from 'flexarm plan')" if "du_squared" in z.files else None)
                 raise ValueError(f"it is {other}" if other else f"missing {sorted(missing)}")
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+    except ValueError as exc:
+        if "pickle" in str(exc):  # numpy's advice to load it unsafely is not one to pass on
+            raise ValueError(f"{str(path)!r} is not a flexarm {kind}: it holds pickled Python objects") from None
+        raise ValueError(f"{str(path)!r} is not a readable flexarm {kind} ({exc})") from None
+    except (OSError, EOFError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{str(path)!r} is not a readable flexarm {kind} ({exc})") from None
 
 

@@ -1,8 +1,9 @@
-"""Kernels at one state: ẋ = f(x, u, τ2), the one Euler and the one RK4 step, and their derivatives.
+"""Kernels at one state: ẋ = f(x, u, w), the one Euler and the one RK4 step, and their derivatives.
 
 The accelerations come from the generated model (flexarm.model._generated); everything here is the
-chain rule around them. u [N m] is the actuated torque on joint 1; τ2 [N m], where a kernel takes
-it, is a torque on joint 2 (a push, a second actuator), zero in the model the optimizer uses.
+chain rule around them. u [N m] is the input on the actuated joint (p[10], p[11] say which); w =
+(w1, w2) [N m], where a kernel takes it, are external torques on the joints (pushes), none in the
+model the optimizer uses.
 """
 import numpy as np
 from numba import njit
@@ -12,30 +13,31 @@ from flexarm.model._generated import accel, accel_hess, accel_jac, accel_torques
 
 
 @njit(**FAST)
-def f_scalar(x1, x2, x3, x4, u, p, tau2=None):
-    """ẋ = f(x, u) as a 4-tuple, with the torque u on joint 1 and tau2 on joint 2 [N m].
+def f_scalar(x1, x2, x3, x4, u, p, w=None):
+    """ẋ = f(x, u) as a 4-tuple, with the input u [N m] on the actuated joint and, if given, the external
+    torques w = (w1, w2) [N m] on joints 1 and 2 (pushes).
 
-    tau2 None (the model the optimizer uses) is pruned at compile time: that specialization is the
-    pendubot's own ``accel``, the arithmetic every pinned result was made with.
+    w None (the model the optimizer uses) is pruned at compile time: that specialization is the model's
+    own ``accel``, the arithmetic every pinned result was made with.
     """
-    if tau2 is None:
+    if w is None:
         a1, a2 = accel(x1, x2, x3, x4, u, p)
     else:
-        a1, a2 = accel_torques(x1, x2, x3, x4, u, tau2, p)
+        a1, a2 = accel_torques(x1, x2, x3, x4, p[10] * u + w[0], p[11] * u + w[1], p)
     return x3, x4, a1, a2
 
 
 @njit(**FAST)
-def step_scalar(x1, x2, x3, x4, u, p, dt, method, tau2=None):
-    """x⁺ = F(x, u) as a 4-tuple: one forward Euler or RK4 step of dt [s], the only one, with the torque
-    u on joint 1 and tau2 on joint 2 [N m] (None: none, as in ``f_scalar``)."""
-    k1 = f_scalar(x1, x2, x3, x4, u, p, tau2)
+def step_scalar(x1, x2, x3, x4, u, p, dt, method, w=None):
+    """x⁺ = F(x, u) as a 4-tuple: one forward Euler or RK4 step of dt [s], the only one, with the input u
+    on the actuated joint and the external torques w = (w1, w2) [N m] (None: none, as in ``f_scalar``)."""
+    k1 = f_scalar(x1, x2, x3, x4, u, p, w)
     if method == EULER:
         return x1 + dt * k1[0], x2 + dt * k1[1], x3 + dt * k1[2], x4 + dt * k1[3]
     h = 0.5 * dt
-    k2 = f_scalar(x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3], u, p, tau2)
-    k3 = f_scalar(x1 + h * k2[0], x2 + h * k2[1], x3 + h * k2[2], x4 + h * k2[3], u, p, tau2)
-    k4 = f_scalar(x1 + dt * k3[0], x2 + dt * k3[1], x3 + dt * k3[2], x4 + dt * k3[3], u, p, tau2)
+    k2 = f_scalar(x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3], u, p, w)
+    k3 = f_scalar(x1 + h * k2[0], x2 + h * k2[1], x3 + h * k2[2], x4 + h * k2[3], u, p, w)
+    k4 = f_scalar(x1 + dt * k3[0], x2 + dt * k3[1], x3 + dt * k3[2], x4 + dt * k3[3], u, p, w)
     s = dt / 6.0
     return (x1 + s * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]), x2 + s * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]),
             x3 + s * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2]), x4 + s * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3]))

@@ -29,9 +29,14 @@ def output_dir(out: str | Path, force: bool):
     (no old figure stays beside new ones). If the block fails or is interrupted, the staging directory
     and any parent directories made for it are removed: nothing is left at ``out``.
     """
+    if not str(out).strip():
+        raise ValueError("the output directory must be named (--out DIR), got an empty path")
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"output path {str(out)!r} exists and is not a directory")
+    here = Path.cwd().resolve()
+    if out.resolve() == here or out.resolve() in here.parents:
+        raise ValueError(f"output directory {str(out)!r} holds the working directory; it cannot be replaced")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise ValueError(f"output directory {str(out)!r} already has files; pass --force to replace them")
     made = [p for p in [out.parent, *out.parent.parents] if not p.exists()]
@@ -177,6 +182,17 @@ NULL_MEANS = {
     "criteria.swingup_time": "the tip never stayed above 0.9 (l1 + l2) until the end: no swing-up",
     "stopped_at_s": "the run went to its end"}
 """What a null in a summary.json stands for (JSON has no infinity)."""
+
+
+def is_swingup(trace) -> bool:
+    """Whether the trajectory a trace tracked ends upright (tip above 0.9 (l1 + l2)): only then do the
+    pendubot benchmark's swing-up criteria mean anything."""
+    p = trace.info.get("plant", {}).get("params")
+    if p is None:
+        return False
+    x = trace.xs_ref[-1]
+    tip_y = -p["l1"] * np.cos(x[0]) - p["l2"] * np.cos(x[0] + x[1])
+    return bool(tip_y > 0.9 * (p["l1"] + p["l2"]))
 
 
 def criteria_of(trace) -> dict:

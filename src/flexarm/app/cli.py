@@ -9,6 +9,7 @@ import argparse
 import dataclasses
 import os
 import re
+import signal
 import sys
 import time
 from pathlib import Path
@@ -93,6 +94,7 @@ def cmd_simulate(args) -> int:
 
     cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
                              ("integrator", args.integrator)) if v is not None}
+    _no_twice(args.set, cli)
     cfg = config.load(SimulateConfig(), args.config, "simulate", args.set, args.param)
     cfg = config.apply(cfg, cli)
     with artifacts.output_dir(args.out, args.force) as out:
@@ -134,6 +136,7 @@ def _plan_config(args):
     if cfg.problem != args.problem:
         raise ConfigError(f"{args.config!r} is a config of problem {cfg.problem!r}, not {args.problem!r}")
     cli = {key: getattr(args, flag) for flag, key in PLAN_FLAGS.items() if getattr(args, flag) is not None}
+    _no_twice(args.set, cli)
     return config.apply(cfg, cli)
 
 
@@ -180,6 +183,8 @@ def _reference(cfg):
         model = discretize(TwoLinkArm(ArmParams(**info["params"])), info.get("dt", sol.dt),
                            info.get("integrator", "euler"))
         print(f"tracking {cfg.solution} ({sol.status.value}, cost {sol.cost:.6g})")
+        if not sol.success:
+            print(f"warning: this plan did not converge ({sol.message}); its trajectory is not optimal")
         return model, sol.xs, sol.us, info.get("u_max")
     plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
     return model, sol.xs, sol.us, plan.u_max
@@ -234,6 +239,7 @@ def cmd_track(args) -> int:
         raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} set the MPC; "
                           "TV-LQR ('track tvlqr') does not take them")
     cli.update({f"mpc.{k}": getattr(args, k) for k in mpc_only})
+    _no_twice(args.set, cli)
     if args.mismatch:
         cli["mismatch"] = tuple(args.mismatch)
     if args.solution is not None:
@@ -257,7 +263,8 @@ def cmd_track(args) -> int:
           f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
           f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
           f"(budget {s['step_budget_s'] * 1e6:.0f} µs); {wall:.2f} s in all")
-    print_criteria(s["criteria"])
+    if artifacts.is_swingup(trace):
+        print_criteria(s["criteria"])
     print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
     return 0 if trace.ok else 1
 
@@ -269,17 +276,19 @@ def print_criteria(c: dict) -> None:
 
 
 def cmd_score(args) -> int:
-    """``flexarm score --trace FILE``: print the run status and the pendubot benchmark's criteria and
-    score of a saved trace. Writes nothing; returns 0."""
+    """Print a trace's status and the pendubot benchmark's criteria; exit 1 when the run missed its goal."""
     from flexarm.sim.trace import Trace
 
     trace = Trace.load(args.trace)
-    c = artifacts.criteria_of(trace)
     print(f"run status: {trace.status.value} ({trace.message})")
+    if not artifacts.is_swingup(trace):
+        print("not a swing-up (the trajectory does not end upright): the benchmark's criteria do not apply")
+        return 0 if trace.ok else 1
+    c = artifacts.criteria_of(trace)
     width = max(len(k) for k in c)
     for k, v in c.items():
         print(f"{k:<{width}}  {v:.6g}" if isinstance(v, float) else f"{k:<{width}}  {v}")
-    return 0
+    return 0 if trace.ok else 1
 
 
 def cmd_presets(args) -> int:
@@ -513,8 +522,23 @@ EXIT_CODES = """exit codes:
   1  done, but the result missed its goal (a plan did not converge, a run missed or diverged)
   2  a user's mistake: a bad value, file or option (one line on stderr, nothing written)
   3  an internal error (a bug: set FLEXARM_DEBUG=1 for the traceback)
-  130  interrupted (nothing written)"""
+  130  interrupted (143: terminated); what it had not finished writing is removed"""
 """The exit codes of :func:`main`, shown at the end of ``flexarm --help``."""
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be, so that the same clean-up runs."""
+
+
+def _terminated(signum, frame):
+    raise _Terminated
+
+
+def _no_twice(sets, flags: dict) -> None:
+    """Refuse a setting given both by a flag and by ``--set`` (neither would be honoured)."""
+    both = sorted(set(config.parse_assignments(sets)) & set(flags))
+    if both:
+        raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -536,14 +560,16 @@ def main(argv=None) -> int:
         args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
         return int(exc.code or 0)
+    signal.signal(signal.SIGTERM, _terminated)  # a kill cleans up as Ctrl-C does
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, ConfigError) as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("flexarm: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        code = 143 if isinstance(exc, _Terminated) else 130
+        print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
+        return code
     except Exception as exc:  # a bug: one line for the user, the traceback on request
         if os.environ.get("FLEXARM_DEBUG"):
             raise

@@ -84,7 +84,7 @@ def true_plant(cfg: TrackConfig, model):
     return Plant(params=model.params.with_overrides(list(cfg.mismatch)), dt=model.dt,
                  integrator=cfg.plant_integrator or model.integrator.value, substeps=cfg.substeps,
                  process_noise=cfg.process_noise, measurement_noise=cfg.measurement_noise,
-                 u_max=cfg.torque_limit, delay=cfg.delay, seed=cfg.seed)
+                 torque_limit=cfg.torque_limit, delay=cfg.delay, seed=cfg.seed)
 
 
 def run_track(cfg: TrackConfig, model, xs_ref, us_ref):

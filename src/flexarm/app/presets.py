@@ -127,8 +127,12 @@ class SimulateConfig:
             raise ValueError(f"x0 must have 4 values (θ1, θ2, θ̇1, θ̇2), got {self.x0!r}")
         if not self.duration > 0:
             raise ValueError(f"duration must be > 0 seconds, got {self.duration!r}")
-        if not self.dt > 0 or self.duration / self.dt > 5e7:
-            raise ValueError(f"dt = {self.dt!r} must be > 0 and give at most 5e7 steps")
+        if not self.dt > 0:
+            raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
+        steps = round(self.duration / self.dt)
+        if not 1 <= steps <= 5e7:
+            raise ValueError(f"duration / dt = {self.duration!r} / {self.dt!r} gives {steps} steps; between 1 and "
+                             "5e7 are accepted")
 
 
 @dataclass(frozen=True)

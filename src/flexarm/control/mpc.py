@@ -403,7 +403,7 @@ class CvxpyMPC(_MPC):
         try:
             import cvxpy
         except ImportError:
-            raise ValueError("the cvxpy MPC needs cvxpy: pip install 'flexarm[cvxpy]'") from None
+            raise ValueError("the cvxpy MPC needs cvxpy: pip install 'flexarm[cvxpy]' (in a clone: pip install '.[cvxpy]')") from None
         self._cp = cvxpy
         self._problems = {}
 

@@ -5,11 +5,12 @@ Input ``u`` [N m], the torque on joint 1.
 
 Notes
 -----
-.. math::  M(θ) θ̈ + C(θ, θ̇) + F θ̇ + G(θ) = [u, 0]^T
+.. math::  M(θ) θ̈ + C(θ, θ̇) + F(θ̇) + G(θ) = B u
 
-with M = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c]],
+with M = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c + h]] (h: a motor inertia's share),
 C = [−b sin θ2 θ̇2 (θ̇2 + 2θ̇1), b sin θ2 θ̇1²], G = [d sin θ1 + e sin(θ1+θ2), e sin(θ1+θ2)],
-F = diag(f1, f2). The derivatives are generated symbolically (tools/generate_derivatives.py).
+F_i = f_i θ̇_i + cf_i arctan(100 θ̇_i), and B = (1, 0) (a pendubot) or (0, 1) (an acrobot). The dynamics
+and their derivatives are generated symbolically (tools/generate_derivatives.py).
 """
 from __future__ import annotations
 
@@ -51,7 +52,7 @@ class TwoLinkArm:
 
     @property
     def p(self) -> np.ndarray:
-        """``[a, b, c, d, e, f1, f2]`` for the kernels (a copy)."""
+        """The kernels' parameter vector (12,) (a copy; :meth:`ArmParams.vector`)."""
         return self._p.copy()
 
     def f(self, x, u) -> np.ndarray:
@@ -81,10 +82,11 @@ class TwoLinkArm:
 
     # The terms of the Euler-Lagrange equation, for users and for the tests.
     def mass_matrix(self, theta2: float) -> np.ndarray:
-        """M(θ2) (2, 2) [kg m²] = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c]] at θ2 [rad]."""
-        p = self.params
+        """M(θ2) (2, 2) [kg m²] = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c + h]] at θ2 [rad] (h: the
+        motor's share, zero without a motor inertia)."""
+        p = self.params.joint_params()
         cb = p.b * np.cos(theta2)
-        return np.array([[p.a + 2 * cb, p.c + cb], [p.c + cb, p.c]])
+        return np.array([[p.a + 2 * cb, p.c + cb], [p.c + cb, p.c + p.h]])
 
     def coriolis(self, x) -> np.ndarray:
         """C(θ, θ̇) (2,) [N m] = [−b sin θ2 θ̇2 (θ̇2 + 2θ̇1), b sin θ2 θ̇1²] at state x (4,)."""
@@ -99,18 +101,23 @@ class TwoLinkArm:
         s12 = np.sin(theta[0] + theta[1])
         return np.array([p.d * np.sin(theta[0]) + p.e * s12, p.e * s12])
 
-    def friction(self) -> np.ndarray:
-        """F = diag(f1, f2) (2, 2) [N m s/rad], the viscous friction matrix."""
-        return np.diag([self.params.f1, self.params.f2])
+    def friction(self, x) -> np.ndarray:
+        """F(θ̇) (2,) [N m] = f_i θ̇_i + cf_i arctan(100 θ̇_i): viscous and Coulomb friction at state x (4,)."""
+        x, p = as_state(x), self.params
+        return np.array([p.f1 * x[2] + p.cf1 * np.arctan(100 * x[2]), p.f2 * x[3] + p.cf2 * np.arctan(100 * x[3])])
+
+    def actuation(self) -> np.ndarray:
+        """B (2,): the joint torques per unit input, (1, 0) for a pendubot, (0, 1) for an acrobot."""
+        return np.array([1.0, 0.0]) if self.params.actuated == 1 else np.array([0.0, 1.0])
 
     def energy(self, xs) -> np.ndarray:
         """Total mechanical energy (...,) [J] of states (..., 4): ½ θ̇ᵀ M θ̇ − d cos θ1 − e cos(θ1 + θ2)
         (zero potential at the pivot's height)."""
         xs = np.asarray(xs, dtype=float)
-        p = self.params
+        p = self.params.joint_params()
         th1, th2, w1, w2 = xs[..., 0], xs[..., 1], xs[..., 2], xs[..., 3]
         cb = p.b * np.cos(th2)
-        kinetic = 0.5 * ((p.a + 2 * cb) * w1**2 + 2 * (p.c + cb) * w1 * w2 + p.c * w2**2)
+        kinetic = 0.5 * ((p.a + 2 * cb) * w1**2 + 2 * (p.c + cb) * w1 * w2 + (p.c + p.h) * w2**2)
         return kinetic - p.d * np.cos(th1) - p.e * np.cos(th1 + th2)
 
     def joint_positions(self, xs) -> tuple[np.ndarray, np.ndarray]:

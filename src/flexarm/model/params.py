@@ -26,8 +26,9 @@ class JointParams:
 
     Notes
     -----
-    a = J1 + J2 + m2 l1²,  b = l1 m2r2,  c = J2,  d = g (m1r1 + m2 l1),  e = g m2r2
-    (docs/problems.md's constants, with J_i = I_i + m_i r_i²).
+    a = J1 + J2 + m2 l1² + (gr² + 1) Ir,  b = l1 m2r2,  c = J2 − gr Ir,  h = gr (gr + 1) Ir,
+    d = g (m1r1 + m2 l1),  e = g m2r2  (docs/problems.md's constants, with J_i = I_i + m_i r_i², and the
+    benchmark suite's motor terms: M = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c + h]]).
     """
 
     J1: float
@@ -48,10 +49,20 @@ class JointParams:
     """Viscous friction of joint 1 [N m s/rad]."""
     f2: float
     """Viscous friction of joint 2 [N m s/rad]."""
+    cf1: float = 0.0
+    """Coulomb friction of joint 1 [N m]: the torque cf1 arctan(100 θ̇1) opposes the motion."""
+    cf2: float = 0.0
+    """Coulomb friction of joint 2 [N m]."""
+    Ir: float = 0.0
+    """Motor (rotor) inertia on joint 1 [kg m²]."""
+    gr: float = 1.0
+    """Gear ratio between the motor and joint 1."""
+    actuated: int = 1
+    """The joint the input drives: 1 (a pendubot) or 2 (an acrobot)."""
 
     @property
     def a(self) -> float:
-        return self.J1 + self.J2 + self.m2 * self.l1**2
+        return self.J1 + self.J2 + self.m2 * self.l1**2 + (self.gr**2 + 1.0) * self.Ir
 
     @property
     def b(self) -> float:
@@ -59,7 +70,12 @@ class JointParams:
 
     @property
     def c(self) -> float:
-        return self.J2
+        return self.J2 - self.gr * self.Ir
+
+    @property
+    def h(self) -> float:
+        """What the motor adds to M's last entry beyond c: M11 = c + h = J2 + gr² Ir."""
+        return self.gr * (self.gr + 1.0) * self.Ir
 
     @property
     def d(self) -> float:
@@ -70,8 +86,10 @@ class JointParams:
         return self.g * self.m2r2
 
     def vector(self) -> np.ndarray:
-        """``[a, b, c, d, e, f1, f2]`` (7,): what the compiled kernels take."""
-        return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2])
+        """``[a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2]`` (12,): what the compiled kernels take (the
+        order of tools/generate_derivatives.py's ``P``)."""
+        act = (1.0, 0.0) if self.actuated == 1 else (0.0, 1.0)
+        return np.array([self.a, self.b, self.c, self.d, self.e, self.f1, self.f2, self.h, self.cf1, self.cf2, *act])
 
 
 @dataclass(frozen=True)
@@ -98,9 +116,24 @@ class ArmParams:
     g: float = 9.81
     f1: float = 0.1
     f2: float = 0.1
+    cf1: float = 0.0
+    """Coulomb friction of joint 1 [N m] (cf1 arctan(100 θ̇1))."""
+    cf2: float = 0.0
+    """Coulomb friction of joint 2 [N m]."""
+    Ir: float = 0.0
+    """Motor (rotor) inertia on joint 1 [kg m²]."""
+    gr: float = 1.0
+    """Gear ratio between the motor and joint 1."""
+    actuated: int = 1
+    """The joint the input drives: 1 (a pendubot, the report's arm) or 2 (an acrobot)."""
 
     def __post_init__(self):
+        if self.actuated not in (1, 2):
+            raise ValueError(f"ArmParams.actuated must be 1 or 2 (the joint the input drives), got {self.actuated!r}")
+        object.__setattr__(self, "actuated", int(self.actuated))
         for f in fields(self):
+            if f.name == "actuated":
+                continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
                 raise ValueError(f"ArmParams.{f.name} must be a number, got {v!r}")
@@ -110,14 +143,17 @@ class ArmParams:
         for name in ("m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "g"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"ArmParams.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("f1", "f2"):
+        for name in ("f1", "f2", "cf1", "cf2", "Ir"):
             if getattr(self, name) < 0:
                 raise ValueError(f"ArmParams.{name} must be >= 0, got {getattr(self, name)!r}")
         for i in (1, 2):
             r, l = getattr(self, f"r{i}"), getattr(self, f"l{i}")
             if r > l:
                 raise ValueError(f"ArmParams.r{i} = {r!r} must not exceed l{i} = {l!r}")
-        margin = self.c * (self.a - self.c) - self.b**2
+        if not self.gr > 0:
+            raise ValueError(f"ArmParams.gr must be > 0, got {self.gr!r}")
+        jp = self.joint_params()
+        margin = jp.c * (jp.a - jp.c) - jp.b**2 + jp.h * (jp.a - 2 * jp.b)  # det M at its smallest
         if margin <= 0:
             raise ValueError(
                 f"mass matrix not positive definite for every θ2: c(a − c) − b² = {margin:.6g} <= 0 "
@@ -165,10 +201,11 @@ class ArmParams:
         """The same arm in the benchmark's parameterization (inertias about the joints)."""
         J1, J2 = self.joint_inertias()
         return JointParams(J1=J1, J2=J2, m1r1=self.m1 * self.r1, m2r2=self.m2 * self.r2, m2=self.m2, l1=self.l1,
-                           g=self.g, f1=self.f1, f2=self.f2)
+                           g=self.g, f1=self.f1, f2=self.f2, cf1=self.cf1, cf2=self.cf2, Ir=self.Ir, gr=self.gr,
+                           actuated=self.actuated)
 
     def vector(self) -> np.ndarray:
-        """``[a, b, c, d, e, f1, f2]`` (7,): what the compiled kernels take."""
+        """The kernels' parameter vector (12,) (:meth:`JointParams.vector`)."""
         return self.joint_params().vector()
 
     def to_dict(self) -> dict[str, float]:
@@ -210,6 +247,8 @@ def read_toml(path: str | Path) -> dict:
         raise ConfigError(f"config file {str(path)!r} cannot be read: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"config file {str(path)!r} is not a text (TOML) file") from None
 
 
 def _parse_assignments(assignments, names) -> dict[str, float]:

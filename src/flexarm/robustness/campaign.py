@@ -97,7 +97,7 @@ QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5,
 
 def derived_vector(params: ArmParams, factor: dict[str, float] | None = None,
                    offset: dict[str, float] | None = None) -> np.ndarray:
-    """The kernels' [a, b, c, d, e, f1, f2] (7,) of ``params`` in the benchmark's parameterization
+    """The kernels' parameter vector (12,) of ``params`` in the benchmark's parameterization
     (:class:`~flexarm.model.params.JointParams`), with some of its parameters scaled by ``factor`` or
     shifted by ``offset``, keyed as in MODEL_PARAMS: 'I1', 'I2' are the benchmark's names of J1, J2."""
     joint = params.joint_params()
@@ -144,7 +144,7 @@ def build_runs(cfg: RobustnessConfig, params: ArmParams, dt: float, integrator: 
                T_end: float) -> Runs:
     """Every run of the campaign (deterministic in cfg.seed)."""
     rng = np.random.default_rng(cfg.seed)
-    base = Plant(params=params, dt=dt, integrator=integrator, u_max=cfg.torque_limit)
+    base = Plant(params=params, dt=dt, integrator=integrator, torque_limit=cfg.torque_limit)
     nominal = derived_vector(params)
     runs = Runs([], [], [], [], [], [], [])
 
@@ -194,7 +194,7 @@ def _batch_chunk(job):
     xs_ref, us_ref, K, X0, a, goal, eps = job
     R = X0.shape[0]
     final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(xs_ref, us_ref, K, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.u_max, a.delay, a.mdelay,
+    run_batch(xs_ref, us_ref, K, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
               a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged, reached)
     return final, diverged, reached
 
@@ -229,7 +229,7 @@ class _Executor:
             try:
                 from distributed import Client
             except ImportError:
-                raise ValueError("--scheduler needs Dask distributed: pip install 'flexarm[dask]'") from None
+                raise ValueError("--scheduler needs Dask distributed: pip install 'flexarm[dask]' (in a clone: pip install '.[dask]')") from None
             self.owned = isinstance(scheduler, str)
             if self.owned:
                 try:
@@ -292,13 +292,17 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
     rows, scores = [], {}
     started, shown = time.perf_counter(), [0.0]
     for k, name in enumerate(cfg.controllers):
-        def tick(done, total, k=k, name=name):
-            elapsed = time.perf_counter() - started
-            if progress and (done == total or elapsed - shown[0] >= PROGRESS_EVERY):
-                shown[0] = elapsed
-                frac = (k + done / total) / len(cfg.controllers)
-                progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {elapsed:.0f} s elapsed, "
-                         f"about {elapsed / frac - elapsed:.0f} s left")
+        phase = time.perf_counter()
+
+        def tick(done, total, k=k, name=name, phase=phase):
+            # the time left is this controller's own rate times its chunks left: controllers differ by 100×
+            now = time.perf_counter()
+            if progress and (done == total or now - started - shown[0] >= PROGRESS_EVERY):
+                shown[0] = now - started
+                left = (now - phase) / done * (total - done)
+                more = len(cfg.controllers) - k - 1
+                progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {now - started:.0f} s elapsed, "
+                         f"about {left:.0f} s left for {name}" + (f", then {more} more controller(s)" if more else ""))
         K = controllers[name]().gain_schedule()
         if K is None:
             jobs = [(controllers[name], X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
@@ -350,7 +354,7 @@ class _VectorPlant:
 
 def _slice_arrays(a: PlantArrays, c: slice) -> PlantArrays:
     return dataclasses.replace(a, **{f: getattr(a, f)[c] for f in ("p", "sig_meas", "sig_proc", "sig_tau", "lag",
-                                                                      "u_max", "delay", "mdelay", "pushes", "seed")})
+                                                                      "torque_limit", "delay", "mdelay", "pushes", "seed")})
 
 
 def score(cfg: RobustnessConfig, rows: list[dict]) -> dict:

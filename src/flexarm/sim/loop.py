@@ -15,7 +15,7 @@ from flexarm.sim.trace import Trace
 
 
 @njit(cache=True)
-def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed,
                dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of u = ū + K (y − x̄); fills xs (T, 4), us (T-1, 1). Returns the first
     diverged sample or -1."""
@@ -31,7 +31,7 @@ def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, u_max
         for j in range(4):
             v += K[t, 0, j] * (y[j] - xs_ref[t, j])
         cmd[t] = v
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, dt, method,
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
                   substeps, max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
             us[t + 1:] = np.nan
@@ -40,7 +40,7 @@ def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, u_max
 
 
 @njit(cache=True, parallel=True)
-def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed,
+def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed,
               dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
@@ -50,7 +50,7 @@ def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max,
     ----------
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
     X0 : (R, 4) start of each run
-    p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed : per run, as the fields of
+    p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
         :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
     dt, method, substeps, max_speed : shared by the runs (PlantArrays' scalars)
     goal : (4,) goal state;  eps : (4,) its tolerance
@@ -60,7 +60,7 @@ def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, u_max,
     for r in prange(R):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_gains(xs_ref, us_ref, K, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], u_max[r],
+        bad = _run_gains(xs_ref, us_ref, K, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         diverged_at[r] = bad
         last = T - 1 if bad < 0 else bad - 1
@@ -118,18 +118,20 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     if len(tolerance) != 4 or not all(e > 0 for e in tolerance):
         raise ValueError(f"tolerance must be 4 positive numbers, got {tolerance!r}")
     a = plant.arrays()
-    args = (a.p[0], a.sig_meas[0], a.sig_proc[0], a.sig_tau[0], a.lag[0], a.u_max[0], a.delay[0], a.mdelay[0],
+    args = (a.p[0], a.sig_meas[0], a.sig_proc[0], a.sig_tau[0], a.lag[0], a.torque_limit[0], a.delay[0], a.mdelay[0],
             a.pushes[0], a.seed[0], a.dt, a.method, a.substeps, a.max_speed)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     gains = controller.gain_schedule()
     if gains is not None:
+        # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
+        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], x0, *args, xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
         bad = _run_gains(xs_ref, us_ref, gains, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})
-    p, sig_meas, sig_proc, sig_tau, lag, u_max, delay, mdelay, pushes, seed = args[:10]
+    p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed = args[:10]
     rng = np.array([seed], dtype=np.uint64)
     solve_time, cmd, y, tau_prev = np.zeros(T - 1), np.empty(T - 1), np.empty(4), np.zeros(1)
     xs[0] = x0
@@ -145,7 +147,7 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
             us[t:] = np.nan
             break
         solve_time[t] = _time.perf_counter() - t0
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, u_max, lag, sig_tau, pushes, sig_proc, p, a.dt, a.method,
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, a.dt, a.method,
                   a.substeps, a.max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
             us[t + 1:] = np.nan

@@ -1,14 +1,17 @@
 """The true plant of a closed-loop run, which may differ from the controller's model, and its compiled step.
 
 The plant may have other parameters, another integrator or finer substeps, noise, a torque limit,
-delays, a torque response lag and torque pushes. Per sample t:
+delays, a torque response lag and torque pushes. Per sample t, as the double-pendulum benchmark
+suite's simulator does it (the motor's response, then its noise, then its limit):
 
     y_t = x_{t−d_m} + v_t                    (measurement delay d_m samples, v_t ~ N(0, diag σ_meas²))
     u_cmd,t = controller(t, y_t)
-    τ_des = clip(u_cmd,t−k, ±u_max)          (input delay k: the first k samples apply the reference input)
-    τ_t = τ_{t−1} + κ (τ_des − τ_{t−1})      (torque response lag κ; κ = 1: none)
-    τ1 = τ_t + σ_τ n_t + push_1(t),  τ2 = push_2(t)        (noise and pushes come after the limit)
-    x_{t+1} = F_true(x_t, τ1, τ2) + w_t      (w_t ~ N(0, diag σ_proc²); `substeps` sub-steps per period)
+    τ_des = u_cmd,t−k                        (input delay k: the first k samples apply the reference input)
+    τ_t = clip(τ_{t−1} + κ (τ_des − τ_{t−1}) + σ_τ n_t, ±torque_limit)
+                                             (motor response κ, 1: instant; τ_{−1} = 0; torque noise σ_τ)
+    x_{t+1} = F_true(x_t, τ_t, push(t)) + w_t
+        (τ_t on the actuated joint, the pushes on either joint after the limit; w_t ~ N(0, diag σ_proc²);
+        ``substeps`` sub-steps per period)
 
 A run stops as diverged at the first non-finite state or runaway (|θ̇| > ``max_speed``), and the trace
 says where. The noise comes from a counter-based generator seeded per run, inside the kernels, so a
@@ -42,7 +45,7 @@ class Plant:
     """Standard deviation per state of the additive noise after each period."""
     measurement_noise: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0)
     """Standard deviation per state of the noise on what the controller sees."""
-    u_max: float | None = None
+    torque_limit: float | None = None
     """Torque limit [N m] (saturation), or None."""
     delay: int = 0
     """Input delay [samples]."""
@@ -74,8 +77,8 @@ class Plant:
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (4,) or np.any(v < 0) or not np.all(np.isfinite(v)):
                 raise ValueError(f"Plant.{name} must be 4 non-negative standard deviations, got {getattr(self, name)!r}")
-        if self.u_max is not None and not self.u_max > 0:
-            raise ValueError(f"Plant.u_max must be > 0 or None, got {self.u_max!r}")
+        if self.torque_limit is not None and not self.torque_limit > 0:
+            raise ValueError(f"Plant.torque_limit must be > 0 or None, got {self.torque_limit!r}")
         if not self.torque_noise >= 0:
             raise ValueError(f"Plant.torque_noise must be >= 0, got {self.torque_noise!r}")
         if not 0 < self.torque_lag <= 2:
@@ -107,7 +110,7 @@ class PlantArrays:
     sig_proc: np.ndarray   # (R, 4)
     sig_tau: np.ndarray    # (R,)
     lag: np.ndarray        # (R,)
-    u_max: np.ndarray      # (R,) (inf: none)
+    torque_limit: np.ndarray  # (R,) (inf: none)
     delay: np.ndarray      # (R,) int
     mdelay: np.ndarray     # (R,) int
     pushes: np.ndarray     # (R, P, 4): joint, centre, width, amplitude (joint 0: no pulse)
@@ -136,7 +139,8 @@ class PlantArrays:
                    sig_proc=np.array([pl.process_noise for pl in plants], float),
                    sig_tau=np.array([pl.torque_noise for pl in plants], float),
                    lag=np.array([pl.torque_lag for pl in plants], float),
-                   u_max=np.array([np.inf if pl.u_max is None else pl.u_max for pl in plants], float),
+                   torque_limit=np.array([np.inf if pl.torque_limit is None else pl.torque_limit for pl in plants],
+                                         float),
                    delay=np.array([pl.delay for pl in plants], np.int64),
                    mdelay=np.array([pl.measurement_delay for pl in plants], np.int64),
                    pushes=pushes, seed=np.array([pl.seed for pl in plants], np.uint64),
@@ -165,16 +169,16 @@ def _normal(rng):
 
 
 @njit(cache=True)
-def _plant_step(x, u, tau2, p, dt, method, substeps):
+def _plant_step(x, u, w1, w2, p, dt, method, substeps):
     """One control period, in place on x (4,): ``substeps`` Euler or RK4 steps of dt/substeps [s] of the
-    kernels' one step, under the torques u on joint 1 and tau2 on joint 2 [N m]."""
+    kernels' one step, under the input u on the actuated joint and the pushes w1, w2 on joints 1, 2 [N m]."""
     h = dt / substeps
     x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
     for _ in range(substeps):
-        if tau2 == 0.0:  # no push: the model's own step (accel_torques(·, 0) differs in the last bits)
+        if w1 == 0.0 and w2 == 0.0:  # no push: the model's own step (to the last bit)
             x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method)
         else:
-            x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method, tau2)
+            x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method, (w1, w2))
     x[0], x[1], x[2], x[3] = x1, x2, x3, x4
 
 
@@ -198,20 +202,21 @@ def measure(hist, t, mdelay, sig_meas, rng, y):
 
 
 @njit(cache=True)
-def advance(xs, us, cmd, t, u_ref_t, delay, u_max, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
-           max_speed, rng, tau_prev):
-    """From the commands so far, apply the torque at sample t and advance xs[t] → xs[t+1].
-    Returns True when the run has diverged."""
+def advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
+            max_speed, rng, tau_prev):
+    """From the commands so far, apply the torque at sample t and advance xs[t] → xs[t+1]; us[t] gets the
+    motor's torque, tau_prev (1,) holds it for the next sample (0 before the first). Returns True when the
+    run has diverged."""
     u = cmd[t - delay] if t >= delay else u_ref_t
-    u = min(max(u, -u_max), u_max)
-    tau = tau_prev[0] + lag * (u - tau_prev[0]) if t > 0 else u
+    tau = tau_prev[0] + lag * (u - tau_prev[0])
+    if sig_tau > 0:
+        tau += sig_tau * _normal(rng)
+    tau = min(max(tau, -torque_limit), torque_limit)
     tau_prev[0] = tau
     time = t * dt
-    tau1 = tau + (sig_tau * _normal(rng) if sig_tau > 0 else 0.0) + _push(pushes, 1.0, time)
-    tau2 = _push(pushes, 2.0, time)
-    us[t, 0] = tau1
+    us[t, 0] = tau
     xs[t + 1] = xs[t]
-    _plant_step(xs[t + 1], tau1, tau2, p, dt, method, substeps)
+    _plant_step(xs[t + 1], tau, _push(pushes, 1.0, time), _push(pushes, 2.0, time), p, dt, method, substeps)
     for i in range(4):
         if sig_proc[i] > 0:
             xs[t + 1, i] += sig_proc[i] * _normal(rng)

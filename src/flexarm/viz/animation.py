@@ -349,7 +349,7 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
             try:
                 import imageio.v2 as imageio
             except ImportError:
-                raise ValueError("MP4 export needs imageio and imageio-ffmpeg: pip install 'flexarm[video]'") from None
+                raise ValueError("MP4 export needs imageio and imageio-ffmpeg: pip install 'flexarm[video]' (in a clone: pip install '.[video]')") from None
             with imageio.get_writer(tmp, fps=fps, codec="libx264", format="FFMPEG", macro_block_size=8) as writer:
                 for f in frames:
                     writer.append_data(f)

@@ -1,0 +1,67 @@
+"""The performance v2 board of the double_pendulum suite: one swing-up from rest, its seven criteria and
+the weighted score, with the suite's definitions (``analysis/leaderboard.py``,
+``leaderboard/pendubot/simulation_v2/calculate_leaderboard_score.py``).
+
+Differences kept on purpose, none of which changes a number on this board: the criteria are taken on the
+true states and applied torques (the suite takes measured states and commanded torques; the board has no
+noise and flexarm's controllers clip their own command to the limit, so both are the same here).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+WEIGHTS = {"swingup_time": 1.0, "max_tau": 0.0, "energy": 1.0, "integ_tau": 0.0, "tau_cost": 1.0,
+           "tau_smoothness": 1.0, "velocity_cost": 1.0}
+"""The board's weights: max |τ| and the integrated torque are reported but do not count."""
+NORMS = {"swingup_time": 20.0, "max_tau": 1.0, "energy": 60.0, "integ_tau": 1.0, "tau_cost": 20.0,
+         "tau_smoothness": 0.1, "velocity_cost": 400.0}
+"""The board's normalizations (max |τ| and integrated torque: unused)."""
+HEIGHT = 0.9
+"""The end effector counts as up above this fraction of l1 + l2."""
+
+
+def swingup_time(time, xs, l1: float, l2: float) -> float:
+    """The suite's swing-up time [s]: the start of the last unbroken run of samples with the end effector
+    above ``HEIGHT`` (l1 + l2), scanning back from the second-to-last sample (the last one is not looked
+    at, and the first can never be the start); ``time[-1]`` if that sample is not up (no swing-up).
+
+    Parameters
+    ----------
+    time : (N,) [s];  xs : (N, 4) states [rad, rad/s];  l1, l2 : link lengths [m]
+    """
+    tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
+    up = np.isfinite(tip_y) & (tip_y > HEIGHT * (l1 + l2))
+    index = len(time) - 1
+    for i in range(len(up) - 2, 0, -1):
+        if not up[i]:
+            break
+        index = i
+    return float(time[index])
+
+
+def criteria(time, xs, taus, l1: float, l2: float) -> dict:
+    """The seven criteria of a run with states xs (N, 4) at ``time`` (N,) under the joint torques taus
+    (N, 2) [N m] (the last row enters no sum; a passive joint's column is zero): swing-up time [s], energy
+    Σ|Δq τ| [J], max |τ| [N m], integrated |τ| [N m s], torque cost Σ τᵀτ Δt [N² m² s], smoothness
+    Σ_joints std(Δτ) [N m] and velocity cost Σ q̇ᵀq̇ Δt [rad²/s]."""
+    dt = np.diff(time)
+    taus = np.asarray(taus, float).reshape(len(time), 2)
+    return {
+        "swingup_time": swingup_time(time, xs, l1, l2),
+        "energy": float(np.sum(np.abs(np.diff(xs[:, :2], axis=0) * taus[:-1]))),
+        "max_tau": float(np.max(np.abs(taus))),
+        "integ_tau": float(np.sum(np.abs(taus[:-1]) * dt[:, None])),
+        "tau_cost": float(np.sum(taus[:-1] ** 2 * dt[:, None])),
+        "tau_smoothness": float(np.sum(np.std(np.diff(taus, axis=0), axis=0))),
+        "velocity_cost": float(np.sum(xs[:-1, 2:] ** 2 * dt[:, None])),
+    }
+
+
+def score(c: dict, t_final: float) -> float:
+    """Score v2 = success · (1 − (1/n) Σ tanh(π w_i c_i / n_i)) over the n criteria of nonzero weight;
+    success: a swing-up time before the end of the run."""
+    if not c["swingup_time"] < t_final:
+        return 0.0
+    used = [k for k, w in WEIGHTS.items() if w != 0.0]
+    penalty = sum(np.tanh(np.pi * WEIGHTS[k] * c[k] / NORMS[k]) for k in used) / len(used)
+    return float(1.0 - penalty)
