@@ -19,7 +19,7 @@ def batched(K, sol, plants, X0, goal, eps):
     a = PlantArrays.stack(plants)
     R = len(plants)
     final, div, reach = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(sol.xs, sol.us, K, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
+    run_batch(sol.xs, sol.us, K, np.inf, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
               a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, div, reach)
     return final
 

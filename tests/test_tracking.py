@@ -145,6 +145,8 @@ def test_real_time_iteration_holds_a_large_perturbation(p2):
 class _PerSample:
     """A TV-LQR seen through the generic per-sample loop (no compiled fast path)."""
 
+    command_limit = None
+
     def __init__(self, lqr):
         self.lqr, self.name, self.dt, self.model = lqr, "tvlqr-loop", lqr.dt, lqr.model
         self.xs_ref, self.us_ref = lqr.xs_ref, lqr.us_ref

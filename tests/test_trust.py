@@ -77,7 +77,7 @@ def test_constrained_mpc_sends_exactly_the_bound(pendubot_reference):
 class _FailsAt:
     """A controller whose solver fails at sample ``k``."""
 
-    name, solver = "failing", "test"
+    name, solver, command_limit = "failing", "test", None
 
     def __init__(self, inner, k):
         self.inner, self.k = inner, k

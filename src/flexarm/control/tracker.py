@@ -31,6 +31,8 @@ class Tracker:
 
     name = "tracker"
     solver = ""
+    command_limit: float | None = None
+    """A bound on the controller's own command [N m] (None: none), applied before the plant's actuator."""
 
     def __init__(self, model, xs_ref, us_ref):
         xs_ref = np.ascontiguousarray(xs_ref, dtype=float)

@@ -191,10 +191,10 @@ def build_runs(cfg: RobustnessConfig, params: ArmParams, dt: float, integrator: 
 
 def _batch_chunk(job):
     """Run one chunk of gain-schedule runs; a plain function so processes and Dask workers can call it."""
-    xs_ref, us_ref, K, X0, a, goal, eps = job
+    xs_ref, us_ref, K, limit, X0, a, goal, eps = job
     R = X0.shape[0]
     final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(xs_ref, us_ref, K, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
+    run_batch(xs_ref, us_ref, K, limit, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
               a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged, reached)
     return final, diverged, reached
 
@@ -303,7 +303,9 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
                 more = len(cfg.controllers) - k - 1
                 progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {now - started:.0f} s elapsed, "
                          f"about {left:.0f} s left for {name}" + (f", then {more} more controller(s)" if more else ""))
-        K = controllers[name]().gain_schedule()
+        ctrl = controllers[name]()
+        K = ctrl.gain_schedule()
+        limit = np.inf if ctrl.command_limit is None else float(ctrl.command_limit)
         if K is None:
             jobs = [(controllers[name], X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
             flat = [r for part in exe.map(_per_sample_chunk, jobs, threaded=False, progress=tick) for r in part]
@@ -311,7 +313,7 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
             stopped = np.array([d for _, d, _ in flat])
             reached = np.array([h for _, _, h in flat])
         else:
-            jobs = [(xs_ref, us_ref, K, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
+            jobs = [(xs_ref, us_ref, K, limit, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
             parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
             final = np.concatenate([p[0] for p in parts])
             stopped = np.concatenate([p[1] for p in parts])

@@ -15,10 +15,10 @@ from flexarm.sim.trace import Trace
 
 
 @njit(cache=True)
-def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed,
-               dt, method, substeps, max_speed, xs, us):
-    """One closed-loop run of u = ū + K (y − x̄); fills xs (T, 4), us (T-1, 1). Returns the first
-    diverged sample or -1."""
+def _run_gains(xs_ref, us_ref, K, cmd_limit, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay,
+               pushes, seed, dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of u = clip(ū + K (y − x̄), ±cmd_limit); fills xs (T, 4), us (T-1, 1). Returns
+    the first diverged sample or -1."""
     N = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
     cmd = np.empty(N)
@@ -30,7 +30,7 @@ def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, torqu
         v = us_ref[t, 0]
         for j in range(4):
             v += K[t, 0, j] * (y[j] - xs_ref[t, j])
-        cmd[t] = v
+        cmd[t] = min(max(v, -cmd_limit), cmd_limit)
         if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
                   substeps, max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
@@ -40,8 +40,8 @@ def _run_gains(xs_ref, us_ref, K, x0, p, sig_meas, sig_proc, sig_tau, lag, torqu
 
 
 @njit(cache=True, parallel=True)
-def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed,
-              dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
+def run_batch(xs_ref, us_ref, K, cmd_limit, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay,
+              pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
     one success test of :mod:`flexarm.sim.goal`).
@@ -49,6 +49,7 @@ def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, torque
     Parameters
     ----------
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
+    cmd_limit : the controller's own bound on its command [N m] (inf: none)
     X0 : (R, 4) start of each run
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
         :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
@@ -60,7 +61,7 @@ def run_batch(xs_ref, us_ref, K, X0, p, sig_meas, sig_proc, sig_tau, lag, torque
     for r in prange(R):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_gains(xs_ref, us_ref, K, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+        bad = _run_gains(xs_ref, us_ref, K, cmd_limit, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         diverged_at[r] = bad
         last = T - 1 if bad < 0 else bad - 1
@@ -123,11 +124,12 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     gains = controller.gain_schedule()
+    limit = np.inf if controller.command_limit is None else float(controller.command_limit)
     if gains is not None:
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
-        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], x0, *args, xs[:2].copy(), us[:1].copy())
+        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], limit, x0, *args, xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
-        bad = _run_gains(xs_ref, us_ref, gains, x0, *args, xs, us)
+        bad = _run_gains(xs_ref, us_ref, gains, limit, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})
@@ -140,7 +142,7 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
         measure(xs, t, mdelay, sig_meas, rng, y)
         t0 = _time.perf_counter()
         try:
-            cmd[t] = controller.control(t, y.copy())
+            cmd[t] = min(max(controller.control(t, y.copy()), -limit), limit)
         except SolverError as exc:
             failure, bad = str(exc), t + 1  # the state at t stands; nothing after it was simulated
             xs[t + 1:] = np.nan
