@@ -356,6 +356,82 @@ def cmd_robustness(args) -> int:
     return 0
 
 
+def _grid(text: str) -> tuple[int, int, int]:
+    try:
+        n, r, k = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--grid takes N_VAR,REPETITIONS,N_PERTURBATIONS, got {text!r}") from None
+    return n, r, k
+
+
+def cmd_benchmark(args) -> int:
+    """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
+    from flexarm._io import save_figure, write_json
+    from flexarm.app.presets import PLANTS
+    from flexarm.benchmark.boards import BOARDS, n_steps, run_performance_v2, run_robustness_v2
+    from flexarm.benchmark.controllers import CONTROLLERS, build
+    from flexarm.benchmark.published import PUBLISHED
+    from flexarm.benchmark.robustness_v2 import CRITERIA, RobustnessV2
+    from flexarm.viz import plotting
+
+    if args.list:
+        for name, text in CONTROLLERS.items():
+            print(f"{name}: {text}")
+        return 0
+    if args.board is None:
+        raise ConfigError(f"name a board: one of {list(BOARDS)} (or --list the controllers)")
+    if args.board not in BOARDS:
+        raise ConfigError(f"board {args.board!r} is not available; expected one of {list(BOARDS)} (the global-policy "
+                          "board is not implemented yet)")
+    if args.controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller {args.controller!r}; expected one of {sorted(CONTROLLERS)}")
+    if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
+        boardable = sorted(k for k, v in PLANTS.items() if v.torque_limit is not None)
+        raise ConfigError(f"preset {args.preset!r} is not a benchmark plant; expected one of {boardable}")
+    board = None
+    if args.board == "robustness-v2":
+        n, r, k = args.grid or (21, 10, 50)
+        board = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=args.strict, seed=args.seed)
+    elif args.grid or args.strict:
+        raise ConfigError("--grid and --strict belong to robustness-v2")
+    preset = PLANTS[args.preset]
+    with artifacts.output_dir(args.out, args.force) as out:
+        t0 = time.perf_counter()
+        print(f"building {args.controller} on {args.preset} ...", flush=True)
+        controller = build(args.controller, args.preset, n_steps(10.0, preset.dt))
+        built = time.perf_counter() - t0
+        if board is not None:
+            res = run_robustness_v2(board, controller, preset.params, preset.torque_limit)
+            criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
+            artifacts.write_table_csv(out / "runs.csv", res["rows"])
+            extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
+                              "n_perturbations": board.n_perturbations}, "runs": res["runs"],
+                     "kernel_time_s": res["kernel_time_s"], "variant": board.name}
+        else:
+            res = run_performance_v2(controller, preset.params, preset.torque_limit)
+            criteria, score = res["criteria"], res["score"]
+            res["trace"].save(out / "trace.npz")
+            extra = {}
+        wall = time.perf_counter() - t0
+        row = {"board": args.board, "controller": args.controller, "preset": args.preset, "criteria": criteria,
+               "score": score, "wall_time_s": wall, "build_time_s": built, **extra}
+        write_json(out / "row.json", row)
+        published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
+                     for p in PUBLISHED[args.board] if "criteria" in p}
+        if board is not None:
+            save_figure(plotting.robustness_bars({f"flexarm {args.controller}": res["scores"], **published},
+                                                 title=f"{board.name} on {args.preset}"), out / "figures" / "row.png")
+    print(f"{args.board} · {args.controller} · {args.preset}: score {score:.3f}")
+    for c, v in criteria.items():
+        print(f"  {c:<16} {v:.4g}")
+    if args.compare:
+        print("published rows:")
+        for p in PUBLISHED[args.board]:
+            print(f"  {p['controller']:<22} {p['score']:.3f}")
+    print(f"{wall:.1f} s in all ({built:.1f} s to plan and build the controller); wrote {args.out}/row.json")
+    return 0
+
+
 def cmd_animate(args) -> int:
     """``flexarm animate``: show a tracking run (a --trace file, or a plan solved and tracked here) in a
     window, or write it to a GIF or MP4 with --save. Returns 0; no usable display is a ValueError
@@ -509,6 +585,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--fps", type=int, default=20, help="frames per second of the export")
     p.add_argument("--realtime", type=float, default=1.0, help="playback speed of the export (2: twice as fast)")
     p.set_defaults(func=cmd_animate)
+
+    p = sub.add_parser("benchmark", help="a controller on a RealAIGym board (robustness-v2, performance-v2): row.json")
+    p.add_argument("board", nargs="?", help="robustness-v2 or performance-v2")
+    p.add_argument("--controller", default="tvlqr-baseline", help="a board controller (--list)")
+    p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant (see 'flexarm presets')")
+    p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PUSH",
+                   help="robustness-v2's grid (default the suite's 21,10,50; its reduced one: 7,3,10)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise and of the pulse profiles")
+    p.add_argument("--strict", action="store_true",
+                   help="robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)")
+    p.add_argument("--compare", action="store_true", help="print the published leaderboard rows beside")
+    p.add_argument("--list", action="store_true", help="list the board controllers")
+    p.add_argument("--out", default="benchmark", metavar="DIR", help="output directory (default benchmark)")
+    p.add_argument("--force", action="store_true", help="replace a directory that already has files")
+    p.set_defaults(func=cmd_benchmark)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results", sets=False,

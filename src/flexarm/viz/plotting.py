@@ -302,8 +302,10 @@ def robustness_region(rows: list[dict], controller: str) -> Figure:
     return fig
 
 
-def robustness_bars(scores: dict) -> Figure:
-    """The criterion scores of each controller side by side, with the overall score."""
+def robustness_bars(scores: dict, title: str = "Robustness scorecard (region is reported beside the overall "
+                                                "score)") -> Figure:
+    """The criterion scores of each controller (name -> {criterion: score}) side by side, with the overall
+    score."""
     names = list(scores)
     criteria = [c for c in next(iter(scores.values())) if c != "overall"] + ["overall"]
     fig = Figure(figsize=(9.0, 4.0), layout="constrained")
@@ -318,5 +320,5 @@ def robustness_bars(scores: dict) -> Figure:
     ax.set_ylabel("score (0: none survive, 1: all)")
     ax.grid(alpha=0.3, axis="y")
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8, title="controller")
-    ax.set_title("Robustness scorecard (region is reported beside the overall score)")
+    ax.set_title(title)
     return fig

@@ -1,0 +1,170 @@
+"""The RealAIGym boards with the double_pendulum suite's semantics: each criterion on hand-made cases, each
+quirk of the suite, and the reproduction of the suite's own numbers for the TV-LQR baseline."""
+import json
+
+import numpy as np
+import pytest
+
+from flexarm.app.cli import main
+from flexarm.app.presets import PLANTS
+from flexarm.benchmark import make_controller
+from flexarm.benchmark import performance
+from flexarm.benchmark.boards import n_steps, robustness_runs, run_performance_v2, run_robustness_v2
+from flexarm.benchmark.controllers import build
+from flexarm.benchmark.robustness_v2 import RobustnessV2, model_values, pulse_profile, relative_values, scores, steps
+from flexarm.model.params import ArmParams
+from flexarm.sim.plant import Plant
+from flexarm.sim.loop import simulate
+
+PENDUBOT = PLANTS["dp-c1.1"]
+
+
+# ---- the grid ------------------------------------------------------------------------------------
+
+def test_the_run_has_the_suites_number_of_steps():
+    assert steps(10.0, 0.002) == 5000
+    assert sum([0.1] * 10) < 1.0  # an accumulated time that lands just short of its end ...
+    assert steps(1.0, 0.1) == 11  # ... takes one more step
+
+
+def test_model_sweeps_are_the_suites():
+    v = model_values({"m1r1": 0.1, "I1": 0.03, "m2r2": 0.16, "m2": 0.6, "I2": 0.05}, 7)
+    assert np.allclose(v["m2"], np.linspace(0.75, 1.25, 7) * 0.6)
+    assert np.allclose(v["Ir"], np.linspace(0, 1e-4, 7)) and np.allclose(v["cf2"], np.linspace(-0.2, 0.2, 7))
+    assert np.allclose(v["b1"], np.linspace(-0.1, 0.1, 7))
+    assert np.all(relative_values(0.0, 5) == 0.0)
+    with pytest.raises(ValueError, match="odd"):
+        RobustnessV2(n_var=20)
+
+
+def test_pulse_profiles_are_drawn_as_the_suite_draws_them():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        prof = pulse_profile(rng, 10.0)
+        centres = np.sort([c for _, c, _, _ in prof])
+        assert len(prof) == 6 and [j for j, *_ in prof].count(1.0) == 3
+        assert np.all(np.diff(centres) >= 1.0) and centres[0] >= 1.0 and centres[-1] <= 9.0
+        assert all(0.05 <= w <= 0.1 and 0.5 <= abs(a) <= 5.0 for _, _, w, a in prof)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    board = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10)
+    return board, robustness_runs(board, PENDUBOT.params, 6.0, PENDUBOT.dt, 1)
+
+
+def test_the_board_keeps_the_suites_quirks(runs):
+    board, (criterion, label, value, a) = runs
+    pert = criterion == "perturbations"
+    assert np.all(a.pushes[pert][:, :, 0] != 2.0)  # the suite's B multiplies the joint-2 pulses away
+    strict = robustness_runs(RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, strict=True),
+                             PENDUBOT.params, 6.0, PENDUBOT.dt, 1)[3]
+    assert np.sum(strict.pushes[:, :, 0] == 2.0) == 30  # flexarm's variant pushes both joints
+    assert np.sum(criterion == "torque_noise") == 7 * 10  # always 10 repetitions, whatever the grid
+    assert np.sum(criterion == "velocity_noise") == 7 * 3
+    delays = a.mdelay[criterion == "delay"]
+    assert delays.tolist() == [int(d / 0.002) for d in np.linspace(0, 0.04, 7)]
+    assert delays[1] == 3  # 0.00666… / 0.002 = 3.33: truncated
+
+
+def test_the_m2_sweep_holds_r2(runs):
+    _, (criterion, label, value, a) = runs
+    j = PENDUBOT.params.joint_params()
+    i = np.flatnonzero((criterion == "model") & (label == "m2"))[0]  # m2 = 0.75 × nominal
+    b = a.p[i][1]  # b = l1 m2 r2 moves with m2
+    assert b == pytest.approx(0.75 * j.b, rel=1e-12)
+    i = np.flatnonzero((criterion == "model") & (label == "Ir"))[-1]  # Ir = 1e-4 through gr = 6
+    assert a.p[i][7] == pytest.approx(6 * 7 * 1e-4) and a.p[i][0] - j.a == pytest.approx(37e-4)
+
+
+def test_scores_on_hand_made_runs():
+    board = RobustnessV2(n_var=3, repetitions=2, n_perturbations=2)
+    criterion = ["model"] * 4 + ["velocity_noise"] * 6 + ["torque_response"] * 3 + ["perturbations"] * 2
+    value = [0, 1, 2, 3] + [0, 0, 1, 1, 2, 2] + [0, 1, 2] + [0, 1]
+    success = [1, 1, 0, 1] + [1, 1, 1, 0, 0, 0] + [1, 0, 0] + [1, 1]
+    s = scores(board, criterion, value, np.array(success, bool))
+    assert s["model"] == 0.75 and s["torque_response"] == pytest.approx(1 / 3) and s["perturbations"] == 1.0
+    assert s["velocity_noise"] == pytest.approx(1 / 3)  # a level at exactly 0.5 does not count
+    assert s["overall"] == pytest.approx(np.mean([0.75, 1 / 3, 1 / 3, 1.0]))
+
+
+# ---- performance v2 ------------------------------------------------------------------------------
+
+def test_swingup_time_is_the_suites():
+    t = np.arange(6) * 0.5
+    down, up = [0.0, 0, 0, 0], [np.pi, 0, 0, 0]
+    assert performance.swingup_time(t, np.array([down, down, up, up, up, down]), 0.2, 0.3) == 1.0  # last unseen
+    assert performance.swingup_time(t, np.array([up] * 6), 0.2, 0.3) == 0.5  # the first sample never starts it
+    assert performance.swingup_time(t, np.array([down, up, up, up, down, down]), 0.2, 0.3) == 2.5  # none
+    c = {"swingup_time": 2.5, "energy": 0, "max_tau": 0, "integ_tau": 0, "tau_cost": 0, "tau_smoothness": 0,
+         "velocity_cost": 0}
+    assert performance.score(c, 2.5) == 0.0 and performance.score({**c, "swingup_time": 0.0}, 2.5) == 1.0
+
+
+def test_the_motor_responds_then_its_noise_then_its_limit():
+    """The suite's actuator: τ = clip(τ_prev + k (u − τ_prev), ±limit), from τ = 0 at rest."""
+    model = build_model()
+    from flexarm.control import TVLQR
+
+    xs = np.zeros((4, 4))
+    us = np.full((4, 1), 5.0)
+    ctrl = TVLQR(model, xs, us, np.eye(4) * 1e-12, 1.0, np.eye(4) * 1e-12)  # ≈ feed-forward only
+    tr = simulate(ctrl, np.zeros(4), Plant(params=PENDUBOT.params, dt=0.002, integrator="rk4", torque_limit=6.0,
+                                           torque_lag=0.5))
+    assert tr.us[:3, 0] == pytest.approx([2.5, 3.75, 4.375], rel=1e-6)  # starts from rest, not at u
+    tr = simulate(ctrl, np.zeros(4), Plant(params=PENDUBOT.params, dt=0.002, integrator="rk4", torque_limit=6.0,
+                                           torque_lag=2.0))
+    assert tr.us[0, 0] == pytest.approx(6.0) and tr.us[1, 0] == pytest.approx(4.0, rel=1e-6)  # clipped after
+
+
+def build_model():
+    from flexarm.model.arm import TwoLinkArm
+    from flexarm.model.discretize import discretize
+
+    return discretize(TwoLinkArm(PENDUBOT.params), PENDUBOT.dt, "rk4")
+
+
+# ---- the suite's own numbers ---------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def baseline():
+    return build("tvlqr-baseline", "dp-c1.1", n_steps(10.0, PENDUBOT.dt))
+
+
+def test_robustness_v2_reproduces_the_suites_reduced_grid(baseline):
+    """DP's harness on this controller, grid 7 / 3 / 10: model 41 of 70, torque response 0.857, delay
+    0.286, torque noise 1.0; velocity noise 0.143 and perturbations 1.0 from other random draws."""
+    res = run_robustness_v2(RobustnessV2(n_var=7, repetitions=3, n_perturbations=10), baseline, PENDUBOT.params, 6.0)
+    s = res["scores"]
+    model = [r for r in res["rows"] if r["criterion"] == "model"]
+    assert sum(r["success"] for r in model) == 41 and len(model) == 70
+    assert s["torque_response"] == pytest.approx(6 / 7) and s["delay"] == pytest.approx(2 / 7)
+    assert s["torque_noise"] == 1.0
+    assert abs(s["velocity_noise"] - 0.143) <= 0.15 and s["perturbations"] >= 0.9
+
+
+def test_performance_v2_of_the_baseline(baseline):
+    res = run_performance_v2(baseline, PENDUBOT.params, 6.0)
+    c = res["criteria"]
+    assert c["swingup_time"] == pytest.approx(1.738, abs=0.01) and c["max_tau"] == pytest.approx(6.0)
+    assert c["tau_cost"] == pytest.approx(9.57, rel=0.01) and res["score"] == pytest.approx(0.375, abs=0.005)
+
+
+def test_another_harness_drives_a_board_controller():
+    c = make_controller("tvlqr-baseline", preset="dp-c1.1")
+    c.reset()
+    tau = c(0.0, np.zeros(4))
+    assert np.isfinite(tau) and abs(tau) <= 6.0
+    assert c(10.0, np.array([np.pi, 0, 0, 0])) == pytest.approx(0.0, abs=1e-9)  # LQR holds the top
+
+
+def test_the_cli_writes_the_row_the_scripts_read(tmp_path, capsys):
+    out = tmp_path / "b"
+    assert main(["benchmark", "robustness-v2", "--grid", "3,1,2", "--out", str(out), "--compare"]) == 0
+    row = json.loads((out / "row.json").read_text())
+    assert {"board", "controller", "preset", "criteria", "score", "wall_time_s"} <= set(row)
+    assert set(row["criteria"]) == {"model", "velocity_noise", "torque_noise", "torque_response", "delay",
+                                    "perturbations"}
+    assert "AR-EAPO" in capsys.readouterr().out
+    assert main(["benchmark", "global", "--out", str(tmp_path / "g")]) == 2
+    assert main(["benchmark", "performance-v2", "--grid", "3,1,1", "--out", str(tmp_path / "p")]) == 2
