@@ -313,3 +313,12 @@ def test_tables_are_readable_600_px_wide(page, tmp_path):
 def test_a_previous_result_is_not_overwritten(results, capsys):
     assert main(["all", "--out", str(results)]) == 2
     assert "--force" in capsys.readouterr().err
+
+
+def test_the_boards_rows_are_in_the_report(results, page, summary):
+    """The main job runs the suite's boards for the TV-LQR baseline: the full robustness v2 grid gives the
+    suite's own 131 of 210 model runs, and both rows are on the page with the published ones."""
+    rob = json.loads((results / "benchmark" / "robustness-v2" / "row.json").read_text())
+    assert rob["criteria"]["model"] == pytest.approx(131 / 210) and rob["runs"] == 722
+    assert summary["boards"]["performance-v2"]["score"] == pytest.approx(0.375, abs=0.005)
+    assert "RealAIGym boards" in page and "AR-EAPO 0.913" in page

@@ -209,7 +209,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     """
     job = job_config(config_path, params)
     arm, runs = job.arm, dict(job.tracking)
-    progress = _Progress(8 + len(runs))
+    progress = _Progress(9 + len(runs))
     figs: dict[str, dict[str, tuple]] = {}
     with artifacts.output_dir(out, force) as stage:
         started = time.perf_counter()
@@ -308,6 +308,10 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         progress(f"pendubot dp-c1.1: {bench_sol.status.value}, max |u| {np.max(np.abs(bench_sol.us)):.3f} N m, "
                  f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}")
 
+        # Beyond the report: the benchmark suite's boards for the TV-LQR baseline on the pendubot.
+        boards = run_boards(stage / "benchmark")
+        progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()))
+
         # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
         rcfg = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"))
         rob = run_robustness(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
@@ -351,12 +355,13 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         summary = {"plans": {k: artifacts.plan_summary(job.plans[k], s) for k, s in plans.items()},
                    "tracking": summaries, "missed": missed,
                    "pendubot": {"plan": artifacts.plan_summary(bench_cfg, bench_sol), "track": bench_summary},
-                   "robustness": rob["scores"], "wall_time_s": wall, "versions": artifacts.versions()}
+                   "robustness": rob["scores"], "boards": boards, "wall_time_s": wall,
+                   "versions": artifacts.versions()}
         write_json(stage / "summary.json", summary)
         page = _Page(job=dataclasses.replace(job, tracking=runs), fam=fam, sim=sim, plans=plans, tracks=summaries,
                      traces=traces, figures=paths, anim=anim, wall=wall, bench_cfg=bench_cfg,
                      bench_track=bench_track, pendubot=summary["pendubot"], rcfg=rcfg, robustness=rob["scores"],
-                     config_text=(stage / "config.toml").read_text())
+                     boards=boards, config_text=(stage / "config.toml").read_text())
         write_text(stage / "report.html", page.html())
         progress(f"report.html written; all done in {wall:.1f} s")
     allowed = [n for n in missed if n not in unexpected]
@@ -366,6 +371,34 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     ok = all(s.success for s in plans.values()) and bench_ok and not unexpected
     print(f"open {Path(out) / 'report.html'}")
     return 0 if ok else 1
+
+
+def run_boards(out: Path) -> dict:
+    """The robustness v2 (full grid) and performance v2 rows of the TV-LQR baseline on the benchmark
+    pendubot, each written to ``out/<board>/row.json``."""
+    from flexarm.benchmark.boards import n_steps, run_performance_v2, run_robustness_v2
+    from flexarm.benchmark.controllers import build
+    from flexarm.benchmark.robustness_v2 import CRITERIA, RobustnessV2
+
+    preset = PLANTS["dp-c1.1"]
+    t0 = time.perf_counter()
+    ctrl = build("tvlqr-baseline", "dp-c1.1", n_steps(10.0, preset.dt))
+    built = time.perf_counter() - t0
+    rows = {}
+    board = RobustnessV2()
+    res = run_robustness_v2(board, ctrl, preset.params, preset.torque_limit)
+    rows["robustness-v2"] = {"criteria": {c: res["scores"][c] for c in CRITERIA}, "score": res["scores"]["overall"],
+                             "runs": res["runs"], "grid": {"n_var": board.n_var, "repetitions": board.repetitions,
+                                                           "n_perturbations": board.n_perturbations},
+                             "wall_time_s": time.perf_counter() - t0}
+    t1 = time.perf_counter()
+    perf = run_performance_v2(ctrl, preset.params, preset.torque_limit)
+    rows["performance-v2"] = {"criteria": perf["criteria"], "score": perf["score"],
+                              "wall_time_s": time.perf_counter() - t1 + built}
+    for name, row in rows.items():
+        (out / name).mkdir(parents=True)
+        write_json(out / name / "row.json", {"board": name, "controller": "tvlqr-baseline", "preset": "dp-c1.1", **row})
+    return rows
 
 
 def _short(cfg: TrackConfig) -> str:
@@ -544,6 +577,7 @@ class _Page:
     pendubot: dict
     rcfg: RobustnessConfig
     robustness: dict
+    boards: dict
     config_text: str
 
     def figs(self, chapter: str) -> str:
@@ -557,7 +591,7 @@ class _Page:
                  f"<p>Every number below was computed by this run (total {self.wall:.1f} s) for the problems of "
                  "docs/problems.md, with the configuration at the end of the page (the run's config.toml).</p>"]
         parts += self.task0() + self.plan_sections() + self.tracking_sections() + self.pendubot_section()
-        parts += self.robustness_section() + self.animation_section()
+        parts += self.boards_section() + self.robustness_section() + self.animation_section()
         parts += ["<h2>Configuration and versions</h2>",
                   "<p><code>flexarm all --config config.toml</code> runs this job again.</p>",
                   f"<pre>{html.escape(self.config_text)}</pre>", "</body></html>"]
@@ -663,6 +697,25 @@ class _Page:
                          _nowrap(_num(p["plan"]["cost"])), _status(p["track"]["status"]), p["track"]["max_abs_u"]]]),
                 "<p>The benchmark suite's criteria of the tracked run:</p>",
                 _table(["criterion", "value", "unit"], crit), self.figs("pendubot")]
+
+    def boards_section(self) -> list[str]:
+        from flexarm.benchmark.published import PUBLISHED
+
+        parts = ["<h2>Beyond the report — the RealAIGym boards, with the double_pendulum suite's semantics</h2>",
+                 "<p>The TV-LQR baseline (the pendubot's swing-up planned within 6 N m, tracked by TV-LQR with "
+                 "P3's weights, LQR at the top) on the suite's boards, run by <code>flexarm benchmark</code> with "
+                 "the suite's definitions, read from its code; the published rows beside.</p>"]
+        for board, row in self.boards.items():
+            tvlqr = next(p for p in PUBLISHED[board] if p["controller"] == "TVLQR")
+            crit = [[c, row["criteria"][c], tvlqr.get("criteria", {}).get(c, "—")] for c in row["criteria"]]
+            crit.append(["score", row["score"], tvlqr["score"]])
+            grid = row.get("grid")
+            where = (f"{grid['n_var']} values per sweep, {grid['repetitions']} noise repetitions, "
+                     f"{grid['n_perturbations']} pulse profiles; {row['runs']} runs" if grid else "one swing-up from rest")
+            parts += [f"<h3>{board}</h3><p>{where}, {_num(row['wall_time_s'], 3)} s in all.</p>",
+                      _table(["criterion", "flexarm tvlqr-baseline", "published TVLQR"], crit, sig=3),
+                      "<p>Published: " + ", ".join(f"{p['controller']} {p['score']}" for p in PUBLISHED[board]) + ".</p>"]
+        return parts
 
     def robustness_section(self) -> list[str]:
         r, scores = self.rcfg, self.robustness
