@@ -99,7 +99,9 @@ def main():
 "d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_hess writes the\n"
         "second derivatives (2×5×5, row-major) into out (50,). accel_torques(x, τ1, τ2) returns (θ̈1, θ̈2)\n"
         "under torques on both joints [N m]; inverse_dynamics(x, θ̈1, θ̈2) returns the torques (τ1, τ2) [N m]\n"
-        "that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1).\n"
+        "that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1);\n"
+        "lagrange_terms(x) returns M (m11, m12, m22) [kg m²], C (2), F (2) and G (2) [N m], the terms of the\n"
+        "Euler-Lagrange equation that TwoLinkArm shows.\n"
         '"""\n'
         "from math import atan, cos, sin\n\nfrom numba import njit\n\n\n"
     )
@@ -114,6 +116,8 @@ def main():
             emit("inverse_dynamics",
                  "Torques (τ1, τ2) giving the accelerations (qdd1, qdd2): M θ̈ + C + F θ̇ + G.",
                  [*X, QDD1, QDD2], inverse(M, C, F, G), True),
+            emit("lagrange_terms", "M (m11, m12, m22), C (2), F (2), G (2): the terms of the Euler-Lagrange equation.",
+                 list(X), [M[0, 0], M[0, 1], M[1, 1], *C, *F, *G], True),
             emit("partial_inverse_dynamics",
                  "(θ̈2, τ1) given θ̈1 = qdd1 and the joint-2 torque tau2: row 2 solved for θ̈2, then row 1.",
                  [*X, QDD1, TAU2], partial_inverse(M, C, F, G), True),

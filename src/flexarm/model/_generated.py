@@ -6,7 +6,9 @@ u [N m] driving the joints by (act1, act2);
 accel_jac returns d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_hess writes the
 second derivatives (2×5×5, row-major) into out (50,). accel_torques(x, τ1, τ2) returns (θ̈1, θ̈2)
 under torques on both joints [N m]; inverse_dynamics(x, θ̈1, θ̈2) returns the torques (τ1, τ2) [N m]
-that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1).
+that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1);
+lagrange_terms(x) returns M (m11, m12, m22) [kg m²], C (2), F (2) and G (2) [N m], the terms of the
+Euler-Lagrange equation that TwoLinkArm shows.
 """
 from math import atan, cos, sin
 
@@ -232,6 +234,26 @@ def inverse_dynamics(x1, x2, x3, x4, qdd1, qdd2, p):
     return (
         cf1*atan(100*x3) + d*sin(x1) + f1*x3 + qdd1*(a + 2*w1) + qdd2*w2 + w0 - w3*x4*(2*x3 + x4),
         cf2*atan(100*x4) + f2*x4 + qdd1*w2 + qdd2*(c + h) + w0 + w3*x3**2,
+    )
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def lagrange_terms(x1, x2, x3, x4, p):
+    """M (m11, m12, m22), C (2), F (2), G (2): the terms of the Euler-Lagrange equation."""
+    a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11]
+    w0 = b*cos(x2)
+    w1 = b*sin(x2)
+    w2 = e*sin(x1 + x2)
+    return (
+        a + 2*w0,
+        c + w0,
+        c + h,
+        -w1*x4*(2*x3 + x4),
+        w1*x3**2,
+        cf1*atan(100*x3) + f1*x3,
+        cf2*atan(100*x4) + f2*x4,
+        d*sin(x1) + w2,
+        w2,
     )
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from flexarm import _kernels as K
 from flexarm._validate import as_input, as_state
+from flexarm.model._generated import lagrange_terms
 from flexarm.model.params import ArmParams
 
 
@@ -80,31 +81,29 @@ class TwoLinkArm:
         K.cont_hess(as_state(x), as_input(u), self._p, H, np.empty(50))
         return H
 
-    # The terms of the Euler-Lagrange equation, for users and for the tests.
+    # The terms of the Euler-Lagrange equation, for users (the generated source's, as every kernel's).
+    def _terms(self, x) -> tuple:
+        x = as_state(x)
+        return lagrange_terms(x[0], x[1], x[2], x[3], self._p)
+
     def mass_matrix(self, theta2: float) -> np.ndarray:
         """M(θ2) (2, 2) [kg m²] = [[a + 2b cos θ2, c + b cos θ2], [c + b cos θ2, c + h]] at θ2 [rad] (h: the
         motor's share, zero without a motor inertia)."""
-        p = self.params.joint_params()
-        cb = p.b * np.cos(theta2)
-        return np.array([[p.a + 2 * cb, p.c + cb], [p.c + cb, p.c + p.h]])
+        m11, m12, m22 = self._terms([0.0, theta2, 0.0, 0.0])[:3]
+        return np.array([[m11, m12], [m12, m22]])
 
     def coriolis(self, x) -> np.ndarray:
         """C(θ, θ̇) (2,) [N m] = [−b sin θ2 θ̇2 (θ̇2 + 2θ̇1), b sin θ2 θ̇1²] at state x (4,)."""
-        x = as_state(x)
-        sb = self.params.b * np.sin(x[1])
-        return np.array([-sb * x[3] * (x[3] + 2 * x[2]), sb * x[2] ** 2])
+        return np.array(self._terms(x)[3:5])
 
     def gravity(self, theta) -> np.ndarray:
         """G(θ) (2,) [N m] = [d sin θ1 + e sin(θ1 + θ2), e sin(θ1 + θ2)] at the angles ``theta`` = (θ1, θ2)
         [rad] (a state's first two entries; a full state is accepted)."""
-        p = self.params
-        s12 = np.sin(theta[0] + theta[1])
-        return np.array([p.d * np.sin(theta[0]) + p.e * s12, p.e * s12])
+        return np.array(self._terms([theta[0], theta[1], 0.0, 0.0])[7:9])
 
     def friction(self, x) -> np.ndarray:
         """F(θ̇) (2,) [N m] = f_i θ̇_i + cf_i arctan(100 θ̇_i): viscous and Coulomb friction at state x (4,)."""
-        x, p = as_state(x), self.params
-        return np.array([p.f1 * x[2] + p.cf1 * np.arctan(100 * x[2]), p.f2 * x[3] + p.cf2 * np.arctan(100 * x[3])])
+        return np.array(self._terms(x)[5:7])
 
     def actuation(self) -> np.ndarray:
         """B (2,): the joint torques per unit input, (1, 0) for a pendubot, (0, 1) for an acrobot."""
@@ -112,13 +111,17 @@ class TwoLinkArm:
 
     def energy(self, xs) -> np.ndarray:
         """Total mechanical energy (...,) [J] of states (..., 4): ½ θ̇ᵀ M θ̇ − d cos θ1 − e cos(θ1 + θ2)
-        (zero potential at the pivot's height)."""
+        (zero potential at the pivot's height), with M and the potential of the generated source."""
         xs = np.asarray(xs, dtype=float)
-        p = self.params.joint_params()
-        th1, th2, w1, w2 = xs[..., 0], xs[..., 1], xs[..., 2], xs[..., 3]
-        cb = p.b * np.cos(th2)
-        kinetic = 0.5 * ((p.a + 2 * cb) * w1**2 + 2 * (p.c + cb) * w1 * w2 + (p.c + p.h) * w2**2)
-        return kinetic - p.d * np.cos(th1) - p.e * np.cos(th1 + th2)
+        flat = xs.reshape(-1, 4)
+        out = np.empty(len(flat))
+        for i, x in enumerate(flat):
+            m11, m12, m22 = lagrange_terms(x[0], x[1], 0.0, 0.0, self._p)[:3]
+            # G = ∂V/∂θ with V = −d cos θ1 − e cos(θ1 + θ2): G1 at θ1 − π/2 is V itself
+            potential = lagrange_terms(x[0] - np.pi / 2, x[1], 0.0, 0.0, self._p)[7]
+            w1, w2 = x[2], x[3]
+            out[i] = 0.5 * (m11 * w1 * w1 + 2 * m12 * w1 * w2 + m22 * w2 * w2) + potential
+        return out.reshape(xs.shape[:-1])
 
     def joint_positions(self, xs) -> tuple[np.ndarray, np.ndarray]:
         """Elbow and tip positions [m] (..., 2) in a frame with y up, the arm hanging at θ = 0."""
