@@ -1,5 +1,7 @@
 """The generated dynamics beyond the pendubot's accelerations, against the arm's own M, C, F, G: torques
 on both joints, the inverse dynamics and its partial form; and the one step the plant's pushes take."""
+import dataclasses
+
 import numpy as np
 
 from flexarm import TwoLinkArm
@@ -41,9 +43,12 @@ def test_inverse_dynamics_is_the_euler_lagrange_equation_and_inverts_the_forward
 def test_the_input_drives_the_actuated_joint_and_a_push_adds_its_dense_solve():
     for arm, x, (u, tau2) in _cases(200, 1):
         p = arm.p
-        base = np.array(accel(*x, u, p))
+        base = arm.f(x, u)[2:]  # with Coulomb friction where the arm has it
         driven = arm.actuation() * u
         assert np.allclose(accel_torques(*x, *driven, p), base, rtol=1e-12, atol=1e-10)
+        smooth = p.copy()
+        smooth[8:10] = 0.0  # accel is the arm without Coulomb friction
+        assert np.allclose(accel(*x, u, smooth), accel_torques(*x, *driven, smooth), rtol=1e-12, atol=1e-10)
         extra = np.linalg.solve(arm.mass_matrix(x[1]), [0.0, tau2])
         assert np.allclose(np.array(accel_torques(*x, *(driven + [0.0, tau2]), p)) - base, extra, rtol=1e-9,
                            atol=1e-9)
@@ -79,5 +84,24 @@ def test_the_plant_takes_the_models_step_with_and_without_a_push():
                 _plant_step(y, u, *push, p, 1e-3, method, 3)
                 z = x
                 for _ in range(3):
-                    z = K.step_scalar(*z, u, p, 1e-3 / 3, method, push if push[1] else None)
+                    free = push[1] == 0.0 and K.coulomb_free(p)  # the model's own step, else every term
+                    z = K.step_scalar(*z, u, p, 1e-3 / 3, method, None if free else push)
                 assert np.allclose(y, z, rtol=1e-15, atol=1e-15)
+
+
+def test_rollouts_keep_coulomb_friction_where_the_arm_has_it():
+    """The rollouts compile a loop without Coulomb friction's arctans for the arms that have none; an arm
+    with it gets every term: its rollout is its own steps, and differs from the friction-free arm's."""
+    from flexarm import discretize
+
+    arm = TwoLinkArm(random_params(np.random.default_rng(5), benchmark_terms=True))
+    assert not K.coulomb_free(arm.p)
+    dm = discretize(arm, 1e-3, "rk4")
+    us = np.full((50, 1), 0.7)
+    xs = dm.rollout(np.array([0.3, -0.2, 1.0, -1.0]), us)
+    x = xs[0]
+    for t in range(50):
+        x = dm.step(x, us[t])
+    assert np.allclose(xs[-1], x, rtol=1e-13, atol=1e-13)
+    plain = dataclasses.replace(arm.params, cf1=0.0, cf2=0.0)
+    assert not np.allclose(discretize(TwoLinkArm(plain), 1e-3, "rk4").rollout(xs[0], us)[-1], xs[-1], atol=1e-6)

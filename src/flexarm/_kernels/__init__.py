@@ -11,7 +11,7 @@ and their derivatives), ``trajectories`` (over a horizon: rollouts, linearizatio
 re-exported here: callers use ``from flexarm import _kernels as _k; _k.<name>``.
 """
 from flexarm._kernels.cost import linear_cost, tracking_cost, tracking_gradients
-from flexarm._kernels.dynamics import (cont_f, cont_hess, cont_jac, euler_jac, f_scalar, step,
+from flexarm._kernels.dynamics import (cont_f, cont_hess, cont_jac, coulomb_free, euler_jac, f_scalar, step,
                                        step_hess, step_jac, step_scalar)
 from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, RK4, stage
 from flexarm._kernels.riccati import lq_backward, lq_forward
@@ -20,7 +20,7 @@ from flexarm._kernels.trajectories import (closed_loop_rollout, linear_closed_lo
 
 __all__ = [
     "EULER", "RK4", "NX", "NU", "NZ", "FAST", "stage",
-    "f_scalar", "step_scalar", "step", "cont_f", "cont_jac", "cont_hess", "euler_jac",
+    "f_scalar", "step_scalar", "step", "cont_f", "cont_jac", "cont_hess", "euler_jac", "coulomb_free",
     "step_jac", "step_hess",
     "rollout", "linearize", "linearize_into", "step_hessians_into", "weighted_hessians",
     "closed_loop_rollout", "linear_closed_loop_rollout",

@@ -17,8 +17,9 @@ def f_scalar(x1, x2, x3, x4, u, p, w=None):
     """ẋ = f(x, u) as a 4-tuple, with the input u [N m] on the actuated joint and, if given, the external
     torques w = (w1, w2) [N m] on joints 1 and 2 (pushes).
 
-    w None (the model the optimizer uses) is pruned at compile time: that specialization is the model's
-    own ``accel``, the arithmetic every pinned result was made with.
+    The choice is made at compile time: w None gives the generated ``accel``, which has no Coulomb
+    friction (no arctans: the fast step of most arms); a tuple gives ``accel_torques``, which has every
+    term. A kernel that loops over steps passes ``coulomb_free(p)`` down, as ``free_or_pushed`` does.
     """
     if w is None:
         a1, a2 = accel(x1, x2, x3, x4, u, p)
@@ -44,9 +45,18 @@ def step_scalar(x1, x2, x3, x4, u, p, dt, method, w=None):
 
 
 @njit(cache=True)
+def coulomb_free(p) -> bool:
+    """Whether the arm of p has no Coulomb friction (cf1 = cf2 = 0), so that ``accel`` is its dynamics."""
+    return p[8] == 0.0 and p[9] == 0.0
+
+
+@njit(cache=True)
 def cont_f(x, u, p, out):
     """ẋ = f(x, u) into out (4,)."""
-    out[0], out[1], out[2], out[3] = f_scalar(x[0], x[1], x[2], x[3], u, p)
+    if coulomb_free(p):
+        out[0], out[1], out[2], out[3] = f_scalar(x[0], x[1], x[2], x[3], u, p)
+    else:
+        out[0], out[1], out[2], out[3] = f_scalar(x[0], x[1], x[2], x[3], u, p, (0.0, 0.0))
 
 
 @njit(cache=True)
@@ -76,7 +86,10 @@ def cont_hess(x, u, p, H, work):
 @njit(cache=True)
 def step(x, u, p, dt, method, out):
     """x⁺ = F(x, u) into out (4,)."""
-    out[0], out[1], out[2], out[3] = step_scalar(x[0], x[1], x[2], x[3], u, p, dt, method)
+    if coulomb_free(p):
+        out[0], out[1], out[2], out[3] = step_scalar(x[0], x[1], x[2], x[3], u, p, dt, method)
+    else:
+        out[0], out[1], out[2], out[3] = step_scalar(x[0], x[1], x[2], x[3], u, p, dt, method, (0.0, 0.0))
 
 
 @njit(**FAST)

@@ -4,7 +4,7 @@ along a trajectory. Each is a compiled loop over time of the one-state kernels i
 import numpy as np
 from numba import njit
 
-from flexarm._kernels.dynamics import euler_jac, step_hess, step_jac, step_scalar
+from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
 from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ
 from flexarm.model._generated import accel_jac
 
@@ -12,12 +12,19 @@ from flexarm.model._generated import accel_jac
 @njit(cache=True)
 def rollout(x0, us, p, dt, method):
     """Open-loop rollout: us (N, 1) from x0 (4,) gives xs (N+1, 4)."""
+    if coulomb_free(p):  # the loop compiled for the arm's terms: no branch inside it
+        return _rollout(x0, us, p, dt, method, None)
+    return _rollout(x0, us, p, dt, method, (0.0, 0.0))
+
+
+@njit(cache=True)
+def _rollout(x0, us, p, dt, method, w):
     N = us.shape[0]
     xs = np.empty((N + 1, NX))
     x1, x2, x3, x4 = x0[0], x0[1], x0[2], x0[3]
     xs[0] = x0
     for t in range(N):
-        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, us[t, 0], p, dt, method)
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, us[t, 0], p, dt, method, w)
         xs[t + 1, 0], xs[t + 1, 1], xs[t + 1, 2], xs[t + 1, 3] = x1, x2, x3, x4
     return xs
 
@@ -80,6 +87,13 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, 
     from x⁺_0 = x_0 (u_max = inf: no bound). Also TV-LQR tracking with γ = 0 (xs, us the reference).
     Writes xs_new (T, 4) and us_new (T-1, 1); returns the first sample whose state is not finite, or -1.
     """
+    if coulomb_free(p):
+        return _closed_loop(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, None)
+    return _closed_loop(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, (0.0, 0.0))
+
+
+@njit(cache=True)
+def _closed_loop(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, w):
     N = us.shape[0]
     x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
     xs_new[0] = xs[0]
@@ -88,7 +102,7 @@ def closed_loop_rollout(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, 
              + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
         v = min(max(v, -u_max), u_max)
         us_new[t, 0] = v
-        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method)
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method, w)
         xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
         if not np.isfinite(x1 + x2 + x3 + x4):
             xs_new[t + 2:] = np.nan

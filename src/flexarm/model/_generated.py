@@ -2,7 +2,7 @@
 
 Each function takes scalars, the state x1..x4 = (θ1, θ2, θ̇1, θ̇2) first, and
 p = [a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2]: accel(x, u) returns (θ̈1, θ̈2) with the input
-u [N m] driving the joints by (act1, act2);
+u [N m] driving the joints by (act1, act2), without Coulomb friction (accel_torques has it);
 accel_jac returns d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_hess writes the
 second derivatives (2×5×5, row-major) into out (50,). accel_torques(x, τ1, τ2) returns (θ̈1, θ̈2)
 under torques on both joints [N m]; inverse_dynamics(x, θ̈1, θ̈2) returns the torques (τ1, τ2) [N m]
@@ -17,7 +17,7 @@ from numba import njit
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def accel(x1, x2, x3, x4, u, p):
-    """Angular accelerations (θ̈1, θ̈2) with the input u on the actuated joint."""
+    """Angular accelerations (θ̈1, θ̈2) with the input u on the actuated joint, for an arm without Coulomb friction (cf1 = cf2 = 0; accel_torques has it)."""
     a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11]
     w0 = cos(x2)
     w1 = b*w0
@@ -26,8 +26,8 @@ def accel(x1, x2, x3, x4, u, p):
     w4 = c + w1
     w5 = e*sin(x1 + x2)
     w6 = b*sin(x2)
-    w7 = -act2*u + cf2*atan(100*x4) + f2*x4 + w5 + w6*x3**2
-    w8 = -act1*u + cf1*atan(100*x3) + d*sin(x1) + f1*x3 + w5 - w6*x4*(2*x3 + x4)
+    w7 = -act2*u + f2*x4 + w5 + w6*x3**2
+    w8 = -act1*u + d*sin(x1) + f1*x3 + w5 - w6*x4*(2*x3 + x4)
     return (
         w3*(w4*w7 - w8*(c + h)),
         w3*(-w2*w7 + w4*w8),

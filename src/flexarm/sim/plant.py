@@ -175,7 +175,7 @@ def _plant_step(x, u, w1, w2, p, dt, method, substeps):
     h = dt / substeps
     x1, x2, x3, x4 = x[0], x[1], x[2], x[3]
     for _ in range(substeps):
-        if w1 == 0.0 and w2 == 0.0:  # no push: the model's own step (to the last bit)
+        if w1 == 0.0 and w2 == 0.0 and _k.coulomb_free(p):  # the model's own step (to the last bit)
             x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method)
         else:
             x1, x2, x3, x4 = _k.step_scalar(x1, x2, x3, x4, u, p, h, method, (w1, w2))
