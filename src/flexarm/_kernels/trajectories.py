@@ -6,7 +6,7 @@ from numba import njit
 
 from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
 from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ
-from flexarm.model._generated import accel_jac
+from flexarm.model._generated import accel_jac, accel_jac_smooth
 
 
 @njit(cache=True)
@@ -45,16 +45,30 @@ def linearize_into(xs, us, p, dt, method, As, Bs):
     arrays cost page faults on every call). Serial on purpose: two threads halved it on a quiet
     machine (0.4 against 0.8 ms at T = 20000) but stalled to 3 ms when this 2-core VM was busy."""
     N = us.shape[0]
-    if method == EULER:  # Euler needs no scratch
-        for t in range(N):
-            a, b = euler_jac(accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p), dt)
-            for i in range(NX):
-                As[t, i, 0], As[t, i, 1], As[t, i, 2], As[t, i, 3] = a[i]
-                Bs[t, i, 0] = b[i]
+    if method == EULER:  # Euler needs no scratch; the loop is compiled for the arm's terms
+        if coulomb_free(p):
+            _euler_linearize(xs, us, p, dt, As, Bs, None)
+        else:
+            _euler_linearize(xs, us, p, dt, As, Bs, (0.0, 0.0))
         return
     buf = np.zeros((7, NX, NZ))
     for t in range(N):
         step_jac(xs[t], us[t, 0], p, dt, method, As[t], Bs[t], buf)
+
+
+@njit(cache=True)
+def _euler_linearize(xs, us, p, dt, As, Bs, coulomb):
+    """The Euler loop of ``linearize_into``; coulomb None (pruned at compile time) takes the Jacobian
+    without Coulomb friction's arctans, a tuple the full one."""
+    for t in range(us.shape[0]):
+        if coulomb is None:
+            j = accel_jac_smooth(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p)
+        else:
+            j = accel_jac(xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0], p)
+        a, b = euler_jac(j, dt)
+        for i in range(NX):
+            As[t, i, 0], As[t, i, 1], As[t, i, 2], As[t, i, 3] = a[i]
+            Bs[t, i, 0] = b[i]
 
 
 @njit(cache=True)
