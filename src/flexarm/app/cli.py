@@ -300,7 +300,8 @@ def cmd_presets(args) -> int:
         p = pr.params
         print(f"{name}: {pr.description}")
         print(f"    m1={p.m1:.6g} m2={p.m2:.6g} l1={p.l1:g} l2={p.l2:g} r1={p.r1:.6g} r2={p.r2:.6g} "
-              f"I1={p.I1:.6g} I2={p.I2:.6g} g={p.g:g} f1={p.f1:g} f2={p.f2:g}")
+              f"I1={p.I1:.6g} I2={p.I2:.6g} g={p.g:g} f1={p.f1:g} f2={p.f2:g} cf1={p.cf1:g} cf2={p.cf2:g} "
+              f"Ir={p.Ir:g} gr={p.gr:g} actuated joint {p.actuated}")
         limit = "none" if pr.torque_limit is None else f"{pr.torque_limit:g} N m"
         print(f"    {pr.integrator}, dt = {pr.dt:g} s, {pr.T} samples ({pr.duration:g} s), torque limit {limit}")
     return 0
