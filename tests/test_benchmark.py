@@ -9,10 +9,9 @@ from flexarm.app.cli import main
 from flexarm.app.presets import PLANTS
 from flexarm.benchmark import make_controller
 from flexarm.benchmark import performance
-from flexarm.benchmark.boards import n_steps, robustness_runs, run_performance_v2, run_robustness_v2
+from flexarm.benchmark.boards import robustness_runs, run_performance_v2, run_robustness_v2
 from flexarm.benchmark.controllers import build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, model_values, pulse_profile, relative_values, scores, steps
-from flexarm.model.params import ArmParams
 from flexarm.sim.plant import Plant
 from flexarm.sim.loop import simulate
 
@@ -128,7 +127,7 @@ def build_model():
 
 @pytest.fixture(scope="module")
 def baseline():
-    return build("tvlqr-baseline", "dp-c1.1", n_steps(10.0, PENDUBOT.dt))
+    return build("tvlqr-baseline", "dp-c1.1", steps(10.0, PENDUBOT.dt))
 
 
 def test_robustness_v2_reproduces_the_suites_reduced_grid(baseline):
@@ -168,3 +167,6 @@ def test_the_cli_writes_the_row_the_scripts_read(tmp_path, capsys):
     assert "AR-EAPO" in capsys.readouterr().out
     assert main(["benchmark", "global", "--out", str(tmp_path / "g")]) == 2
     assert main(["benchmark", "performance-v2", "--grid", "3,1,1", "--out", str(tmp_path / "p")]) == 2
+    assert main(["benchmark", "performance-v2", "--seed", "3", "--out", str(tmp_path / "p")]) == 2
+    assert main(["benchmark", "robustness-v2", "--seed", "-1", "--out", str(tmp_path / "p")]) == 2
+    assert "seed must be" in capsys.readouterr().err and not (tmp_path / "p").exists()

@@ -1,7 +1,6 @@
 """Results tell the truth and every input gets a clear answer: statuses, bounds, JSON, config round trips,
 bad inputs, nothing left behind."""
 import json
-import os
 from pathlib import Path
 
 import numpy as np
@@ -18,8 +17,6 @@ from flexarm.app.presets import PLANTS
 from flexarm.app.pipeline import run_robustness
 from flexarm.robustness.campaign import QUICK
 from flexarm.sim.loop import simulate
-from flexarm.sim.plant import Plant
-from flexarm.ocp.solution import Solution
 
 UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 
@@ -242,7 +239,7 @@ def _summary(path: Path) -> dict:
 
 
 def test_every_config_written_reproduces_its_run(p1_files, tmp_path):
-    d, sol = p1_files, str(p1_files / "p1" / "solution.npz")
+    sol = str(p1_files / "p1" / "solution.npz")
     runs = {
         "simulate": ["simulate", "--x0", "-0.5,0.5,0,0", "--duration", "0.5", "--integrator", "rk4",
                      "--param", "m2=1.3"],

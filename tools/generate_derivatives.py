@@ -58,6 +58,13 @@ def partial_inverse(M, C, F, G):
     return [sp.simplify(qdd2), sp.simplify(tau[0].subs(QDD2, qdd2))]
 
 
+def _unpack(outputs) -> str:
+    """The line that reads from p the parameters ``outputs`` use (in P's order)."""
+    used = set().union(*(sp.sympify(o).free_symbols for o in outputs))
+    names = [(i, q) for i, q in enumerate(P) if q in used]
+    return "    " + ", ".join(str(q) for _, q in names) + " = " + ", ".join(f"p[{i}]" for i, _ in names)
+
+
 def emit(name, doc, inputs, outputs, returns: bool):
     """One numba function of the scalars ``inputs`` and the parameter vector p (``P``), computing the
     flattened ``outputs`` via common subexpressions: returned as a tuple, or written into ``out``."""
@@ -67,7 +74,7 @@ def emit(name, doc, inputs, outputs, returns: bool):
         "@njit(cache=True, error_model=\"numpy\", fastmath={\"contract\"})",
         f"def {name}({args}):",
         f'    """{doc}"""',
-        "    " + ", ".join(str(q) for q in P) + " = " + ", ".join(f"p[{i}]" for i in range(len(P))),
+        _unpack(outputs),
     ]
     for sym, expr in subs:
         lines.append(f"    {sym} = {sp.pycode(expr, fully_qualified_modules=False)}")

@@ -112,7 +112,7 @@ def cmd_simulate(args) -> int:
         artifacts.write_config(out, cfg, "simulate")
         title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
         save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
-    energy = dm.arm.energy(xs)
+    energy = dm.arm.energy(xs[[0, -1]])  # the first and last only: what the line below prints
     print(f"simulated {cfg.duration:g} s ({n} steps, {cfg.integrator}); final state "
           f"{np.array2string(xs[-1], precision=4)}; energy {energy[0]:.4f} -> {energy[-1]:.4f} J")
     print(f"wrote {args.out}/trajectory.npz, trajectory.csv, config.toml, figures/simulation.png")
@@ -369,10 +369,10 @@ def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
     from flexarm.app.presets import PLANTS
-    from flexarm.benchmark.boards import BOARDS, n_steps, run_performance_v2, run_robustness_v2
+    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row
     from flexarm.benchmark.controllers import CONTROLLERS, build
     from flexarm.benchmark.published import PUBLISHED
-    from flexarm.benchmark.robustness_v2 import CRITERIA, RobustnessV2
+    from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
     from flexarm.viz import plotting
 
     if args.list:
@@ -392,30 +392,23 @@ def cmd_benchmark(args) -> int:
     board = None
     if args.board == "robustness-v2":
         n, r, k = args.grid or (21, 10, 50)
-        board = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=args.strict, seed=args.seed)
-    elif args.grid or args.strict:
-        raise ConfigError("--grid and --strict belong to robustness-v2")
+        board = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=args.strict, seed=args.seed or 0)
+    elif args.grid or args.strict or args.seed is not None:
+        raise ConfigError("--grid, --strict and --seed belong to robustness-v2 (performance-v2 has no random draws)")
     preset = PLANTS[args.preset]
     with artifacts.output_dir(args.out, args.force) as out:
         t0 = time.perf_counter()
         print(f"building {args.controller} on {args.preset} ...", flush=True)
-        controller = build(args.controller, args.preset, n_steps(10.0, preset.dt))
+        controller = build(args.controller, args.preset, steps(T_FINAL, preset.dt))
         built = time.perf_counter() - t0
+        row, res = board_row(args.board, controller, args.preset, preset.params, preset.torque_limit, board)
+        criteria, score = row["criteria"], row["score"]
         if board is not None:
-            res = run_robustness_v2(board, controller, preset.params, preset.torque_limit)
-            criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
             artifacts.write_table_csv(out / "runs.csv", res["rows"])
-            extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
-                              "n_perturbations": board.n_perturbations}, "runs": res["runs"],
-                     "kernel_time_s": res["kernel_time_s"], "variant": board.name}
         else:
-            res = run_performance_v2(controller, preset.params, preset.torque_limit)
-            criteria, score = res["criteria"], res["score"]
             res["trace"].save(out / "trace.npz")
-            extra = {}
         wall = time.perf_counter() - t0
-        row = {"board": args.board, "controller": args.controller, "preset": args.preset, "criteria": criteria,
-               "score": score, "wall_time_s": wall, "build_time_s": built, **extra}
+        row.update(wall_time_s=wall, build_time_s=built)
         write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
                      for p in PUBLISHED[args.board] if "criteria" in p}
@@ -593,7 +586,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant (see 'flexarm presets')")
     p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PUSH",
                    help="robustness-v2's grid (default the suite's 21,10,50; its reduced one: 7,3,10)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the noise and of the pulse profiles")
+    p.add_argument("--seed", type=int, help="robustness-v2: seed of the noise and of the pulse profiles (default 0)")
     p.add_argument("--strict", action="store_true",
                    help="robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)")
     p.add_argument("--compare", action="store_true", help="print the published leaderboard rows beside")

@@ -29,7 +29,7 @@ from flexarm.errors import ConfigError
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.params import ArmParams, read_toml
 from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
-from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
+from flexarm.app.presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
                                  SimulateConfig, TrackConfig, with_preset)
 from flexarm.robustness.campaign import RobustnessConfig, success_curves
 
@@ -309,7 +309,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                  f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}")
 
         # Beyond the report: the benchmark suite's boards for the TV-LQR baseline on the pendubot.
-        boards = run_boards(stage / "benchmark")
+        boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
         progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()))
 
         # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
@@ -373,31 +373,24 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     return 0 if ok else 1
 
 
-def run_boards(out: Path) -> dict:
+def run_boards(out: Path, plan) -> dict:
     """The robustness v2 (full grid) and performance v2 rows of the TV-LQR baseline on the benchmark
-    pendubot, each written to ``out/<board>/row.json``."""
-    from flexarm.benchmark.boards import n_steps, run_performance_v2, run_robustness_v2
+    pendubot, tracking ``plan`` = (problem, solution), the preset's swing-up; each row is written to
+    ``out/<board>/row.json``."""
+    from flexarm.benchmark.boards import T_FINAL, board_row
     from flexarm.benchmark.controllers import build
-    from flexarm.benchmark.robustness_v2 import CRITERIA, RobustnessV2
+    from flexarm.benchmark.robustness_v2 import steps
 
     preset = PLANTS["dp-c1.1"]
     t0 = time.perf_counter()
-    ctrl = build("tvlqr-baseline", "dp-c1.1", n_steps(10.0, preset.dt))
+    ctrl = build("tvlqr-baseline", "dp-c1.1", steps(T_FINAL, preset.dt), plan=plan)
     built = time.perf_counter() - t0
     rows = {}
-    board = RobustnessV2()
-    res = run_robustness_v2(board, ctrl, preset.params, preset.torque_limit)
-    rows["robustness-v2"] = {"criteria": {c: res["scores"][c] for c in CRITERIA}, "score": res["scores"]["overall"],
-                             "runs": res["runs"], "grid": {"n_var": board.n_var, "repetitions": board.repetitions,
-                                                           "n_perturbations": board.n_perturbations},
-                             "wall_time_s": time.perf_counter() - t0}
-    t1 = time.perf_counter()
-    perf = run_performance_v2(ctrl, preset.params, preset.torque_limit)
-    rows["performance-v2"] = {"criteria": perf["criteria"], "score": perf["score"],
-                              "wall_time_s": time.perf_counter() - t1 + built}
-    for name, row in rows.items():
+    for name in ("robustness-v2", "performance-v2"):
+        rows[name], _ = board_row(name, ctrl, "dp-c1.1", preset.params, preset.torque_limit)
+        rows[name]["wall_time_s"] += built / 2  # the controller is built once for both
         (out / name).mkdir(parents=True)
-        write_json(out / name / "row.json", {"board": name, "controller": "tvlqr-baseline", "preset": "dp-c1.1", **row})
+        write_json(out / name / "row.json", rows[name])
     return rows
 
 

@@ -8,8 +8,8 @@ import time
 import numpy as np
 
 from flexarm.benchmark import performance
-from flexarm.benchmark.robustness_v2 import (MODEL_PARAMETERS, TORQUE_NOISE_REPETITIONS, RobustnessV2,
-                                             model_values, pulse_profile, scores, steps)
+from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
+                                             pulse_profile, scores)
 from flexarm.model.params import ArmParams
 from flexarm.sim.goal import final_success
 from flexarm.sim.loop import run_batch, simulate
@@ -19,6 +19,8 @@ BOARDS = ("robustness-v2", "performance-v2")
 """The boards ``flexarm benchmark`` runs (the global-policy board is not implemented yet)."""
 GOAL = np.array([np.pi, 0.0, 0.0, 0.0])
 """Upright at rest, the boards' goal."""
+T_FINAL = 10.0
+"""The length of a pendubot board's run [s]."""
 
 _SWEPT = {"Ir": "Ir", "m1r1": "m1r1", "I1": "J1", "b1": "f1", "cf1": "cf1", "m2r2": "m2r2", "m2": "m2",
           "I2": "J2", "b2": "f2", "cf2": "cf2"}
@@ -102,7 +104,7 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
                      for c, l, v, s in zip(criterion, label, value, success)]}
 
 
-def run_performance_v2(controller, params: ArmParams, torque_limit: float, t_final: float = 10.0) -> dict:
+def run_performance_v2(controller, params: ArmParams, torque_limit: float) -> dict:
     """The board's row: the swing-up from rest on the nominal plant, its seven criteria and score."""
     model = controller.model
     plant = Plant(params=params, dt=model.dt, integrator=model.integrator.value, torque_limit=torque_limit)
@@ -113,9 +115,25 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, t_fin
     return {"criteria": c, "score": performance.score(c, float(trace.time[-1])), "trace": trace}
 
 
-def n_steps(t_final: float, dt: float) -> int:
-    """The control steps of a board run (the suite's simulator's count)."""
-    return steps(t_final, dt)
-
-
-__all__ = ["BOARDS", "MODEL_PARAMETERS", "robustness_runs", "run_robustness_v2", "run_performance_v2", "n_steps"]
+def board_row(name: str, controller, preset_name: str, params: ArmParams, torque_limit: float,
+              board: RobustnessV2 | None = None) -> tuple[dict, dict]:
+    """The leaderboard row (board, controller, preset, criteria, score, wall_time_s, and for robustness v2
+    its grid, runs and kernel time) of ``controller`` on the board ``name``, and the board's whole result
+    (robustness v2: its runs; performance v2: its trace). ``board``: robustness v2's grid (the suite's
+    full one if None)."""
+    t0 = time.perf_counter()
+    if name == "robustness-v2":
+        board = board or RobustnessV2()
+        res = run_robustness_v2(board, controller, params, torque_limit)
+        extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
+                          "n_perturbations": board.n_perturbations}, "runs": res["runs"],
+                 "kernel_time_s": res["kernel_time_s"], "variant": board.name}
+        criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
+    elif name == "performance-v2":
+        res = run_performance_v2(controller, params, torque_limit)
+        criteria, score, extra = res["criteria"], res["score"], {}
+    else:
+        raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
+    row = {"board": name, "controller": controller.name, "preset": preset_name, "criteria": criteria,
+           "score": score, "wall_time_s": time.perf_counter() - t0, **extra}
+    return row, res

@@ -59,16 +59,15 @@ def stationary_gain(model, goal, Q, R, stages: int = 20000) -> np.ndarray:
     return lq.K[0]
 
 
-def build(name: str, preset: str, n_steps: int) -> GainScheduleController:
-    """The board controller ``name`` on plant ``preset`` over ``n_steps`` control steps (the plan solved
-    here, on the preset's nominal arm)."""
+def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleController:
+    """The board controller ``name`` on plant ``preset`` over ``n_steps`` control steps, tracking ``plan``
+    = (problem, solution) of the preset's swing-up, or else that plan solved here on the preset's arm."""
     from flexarm.app.pipeline import build_controller, nominal_plan, solve_plan
     from flexarm.app.presets import P3, PLANTS
 
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; expected one of {sorted(CONTROLLERS)} (flexarm benchmark --list)")
-    plan_cfg = nominal_plan("swingup", preset)
-    problem, sol = solve_plan(plan_cfg)
+    problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")
     tvlqr = build_controller(P3, problem.model, sol.xs, sol.us)
@@ -107,6 +106,8 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0) -
 
     if preset not in PLANTS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PLANTS)}")
-    dt = PLANTS[preset].dt
-    return ExternalController(build(name, preset, int(np.ceil(t_final / dt)) + 1))
+    from flexarm.benchmark.robustness_v2 import steps
+
+    # one step more than a board's run: a harness may ask for the torque at t_final itself
+    return ExternalController(build(name, preset, steps(t_final, PLANTS[preset].dt) + 1))
 

@@ -63,6 +63,8 @@ class RobustnessV2:
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if self.n_var % 2 == 0:
             raise ValueError(f"n_var must be odd (the suite's sweeps are centred on the nominal), got {self.n_var}")
 
