@@ -29,7 +29,9 @@ generators, not from numpy's unseeded global state, so the noise and perturbatio
 their sampling error, not to the run; a pulse is evaluated at the sample's time k·dt (the suite indexes
 its pulse array by int(t/dt) of an accumulated t, which can be one sample off); the motor filter starts
 from the last motor torque without the previous sample's pulse (the suite's includes it; the two differ
-only where the response k ≠ 1 and a pulse act at once, which no criterion of the board combines).
+only where the response k ≠ 1 and a pulse act at once, which no criterion of the board combines);
+flexarm stops a run whose speed passes the plant's ``max_speed`` (200 rad/s) and counts it as failed,
+where the suite simulates on (such a run cannot end within ε of the goal in either).
 """
 from __future__ import annotations
 
