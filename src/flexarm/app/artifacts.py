@@ -135,6 +135,17 @@ def write_table_csv(path, rows: list[dict]) -> None:
     write_text(path, buf.getvalue())
 
 
+def write_timeseries_csv(path, run: dict) -> None:
+    """A board's run (``time``, ``xs``, ``taus`` and, where the board has them, ``resetting`` flags) as
+    CSV, one row per sample, as the suite saves its runs: t, q1, q2, dq1, dq2, tau1, tau2[, reset]."""
+    header = ["t", "q1", "q2", "dq1", "dq2", "tau1", "tau2"]
+    cols = [run["time"][:, None], run["xs"], run["taus"]]
+    if "resetting" in run:
+        header.append("reset")
+        cols.append(run["resetting"][:, None].astype(float))
+    write_csv(path, header, np.hstack(cols))
+
+
 def plan_summary(cfg, sol: Solution) -> dict:
     """The summary.json of a plan: problem, iterations taken and directions computed, cost, status and
     message, final state, wall time [s] and the continuation stages (None for P1)."""

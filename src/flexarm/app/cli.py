@@ -382,8 +382,7 @@ def cmd_benchmark(args) -> int:
     if args.board is None:
         raise ConfigError(f"name a board: one of {list(BOARDS)} (or --list the controllers)")
     if args.board not in BOARDS:
-        raise ConfigError(f"board {args.board!r} is not available; expected one of {list(BOARDS)} (the global-policy "
-                          "board is not implemented yet)")
+        raise ConfigError(f"board {args.board!r} is not available; expected one of {list(BOARDS)}")
     if args.controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller {args.controller!r}; expected one of {sorted(CONTROLLERS)}")
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
@@ -394,27 +393,35 @@ def cmd_benchmark(args) -> int:
         n, r, k = args.grid or (21, 10, 50)
         board = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=args.strict, seed=args.seed or 0)
     elif args.grid or args.strict or args.seed is not None:
-        raise ConfigError("--grid, --strict and --seed belong to robustness-v2 (performance-v2 has no random draws)")
+        raise ConfigError(f"--grid, --strict and --seed belong to robustness-v2, not {args.board} (performance-v2 has "
+                          "no random draws; the global board's are the suite's, seed 333)")
     preset = PLANTS[args.preset]
     with artifacts.output_dir(args.out, args.force) as out:
         t0 = time.perf_counter()
         print(f"building {args.controller} on {args.preset} ...", flush=True)
-        controller = build(args.controller, args.preset, steps(T_FINAL, preset.dt))
+        controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
         built = time.perf_counter() - t0
         row, res = board_row(args.board, controller, args.preset, preset.params, preset.torque_limit, board)
         criteria, score = row["criteria"], row["score"]
-        if board is not None:
+        if args.board == "robustness-v2":
             artifacts.write_table_csv(out / "runs.csv", res["rows"])
         else:
-            res["trace"].save(out / "trace.npz")
+            artifacts.write_timeseries_csv(out / "timeseries.csv", res)
+            if "trace" in res:  # the swing-up, for 'flexarm animate --trace'
+                res["trace"].save(out / "trace.npz")
         wall = time.perf_counter() - t0
         row.update(wall_time_s=wall, build_time_s=built)
         write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
                      for p in PUBLISHED[args.board] if "criteria" in p}
+        title = f"{args.board} · {args.controller} on {args.preset}: score {score:.3f}"
         if board is not None:
-            save_figure(plotting.robustness_bars({f"flexarm {args.controller}": res["scores"], **published},
-                                                 title=f"{board.name} on {args.preset}"), out / "figures" / "row.png")
+            fig = plotting.robustness_bars({f"flexarm {args.controller}": res["scores"], **published},
+                                           title=f"{board.name} on {args.preset}")
+        else:
+            fig = plotting.board_timeseries(res["time"], res["xs"], res["taus"], preset.torque_limit,
+                                            res.get("resetting"), title)
+        save_figure(fig, out / "figures" / ("row.png" if board is not None else "timeseries.png"))
     print(f"{args.board} · {args.controller} · {args.preset}: score {score:.3f}")
     for c, v in criteria.items():
         print(f"  {c:<16} {v:.4g}")
@@ -580,8 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", type=float, default=1.0, help="playback speed of the export (2: twice as fast)")
     p.set_defaults(func=cmd_animate)
 
-    p = sub.add_parser("benchmark", help="a controller on a RealAIGym board (robustness-v2, performance-v2): row.json")
-    p.add_argument("board", nargs="?", help="robustness-v2 or performance-v2")
+    p = sub.add_parser("benchmark", help="a controller on a RealAIGym board (robustness-v2, performance-v2, global): "
+                                         "row.json")
+    p.add_argument("board", nargs="?", help="robustness-v2, performance-v2 or global")
     p.add_argument("--controller", default="tvlqr-baseline", help="a board controller (--list)")
     p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant (see 'flexarm presets')")
     p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PUSH",

@@ -374,21 +374,21 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
 
 
 def run_boards(out: Path, plan) -> dict:
-    """The robustness v2 (full grid) and performance v2 rows of the TV-LQR baseline on the benchmark
-    pendubot, tracking ``plan`` = (problem, solution), the preset's swing-up; each row is written to
-    ``out/<board>/row.json``."""
-    from flexarm.benchmark.boards import T_FINAL, board_row
+    """The rows of the TV-LQR baseline on the benchmark pendubot's three boards (robustness v2 on the full
+    grid, performance v2, global), tracking ``plan`` = (problem, solution), the preset's swing-up; each row
+    is written to ``out/<board>/row.json``."""
+    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row
     from flexarm.benchmark.controllers import build
     from flexarm.benchmark.robustness_v2 import steps
 
     preset = PLANTS["dp-c1.1"]
-    t0 = time.perf_counter()
-    ctrl = build("tvlqr-baseline", "dp-c1.1", steps(T_FINAL, preset.dt), plan=plan)
-    built = time.perf_counter() - t0
     rows = {}
-    for name in ("robustness-v2", "performance-v2"):
+    for name in BOARDS:
+        t0 = time.perf_counter()
+        ctrl = build("tvlqr-baseline", "dp-c1.1", steps(T_FINAL[name], preset.dt), plan=plan)
+        built = time.perf_counter() - t0
         rows[name], _ = board_row(name, ctrl, "dp-c1.1", preset.params, preset.torque_limit)
-        rows[name]["wall_time_s"] += built / 2  # the controller is built once for both
+        rows[name]["wall_time_s"] += built
         (out / name).mkdir(parents=True)
         write_json(out / name / "row.json", rows[name])
     return rows
@@ -699,12 +699,16 @@ class _Page:
                  "P3's weights, LQR at the top) on the suite's boards, run by <code>flexarm benchmark</code> with "
                  "the suite's definitions, read from its code; the published rows beside.</p>"]
         for board, row in self.boards.items():
-            tvlqr = next(p for p in PUBLISHED[board] if p["controller"] == "TVLQR")
+            tvlqr = next((p for p in PUBLISHED[board] if p["controller"] == "TVLQR"), {})
             crit = [[c, row["criteria"][c], tvlqr.get("criteria", {}).get(c, "—")] for c in row["criteria"]]
-            crit.append(["score", row["score"], tvlqr["score"]])
+            crit.append(["score", row["score"], tvlqr.get("score", "—")])
             grid = row.get("grid")
-            where = (f"{grid['n_var']} values per sweep, {grid['repetitions']} noise repetitions, "
-                     f"{grid['n_perturbations']} pulse profiles; {row['runs']} runs" if grid else "one swing-up from rest")
+            where = {"robustness-v2": f"{grid['n_var']} values per sweep, {grid['repetitions']} noise repetitions, "
+                                      f"{grid['n_perturbations']} pulse profiles; {row['runs']} runs" if grid else "",
+                     "performance-v2": "one swing-up from rest",
+                     "global": "60 s with 15 resets to random states (the suite's draws, seed 333); uptime "
+                               "[s] above the line, swing-ups counted; the suite counts a spinning arm's passes "
+                               f"too; run {row.get('status')}"}[board]
             parts += [f"<h3>{board}</h3><p>{where}, {_num(row['wall_time_s'], 3)} s in all.</p>",
                       _table(["criterion", "flexarm tvlqr-baseline", "published TVLQR"], crit, sig=3),
                       "<p>Published: " + ", ".join(f"{p['controller']} {p['score']}" for p in PUBLISHED[board]) + ".</p>"]

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from flexarm.benchmark import performance
+from flexarm.benchmark import global_policy, performance
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
                                              pulse_profile, scores)
 from flexarm.model.params import ArmParams
@@ -15,12 +15,12 @@ from flexarm.sim.goal import final_success
 from flexarm.sim.loop import run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
-BOARDS = ("robustness-v2", "performance-v2")
-"""The boards ``flexarm benchmark`` runs (the global-policy board is not implemented yet)."""
+BOARDS = ("robustness-v2", "performance-v2", "global")
+"""The boards ``flexarm benchmark`` runs."""
 GOAL = np.array([np.pi, 0.0, 0.0, 0.0])
 """Upright at rest, the boards' goal."""
-T_FINAL = 10.0
-"""The length of a pendubot board's run [s]."""
+T_FINAL = {"robustness-v2": 10.0, "performance-v2": 10.0, "global": global_policy.GlobalPolicy.t_final}
+"""The length of each board's run [s]."""
 
 _SWEPT = {"Ir": "Ir", "m1r1": "m1r1", "I1": "J1", "b1": "f1", "cf1": "cf1", "m2r2": "m2r2", "m2": "m2",
           "I2": "J2", "b2": "f2", "cf2": "cf2"}
@@ -112,14 +112,15 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float) -> di
     taus = np.zeros((len(trace.time), 2))
     taus[:, params.actuated - 1] = trace.us[:, 0]
     c = performance.criteria(trace.time, trace.xs, taus, params.l1, params.l2)
-    return {"criteria": c, "score": performance.score(c, float(trace.time[-1])), "trace": trace}
+    return {"criteria": c, "score": performance.score(c, float(trace.time[-1])), "trace": trace,
+            "time": trace.time, "xs": trace.xs, "taus": taus}
 
 
 def board_row(name: str, controller, preset_name: str, params: ArmParams, torque_limit: float,
               board: RobustnessV2 | None = None) -> tuple[dict, dict]:
     """The leaderboard row (board, controller, preset, criteria, score, wall_time_s, and for robustness v2
     its grid, runs and kernel time) of ``controller`` on the board ``name``, and the board's whole result
-    (robustness v2: its runs; performance v2: its trace). ``board``: robustness v2's grid (the suite's
+    (robustness v2: its runs; performance v2: its trace; global: its time series). ``board``: robustness v2's grid (the suite's
     full one if None)."""
     t0 = time.perf_counter()
     if name == "robustness-v2":
@@ -132,6 +133,16 @@ def board_row(name: str, controller, preset_name: str, params: ArmParams, torque
     elif name == "performance-v2":
         res = run_performance_v2(controller, params, torque_limit)
         criteria, score, extra = res["criteria"], res["score"], {}
+    elif name == "global":
+        from flexarm.benchmark.controllers import ExternalController
+
+        res = global_policy.run_global(global_policy.GlobalPolicy(), ExternalController(controller), params,
+                                       controller.model.dt, controller.model.integrator.value)
+        calls = res["call_times"]
+        criteria, score = res["criteria"], res["score"]
+        extra = {"status": res["status"], "message": res["message"],
+                 "step_time_us": {"median": float(np.median(calls) * 1e6) if len(calls) else None,
+                                  "p99": float(np.percentile(calls, 99) * 1e6) if len(calls) else None}}
     else:
         raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
     row = {"board": name, "controller": controller.name, "preset": preset_name, "criteria": criteria,

@@ -20,6 +20,12 @@ HEIGHT = 0.9
 """The end effector counts as up above this fraction of l1 + l2."""
 
 
+def tip_up(xs, l1: float, l2: float) -> np.ndarray:
+    """Whether each state's end effector is above ``HEIGHT`` (l1 + l2) (N,): the suite's height test."""
+    tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
+    return np.isfinite(tip_y) & (tip_y > HEIGHT * (l1 + l2))
+
+
 def swingup_time(time, xs, l1: float, l2: float) -> float:
     """The suite's swing-up time [s]: the start of the last unbroken run of samples with the end effector
     above ``HEIGHT`` (l1 + l2), scanning back from the second-to-last sample (the last one is not looked
@@ -29,8 +35,7 @@ def swingup_time(time, xs, l1: float, l2: float) -> float:
     ----------
     time : (N,) [s];  xs : (N, 4) states [rad, rad/s];  l1, l2 : link lengths [m]
     """
-    tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
-    up = np.isfinite(tip_y) & (tip_y > HEIGHT * (l1 + l2))
+    up = tip_up(xs, l1, l2)
     index = len(time) - 1
     for i in range(len(up) - 2, 0, -1):
         if not up[i]:

@@ -322,3 +322,36 @@ def robustness_bars(scores: dict, title: str = "Robustness scorecard (region is 
     fig.legend(*ax.get_legend_handles_labels(), loc="outside right upper", fontsize=8, title="controller")
     ax.set_title(title)
     return fig
+
+
+def board_timeseries(time, xs, taus, torque_limit: float, resetting=None, title: str = "") -> Figure:
+    """A board's run as the suite plots it (``plot_timeseries``): joint angles (wrapped into [−π, π)) with
+    lines at −π, 0, π,
+    velocities, and joint torques with the limit's lines; the board's reset phases shaded.
+
+    Parameters
+    ----------
+    time : (N,) [s];  xs : (N, 4) states;  taus : (N, 2) joint torques [N m]
+    torque_limit : the actuated joint's limit [N m];  resetting : (N,) bool, optional
+    """
+    fig, axes = _rows(3, title)
+    wrapped = (xs[:, :2] + np.pi) % (2 * np.pi) - np.pi  # readable even when the arm spins
+    panels = ((wrapped, (r"$q_1$", r"$q_2$"), "angle, wrapped [rad]", (-np.pi, 0.0, np.pi)),
+              (xs[:, 2:], (r"$\dot q_1$", r"$\dot q_2$"), "velocity [rad/s]", (0.0,)),
+              (taus, (r"$\tau_1$", r"$\tau_2$"), "torque [N m]", (-torque_limit, 0.0, torque_limit)))
+    for ax, (ys, names, label, lines) in zip(axes, panels):
+        for y, name in zip(ys.T, names):
+            ax.plot(time, y, lw=1.0, label=name)
+        for v in lines:
+            ax.axhline(v, color="0.5", ls=":", lw=0.8)
+        ax.set_ylabel(label)
+        ax.legend(loc="upper right", fontsize=8, ncols=2)
+    if resetting is not None and np.any(resetting):
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(resetting, int), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            for ax in axes:
+                ax.axvspan(time[a], time[min(b, len(time) - 1)], color="tab:red", alpha=0.2, lw=0)
+        axes[0].legend(handles=[*axes[0].get_legend_handles_labels()[0],
+                                Patch(color="tab:red", alpha=0.2, label="reset (controller off)")],
+                       loc="upper right", fontsize=8, ncols=3)
+    return fig
