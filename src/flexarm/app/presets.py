@@ -249,11 +249,13 @@ class PlantPreset:
     T: int
     """Horizon [samples]."""
     torque_limit: float | None
-    """Torque limit of joint 1 [N m]: the optimizer's bound and the plant's saturation."""
+    """Torque limit of the actuated joint [N m]: the optimizer's bound and the plant's saturation."""
     n_rest: int
     """Swing-up: samples at rest before the transition."""
     tails: tuple[int, ...]
     """Swing-up: continuation stages [samples after the transition]."""
+    swingup_weights: tuple | None = None
+    """Swing-up: (Q, R, Q_T) diagonals replacing P2's, or None to keep them."""
 
     @property
     def duration(self) -> float:
@@ -272,15 +274,26 @@ PLANTS = {
                                       f1=0.0, f2=0.0, g=9.81, gr=6.0),
         0.002, "rk4", 5001, 6.0, 500, (200, 400, 800, 1600)),
 }
+PLANTS["dp-acrobot-c1.1"] = PlantPreset(
+    "the acrobot of the double-pendulum benchmark suite: the same arm (design C.1, model 1.1) with the motor "
+    "on joint 2, 6 N m; RK4 at 2 ms; its swing-up is planned over 3 s from the resonance of the hanging arm "
+    "(LQR holds the top after it)",
+    dataclasses.replace(PLANTS["dp-c1.1"].params, actuated=2), 0.002, "rk4", 1500, 6.0, 0, (),
+    swingup_weights=(_diag(1, 1, 0.01, 0.01), 1.0, _diag(1e4, 1e4, 1e3, 1e3)))
 
 
 def with_preset(cfg: PlanConfig, name: str) -> PlanConfig:
     """A PlanConfig moved onto the plant preset ``name``: its parameters, step, integrator, horizon and
-    torque limit; P1's constant/transition/constant split and P2's rest and stages follow the horizon."""
+    torque limit; P1's constant/transition/constant split and P2's rest and stages follow the horizon, and
+    the swing-up takes the preset's own weights where it has them."""
     if name not in PLANTS:
         raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PLANTS)} (see 'flexarm presets')")
     pr = PLANTS[name]
     T = pr.T
-    return dataclasses.replace(cfg, params=pr.params, dt=pr.dt, integrator=pr.integrator, T=T,
-                               n_before=int(round(0.375 * T)), n_transition=int(round(0.25 * T)),
-                               n_rest=pr.n_rest, tails=pr.tails, u_max=pr.torque_limit)
+    cfg = dataclasses.replace(cfg, params=pr.params, dt=pr.dt, integrator=pr.integrator, T=T,
+                              n_before=int(round(0.375 * T)), n_transition=int(round(0.25 * T)),
+                              n_rest=pr.n_rest, tails=pr.tails, u_max=pr.torque_limit)
+    if cfg.problem == "swingup" and pr.swingup_weights is not None:
+        Q, R, Q_T = pr.swingup_weights
+        cfg = dataclasses.replace(cfg, Q=Q, R=R, Q_T=Q_T)
+    return cfg

@@ -73,8 +73,8 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     tvlqr = build_controller(P3, problem.model, sol.xs, sol.us)
     K, xs, us = tvlqr.gain_schedule(), sol.xs, sol.us
     extra = n_steps + 1 - len(xs)
-    if extra > 0:  # after the plan: hold the goal with the stationary LQR
-        goal = xs[-1]
+    if extra > 0:  # after the plan: hold the boards' goal, upright at rest, with the stationary LQR
+        goal = np.array([np.pi, 0.0, 0.0, 0.0])
         K_top = stationary_gain(problem.model, goal, np.diag(P3.Q), P3.R)
         K = np.concatenate([K, np.repeat(K_top[None], extra + 1, 0)])
         xs = np.concatenate([xs, np.repeat(goal[None], extra, 0)])

@@ -10,7 +10,8 @@ import numpy as np
 from numba import njit
 
 from flexarm.model._generated import partial_inverse_dynamics
-from flexarm.model.equilibria import Equilibrium
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.equilibria import Equilibrium, equilibrium
 from flexarm.model.params import ArmParams
 
 
@@ -125,9 +126,27 @@ def _search_transition(p, dt, n_min, n_max):
     return best_n, best_end
 
 
+def acrobot_swing_up(params: ArmParams, dt: float, T: int, amplitude: float = 1.0) -> Reference:
+    """The acrobot's swing-up reference: from hanging at rest, upright at rest (π, 0, 0, 0) from the second
+    sample on, and a guess
+    that pumps energy into the hanging arm: ``amplitude`` [N m] at the frequency of its slowest mode.
+
+    The pendubot's curve (:func:`swing_up`) prescribes the actuated joint's angle; with link 1 passive the
+    same construction asks link 2 for hundreds of N m, so the acrobot's plan starts from resonance instead.
+    """
+    _check_counts(T=T)
+    omega = np.abs(np.linalg.eigvals(equilibrium(TwoLinkArm(params), 0.0).A).imag).min()
+    xs = np.zeros((T, 4))
+    xs[1:, 0] = np.pi  # from hanging at rest (the first sample is the start)
+    guess = amplitude * np.sin(omega * dt * np.arange(T))[:, None]
+    return Reference(xs=xs, us=np.zeros((T, 1)), name="acrobot swing-up", transition=(0, T - 1),
+                     us_model=guess)
+
+
 def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 7500,
              n_range: tuple[int, int] = (100, 10000), n_transition: int | None = None) -> Reference:
-    """The report's swing-up curve (§3.1, docs/problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0).
+    """The report's swing-up curve (§3.1, docs/problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0), for
+    an arm actuated at joint 1 (a pendubot; an acrobot's is :func:`acrobot_swing_up`).
 
     θ̄1 rests at 0 for n_rest samples, then follows a cubic 0 → π over n transition samples; θ̄2 and ū
     follow from the model in the Euler sense, so up to the transition's last sample (θ̄1, θ̄2, θ̇1, θ̇2, ū)
@@ -136,6 +155,8 @@ def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 
     the exact upright equilibrium with u = 0; the reference velocities are zero throughout.
     """
     _check_counts(T=T, n_rest=n_rest)
+    if params.actuated != 1:
+        raise ValueError("swing_up builds a pendubot's curve (joint 1 actuated); use acrobot_swing_up")
     p = params.vector()
     if n_transition is None:
         lo, hi = n_range

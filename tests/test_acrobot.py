@@ -1,0 +1,46 @@
+"""The benchmark's acrobot (motor on joint 2): its swing-up is planned from the hanging arm's resonance
+and held by TV-LQR, through the same commands as the pendubot's."""
+import numpy as np
+import pytest
+
+from flexarm.app.pipeline import nominal_plan, solve_plan
+from flexarm.app.presets import PLANTS
+from flexarm.benchmark.boards import run_performance_v2
+from flexarm.benchmark.controllers import build
+from flexarm.benchmark.robustness_v2 import steps
+from flexarm.ocp.reference import acrobot_swing_up, swing_up
+
+ACROBOT = PLANTS["dp-acrobot-c1.1"]
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return solve_plan(nominal_plan("swingup", "dp-acrobot-c1.1"))
+
+
+def test_the_acrobot_reference_starts_hanging_and_pumps_at_the_slowest_mode():
+    ref = acrobot_swing_up(ACROBOT.params, ACROBOT.dt, 1500)
+    assert np.array_equal(ref.xs[0], np.zeros(4)) and np.all(ref.xs[1:, 0] == np.pi)
+    # the guess's period: the hanging arm's slower mode, 0.74 Hz for this arm
+    crossings = np.flatnonzero(np.diff(np.sign(ref.us_model[1:, 0])) > 0)
+    assert np.diff(crossings).mean() * ACROBOT.dt == pytest.approx(1 / 0.7403, rel=1e-3)
+    with pytest.raises(ValueError, match="acrobot_swing_up"):
+        swing_up(ACROBOT.params, ACROBOT.dt, 1500, 0)
+
+
+def test_the_acrobot_swing_up_converges_to_upright_within_the_limit(plan):
+    problem, sol = plan
+    assert sol.success and [s["hessian"] for s in sol.info["stages"]] == ["regularized", "exact"]
+    assert sol.cost == pytest.approx(4440.798372, rel=1e-6)
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-3)
+    assert np.abs(sol.us).max() <= 6.0
+    rolled = problem.model.rollout(sol.xs[0], sol.us[:-1])  # the plan is a trajectory of the model
+    assert np.allclose(rolled, sol.xs, atol=1e-8)
+
+
+def test_tvlqr_holds_the_acrobot_up_on_the_performance_board(plan):
+    ctrl = build("tvlqr-baseline", "dp-acrobot-c1.1", steps(10.0, ACROBOT.dt), plan=plan)
+    res = run_performance_v2(ctrl, ACROBOT.params, ACROBOT.torque_limit)
+    assert res["criteria"]["swingup_time"] == pytest.approx(1.478, abs=0.01)
+    assert np.allclose(res["xs"][-1], [np.pi, 0, 0, 0], atol=1e-3) and res["score"] > 0.5
+    assert np.all(res["taus"][:, 0] == 0.0)  # the torque is on joint 2
