@@ -40,7 +40,7 @@ def test_the_acrobot_swing_up_converges_to_upright_within_the_limit(plan):
 
 def test_tvlqr_holds_the_acrobot_up_on_the_performance_board(plan):
     ctrl = build("tvlqr-baseline", "dp-acrobot-c1.1", steps(10.0, ACROBOT.dt), plan=plan)
-    res = run_performance_v2(ctrl, ACROBOT.params, ACROBOT.torque_limit)
+    res = run_performance_v2(ctrl, ACROBOT.params, ACROBOT.torque_limit, ACROBOT.dt, "rk4")
     assert res["criteria"]["swingup_time"] == pytest.approx(1.478, abs=0.01)
     assert np.allclose(res["xs"][-1], [np.pi, 0, 0, 0], atol=1e-3) and res["score"] > 0.5
     assert np.all(res["taus"][:, 0] == 0.0)  # the torque is on joint 2

@@ -133,7 +133,8 @@ def baseline():
 def test_robustness_v2_reproduces_the_suites_reduced_grid(baseline):
     """DP's harness on this controller, grid 7 / 3 / 10: model 41 of 70, torque response 0.857, delay
     0.286, torque noise 1.0; velocity noise 0.143 and perturbations 1.0 from other random draws."""
-    res = run_robustness_v2(RobustnessV2(n_var=7, repetitions=3, n_perturbations=10), baseline, PENDUBOT.params, 6.0)
+    board = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10)
+    res = run_robustness_v2(board, baseline, PENDUBOT.params, 6.0, PENDUBOT.dt, 1)
     s = res["scores"]
     model = [r for r in res["rows"] if r["criterion"] == "model"]
     assert sum(r["success"] for r in model) == 41 and len(model) == 70
@@ -143,7 +144,7 @@ def test_robustness_v2_reproduces_the_suites_reduced_grid(baseline):
 
 
 def test_performance_v2_of_the_baseline(baseline):
-    res = run_performance_v2(baseline, PENDUBOT.params, 6.0)
+    res = run_performance_v2(baseline, PENDUBOT.params, 6.0, PENDUBOT.dt, "rk4")
     c = res["criteria"]
     assert c["swingup_time"] == pytest.approx(1.738, abs=0.01) and c["max_tau"] == pytest.approx(6.0)
     assert c["tau_cost"] == pytest.approx(9.57, rel=0.01) and res["score"] == pytest.approx(0.375, abs=0.005)
@@ -170,3 +171,52 @@ def test_the_cli_writes_the_row_the_scripts_read(tmp_path, capsys):
     assert main(["benchmark", "performance-v2", "--seed", "3", "--out", str(tmp_path / "p")]) == 2
     assert main(["benchmark", "robustness-v2", "--seed", "-1", "--out", str(tmp_path / "p")]) == 2
     assert "seed must be" in capsys.readouterr().err and not (tmp_path / "p").exists()
+
+
+class Wrapped:
+    """A controller from outside flexarm: only reset() and tau = c(t, x), so the boards call it per sample."""
+
+    def __init__(self, inner):
+        self.inner, self.calls = inner, 0
+
+    def reset(self):
+        self.inner.reset()
+
+    def __call__(self, t, x):
+        self.calls += 1
+        return self.inner(t, x)
+
+
+def test_a_controller_from_outside_gets_the_same_row_as_the_batched_kernel(baseline):
+    from flexarm.benchmark.boards import board_row
+    from flexarm.benchmark.controllers import ExternalController
+
+    board = RobustnessV2(n_var=3, repetitions=1, n_perturbations=2)
+    batched, res_b = board_row("robustness-v2", baseline, "dp-c1.1", board)
+    outside = Wrapped(ExternalController(baseline))
+    sampled, res_s = board_row("robustness-v2", outside, "dp-c1.1", board)
+    assert outside.calls > 0 and sampled["controller"] == "Wrapped"
+    assert [r["success"] for r in res_s["rows"]] == [r["success"] for r in res_b["rows"]]
+    assert sampled["criteria"] == batched["criteria"]
+    perf_b, _ = board_row("performance-v2", baseline, "dp-c1.1")
+    perf_s, _ = board_row("performance-v2", outside, "dp-c1.1")
+    assert perf_s["score"] == pytest.approx(perf_b["score"], abs=1e-12)
+    for k, v in perf_b["criteria"].items():
+        assert perf_s["criteria"][k] == pytest.approx(v, rel=1e-9, abs=1e-12)
+
+
+def test_the_example_scores_a_users_controller():
+    import importlib.util
+    from pathlib import Path
+
+    from flexarm.benchmark import score
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "own_controller.py"
+    spec = importlib.util.spec_from_file_location("own_controller", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    row = score("performance-v2", example.FilteredBaseline())
+    assert row["controller"] == "FilteredBaseline" and 0.0 < row["score"] < 1.0
+    assert row["criteria"]["swingup_time"] < 10.0
+    with pytest.raises(ValueError, match="belong to robustness-v2"):
+        score("global", example.FilteredBaseline(), grid=(3, 1, 1))

@@ -401,7 +401,7 @@ def cmd_benchmark(args) -> int:
         print(f"building {args.controller} on {args.preset} ...", flush=True)
         controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
         built = time.perf_counter() - t0
-        row, res = board_row(args.board, controller, args.preset, preset.params, preset.torque_limit, board)
+        row, res = board_row(args.board, controller, args.preset, board)
         criteria, score = row["criteria"], row["score"]
         if args.board == "robustness-v2":
             artifacts.write_table_csv(out / "runs.csv", res["rows"])
@@ -422,6 +422,9 @@ def cmd_benchmark(args) -> int:
             fig = plotting.board_timeseries(res["time"], res["xs"], res["taus"], preset.torque_limit,
                                             res.get("resetting"), title)
         save_figure(fig, out / "figures" / ("row.png" if board is not None else "timeseries.png"))
+        if board is not None:
+            save_figure(plotting.board_sweeps(res["rows"], title=f"{board.name} · {args.controller} on {args.preset}"),
+                        out / "figures" / "sweeps.png")
     print(f"{args.board} · {args.controller} · {args.preset}: score {score:.3f}")
     for c, v in criteria.items():
         print(f"  {c:<16} {v:.4g}")

@@ -387,7 +387,7 @@ def run_boards(out: Path, plan) -> dict:
         t0 = time.perf_counter()
         ctrl = build("tvlqr-baseline", "dp-c1.1", steps(T_FINAL[name], preset.dt), plan=plan)
         built = time.perf_counter() - t0
-        rows[name], _ = board_row(name, ctrl, "dp-c1.1", preset.params, preset.torque_limit)
+        rows[name], _ = board_row(name, ctrl, "dp-c1.1")
         rows[name]["wall_time_s"] += built
         (out / name).mkdir(parents=True)
         write_json(out / name / "row.json", rows[name])

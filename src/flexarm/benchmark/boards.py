@@ -9,10 +9,10 @@ import numpy as np
 
 from flexarm.benchmark import global_policy, performance
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
-                                             pulse_profile, scores)
+                                             pulse_profile, scores, steps)
 from flexarm.model.params import ArmParams
 from flexarm.sim.goal import final_success
-from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.loop import run_batch, run_sampled, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 BOARDS = ("robustness-v2", "performance-v2", "global")
@@ -81,22 +81,49 @@ def robustness_runs(board: RobustnessV2, params: ArmParams, torque_limit: float,
     return criterion, label, value, arrays
 
 
-def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque_limit: float) -> dict:
-    """The board's row for a gain-schedule ``controller`` (built over ``steps(t_final, dt)`` steps):
-    criteria, overall score, and the runs (criterion, parameter, value, success)."""
-    K = controller.gain_schedule()
-    if K is None:
-        raise ValueError(f"{controller.name!r} is not a gain schedule: the batched board cannot run it")
-    dt, method = controller.model.dt, 0 if controller.model.integrator.value == "euler" else 1
+def _schedule(controller):
+    """The gain schedule of a flexarm board controller (run batched, compiled), or None for any other."""
+    gains = getattr(controller, "gain_schedule", None)
+    return gains() if callable(gains) else None
+
+
+def _sampled(controller, dt: float):
+    """``control(k, y)`` of any board controller: the suite's call ``tau = controller(t, x)`` at t = k dt."""
+    from flexarm.benchmark.controllers import ExternalController
+
+    c = ExternalController(controller) if _schedule(controller) is not None else controller
+    return c, (lambda k, y: float(c(k * dt, y)))
+
+
+def _plant_args(a: PlantArrays, r: int) -> tuple:
+    return (a.p[r], a.sig_meas[r], a.sig_proc[r], a.sig_tau[r], a.lag[r], a.torque_limit[r], a.delay[r], a.mdelay[r],
+            a.pushes[r], a.seed[r], a.dt, a.method, a.substeps, a.max_speed)
+
+
+def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque_limit: float, dt: float,
+                      method: int) -> dict:
+    """The board's row for ``controller``: criteria, overall score, and the runs (criterion, parameter,
+    value, success). A flexarm gain schedule (built over ``steps(t_final, dt)`` steps) runs every run in one
+    batched kernel call; any other controller (``reset()``, ``tau = controller(t, x)``) is called once per
+    sample of each run, reset before each."""
     criterion, label, value, a = robustness_runs(board, params, torque_limit, dt, method)
-    R = len(criterion)
-    final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
+    R, N = len(criterion), steps(board.t_final, dt)
+    final, stopped = np.empty((R, 4)), np.empty(R, np.int64)
     eps = np.asarray(board.eps, float)
-    limit = np.inf if controller.command_limit is None else float(controller.command_limit)
     started = time.perf_counter()
-    run_batch(controller.xs_ref, controller.us_ref, K, limit, np.zeros((R, 4)), a.p, a.sig_meas, a.sig_proc,
-              a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps,
-              a.max_speed, GOAL, eps, final, stopped, reached)
+    K = _schedule(controller)
+    if K is not None:
+        limit = np.inf if controller.command_limit is None else float(controller.command_limit)
+        run_batch(controller.xs_ref, controller.us_ref, K, limit, np.zeros((R, 4)), a.p, a.sig_meas, a.sig_proc,
+                  a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps,
+                  a.max_speed, GOAL, eps, final, stopped, np.empty(R, np.bool_))
+    else:
+        c, control = _sampled(controller, dt)
+        xs, us, zeros = np.empty((N + 1, 4)), np.empty((N, 1)), np.zeros((N, 1))
+        for r in range(R):
+            c.reset()
+            _, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), _plant_args(a, r), xs, us)
+            final[r] = xs[N if stopped[r] < 0 else stopped[r] - 1]
     wall = time.perf_counter() - started
     success = final_success(final, stopped, GOAL, eps)
     return {"scores": scores(board, criterion, value, success), "runs": R, "kernel_time_s": wall,
@@ -104,40 +131,54 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
                      for c, l, v, s in zip(criterion, label, value, success)]}
 
 
-def run_performance_v2(controller, params: ArmParams, torque_limit: float) -> dict:
-    """The board's row: the swing-up from rest on the nominal plant, its seven criteria and score."""
-    model = controller.model
-    plant = Plant(params=params, dt=model.dt, integrator=model.integrator.value, torque_limit=torque_limit)
-    trace = simulate(controller, np.zeros(4), plant, tolerance=(0.35, 0.35, 1.0, 1.0))
-    taus = np.zeros((len(trace.time), 2))
-    taus[:, params.actuated - 1] = trace.us[:, 0]
-    c = performance.criteria(trace.time, trace.xs, taus, params.l1, params.l2)
-    return {"criteria": c, "score": performance.score(c, float(trace.time[-1])), "trace": trace,
-            "time": trace.time, "xs": trace.xs, "taus": taus}
+def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: float, integrator: str) -> dict:
+    """The board's row: the swing-up from rest on the nominal plant, its seven criteria and score, and the
+    run (time, xs, taus; and for a flexarm controller its Trace)."""
+    plant = Plant(params=params, dt=dt, integrator=integrator, torque_limit=torque_limit)
+    out = {}
+    if _schedule(controller) is not None:
+        trace = simulate(controller, np.zeros(4), plant, tolerance=(0.35, 0.35, 1.0, 1.0))
+        time_, xs, us, out["trace"] = trace.time, trace.xs, trace.us[:, 0], trace
+    else:
+        N = steps(T_FINAL["performance-v2"], dt)
+        c, control = _sampled(controller, dt)
+        c.reset()
+        xs, u = np.empty((N + 1, 4)), np.empty((N, 1))
+        run_sampled(control, np.inf, np.zeros((N, 1)), np.zeros(4), _plant_args(plant.arrays(), 0), xs, u)
+        time_, us = np.arange(N + 1) * dt, np.append(u[:, 0], u[-1, 0])
+    taus = np.zeros((len(time_), 2))
+    taus[:, params.actuated - 1] = us
+    c = performance.criteria(time_, xs, taus, params.l1, params.l2)
+    return {"criteria": c, "score": performance.score(c, float(time_[-1])), "time": time_, "xs": xs, "taus": taus,
+            **out}
 
 
-def board_row(name: str, controller, preset_name: str, params: ArmParams, torque_limit: float,
-              board: RobustnessV2 | None = None) -> tuple[dict, dict]:
+def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | None = None) -> tuple[dict, dict]:
     """The leaderboard row (board, controller, preset, criteria, score, wall_time_s, and for robustness v2
-    its grid, runs and kernel time) of ``controller`` on the board ``name``, and the board's whole result
-    (robustness v2: its runs; performance v2: its trace; global: its time series). ``board``: robustness v2's grid (the suite's
-    full one if None)."""
+    its grid, runs and kernel time; for the global board its status and the controller's call times) of
+    ``controller`` on the board ``name`` for the plant preset ``preset_name``, and the board's whole result
+    (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
+    (the suite's full one if None). ``controller``: a flexarm board controller, or any object with
+    ``reset()`` and ``tau = controller(t, x)`` (see :func:`flexarm.benchmark.controllers.make_controller`)."""
+    from flexarm.app.presets import PLANTS
+
+    preset = PLANTS[preset_name]
+    params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
+    method = 0 if preset.integrator == "euler" else 1
     t0 = time.perf_counter()
     if name == "robustness-v2":
         board = board or RobustnessV2()
-        res = run_robustness_v2(board, controller, params, torque_limit)
+        res = run_robustness_v2(board, controller, params, torque_limit, dt, method)
         extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
                           "n_perturbations": board.n_perturbations}, "runs": res["runs"],
                  "kernel_time_s": res["kernel_time_s"], "variant": board.name}
         criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
     elif name == "performance-v2":
-        res = run_performance_v2(controller, params, torque_limit)
+        res = run_performance_v2(controller, params, torque_limit, dt, preset.integrator)
         criteria, score, extra = res["criteria"], res["score"], {}
     elif name == "global":
-        from flexarm.benchmark.controllers import ExternalController
-
-        res = global_policy.run_global(global_policy.GlobalPolicy(), ExternalController(controller), params,
-                                       controller.model.dt, controller.model.integrator.value)
+        c, _ = _sampled(controller, dt)
+        res = global_policy.run_global(global_policy.GlobalPolicy(), c, params, dt, preset.integrator)
         calls = res["call_times"]
         criteria, score = res["criteria"], res["score"]
         extra = {"status": res["status"], "message": res["message"],
@@ -145,6 +186,24 @@ def board_row(name: str, controller, preset_name: str, params: ArmParams, torque
                                   "p99": float(np.percentile(calls, 99) * 1e6) if len(calls) else None}}
     else:
         raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
-    row = {"board": name, "controller": controller.name, "preset": preset_name, "criteria": criteria,
-           "score": score, "wall_time_s": time.perf_counter() - t0, **extra}
+    row = {"board": name, "controller": getattr(controller, "name", type(controller).__name__), "preset": preset_name,
+           "criteria": criteria, "score": score, "wall_time_s": time.perf_counter() - t0, **extra}
     return row, res
+
+
+def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int, int] | None = None, seed: int = 0,
+          strict: bool = False) -> dict:
+    """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
+    (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: any object with ``reset()`` and
+    ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
+    on the actuated joint), or a flexarm board controller. ``grid`` = (n_var, repetitions, n_perturbations),
+    ``seed`` and ``strict`` set robustness v2 (the suite's full grid by default)."""
+    if board not in BOARDS:
+        raise ValueError(f"board {board!r} is not available; expected one of {list(BOARDS)}")
+    rv2 = None
+    if board == "robustness-v2":
+        n, r, k = grid or (21, 10, 50)
+        rv2 = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=strict, seed=seed)
+    elif grid is not None or strict or seed:
+        raise ValueError(f"grid, seed and strict belong to robustness-v2, not {board}")
+    return board_row(board, controller, preset, rv2)[0]

@@ -133,27 +133,34 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})
-    p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed = args[:10]
+    solve_time, bad, failure = run_sampled(controller.control, limit, us_ref, x0, args, xs, us)
+    return _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, tolerance,
+                   {"solve_time": "per step"}, failure)
+
+
+def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple[np.ndarray, int, str]:
+    """One run with one Python call ``control(t, y)`` per sample t (the plant's parts compiled): fills
+    xs (T, 4) and us (T-1, 1) from x0 on the plant ``args`` (one row of PlantArrays' fields, then its dt,
+    method, substeps and max_speed). Returns each call's time [s], the first diverged sample (-1: none)
+    and, if the controller's solver failed there (:class:`~flexarm.errors.SolverError`), its message."""
+    p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed = args
+    T = xs.shape[0]
     rng = np.array([seed], dtype=np.uint64)
     solve_time, cmd, y, tau_prev = np.zeros(T - 1), np.empty(T - 1), np.empty(4), np.zeros(1)
     xs[0] = x0
-    bad, failure = -1, ""
-    for t in range(T - 1):  # one controller call per sample; the plant's parts are compiled
+    for t in range(T - 1):
         measure(xs, t, mdelay, sig_meas, rng, y)
         t0 = _time.perf_counter()
         try:
-            cmd[t] = min(max(controller.control(t, y.copy()), -limit), limit)
-        except SolverError as exc:
-            failure, bad = str(exc), t + 1  # the state at t stands; nothing after it was simulated
+            cmd[t] = min(max(control(t, y.copy()), -limit), limit)
+        except SolverError as exc:  # the state at t stands; nothing after it was simulated
             xs[t + 1:] = np.nan
             us[t:] = np.nan
-            break
+            return solve_time, t + 1, str(exc)
         solve_time[t] = _time.perf_counter() - t0
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, a.dt, a.method,
-                  a.substeps, a.max_speed, rng, tau_prev):
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
+                   substeps, max_speed, rng, tau_prev):
             xs[t + 2:] = np.nan
             us[t + 1:] = np.nan
-            bad = t + 1
-            break
-    return _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, tolerance,
-                   {"solve_time": "per step"}, failure)
+            return solve_time, t + 1, ""
+    return solve_time, -1, ""

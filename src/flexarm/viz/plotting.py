@@ -355,3 +355,42 @@ def board_timeseries(time, xs, taus, torque_limit: float, resetting=None, title:
                                 Patch(color="tab:red", alpha=0.2, label="reset (controller off)")],
                        loc="upper right", fontsize=8, ncols=3)
     return fig
+
+
+def board_sweeps(rows: list[dict], title: str = "") -> Figure:
+    """Robustness v2's runs as the suite plots them (``benchmark_plot``): the success rate against each
+    sweep's value, one panel per criterion, the model's sweep one line per parameter.
+
+    Parameters
+    ----------
+    rows : the board's runs, dicts with criterion, parameter, value, success (``runs.csv``)
+    """
+    names = ("model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations")
+    units = {"model": "position in the sweep (−1 low, +1 high)", "velocity_noise": "σ [rad/s]",
+             "torque_noise": "σ [N m]", "torque_response": "k", "delay": "delay [s]",
+             "perturbations": "profile"}
+    fig = Figure(figsize=(10.0, 6.2), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    fig.suptitle(title)
+    for ax, name in zip(axes, names):
+        runs = [r for r in rows if r["criterion"] == name]
+        groups = sorted({r["parameter"] for r in runs})
+        for g in groups:
+            pts = {}
+            for r in runs:
+                if r["parameter"] == g:
+                    pts.setdefault(r["value"], []).append(r["success"])
+            v = np.array(sorted(pts))
+            rate = np.array([np.mean(pts[x]) for x in v])
+            if name == "model":  # each parameter on its sweep's position: −1 low end, 0 middle, +1 high end
+                v = np.linspace(-1.0, 1.0, len(v))
+            ax.plot(v, rate, marker="o", ms=3, lw=1.0, label=g or None)
+        ax.set_title(name.replace("_", " "), fontsize=10)
+        ax.set_xlabel(units[name], fontsize=8)
+        ax.set_ylim(-0.05, 1.05)
+        ax.grid(alpha=0.3)
+        if name == "model":
+            ax.legend(fontsize=6, ncols=2)
+    axes[0].set_ylabel("success rate")
+    axes[3].set_ylabel("success rate")
+    return fig
