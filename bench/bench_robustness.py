@@ -11,7 +11,7 @@ import numpy as np
 from flexarm.control import LQMPC
 from flexarm.app.presets import P2, P3, P4
 from flexarm.app.pipeline import build_controller, solve_plan
-from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.loop import NO_ESTIMATOR, run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 
@@ -19,7 +19,7 @@ def batched(K, sol, plants, X0, goal, eps):
     a = PlantArrays.stack(plants)
     R = len(plants)
     final, div, reach = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(sol.xs, sol.us, K, np.inf, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
+    run_batch(sol.xs, sol.us, K, np.inf, *NO_ESTIMATOR, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
               a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, div, reach)
     return final
 

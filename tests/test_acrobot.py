@@ -8,7 +8,7 @@ from flexarm.app.presets import PLANTS
 from flexarm.benchmark.boards import run_performance_v2
 from flexarm.benchmark.controllers import build
 from flexarm.benchmark.robustness_v2 import steps
-from flexarm.ocp.reference import acrobot_swing_up, swing_up
+from flexarm.ocp.reference import resonant_swing_up, swing_up
 
 ACROBOT = PLANTS["dp-acrobot-c1.1"]
 
@@ -19,16 +19,16 @@ def plan():
 
 
 def test_the_acrobot_reference_starts_hanging_and_pumps_at_the_slowest_mode():
-    ref = acrobot_swing_up(ACROBOT.params, ACROBOT.dt, 1500)
+    ref = resonant_swing_up(ACROBOT.params, ACROBOT.dt, 1500)
     assert np.array_equal(ref.xs[0], np.zeros(4)) and np.all(ref.xs[1:, 0] == np.pi)
     # the guess's period: the hanging arm's slower mode, 0.74 Hz for this arm
     crossings = np.flatnonzero(np.diff(np.sign(ref.us_model[1:, 0])) > 0)
     assert np.diff(crossings).mean() * ACROBOT.dt == pytest.approx(1 / 0.7403, rel=1e-3)
-    with pytest.raises(ValueError, match="acrobot_swing_up"):
+    with pytest.raises(ValueError, match="resonant_swing_up"):
         swing_up(ACROBOT.params, ACROBOT.dt, 1500, 0)
 
 
-def test_the_acrobot_swing_up_converges_to_upright_within_the_limit(plan):
+def test_the_resonant_swing_up_converges_to_upright_within_the_limit(plan):
     problem, sol = plan
     assert sol.success and [s["hessian"] for s in sol.info["stages"]] == ["regularized", "exact"]
     assert sol.cost == pytest.approx(4440.798372, rel=1e-6)

@@ -13,9 +13,9 @@ from flexarm.model.discretize import discretize
 from flexarm.model.equilibria import equilibrium
 from flexarm.model.params import ArmParams
 from flexarm.ocp.cost import TrackingCost
-from flexarm.ocp.newton import solve_continuation, solve_newton
+from flexarm.ocp.newton import solve_continuation, solve_newton, solve_regularized_then_exact
 from flexarm.ocp.problem import OCProblem
-from flexarm.ocp.reference import acrobot_swing_up, point_to_point, swing_up
+from flexarm.ocp.reference import resonant_swing_up, point_to_point, swing_up
 
 
 def build_problem(cfg: PlanConfig) -> OCProblem:
@@ -37,7 +37,7 @@ def build_problem(cfg: PlanConfig) -> OCProblem:
             raise ValueError(f"n_before + n_transition = {cfg.n_before + cfg.n_transition} exceeds T = {cfg.T}")
         ref = point_to_point(start, end, cfg.n_before, cfg.n_transition, n_after, cfg.shape)
     elif cfg.params.actuated == 2:
-        ref = acrobot_swing_up(cfg.params, cfg.dt, cfg.T)
+        ref = resonant_swing_up(cfg.params, cfg.dt, cfg.T)
     else:
         ref = swing_up(cfg.params, cfg.dt, cfg.T, cfg.n_rest, cfg.n_range)
     Q = np.diag(cfg.Q)
@@ -65,28 +65,10 @@ def solve_plan(cfg: PlanConfig, progress=None):
         return problem, solve_newton(problem, options, progress=cb)
     ref = problem.reference
     if cfg.params.actuated == 2:
-        return problem, _solve_acrobot(problem, options, progress)
+        return problem, solve_regularized_then_exact(problem, options, progress=progress)
     horizons = continuation_horizons(problem, cfg.tails)
     return problem, solve_continuation(problem, horizons, options, guess=(ref.xs_model, ref.us_model),
                                        progress=progress)
-
-
-def _solve_acrobot(problem, options, progress=None):
-    """The acrobot's swing-up: regularized Newton from the pumping guess, open loop, for at most
-    ``options.max_iter`` directions (it gets near but converges only linearly there), then the exact
-    Hessian from where it got (quadratic near the optimum; too curved to start from the guess). The
-    Solution is the second stage's, with both stages' history and ``info['stages']``."""
-    first = solve_newton(problem, dataclasses.replace(options, initial_rollout="open_loop", hessian="regularized"),
-                         guess=(None, problem.reference.us_model),
-                         progress=None if progress is None else (lambda it, rec: progress(0, it, rec)))
-    if first.status.value == "diverged":
-        return first
-    sol = solve_newton(problem, dataclasses.replace(options, initial_rollout="open_loop", hessian="exact"),
-                       guess=(first.xs, first.us),
-                       progress=None if progress is None else (lambda it, rec: progress(1, it, rec)))
-    stages = [{"T": problem.T, "hessian": h, "directions": len(s.history), "status": s.status.value, "cost": s.cost}
-              for h, s in (("regularized", first), ("exact", sol))]
-    return dataclasses.replace(sol, history=first.history + sol.history, info={**sol.info, "stages": stages})
 
 
 def build_controller(cfg: TrackConfig, model, xs_ref, us_ref):

@@ -12,7 +12,7 @@ from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS,
                                              pulse_profile, scores, steps)
 from flexarm.model.params import ArmParams
 from flexarm.sim.goal import final_success
-from flexarm.sim.loop import run_batch, run_sampled, simulate
+from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 BOARDS = ("robustness-v2", "performance-v2", "global")
@@ -114,7 +114,7 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
     K = _schedule(controller)
     if K is not None:
         limit = np.inf if controller.command_limit is None else float(controller.command_limit)
-        run_batch(controller.xs_ref, controller.us_ref, K, limit, np.zeros((R, 4)), a.p, a.sig_meas, a.sig_proc,
+        run_batch(controller.xs_ref, controller.us_ref, K, limit, *estimator_args(controller), np.zeros((R, 4)), a.p, a.sig_meas, a.sig_proc,
                   a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps,
                   a.max_speed, GOAL, eps, final, stopped, np.empty(R, np.bool_))
     else:

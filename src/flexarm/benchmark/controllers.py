@@ -12,19 +12,25 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexarm.control.estimator import estimate
 from flexarm.control.tracker import Tracker
 
 CONTROLLERS = {
     "tvlqr-baseline": "the plan of `flexarm plan swingup --preset PRESET` (within the preset's torque limit), "
                       "tracked by TV-LQR with P3's weights, then LQR at the top; command clipped to the limit",
+    "tvlqr-margin": "a 3 s swing-up planned for the boards (torque, velocity and the distance from the top "
+                    "weighed; planned within 3 of the 6 N m), TV-LQR into the LQR at the top "
+                    "(flexarm.benchmark.designs)",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 
 
 @dataclass
 class GainScheduleController(Tracker):
-    """u_t = clip(ū_t + K_t (y − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then the
-    goal (ū = 0) with the stationary LQR gain. Built by :func:`build`."""
+    """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then
+    the goal (ū = 0) with the stationary LQR gain. x̂_t is the measurement itself, or with ``alpha`` < 1 or
+    ``pred`` > 0 the estimate of :mod:`flexarm.control.estimator` on the nominal model. Built by
+    :func:`build`."""
 
     model: object
     xs_ref: np.ndarray
@@ -33,55 +39,97 @@ class GainScheduleController(Tracker):
     command_limit: float | None
     name: str = "tvlqr-baseline"
     solver: str = "riccati"
+    alpha: float = 1.0
+    """The velocity filter's gain (1: none)."""
+    pred: int = 0
+    """The measurement delay compensated [samples] (0: none)."""
 
     def __post_init__(self):
         self.dt = self.model.dt
+        self.estimator = None
+        if self.alpha < 1.0 or self.pred > 0:
+            self.estimator = (self.model.params.joint_params().vector(), float(self.alpha), int(self.pred))
+        self.reset()
 
     def gain_schedule(self) -> np.ndarray:
         return self.gains
 
+    def reset(self) -> None:
+        self._cmd, self._xhat, self._z = np.zeros(len(self.gains) + 1), np.zeros(4), np.zeros(4)
+
     def control(self, t: int, y) -> float:
-        t = min(t, len(self.gains) - 1)
-        return float(self.us_ref[t, 0] + self.gains[t, 0] @ (np.asarray(y, float) - self.xs_ref[t]))
+        """The command at sample t (calls come once per sample, in order, after :meth:`reset`)."""
+        y = np.asarray(y, float)
+        if self.estimator is not None:
+            p, alpha, pred = self.estimator
+            method = 0 if self.model.integrator.value == "euler" else 1
+            estimate(y, t, self._cmd, self._xhat, p, self.dt, method, alpha, pred, self._z)
+            y = self._z
+        k = min(t, len(self.gains) - 1)
+        u = float(self.us_ref[k, 0] + self.gains[k, 0] @ (y - self.xs_ref[k]))
+        if self.command_limit is not None:
+            u = min(max(u, -self.command_limit), self.command_limit)
+        if t < len(self._cmd):
+            self._cmd[t] = u
+        return u
 
     def describe(self) -> dict:
-        return {"controller": self.name, "solver": self.solver, "command_limit": self.command_limit}
+        return {"controller": self.name, "solver": self.solver, "command_limit": self.command_limit,
+                "alpha": self.alpha, "pred": self.pred}
 
 
-def stationary_gain(model, goal, Q, R, stages: int = 20000) -> np.ndarray:
-    """The infinite-horizon LQR gain (1, 4) at the equilibrium ``goal`` (u = 0): the one Riccati solver
-    run backwards over ``stages`` steps of the constant linearization until its first gain is stationary."""
+GOAL = np.array([np.pi, 0.0, 0.0, 0.0])
+"""The boards' goal: upright at rest."""
+
+
+def stationary_lqr(model, goal, Q, R, stages: int = 20000) -> tuple[np.ndarray, np.ndarray]:
+    """The infinite-horizon LQR gain (1, 4) and cost-to-go (4, 4) at the equilibrium ``goal`` (u = 0): the
+    one Riccati solver run backwards over ``stages`` steps of the constant linearization."""
     from flexarm.ocp.lq import solve_lq
 
     As, Bs = np.empty((1, 4, 4)), np.empty((1, 4, 1))
     model.linearize_into(np.ascontiguousarray(goal[None], float), np.zeros((1, 1)), As, Bs)
     lq = solve_lq(np.repeat(As, stages, 0), np.repeat(Bs, stages, 0), Q, np.atleast_2d(R), Q)
-    return lq.K[0]
+    return lq.K[0], lq.P[0]
+
+
+def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str, Q_T=None, alpha: float = 1.0,
+             pred: int = 0) -> GainScheduleController:
+    """TV-LQR with weights Q, R (diagonals) along the plan (xs, us), then the stationary LQR at the goal
+    for the rest of ``n_steps``. ``Q_T``: the TV-LQR's final weight (None: the stationary LQR's cost-to-go,
+    so that the gains run smoothly into the top's). ``alpha``, ``pred``: the law's estimator (none by default)."""
+    from flexarm.control import TVLQR
+
+    Q, R = np.diag(np.asarray(Q, float)), float(R)
+    K_top, P_top = stationary_lqr(model, GOAL, Q, R)
+    K = TVLQR(model, xs, us, Q, R, P_top if Q_T is None else np.diag(np.asarray(Q_T, float))).gain_schedule()
+    extra = n_steps + 1 - len(xs)
+    if extra > 0:  # after the plan: hold the boards' goal, upright at rest, with the stationary LQR
+        K = np.concatenate([K, np.repeat(K_top[None], extra + 1, 0)])
+        xs = np.concatenate([xs, np.repeat(GOAL[None], extra, 0)])
+        us = np.concatenate([us, np.zeros((extra, 1))])
+    K, xs, us = K[:n_steps], xs[:n_steps + 1], us[:n_steps + 1]
+    return GainScheduleController(model=model, xs_ref=np.ascontiguousarray(xs), us_ref=np.ascontiguousarray(us),
+                                  gains=np.ascontiguousarray(K), command_limit=command_limit, name=name, alpha=alpha,
+                                  pred=pred)
 
 
 def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleController:
-    """The board controller ``name`` on plant ``preset`` over ``n_steps`` control steps, tracking ``plan``
-    = (problem, solution) of the preset's swing-up, or else that plan solved here on the preset's arm."""
-    from flexarm.app.pipeline import build_controller, nominal_plan, solve_plan
+    """The board controller ``name`` on plant ``preset`` over ``n_steps`` control steps. The baseline tracks
+    ``plan`` = (problem, solution) of the preset's swing-up, or else that plan solved here on the preset's arm;
+    the designs of :mod:`flexarm.benchmark.designs` plan their own."""
+    from flexarm.app.pipeline import nominal_plan, solve_plan
     from flexarm.app.presets import P3, PLANTS
+    from flexarm.benchmark import designs
 
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; expected one of {sorted(CONTROLLERS)} (flexarm benchmark --list)")
+    if name in designs.DESIGNS:
+        return designs.build(designs.DESIGNS[name], preset, n_steps)
     problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")
-    tvlqr = build_controller(P3, problem.model, sol.xs, sol.us)
-    K, xs, us = tvlqr.gain_schedule(), sol.xs, sol.us
-    extra = n_steps + 1 - len(xs)
-    if extra > 0:  # after the plan: hold the boards' goal, upright at rest, with the stationary LQR
-        goal = np.array([np.pi, 0.0, 0.0, 0.0])
-        K_top = stationary_gain(problem.model, goal, np.diag(P3.Q), P3.R)
-        K = np.concatenate([K, np.repeat(K_top[None], extra + 1, 0)])
-        xs = np.concatenate([xs, np.repeat(goal[None], extra, 0)])
-        us = np.concatenate([us, np.zeros((extra, 1))])
-    K, xs, us = K[:n_steps], xs[:n_steps + 1], us[:n_steps + 1]
-    return GainScheduleController(model=problem.model, xs_ref=np.ascontiguousarray(xs), us_ref=np.ascontiguousarray(us),
-                                  gains=np.ascontiguousarray(K), command_limit=PLANTS[preset].torque_limit, name=name)
+    return schedule(problem.model, sol.xs, sol.us, P3.Q, P3.R, n_steps, PLANTS[preset].torque_limit, name, Q_T=P3.Q)
 
 
 class ExternalController:
@@ -94,10 +142,7 @@ class ExternalController:
         self.controller.reset()
 
     def __call__(self, t: float, x) -> float:
-        k = int(round(t / self.controller.dt))
-        u = self.controller.control(k, x)
-        lim = self.controller.command_limit
-        return u if lim is None else float(min(max(u, -lim), lim))
+        return self.controller.control(int(round(t / self.controller.dt)), x)
 
 
 def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0) -> ExternalController:

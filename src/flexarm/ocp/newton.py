@@ -28,7 +28,7 @@ update clips u⁺ to the bound: every iterate, and so the solution, respects it 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Callable, Literal, Sequence
 
 import numpy as np
@@ -393,3 +393,24 @@ def solve_continuation(problem: OCProblem, horizons: Sequence[int], options: New
                     dt=sol.dt, cost=sol.cost, status=sol.status,
                     message=f"{len(solved)} stages solved, last T = {stages[-1]['T']}: {sol.message}",
                     nit=len(history) - len(solved), history=tuple(history), info=info)
+
+
+def solve_regularized_then_exact(problem: OCProblem, options: NewtonOptions | None = None, guess=None,
+                                 progress: Callable[[int, int, IterationRecord], None] | None = None) -> Solution:
+    """From a guess far from the optimum (default: the reference's ``us_model``, rolled out open loop):
+    regularized Newton for at most ``options.max_iter`` directions (robust far away, but only linear near
+    the optimum), then the exact Hessian from where it got (quadratic there, too curved to start from the
+    guess). The Solution is the second stage's, with both stages' history and ``info['stages']``;
+    ``progress`` gets (stage, iteration, record)."""
+    options = options or NewtonOptions()
+    guess = guess if guess is not None else (None, problem.reference.us_model)
+    first = solve_newton(problem, replace(options, initial_rollout="open_loop", hessian="regularized"), guess=guess,
+                         progress=None if progress is None else (lambda it, rec: progress(0, it, rec)))
+    if first.status is Status.DIVERGED:
+        return first
+    sol = solve_newton(problem, replace(options, initial_rollout="open_loop", hessian="exact"),
+                       guess=(first.xs, first.us),
+                       progress=None if progress is None else (lambda it, rec: progress(1, it, rec)))
+    stages = [{"T": problem.T, "hessian": h, "directions": len(s.history), "status": s.status.value, "cost": s.cost}
+              for h, s in (("regularized", first), ("exact", sol))]
+    return replace(sol, history=first.history + sol.history, info={**sol.info, "stages": stages})

@@ -126,27 +126,28 @@ def _search_transition(p, dt, n_min, n_max):
     return best_n, best_end
 
 
-def acrobot_swing_up(params: ArmParams, dt: float, T: int, amplitude: float = 1.0) -> Reference:
-    """The acrobot's swing-up reference: from hanging at rest, upright at rest (π, 0, 0, 0) from the second
+def resonant_swing_up(params: ArmParams, dt: float, T: int, amplitude: float = 1.0) -> Reference:
+    """A swing-up reference for any arm (the acrobot's, and the board plans with margin): from hanging at rest, upright at rest (π, 0, 0, 0) from the second
     sample on, and a guess
     that pumps energy into the hanging arm: ``amplitude`` [N m] at the frequency of its slowest mode.
 
-    The pendubot's curve (:func:`swing_up`) prescribes the actuated joint's angle; with link 1 passive the
-    same construction asks link 2 for hundreds of N m, so the acrobot's plan starts from resonance instead.
+    The report's pendubot curve (:func:`swing_up`) prescribes the actuated joint's angle; with link 1
+    passive the same construction asks link 2 for hundreds of N m, so the acrobot's plan starts from
+    resonance instead. The reference says nothing about the path: the cost's weights shape it.
     """
     _check_counts(T=T)
     omega = np.abs(np.linalg.eigvals(equilibrium(TwoLinkArm(params), 0.0).A).imag).min()
     xs = np.zeros((T, 4))
     xs[1:, 0] = np.pi  # from hanging at rest (the first sample is the start)
     guess = amplitude * np.sin(omega * dt * np.arange(T))[:, None]
-    return Reference(xs=xs, us=np.zeros((T, 1)), name="acrobot swing-up", transition=(0, T - 1),
+    return Reference(xs=xs, us=np.zeros((T, 1)), name="resonant swing-up", transition=(0, T - 1),
                      us_model=guess)
 
 
 def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 7500,
              n_range: tuple[int, int] = (100, 10000), n_transition: int | None = None) -> Reference:
     """The report's swing-up curve (§3.1, docs/problems.md P2) from (0, 0, 0, 0) to (π, 0, 0, 0), for
-    an arm actuated at joint 1 (a pendubot; an acrobot's is :func:`acrobot_swing_up`).
+    an arm actuated at joint 1 (a pendubot; an acrobot's is :func:`resonant_swing_up`).
 
     θ̄1 rests at 0 for n_rest samples, then follows a cubic 0 → π over n transition samples; θ̄2 and ū
     follow from the model in the Euler sense, so up to the transition's last sample (θ̄1, θ̄2, θ̇1, θ̇2, ū)
@@ -156,7 +157,7 @@ def swing_up(params: ArmParams, dt: float = 1e-3, T: int = 20000, n_rest: int = 
     """
     _check_counts(T=T, n_rest=n_rest)
     if params.actuated != 1:
-        raise ValueError("swing_up builds a pendubot's curve (joint 1 actuated); use acrobot_swing_up")
+        raise ValueError("swing_up builds a pendubot's curve (joint 1 actuated); use resonant_swing_up")
     p = params.vector()
     if n_transition is None:
         lo, hi = n_range

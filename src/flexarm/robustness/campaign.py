@@ -35,7 +35,7 @@ import numpy as np
 
 from flexarm.sim.goal import final_success, first_within, wrapped_error
 from flexarm.model.params import ArmParams
-from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.loop import NO_ESTIMATOR, run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
@@ -194,7 +194,7 @@ def _batch_chunk(job):
     xs_ref, us_ref, K, limit, X0, a, goal, eps = job
     R = X0.shape[0]
     final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(xs_ref, us_ref, K, limit, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
+    run_batch(xs_ref, us_ref, K, limit, *NO_ESTIMATOR, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
               a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged, reached)
     return final, diverged, reached
 

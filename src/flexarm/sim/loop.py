@@ -8,28 +8,35 @@ import time as _time
 import numpy as np
 from numba import njit, prange
 
+from flexarm.control.estimator import estimate
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, first_within, run_status
 from flexarm.sim.plant import Plant, advance, measure
 from flexarm.sim.trace import Trace
 
 
+NO_ESTIMATOR = (np.zeros(12), 1.0, 0)
+"""The estimator arguments (p_nom, alpha, pred) of a law that acts on the measurement itself."""
+
+
 @njit(cache=True)
-def _run_gains(xs_ref, us_ref, K, cmd_limit, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay,
-               pushes, seed, dt, method, substeps, max_speed, xs, us):
-    """One closed-loop run of u = clip(ū + K (y − x̄), ±cmd_limit); fills xs (T, 4), us (T-1, 1). Returns
-    the first diverged sample or -1."""
+def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+               delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of u = clip(ū + K (x̂ − x̄), ±cmd_limit), x̂ the estimate of
+    :func:`flexarm.control.estimator.estimate` (the measurement y itself when alpha = 1, pred = 0) on the
+    nominal parameters p_nom; fills xs (T, 4), us (T-1, 1). Returns the first diverged sample or -1."""
     N = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
     cmd = np.empty(N)
-    y = np.empty(4)
+    y, xhat, z = np.empty(4), np.empty(4), np.empty(4)
     tau_prev = np.zeros(1)
     xs[0] = x0
     for t in range(N):
         measure(xs, t, mdelay, sig_meas, rng, y)
+        estimate(y, t, cmd, xhat, p_nom, dt, method, alpha, pred, z)
         v = us_ref[t, 0]
         for j in range(4):
-            v += K[t, 0, j] * (y[j] - xs_ref[t, j])
+            v += K[t, 0, j] * (z[j] - xs_ref[t, j])
         cmd[t] = min(max(v, -cmd_limit), cmd_limit)
         if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
                   substeps, max_speed, rng, tau_prev):
@@ -40,8 +47,8 @@ def _run_gains(xs_ref, us_ref, K, cmd_limit, x0, p, sig_meas, sig_proc, sig_tau,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(xs_ref, us_ref, K, cmd_limit, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay,
-              pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
+def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+              delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
     one success test of :mod:`flexarm.sim.goal`).
@@ -50,6 +57,8 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, X0, p, sig_meas, sig_proc, sig_tau, 
     ----------
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
     cmd_limit : the controller's own bound on its command [N m] (inf: none)
+    p_nom, alpha, pred : the law's estimator (``NO_ESTIMATOR``: none): nominal parameters, velocity filter gain,
+        assumed measurement delay [samples]
     X0 : (R, 4) start of each run
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
         :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
@@ -61,12 +70,18 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, X0, p, sig_meas, sig_proc, sig_tau, 
     for r in prange(R):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_gains(xs_ref, us_ref, K, cmd_limit, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+        bad = _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         diverged_at[r] = bad
         last = T - 1 if bad < 0 else bad - 1
         final[r] = xs[last]
         reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+
+
+def estimator_args(controller) -> tuple:
+    """(p_nom, alpha, pred) of a gain-schedule controller's estimator (``NO_ESTIMATOR`` if it has none)."""
+    est = getattr(controller, "estimator", None)
+    return NO_ESTIMATOR if est is None else est
 
 
 # ---- single runs ----------------------------------------------------------------------------------
@@ -127,9 +142,10 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     limit = np.inf if controller.command_limit is None else float(controller.command_limit)
     if gains is not None:
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
-        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], limit, x0, *args, xs[:2].copy(), us[:1].copy())
+        est = estimator_args(controller)
+        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], limit, *est, x0, *args, xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
-        bad = _run_gains(xs_ref, us_ref, gains, limit, x0, *args, xs, us)
+        bad = _run_gains(xs_ref, us_ref, gains, limit, *est, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})

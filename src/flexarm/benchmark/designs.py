@@ -1,0 +1,79 @@
+"""Board controllers designed for the boards: a swing-up planned with the boards' own trade-offs and a
+torque margin, tracked by TV-LQR that runs smoothly into the LQR at the top.
+
+The baseline tracks the report's swing-up (planned to ride the 6 N m limit and to follow the report's
+curve), which leaves its feedback no authority and scores poorly on torque and smoothness. A design here
+plans from the hanging arm towards upright with a cost that weighs what the boards weigh (the angles'
+distance from the top, the velocities, the torque) and a bound ``u_plan`` below the actuator's, so the
+feedback keeps ``limit − u_plan`` for itself; the TV-LQR's final weight is the top LQR's cost-to-go.
+Every number is a field: :mod:`flexarm.benchmark.tuning` searches them on the boards.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class MarginDesign:
+    """A swing-up plan with margin and its TV-LQR. Defaults: the values the board search chose."""
+
+    name: str = "tvlqr-margin"
+    horizon: float = 3.0
+    """Length of the plan [s]; the LQR at the top holds the rest of a board's run."""
+    u_plan: float = 3.0
+    """The plan's torque bound [N m], below the actuator's: the feedback's margin."""
+    Q: tuple[float, ...] = (1.0, 1.0, 0.1, 0.1)
+    """The plan's state weight (diagonal), towards upright at rest."""
+    R: float = 4.0
+    """The plan's torque weight."""
+    Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
+    """The plan's final weight: arrive upright at rest."""
+    Q_track: tuple[float, ...] = (1e4, 1e4, 100.0, 100.0)
+    """TV-LQR's and the top LQR's state weight (diagonal)."""
+    R_track: float = 1.0
+    """TV-LQR's and the top LQR's torque weight."""
+    alpha: float = 1.0
+    """The velocity filter's gain of the estimator (1: the measured velocity as it is)."""
+    pred: int = 0
+    """The measurement delay the estimator compensates [samples] (0: none)."""
+
+    def describe(self) -> dict:
+        return asdict(self)
+
+
+DESIGNS = {"tvlqr-margin": MarginDesign()}
+"""The designs selectable by name (``flexarm benchmark --controller``)."""
+
+
+def plan(design: MarginDesign, preset: str):
+    """(problem, solution): the design's swing-up on the preset's arm, solved by regularized then exact
+    Newton from the hanging arm's resonance. Raises ValueError if it does not converge."""
+    from flexarm.app.presets import PLANTS
+    from flexarm.model.arm import TwoLinkArm
+    from flexarm.model.discretize import discretize
+    from flexarm.ocp.cost import TrackingCost
+    from flexarm.ocp.newton import NewtonOptions, solve_regularized_then_exact
+    from flexarm.ocp.problem import OCProblem
+    from flexarm.ocp.reference import resonant_swing_up
+
+    pr = PLANTS[preset]
+    T = int(round(design.horizon / pr.dt)) + 1
+    model = discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator)
+    cost = TrackingCost(np.diag(design.Q), np.array([[design.R]]), np.diag(design.Q_T))
+    problem = OCProblem(model, resonant_swing_up(pr.params, pr.dt, T), cost, name=design.name, u_max=design.u_plan)
+    sol = solve_regularized_then_exact(problem, NewtonOptions(max_iter=150, keep_iterates=False))
+    if not sol.success:
+        raise ValueError(f"the {design.name} plan on {preset!r} did not converge ({sol.message})")
+    return problem, sol
+
+
+def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
+    """The design's board controller over ``n_steps`` steps (its plan solved here unless ``planned``)."""
+    from flexarm.app.presets import PLANTS
+    from flexarm.benchmark.controllers import schedule
+
+    problem, sol = planned if planned is not None else plan(design, preset)
+    return schedule(problem.model, sol.xs, sol.us, design.Q_track, design.R_track, n_steps,
+                    PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred)
