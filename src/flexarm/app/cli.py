@@ -436,6 +436,51 @@ def cmd_benchmark(args) -> int:
     return 0
 
 
+def cmd_tune(args) -> int:
+    """``flexarm tune``: search a board design's free numbers on the boards (optuna's TPE), then score the
+    best on the full grid with seeds other than the tuning seed; writes history.csv, best.json, the
+    holdout rows and figures/search.png."""
+    from flexarm._io import save_figure, write_json
+    from flexarm.app.presets import PLANTS
+    from flexarm.benchmark import tuning
+    from flexarm.viz import plotting
+
+    if args.trials < 1:
+        raise ConfigError(f"--trials must be >= 1, got {args.trials}")
+    if args.seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    if args.objective not in tuning.OBJECTIVES:
+        raise ConfigError(f"--objective must be one of {list(tuning.OBJECTIVES)}, got {args.objective!r}")
+    if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
+        raise ConfigError(f"preset {args.preset!r} is not a benchmark plant")
+    with artifacts.output_dir(args.out, args.force) as out:
+        t0 = time.perf_counter()
+
+        def show(h):
+            print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {h['robustness']:.3f}  "
+                  f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s)", flush=True)
+
+        best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show)
+        artifacts.write_table_csv(out / "history.csv", history)
+        print("scoring the best on the full grid, seeds 0 and 2 ...", flush=True)
+        holdout = tuning.holdout(best, args.preset)
+        write_json(out / "best.json", {"design": best.describe(), "objective": args.objective,
+                                       "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
+                                                        "repetitions": tuning.TUNING_GRID.repetitions,
+                                                        "n_perturbations": tuning.TUNING_GRID.n_perturbations,
+                                                        "seed": tuning.TUNING_GRID.seed},
+                                       "best_value": max(h["value"] for h in history), "holdout": holdout,
+                                       "wall_time_s": time.perf_counter() - t0})
+        save_figure(plotting.search_history(history, tuning.best_so_far(history), args.objective),
+                    out / "figures" / "search.png")
+    best_trial = max(history, key=lambda h: h["value"])
+    print(f"best trial {best_trial['trial']}: robustness {best_trial['robustness']:.3f}, performance "
+          f"{best_trial['performance']:.3f} on the tuning board; full grid: "
+          + ", ".join(f"seed {s} {r['score']:.3f}" for s, r in zip((0, 2), holdout)))
+    print(f"{time.perf_counter() - t0:.0f} s in all; wrote {args.out}/best.json, history.csv, figures/search.png")
+    return 0
+
+
 def cmd_animate(args) -> int:
     """``flexarm animate``: show a tracking run (a --trace file, or a plan solved and tracked here) in a
     window, or write it to a GIF or MP4 with --save. Returns 0; no usable display is a ValueError
@@ -605,6 +650,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="benchmark", metavar="DIR", help="output directory (default benchmark)")
     p.add_argument("--force", action="store_true", help="replace a directory that already has files")
     p.set_defaults(func=cmd_benchmark)
+
+    p = sub.add_parser("tune", help="search a board design's weights, margin and estimator on the boards (optuna)")
+    p.add_argument("--trials", type=int, default=60, help="trials of the search (default 60, about 3 s each)")
+    p.add_argument("--objective", default="robustness", help="robustness (v2's score) or balanced (the lower of "
+                   "robustness / 0.93 and performance / 0.70)")
+    p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
+    p.add_argument("--out", default="tune", metavar="DIR", help="output directory (default tune)")
+    p.add_argument("--force", action="store_true", help="replace a directory that already has files")
+    p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser("all", help="the main job: P1..P5 with every figure and report.html")
     _common(p, out="results", sets=False,

@@ -21,6 +21,8 @@ CONTROLLERS = {
     "tvlqr-margin": "a 3 s swing-up planned for the boards (torque, velocity and the distance from the top "
                     "weighed; planned within 3 of the 6 N m), TV-LQR into the LQR at the top "
                     "(flexarm.benchmark.designs)",
+    "tvlqr-robust": "the same design with the weights, margin and estimator (velocity filter α = 0.58, 20 ms "
+                    "of delay compensated) that a search on the boards chose for robustness",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 
@@ -94,14 +96,16 @@ def stationary_lqr(model, goal, Q, R, stages: int = 20000) -> tuple[np.ndarray, 
 
 
 def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str, Q_T=None, alpha: float = 1.0,
-             pred: int = 0) -> GainScheduleController:
+             pred: int = 0, top=None) -> GainScheduleController:
     """TV-LQR with weights Q, R (diagonals) along the plan (xs, us), then the stationary LQR at the goal
     for the rest of ``n_steps``. ``Q_T``: the TV-LQR's final weight (None: the stationary LQR's cost-to-go,
-    so that the gains run smoothly into the top's). ``alpha``, ``pred``: the law's estimator (none by default)."""
+    so that the gains run smoothly into the top's). ``alpha``, ``pred``: the law's estimator (none by default).
+    ``top``: (Q, R) of the top's LQR (None: the tracking's)."""
     from flexarm.control import TVLQR
 
     Q, R = np.diag(np.asarray(Q, float)), float(R)
-    K_top, P_top = stationary_lqr(model, GOAL, Q, R)
+    Q_top, R_top = (Q, R) if top is None else (np.diag(np.asarray(top[0], float)), float(top[1]))
+    K_top, P_top = stationary_lqr(model, GOAL, Q_top, R_top)
     K = TVLQR(model, xs, us, Q, R, P_top if Q_T is None else np.diag(np.asarray(Q_T, float))).gain_schedule()
     extra = n_steps + 1 - len(xs)
     if extra > 0:  # after the plan: hold the boards' goal, upright at rest, with the stationary LQR

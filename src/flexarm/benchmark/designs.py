@@ -34,6 +34,10 @@ class MarginDesign:
     """TV-LQR's and the top LQR's state weight (diagonal)."""
     R_track: float = 1.0
     """TV-LQR's and the top LQR's torque weight."""
+    Q_top: tuple[float, ...] | None = None
+    """The top LQR's state weight (diagonal), None: ``Q_track``; the swing and the top may want other gains."""
+    R_top: float | None = None
+    """The top LQR's torque weight, None: ``R_track``."""
     alpha: float = 1.0
     """The velocity filter's gain of the estimator (1: the measured velocity as it is)."""
     pred: int = 0
@@ -43,7 +47,15 @@ class MarginDesign:
         return asdict(self)
 
 
-DESIGNS = {"tvlqr-margin": MarginDesign()}
+DESIGNS = {
+    "tvlqr-margin": MarginDesign(),
+    # `flexarm tune --trials 120` (sampler seed 0) on robustness v2's reduced grid with seed 1, its best
+    # eight re-scored on the full grid with seed 3 and the best of those kept; reported on seeds 0 and 2
+    "tvlqr-robust": MarginDesign(
+        name="tvlqr-robust", u_plan=3.2469, R=3.8251, Q=(1.0, 1.0, 0.14357, 0.14357),
+        Q_track=(312.46, 312.46, 107.07, 107.07), R_track=53.448, Q_top=(772.79, 772.79, 57.058, 57.058),
+        R_top=43.534, alpha=0.58019, pred=10),
+}
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
 
@@ -76,4 +88,6 @@ def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
 
     problem, sol = planned if planned is not None else plan(design, preset)
     return schedule(problem.model, sol.xs, sol.us, design.Q_track, design.R_track, n_steps,
-                    PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred)
+                    PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred,
+                    top=None if design.Q_top is None and design.R_top is None else
+                    (design.Q_top or design.Q_track, design.R_track if design.R_top is None else design.R_top))

@@ -394,3 +394,19 @@ def board_sweeps(rows: list[dict], title: str = "") -> Figure:
     axes[0].set_ylabel("success rate")
     axes[3].set_ylabel("success rate")
     return fig
+
+
+def search_history(history: list[dict], best, objective: str) -> Figure:
+    """A design search: each trial's objective, robustness and performance, and the best so far."""
+    fig, axes = _rows(2, f"Design search ({objective}): {len(history)} trials")
+    n = np.arange(len(history))
+    axes[0].plot(n, [h["value"] for h in history], "o", ms=3, label="trial")
+    axes[0].plot(n, best, "-", lw=1.4, label="best so far")
+    axes[0].set_ylabel("objective")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(n, [h["robustness"] for h in history], "o", ms=3, label="robustness v2 (tuning grid)")
+    axes[1].plot(n, [h["performance"] for h in history], "s", ms=3, label="performance v2")
+    axes[1].set_ylabel("score")
+    axes[1].legend(fontsize=8)
+    axes[-1].set_xlabel("trial")
+    return fig

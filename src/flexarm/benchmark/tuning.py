@@ -1,0 +1,107 @@
+"""Design by campaign: the free numbers of a :class:`~flexarm.benchmark.designs.MarginDesign` searched on
+flexarm's boards, which run in about a second where the suite's harness takes hours.
+
+Each trial plans the design's swing-up, builds its controller and scores it on the tuning board
+(robustness v2 on a reduced grid with its own seed, and performance v2); optuna's TPE sampler proposes
+the next. What is tuned on the tuning seed is to be reported on other seeds and the full grid
+(:func:`holdout`), so that an over-fitted design shows.
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from flexarm.benchmark import designs
+from flexarm.benchmark.boards import board_row
+from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
+
+TUNING_GRID = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, seed=1)
+"""The board a search scores on: the suite's reduced grid, seed 1 (the reported rows use seed 0)."""
+OBJECTIVES = ("robustness", "balanced")
+"""'robustness': robustness v2's overall score; 'balanced': the lower of robustness / 0.93 and
+performance / 0.70 (the issue's targets), so neither is given up for the other."""
+
+
+def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
+    """The design a trial proposes: every free number of the plan, the feedback and the estimator."""
+    qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
+    qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
+    ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
+    tv = trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True)
+    return dataclasses.replace(
+        base,
+        u_plan=trial.suggest_float("u_plan", 1.5, 5.5),
+        R=trial.suggest_float("R", 0.5, 50.0, log=True),
+        Q=(1.0, 1.0) + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2,
+        Q_track=(qa, qa, qv, qv),
+        R_track=trial.suggest_float("R_track", 0.1, 100.0, log=True),
+        Q_top=(ta, ta, tv, tv),
+        R_top=trial.suggest_float("R_top", 0.1, 100.0, log=True),
+        alpha=trial.suggest_float("alpha", 0.05, 1.0),
+        pred=trial.suggest_int("pred", 0, 12))
+
+
+def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 = TUNING_GRID) -> dict:
+    """The design's robustness v2 row on ``board`` and its performance v2 row (a plan that does not
+    converge scores 0 on both)."""
+    try:
+        planned = designs.plan(design, preset)
+    except ValueError as exc:
+        return {"robustness": 0.0, "performance": 0.0, "error": str(exc)}
+    ctrl = designs.build(design, preset, steps(board.t_final, planned[0].dt), planned=planned)
+    rob, _ = board_row("robustness-v2", ctrl, preset, board)
+    perf, _ = board_row("performance-v2", ctrl, preset)
+    return {"robustness": rob["score"], "performance": perf["score"], **{f"r_{k}": v for k, v in rob["criteria"].items()}}
+
+
+def objective_value(scores: dict, objective: str) -> float:
+    if objective == "robustness":
+        return scores["robustness"]
+    return min(scores["robustness"] / 0.93, scores["performance"] / 0.70)
+
+
+def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", seed: int = 0,
+           base: designs.MarginDesign | None = None, progress=None) -> tuple[designs.MarginDesign, list[dict]]:
+    """Run ``trials`` trials of TPE from ``base`` (tvlqr-margin's defaults, which trial 0 scores);
+    returns the best design and the history, one dict per trial (its parameters, scores, value, time)."""
+    import optuna
+
+    if objective not in OBJECTIVES:
+        raise ValueError(f"unknown objective {objective!r}; expected one of {list(OBJECTIVES)}")
+    base = base or designs.DESIGNS["tvlqr-margin"]
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
+    top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
+    study.enqueue_trial({"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
+                         "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha,
+                         "pred": base.pred, "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top})
+    history = []
+
+    def run(trial):
+        t0 = time.perf_counter()
+        design = propose(trial, base)
+        scores = evaluate(design, preset)
+        value = objective_value(scores, objective)
+        history.append({"trial": trial.number, **trial.params, **scores, "value": value,
+                        "seconds": time.perf_counter() - t0})
+        if progress is not None:
+            progress(history[-1])
+        return value
+
+    study.optimize(run, n_trials=trials)
+    best = propose(optuna.trial.FixedTrial(study.best_params), base)
+    return best, history
+
+
+def holdout(design: designs.MarginDesign, preset: str = "dp-c1.1", seeds=(0, 2)) -> list[dict]:
+    """The design's full-grid robustness v2 rows on ``seeds`` (none of them the tuning seed)."""
+    planned = designs.plan(design, preset)
+    ctrl = designs.build(design, preset, steps(10.0, planned[0].dt), planned=planned)
+    return [board_row("robustness-v2", ctrl, preset, RobustnessV2(seed=s))[0] for s in seeds]
+
+
+def best_so_far(history: list[dict]) -> np.ndarray:
+    """The running maximum of the trials' objective values."""
+    return np.maximum.accumulate([h["value"] for h in history])

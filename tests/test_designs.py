@@ -1,0 +1,72 @@
+"""The board designs: each swings up and holds the nominal benchmark pendubot, the search's pieces, and a
+reduced robustness board in CI with the design's estimator (sampled and batched runs agree)."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from flexarm.benchmark import designs, score, tuning
+from flexarm.benchmark.boards import board_row
+from flexarm.benchmark.controllers import ExternalController, build
+from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
+
+
+@pytest.fixture(scope="module", params=["tvlqr-margin", "tvlqr-robust"])
+def controller(request):
+    return build(request.param, "dp-c1.1", steps(10.0, 0.002))
+
+
+def test_each_design_swings_up_and_holds_the_nominal_pendubot(controller):
+    row, res = board_row("performance-v2", controller, "dp-c1.1")
+    assert np.allclose(res["xs"][-1], [np.pi, 0, 0, 0], atol=1e-3)
+    assert row["criteria"]["swingup_time"] < 1.3 and row["criteria"]["max_tau"] < 4.0  # within its plan's margin
+    assert row["score"] > 0.65  # DP's TV-LQR: 0.526
+
+
+def test_the_designs_plan_keeps_its_torque_margin():
+    d = designs.DESIGNS["tvlqr-margin"]
+    problem, sol = designs.plan(d, "dp-c1.1")
+    assert sol.success and np.abs(sol.us).max() <= d.u_plan + 1e-9
+    assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-3)
+    assert np.allclose(problem.model.rollout(sol.xs[0], sol.us[:-1]), sol.xs, atol=1e-8)
+
+
+class Wrapped:
+    def __init__(self, inner):
+        self.inner = inner
+
+    def reset(self):
+        self.inner.reset()
+
+    def __call__(self, t, x):
+        return self.inner(t, x)
+
+
+def test_the_estimator_runs_the_same_in_the_kernel_and_sample_by_sample():
+    ctrl = build("tvlqr-robust", "dp-c1.1", steps(10.0, 0.002))
+    assert ctrl.estimator is not None and ctrl.pred == 10
+    board = RobustnessV2(n_var=3, repetitions=2, n_perturbations=2)
+    batched, rb = board_row("robustness-v2", ctrl, "dp-c1.1", board)
+    sampled, rs = board_row("robustness-v2", Wrapped(ExternalController(ctrl)), "dp-c1.1", board)
+    assert [r["success"] for r in rs["rows"]] == [r["success"] for r in rb["rows"]]
+    assert sampled["criteria"] == batched["criteria"]
+
+
+def test_a_reduced_robustness_board_of_the_robust_design():
+    row = score("robustness-v2", build("tvlqr-robust", "dp-c1.1", steps(10.0, 0.002)), grid=(7, 3, 10))
+    # the baseline on this board: 0.629; the design: velocity noise, delay, response and torque noise all kept
+    assert row["score"] > 0.85
+    assert row["criteria"]["delay"] >= 0.85 and row["criteria"]["velocity_noise"] >= 0.85
+
+
+def test_a_search_trial_proposes_a_design_and_scores_it():
+    optuna = pytest.importorskip("optuna")
+    trial = optuna.trial.FixedTrial({"Q_track_angle": 1e3, "Q_track_velocity": 10.0, "Q_top_angle": 1e3,
+                                     "Q_top_velocity": 10.0, "u_plan": 3.0, "R": 4.0, "Q_velocity": 0.1,
+                                     "R_track": 1.0, "R_top": 1.0, "alpha": 0.5, "pred": 2})
+    d = tuning.propose(trial, designs.DESIGNS["tvlqr-margin"])
+    assert d.Q_track == (1e3, 1e3, 10.0, 10.0) and d.pred == 2 and d.alpha == 0.5
+    assert tuning.objective_value({"robustness": 0.93, "performance": 0.35}, "balanced") == pytest.approx(0.5)
+    assert list(tuning.best_so_far([{"value": v} for v in (0.2, 0.5, 0.3)])) == [0.2, 0.5, 0.5]
+    bad = dataclasses.replace(d, u_plan=0.05)  # too weak to swing up: the plan fails and scores 0
+    assert tuning.evaluate(bad, "dp-c1.1")["robustness"] == 0.0
