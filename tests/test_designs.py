@@ -63,7 +63,8 @@ def test_a_search_trial_proposes_a_design_and_scores_it():
     optuna = pytest.importorskip("optuna")
     trial = optuna.trial.FixedTrial({"Q_track_angle": 1e3, "Q_track_velocity": 10.0, "Q_top_angle": 1e3,
                                      "Q_top_velocity": 10.0, "u_plan": 3.0, "R": 4.0, "Q_velocity": 0.1,
-                                     "R_track": 1.0, "R_top": 1.0, "alpha": 0.5, "pred": 2})
+                                     "R_track": 1.0, "R_top": 1.0, "alpha": 0.5, "pred": 2,
+                                     "Q_angle": 1.0, "horizon": 3.0})
     d = tuning.propose(trial, designs.DESIGNS["tvlqr-margin"])
     assert d.Q_track == (1e3, 1e3, 10.0, 10.0) and d.pred == 2 and d.alpha == 0.5
     assert tuning.objective_value({"robustness": 0.93, "performance": 0.35}, "balanced") == pytest.approx(0.5)

@@ -401,6 +401,9 @@ def cmd_benchmark(args) -> int:
         print(f"building {args.controller} on {args.preset} ...", flush=True)
         controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
         built = time.perf_counter() - t0
+        if args.board == "robustness-v2" and controller.__class__.__name__ != "GainScheduleController":
+            print(f"{args.controller} is called once per sample ({board.name}: every run of 5000 samples in "
+                  "Python); this takes long, minutes per hundred runs", flush=True)
         row, res = board_row(args.board, controller, args.preset, board)
         criteria, score = row["criteria"], row["score"]
         if args.board == "robustness-v2":
@@ -428,6 +431,10 @@ def cmd_benchmark(args) -> int:
     print(f"{args.board} · {args.controller} · {args.preset}: score {score:.3f}")
     for c, v in criteria.items():
         print(f"  {c:<16} {v:.4g}")
+    st = row["step_time_us"]
+    if st["median"] is not None:
+        print(f"  step time median {st['median']:.0f} µs, p99 {st['p99']:.0f} µs of the {st['budget']:.0f} µs sample"
+              + ("" if st["within_budget"] else ": OVER the real-time budget"))
     if args.compare:
         print("published rows:")
         for p in PUBLISHED[args.board]:

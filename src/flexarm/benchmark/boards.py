@@ -120,15 +120,41 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
     else:
         c, control = _sampled(controller, dt)
         xs, us, zeros = np.empty((N + 1, 4)), np.empty((N, 1)), np.zeros((N, 1))
+        times = []
         for r in range(R):
             c.reset()
-            _, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), _plant_args(a, r), xs, us)
+            t_r, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), _plant_args(a, r), xs, us)
+            times.append(t_r[: N if stopped[r] < 0 else stopped[r]])
             final[r] = xs[N if stopped[r] < 0 else stopped[r] - 1]
     wall = time.perf_counter() - started
+    if K is not None:  # the law's own cost, as a harness calls it, along its reference
+        times = [call_times(controller, dt, controller.xs_ref)]
     success = final_success(final, stopped, GOAL, eps)
     return {"scores": scores(board, criterion, value, success), "runs": R, "kernel_time_s": wall,
+            "call_times": np.concatenate(times),
             "rows": [{"criterion": c, "parameter": l, "value": float(v), "success": bool(s)}
                      for c, l, v, s in zip(criterion, label, value, success)]}
+
+
+def call_times(controller, dt: float, xs) -> np.ndarray:
+    """The time [s] of each call ``tau = c(t, x)`` as another harness makes them, along the states xs."""
+    c, _ = _sampled(controller, dt)
+    c.reset()
+    out = np.empty(len(xs) - 1)
+    for k in range(len(xs) - 1):
+        t0 = time.perf_counter()
+        c(k * dt, xs[k])
+        out[k] = time.perf_counter() - t0
+    return out
+
+
+def step_time(times, dt: float) -> dict:
+    """A row's real-time figures: median and p99 of the calls [µs] against the sample time."""
+    times = np.asarray(times, float)
+    if times.size == 0:
+        return {"median": None, "p99": None, "budget": dt * 1e6, "within_budget": None}
+    p99 = float(np.percentile(times, 99) * 1e6)
+    return {"median": float(np.median(times) * 1e6), "p99": p99, "budget": dt * 1e6, "within_budget": p99 < dt * 1e6}
 
 
 def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: float, integrator: str) -> dict:
@@ -139,12 +165,14 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
     if _schedule(controller) is not None:
         trace = simulate(controller, np.zeros(4), plant, tolerance=(0.35, 0.35, 1.0, 1.0))
         time_, xs, us, out["trace"] = trace.time, trace.xs, trace.us[:, 0], trace
+        out["call_times"] = call_times(controller, dt, xs)
     else:
         N = steps(T_FINAL["performance-v2"], dt)
         c, control = _sampled(controller, dt)
         c.reset()
         xs, u = np.empty((N + 1, 4)), np.empty((N, 1))
-        run_sampled(control, np.inf, np.zeros((N, 1)), np.zeros(4), _plant_args(plant.arrays(), 0), xs, u)
+        out["call_times"], _, _ = run_sampled(control, np.inf, np.zeros((N, 1)), np.zeros(4),
+                                              _plant_args(plant.arrays(), 0), xs, u)
         time_, us = np.arange(N + 1) * dt, np.append(u[:, 0], u[-1, 0])
     taus = np.zeros((len(time_), 2))
     taus[:, params.actuated - 1] = us
@@ -171,19 +199,17 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
         res = run_robustness_v2(board, controller, params, torque_limit, dt, method)
         extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
                           "n_perturbations": board.n_perturbations}, "runs": res["runs"],
-                 "kernel_time_s": res["kernel_time_s"], "variant": board.name}
+                 "kernel_time_s": res["kernel_time_s"], "variant": board.name,
+                 "step_time_us": step_time(res["call_times"], dt)}
         criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
     elif name == "performance-v2":
         res = run_performance_v2(controller, params, torque_limit, dt, preset.integrator)
-        criteria, score, extra = res["criteria"], res["score"], {}
+        criteria, score, extra = res["criteria"], res["score"], {"step_time_us": step_time(res["call_times"], dt)}
     elif name == "global":
         c, _ = _sampled(controller, dt)
         res = global_policy.run_global(global_policy.GlobalPolicy(), c, params, dt, preset.integrator)
-        calls = res["call_times"]
         criteria, score = res["criteria"], res["score"]
-        extra = {"status": res["status"], "message": res["message"],
-                 "step_time_us": {"median": float(np.median(calls) * 1e6) if len(calls) else None,
-                                  "p99": float(np.percentile(calls, 99) * 1e6) if len(calls) else None}}
+        extra = {"status": res["status"], "message": res["message"], "step_time_us": step_time(res["call_times"], dt)}
     else:
         raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
     row = {"board": name, "controller": getattr(controller, "name", type(controller).__name__), "preset": preset_name,

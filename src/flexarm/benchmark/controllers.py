@@ -23,6 +23,10 @@ CONTROLLERS = {
                     "(flexarm.benchmark.designs)",
     "tvlqr-robust": "the same design with the weights, margin and estimator (velocity filter α = 0.58, 20 ms "
                     "of delay compensated) that a search on the boards chose for robustness",
+    "tvlqr-smooth": "the same design as a search chose it for performance v2",
+    "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window, box on the torque) towards the "
+                   "nearest upright, warm-started along tvlqr-robust's plan; swings up again after a reset. Called "
+                   "per sample: robustness v2's full grid takes about half an hour",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 
@@ -130,6 +134,8 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
         raise ValueError(f"unknown controller {name!r}; expected one of {sorted(CONTROLLERS)} (flexarm benchmark --list)")
     if name in designs.DESIGNS:
         return designs.build(designs.DESIGNS[name], preset, n_steps)
+    if name in designs.NMPC_DESIGNS:
+        return designs.build_nmpc(designs.NMPC_DESIGNS[name], preset, n_steps)
     problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")
@@ -149,7 +155,7 @@ class ExternalController:
         return self.controller.control(int(round(t / self.controller.dt)), x)
 
 
-def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0) -> ExternalController:
+def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
     """The board controller ``name`` for plant ``preset``, callable as ``tau = c(t, x)`` by any harness."""
     from flexarm.app.presets import PLANTS
 
@@ -158,5 +164,6 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0) -
     from flexarm.benchmark.robustness_v2 import steps
 
     # one step more than a board's run: a harness may ask for the torque at t_final itself
-    return ExternalController(build(name, preset, steps(t_final, PLANTS[preset].dt) + 1))
+    c = build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
+    return ExternalController(c) if isinstance(c, GainScheduleController) else c
 

@@ -55,6 +55,10 @@ DESIGNS = {
         name="tvlqr-robust", u_plan=3.2469, R=3.8251, Q=(1.0, 1.0, 0.14357, 0.14357),
         Q_track=(312.46, 312.46, 107.07, 107.07), R_track=53.448, Q_top=(772.79, 772.79, 57.058, 57.058),
         R_top=43.534, alpha=0.58019, pred=10),
+    # `flexarm tune --objective performance` (80 trials): the best of performance v2, which has no seeds
+    "tvlqr-smooth": MarginDesign(
+        name="tvlqr-smooth", u_plan=3.115, R=10.035, Q=(1.0, 1.0, 0.311, 0.311), Q_track=(3645.5, 3645.5, 14.96, 14.96),
+        R_track=83.21, Q_top=(85.711, 85.711, 109.29, 109.29), R_top=40.043, alpha=0.597, pred=2),
 }
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
@@ -91,3 +95,38 @@ def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
                     PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred,
                     top=None if design.Q_top is None and design.R_top is None else
                     (design.Q_top or design.Q_track, design.R_track if design.R_top is None else design.R_top))
+
+
+@dataclass(frozen=True)
+class NMPCDesign:
+    """Real-time-iteration NMPC towards the nearest upright (:class:`flexarm.control.nmpc.SwingUpNMPC`),
+    warm-started along the plan and gains of the board design ``start``: it swings up again from
+    wherever a reset leaves the arm. Its weights were chosen on the global board (seed 333) from a
+    handful of runs and are reported on seeds 1 and 2 as well."""
+
+    name: str = "nmpc-global"
+    start: str = "tvlqr-robust"
+    """The design whose plan and TV-LQR warm-start the first windows."""
+    horizon: int = 300
+    """The window [samples]: 0.6 s at 2 ms."""
+    Q: tuple[float, ...] = (30.0, 30.0, 0.14, 0.14)
+    R: float = 1.0
+    Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
+
+    def describe(self) -> dict:
+        return asdict(self)
+
+
+NMPC_DESIGNS = {"nmpc-global": NMPCDesign()}
+
+
+def build_nmpc(design: NMPCDesign, preset: str, n_steps: int):
+    """The NMPC board controller (called per sample: it is no gain schedule)."""
+    from flexarm.app.presets import PLANTS
+    from flexarm.control.nmpc import SwingUpNMPC
+
+    start = build(DESIGNS[design.start], preset, n_steps)
+    c = SwingUpNMPC(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
+                    design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit)
+    c.name = design.name
+    return c

@@ -14,14 +14,15 @@ import time
 import numpy as np
 
 from flexarm.benchmark import designs
-from flexarm.benchmark.boards import board_row
+from flexarm.benchmark.boards import T_FINAL, board_row
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
 TUNING_GRID = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, seed=1)
 """The board a search scores on: the suite's reduced grid, seed 1 (the reported rows use seed 0)."""
-OBJECTIVES = ("robustness", "balanced")
-"""'robustness': robustness v2's overall score; 'balanced': the lower of robustness / 0.93 and
-performance / 0.70 (the issue's targets), so neither is given up for the other."""
+OBJECTIVES = ("robustness", "performance", "balanced")
+"""'robustness': robustness v2's overall score; 'performance': performance v2's (robustness is not run);
+'balanced': the lower of robustness / 0.93 and performance / 0.70 (the issue's targets), so neither is
+given up for the other."""
 
 
 def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
@@ -34,7 +35,9 @@ def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
         base,
         u_plan=trial.suggest_float("u_plan", 1.5, 5.5),
         R=trial.suggest_float("R", 0.5, 50.0, log=True),
-        Q=(1.0, 1.0) + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2,
+        Q=(trial.suggest_float("Q_angle", 0.1, 10.0, log=True),) * 2
+          + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2,
+        horizon=trial.suggest_categorical("horizon", [2.5, 3.0, 4.0]),
         Q_track=(qa, qa, qv, qv),
         R_track=trial.suggest_float("R_track", 0.1, 100.0, log=True),
         Q_top=(ta, ta, tv, tv),
@@ -43,22 +46,24 @@ def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
         pred=trial.suggest_int("pred", 0, 12))
 
 
-def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 = TUNING_GRID) -> dict:
-    """The design's robustness v2 row on ``board`` and its performance v2 row (a plan that does not
-    converge scores 0 on both)."""
+def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 | None = TUNING_GRID) -> dict:
+    """The design's robustness v2 score on ``board`` (None: not run, nan) and its performance v2 score (a
+    plan that does not converge scores 0 on both)."""
     try:
         planned = designs.plan(design, preset)
     except ValueError as exc:
         return {"robustness": 0.0, "performance": 0.0, "error": str(exc)}
-    ctrl = designs.build(design, preset, steps(board.t_final, planned[0].dt), planned=planned)
-    rob, _ = board_row("robustness-v2", ctrl, preset, board)
+    ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], planned[0].dt), planned=planned)
     perf, _ = board_row("performance-v2", ctrl, preset)
+    if board is None:
+        return {"robustness": float("nan"), "performance": perf["score"]}
+    rob, _ = board_row("robustness-v2", ctrl, preset, board)
     return {"robustness": rob["score"], "performance": perf["score"], **{f"r_{k}": v for k, v in rob["criteria"].items()}}
 
 
 def objective_value(scores: dict, objective: str) -> float:
-    if objective == "robustness":
-        return scores["robustness"]
+    if objective in ("robustness", "performance"):
+        return scores[objective]
     return min(scores["robustness"] / 0.93, scores["performance"] / 0.70)
 
 
@@ -76,13 +81,14 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
     study.enqueue_trial({"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
                          "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha,
-                         "pred": base.pred, "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top})
+                         "pred": base.pred, "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top,
+                         "Q_angle": base.Q[0], "horizon": base.horizon})
     history = []
 
     def run(trial):
         t0 = time.perf_counter()
         design = propose(trial, base)
-        scores = evaluate(design, preset)
+        scores = evaluate(design, preset, None if objective == "performance" else TUNING_GRID)
         value = objective_value(scores, objective)
         history.append({"trial": trial.number, **trial.params, **scores, "value": value,
                         "seconds": time.perf_counter() - t0})

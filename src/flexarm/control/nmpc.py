@@ -1,0 +1,157 @@
+"""Nonlinear MPC by real-time iteration of flexarm's Newton step, towards upright from wherever the arm is.
+
+Each sample: roll the nominal model out from the measured state under the previous window's policy
+(u = ū + K (x − x̄), clipped to the torque bound), linearize there, take the box-constrained Riccati step
+towards the nearest upright equilibrium at rest (the cost of a swing-up plan: Q, R and a final weight
+Q_T), keep the best of a few step lengths by the window's cost, apply the first input and shift the
+window. The same compiled iteration serves every call; a window of 1 s costs a few hundred µs.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from flexarm import _kernels as _k
+
+STEPS = np.array([1.0, 0.5, 0.25, 0.0])
+"""The feed-forward step lengths tried each sample (0: the previous policy as it is)."""
+
+
+@njit(cache=True)
+def _rollout_cost(y, xw, uw, Kw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
+    """Closed-loop rollout from y under u_s = clip(uw_s + α σ_s + K_s (x_s − xw_s)) into xs, us; its cost."""
+    N = uw.shape[0]
+    xs[0] = y
+    cost = 0.0
+    for s in range(N):
+        v = uw[s, 0] + alpha * sig[s, 0]
+        for j in range(4):
+            v += K[s, 0, j] * (xs[s, j] - xw[s, j])
+        v = min(max(v, -u_max), u_max)
+        us[s, 0] = v
+        for i in range(4):
+            e = xs[s, i] - ref[i]
+            cost += 0.5 * Q[i] * e * e
+        cost += 0.5 * R * v * v
+        a1, a2, a3, a4 = _k.step_scalar(xs[s, 0], xs[s, 1], xs[s, 2], xs[s, 3], v, p, dt, method)
+        xs[s + 1, 0], xs[s + 1, 1], xs[s + 1, 2], xs[s + 1, 3] = a1, a2, a3, a4
+    for i in range(4):
+        e = xs[N, i] - ref[i]
+        cost += 0.5 * QT[i] * e * e
+    if not np.isfinite(cost):
+        return np.inf
+    return cost
+
+
+@njit(cache=True)
+def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, A, B, q, r, sig, P, pv,
+                   xt, ut, lo, hi, zero):
+    """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
+    Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
+    are work arrays of the window's sizes (zero: (N, 1) zeros)."""
+    N = uw.shape[0]
+    best = _rollout_cost(y, xw, uw, Kw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+    _k.linearize_into(xs, us, p, dt, method, A, B)  # the step's exact Jacobians (an O(dt²) stand-in lost
+    # a fifth of the global board's uptime at the speeds a reset leaves)
+    for s in range(N):
+        for i in range(4):
+            q[s, i] = Q[i] * (xs[s, i] - ref[i])
+        r[s, 0] = R * us[s, 0]
+        lo[s, 0], hi[s, 0] = -u_max - us[s, 0], u_max - us[s, 0]
+    Qm, Rm, QTm = np.zeros((1, 4, 4)), np.full((1, 1, 1), R), np.zeros((4, 4))
+    qT = np.empty(4)
+    for i in range(4):
+        Qm[0, i, i], QTm[i, i], qT[i] = Q[i], QT[i], QT[i] * (xs[N, i] - ref[i])
+    bad = _k.lq_backward(A, B, Qm, Rm, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), QTm, qT, K, sig, P, pv, lo, hi)
+    if bad >= 0:  # not convex here: keep the previous policy along the rollout
+        K[:] = Kw
+        return best
+    # the step lengths, around the rollout just made (α = 0 reproduces it: its cost is ``best``)
+    xw[:] = xs
+    uw[:, 0] = us[:, 0]
+    for a in steps:
+        if a == 0.0:
+            continue
+        c = _rollout_cost(y, xw, uw, K, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
+        if c < best:
+            best = c
+            xs[:] = xt
+            us[:, 0] = ut[:, 0]
+    return best
+
+
+@njit(cache=True)
+def _shift(xs, us, K, K_top, ref, xw, uw, Kw):
+    """The next sample's window: the new one moved on by one sample, its last stage holding the top."""
+    N = us.shape[0]
+    xw[:N] = xs[1:]
+    xw[N] = ref
+    uw[:N - 1] = us[1:]
+    uw[N - 1] = 0.0
+    Kw[:N - 1] = K[1:]
+    Kw[N - 1] = K_top
+
+
+class SwingUpNMPC:
+    """Real-time-iteration NMPC towards the nearest upright equilibrium, called as the boards call a
+    controller: ``reset()``, then ``tau = c(t, x)`` once per sample. Warm-started from ``plan`` = (xs, us,
+    K), a swing-up and its TV-LQR gains, so that from rest it starts along that plan (from anywhere else,
+    from holding the top).
+
+    Parameters
+    ----------
+    model : the nominal DiscreteModel;  plan : (xs (T, 4), us (T, 1), K (T-1, 1, 4)) the warm start
+    K_top : (1, 4) the LQR gain at the top (the window's tail policy);  horizon : window [samples]
+    Q, QT : (4,) stage and final weights (diagonals);  R : torque weight;  u_max : torque bound [N m]
+    """
+
+    name = "nmpc"
+
+    def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float):
+        self.model, self.dt, self.N = model, model.dt, int(horizon)
+        self.plan_xs, self.plan_us, self.plan_K = (np.ascontiguousarray(a, float) for a in plan)
+        self.K_top = np.asarray(K_top, float).reshape(1, 1, 4)
+        self.Q, self.R, self.QT, self.u_max = np.asarray(Q, float), float(R), np.asarray(QT, float), float(u_max)
+        self.p = model.params.joint_params().vector()
+        self.method = 0 if model.integrator.value == "euler" else 1
+        N = self.N
+        self._work = [np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1, 4)), np.empty((N, 4, 4)),
+                      np.empty((N, 4, 1)), np.empty((N, 4)), np.empty((N, 1)), np.empty((N, 1)),
+                      np.empty((N + 1, 4, 4)), np.empty((N + 1, 4)), np.empty((N + 1, 4)), np.empty((N, 1)),
+                      np.empty((N, 1)), np.empty((N, 1)), np.zeros((N, 1))]
+        self.reset()
+
+    def _from_plan(self, k: int, n: int):
+        """The plan's window of n stages from sample k (past its end: upright at rest under the top LQR)."""
+        T = len(self.plan_K)
+        stages, samples = np.arange(k, k + n), np.arange(k, k + n + 1)
+        xs = self.plan_xs[np.minimum(samples, T)].copy()
+        xs[samples >= T] = (np.pi, 0.0, 0.0, 0.0)
+        inside = stages < T
+        us = np.where(inside[:, None], self.plan_us[np.minimum(stages, T - 1)], 0.0)
+        K = np.where(inside[:, None, None], self.plan_K[np.minimum(stages, T - 1)], self.K_top)
+        return np.ascontiguousarray(xs), np.ascontiguousarray(us), np.ascontiguousarray(K)
+
+    def reset(self) -> None:
+        self.xw, self.uw, self.Kw = self._from_plan(0, self.N)  # the window, updated in place per sample
+        self._first = True
+
+    def control(self, k: int, y) -> float:
+        """The torque at sample k (calls once per sample, in order) from the measured state y."""
+        y = np.asarray(y, float)
+        if self._first:  # the plan warm-starts only a run that begins where the plan does
+            self._first = False
+            if np.abs(y - self.plan_xs[0]).max() > 0.1:
+                self.xw, self.uw, self.Kw = self._from_plan(len(self.plan_K), self.N)
+        # the window's angles in the turn the arm is in (its policy acts on x − x̄)
+        self.xw[:, :2] += 2 * np.pi * np.round((y[:2] - self.xw[0, :2]) / (2 * np.pi))
+        ref = np.array([np.pi + 2 * np.pi * np.round((y[0] - np.pi) / (2 * np.pi)),
+                        2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
+        xs, us, K, *rest = self._work
+        nmpc_iteration(y, self.xw, self.uw, self.Kw, ref, self.Q, self.R, self.QT, self.p, self.dt, self.method,
+                       self.u_max, STEPS, xs, us, K, *rest)
+        _shift(xs, us, K, self.K_top[0], ref, self.xw, self.uw, self.Kw)
+        return float(us[0, 0])
+
+    def __call__(self, t: float, x) -> float:
+        return self.control(int(round(t / self.dt)), x)

@@ -1,0 +1,59 @@
+"""The real-time-iteration NMPC on cases with a known answer: at the top at rest it does nothing and stays
+there, from a push near the top it returns, it aims at the nearest upright (any turn), and its iteration
+never raises the window's cost."""
+import numpy as np
+import pytest
+
+from flexarm.app.presets import PLANTS
+from flexarm.benchmark import designs
+from flexarm.benchmark.controllers import build
+from flexarm.benchmark.global_policy import GlobalPolicy, run_global
+from flexarm.control.nmpc import STEPS, nmpc_iteration
+
+PENDUBOT = PLANTS["dp-c1.1"]
+UP = np.array([np.pi, 0.0, 0.0, 0.0])
+
+
+@pytest.fixture(scope="module")
+def nmpc():
+    return build("nmpc-global", "dp-c1.1", 30001)
+
+
+def hold(c, x0, seconds):
+    """The nominal arm under the controller from x0 (no resets: the global board with none)."""
+    board = GlobalPolicy(t_final=seconds, n_resets=0)
+    return run_global(board, c, PENDUBOT.params, PENDUBOT.dt, "rk4", x0=np.asarray(x0, float))
+
+
+def test_at_the_top_at_rest_it_stays(nmpc):
+    res = hold(nmpc, UP, 1.0)  # not where the plan starts: the window starts from holding the top
+    assert np.abs(res["xs"][-1] - UP).max() < 1e-3 and res["score"] == pytest.approx(1.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("turns", [0, 1, -2])
+def test_from_a_push_near_the_top_it_returns_to_the_nearest_upright(nmpc, turns):
+    x0 = UP + np.array([2 * np.pi * turns + 0.3, -0.4, 1.0, -2.0])
+    res = hold(nmpc, x0, 3.0)
+    x = res["xs"][-1]
+    assert abs(x[0] - (np.pi + 2 * np.pi * turns)) < 0.05 and abs(x[1]) < 0.05 and np.abs(x[2:]).max() < 0.1
+    assert np.median(res["call_times"]) < 2e-3  # within the 2 ms sample
+
+
+def test_an_iteration_never_raises_the_window_cost(nmpc):
+    rng = np.random.default_rng(0)
+    nmpc.reset()
+    N = nmpc.N
+    xs, us, K, *rest = nmpc._work
+    for _ in range(5):
+        y = UP + rng.normal(0, [0.5, 0.5, 2, 2])
+        before = nmpc_iteration(y, nmpc.xw.copy(), nmpc.uw.copy(), nmpc.Kw.copy(), UP, nmpc.Q, nmpc.R, nmpc.QT,
+                                nmpc.p, nmpc.dt, nmpc.method, nmpc.u_max, np.array([0.0]), xs, us, K, *rest)
+        after = nmpc_iteration(y, nmpc.xw.copy(), nmpc.uw.copy(), nmpc.Kw.copy(), UP, nmpc.Q, nmpc.R, nmpc.QT,
+                               nmpc.p, nmpc.dt, nmpc.method, nmpc.u_max, STEPS, xs, us, K, *rest)
+        assert after <= before + 1e-9
+        assert np.abs(us).max() <= nmpc.u_max + 1e-12 and us.shape == (N, 1)
+
+
+def test_the_global_design_names_its_start():
+    d = designs.NMPC_DESIGNS["nmpc-global"]
+    assert d.start in designs.DESIGNS and d.horizon * PENDUBOT.dt == pytest.approx(0.6)
