@@ -322,3 +322,16 @@ def test_the_boards_rows_are_in_the_report(results, page, summary):
     assert rob["criteria"]["model"] == pytest.approx(131 / 210) and rob["runs"] == 722
     assert summary["boards"]["performance-v2"]["score"] == pytest.approx(0.375, abs=0.005)
     assert "RealAIGym boards" in page and "AR-EAPO 0.913" in page
+
+
+def test_the_controller_gallery_is_in_the_report(results, page, summary):
+    """The board designs' rows, beside the published ones: tvlqr-robust tops robustness v2 and beats DP's
+    TV-LQR on performance v2 too; the NMPC swings up again on the global board."""
+    g = summary["gallery"]
+    assert g["tvlqr-robust"]["robustness-v2"]["score"] > 0.913  # AR-EAPO, the published best
+    assert g["tvlqr-robust"]["performance-v2"]["score"] > 0.526  # DP's TV-LQR
+    assert g["nmpc-global"]["global"]["score"] > 0.7 and g["nmpc-global"]["global"]["criteria"]["n_swingups"] >= 14
+    assert all(r["step_time_us"]["within_budget"] for rows in g.values() for r in rows.values())
+    row = json.loads((results / "benchmark" / "tvlqr-robust" / "robustness-v2" / "row.json").read_text())
+    assert row["runs"] == 722
+    assert "Controller gallery" in page and "VIMPPI (published)" in page

@@ -209,7 +209,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     """
     job = job_config(config_path, params)
     arm, runs = job.arm, dict(job.tracking)
-    progress = _Progress(9 + len(runs))
+    progress = _Progress(10 + len(runs))
     figs: dict[str, dict[str, tuple]] = {}
     with artifacts.output_dir(out, force) as stage:
         started = time.perf_counter()
@@ -311,6 +311,9 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         # Beyond the report: the benchmark suite's boards for the TV-LQR baseline on the pendubot.
         boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
         progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()))
+        gallery = run_gallery(stage / "benchmark")
+        progress("gallery: " + "; ".join(f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items())
+                                         for c, rows in gallery.items()))
 
         # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
         rcfg = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"))
@@ -355,13 +358,13 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         summary = {"plans": {k: artifacts.plan_summary(job.plans[k], s) for k, s in plans.items()},
                    "tracking": summaries, "missed": missed,
                    "pendubot": {"plan": artifacts.plan_summary(bench_cfg, bench_sol), "track": bench_summary},
-                   "robustness": rob["scores"], "boards": boards, "wall_time_s": wall,
+                   "robustness": rob["scores"], "boards": boards, "gallery": gallery, "wall_time_s": wall,
                    "versions": artifacts.versions()}
         write_json(stage / "summary.json", summary)
         page = _Page(job=dataclasses.replace(job, tracking=runs), fam=fam, sim=sim, plans=plans, tracks=summaries,
                      traces=traces, figures=paths, anim=anim, wall=wall, bench_cfg=bench_cfg,
                      bench_track=bench_track, pendubot=summary["pendubot"], rcfg=rcfg, robustness=rob["scores"],
-                     boards=boards, config_text=(stage / "config.toml").read_text())
+                     boards=boards, gallery=gallery, config_text=(stage / "config.toml").read_text())
         write_text(stage / "report.html", page.html())
         progress(f"report.html written; all done in {wall:.1f} s")
     allowed = [n for n in missed if n not in unexpected]
@@ -391,6 +394,39 @@ def run_boards(out: Path, plan) -> dict:
         rows[name]["wall_time_s"] += built
         (out / name).mkdir(parents=True)
         write_json(out / name / "row.json", rows[name])
+    return rows
+
+
+_ALL = ("robustness-v2", "performance-v2", "global")
+GALLERY = {"tvlqr-margin": _ALL, "tvlqr-robust": _ALL, "tvlqr-smooth": _ALL,
+           "nmpc-global": ("performance-v2", "global")}
+"""The board controllers the report shows beside the baseline, and their boards (the NMPC is called per
+sample: its robustness v2 would take half an hour)."""
+
+
+def run_gallery(out: Path) -> dict:
+    """controller -> board -> row of each :data:`GALLERY` entry on the benchmark pendubot; each row is
+    written to ``out/<controller>/<board>/row.json``."""
+    from flexarm.benchmark import designs
+    from flexarm.benchmark.boards import T_FINAL, board_row
+    from flexarm.benchmark.controllers import build
+    from flexarm.benchmark.robustness_v2 import steps
+
+    rows = {}
+    for name, boards in GALLERY.items():
+        rows[name] = {}
+        planned = designs.plan(designs.DESIGNS[name], "dp-c1.1") if name in designs.DESIGNS else None
+        for board in boards:
+            t0 = time.perf_counter()
+            n = steps(T_FINAL[board], PLANTS["dp-c1.1"].dt)
+            ctrl = (designs.build(designs.DESIGNS[name], "dp-c1.1", n, planned) if planned is not None
+                    else build(name, "dp-c1.1", n))
+            built = time.perf_counter() - t0
+            row, _ = board_row(board, ctrl, "dp-c1.1")
+            row["wall_time_s"] += built
+            (out / name / board).mkdir(parents=True)
+            write_json(out / name / board / "row.json", row)
+            rows[name][board] = row
     return rows
 
 
@@ -571,6 +607,7 @@ class _Page:
     rcfg: RobustnessConfig
     robustness: dict
     boards: dict
+    gallery: dict
     config_text: str
 
     def figs(self, chapter: str) -> str:
@@ -712,7 +749,29 @@ class _Page:
             parts += [f"<h3>{board}</h3><p>{where}, {_num(row['wall_time_s'], 3)} s in all.</p>",
                       _table(["criterion", "flexarm tvlqr-baseline", "published TVLQR"], crit, sig=3),
                       "<p>Published: " + ", ".join(f"{p['controller']} {p['score']}" for p in PUBLISHED[board]) + ".</p>"]
-        return parts
+        return parts + self.gallery_section()
+
+    def gallery_section(self) -> list[str]:
+        from flexarm.benchmark.controllers import CONTROLLERS
+        from flexarm.benchmark.published import PUBLISHED
+
+        boards = ("robustness-v2", "performance-v2", "global")
+        rows = []
+        for name, by_board in {"tvlqr-baseline": self.boards, **self.gallery}.items():
+            cells = [by_board[b]["score"] if b in by_board else "not run (called per sample)" for b in boards]
+            p99 = max((r["step_time_us"]["p99"] or 0.0) for r in by_board.values())
+            rows.append([f"flexarm {name}", *cells, p99])
+        for b in boards:
+            for p in PUBLISHED[b]:
+                rows.append([f"{p['controller']} (published)"] + [p["score"] if x == b else "" for x in boards] + [""])
+        desc = "".join(f"<li><code>{html.escape(n)}</code>: {html.escape(CONTROLLERS[n])}</li>"
+                       for n in ("tvlqr-baseline", *self.gallery))
+        return ["<h3>Controller gallery</h3>",
+                "<p>flexarm's board controllers on the three boards of the benchmark pendubot (robustness v2 on "
+                "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample, beside "
+                "the published leaderboard rows. Each controller gets the nominal model, the time and the "
+                "measured state only; the designs were tuned on other seeds (see the README).</p>",
+                _table(["controller", *boards, "p99 step [µs]"], rows, sig=3), f"<ul>{desc}</ul>"]
 
     def robustness_section(self) -> list[str]:
         r, scores = self.rcfg, self.robustness
