@@ -66,6 +66,8 @@ class GainScheduleController(Tracker):
     def control(self, t: int, y) -> float:
         """The command at sample t (calls come once per sample, in order, after :meth:`reset`)."""
         y = np.asarray(y, float)
+        if t >= len(self._cmd):  # a run longer than the schedule: the top's LQR goes on, and so does the log
+            self._cmd = np.concatenate([self._cmd, np.zeros(max(t + 1, len(self._cmd)))])
         if self.estimator is not None:
             p, alpha, pred = self.estimator
             method = 0 if self.model.integrator.value == "euler" else 1
@@ -75,8 +77,7 @@ class GainScheduleController(Tracker):
         u = float(self.us_ref[k, 0] + self.gains[k, 0] @ (y - self.xs_ref[k]))
         if self.command_limit is not None:
             u = min(max(u, -self.command_limit), self.command_limit)
-        if t < len(self._cmd):
-            self._cmd[t] = u
+        self._cmd[t] = u
         return u
 
     def describe(self) -> dict:
