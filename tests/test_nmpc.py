@@ -57,3 +57,17 @@ def test_an_iteration_never_raises_the_window_cost(nmpc):
 def test_the_global_design_names_its_start():
     d = designs.NMPC_DESIGNS["nmpc-global"]
     assert d.start in designs.DESIGNS and d.horizon * PENDUBOT.dt == pytest.approx(0.6)
+
+
+def test_the_hand_over_keeps_the_plan_until_the_arm_leaves_it():
+    from flexarm.benchmark.boards import board_row
+
+    c = build("tvlqr-nmpc", "dp-c1.1", 5001)
+    row, res = board_row("performance-v2", c, "dp-c1.1")
+    assert c.handed_over_at is None  # the nominal swing-up stays on the plan: the TV-LQR's row
+    ref, _ = board_row("performance-v2", build("tvlqr-robust", "dp-c1.1", 5000), "dp-c1.1")
+    assert row["score"] == pytest.approx(ref["score"], abs=1e-9)
+    c.reset()
+    away = UP + np.array([1.0, -1.0, 0.0, 0.0])  # 1 rad off a plan that is still hanging at t = 0
+    res = hold(c, away, 2.5)
+    assert c.handed_over_at == 0 and np.abs(res["xs"][-1, :2] - UP[:2]).max() < 0.05

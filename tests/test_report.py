@@ -331,6 +331,8 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
     assert g["tvlqr-robust"]["robustness-v2"]["score"] > 0.913  # AR-EAPO, the published best
     assert g["tvlqr-robust"]["performance-v2"]["score"] > 0.526  # DP's TV-LQR
     assert g["nmpc-global"]["global"]["score"] > 0.7 and g["nmpc-global"]["global"]["criteria"]["n_swingups"] >= 14
+    assert g["tvlqr-nmpc"]["global"]["score"] > 0.7  # the hand-over: the TV-LQR's row and a swing-up again
+    assert g["tvlqr-nmpc"]["performance-v2"]["score"] == pytest.approx(g["tvlqr-robust"]["performance-v2"]["score"])
     assert all(r["step_time_us"]["within_budget"] for rows in g.values() for r in rows.values())
     row = json.loads((results / "benchmark" / "tvlqr-robust" / "robustness-v2" / "row.json").read_text())
     assert row["runs"] == 722

@@ -399,9 +399,9 @@ def run_boards(out: Path, plan) -> dict:
 
 _ALL = ("robustness-v2", "performance-v2", "global")
 GALLERY = {"tvlqr-margin": _ALL, "tvlqr-robust": _ALL, "tvlqr-smooth": _ALL,
-           "nmpc-global": ("performance-v2", "global")}
-"""The board controllers the report shows beside the baseline, and their boards (the NMPC is called per
-sample: its robustness v2 would take half an hour)."""
+           "nmpc-global": ("performance-v2", "global"), "tvlqr-nmpc": ("performance-v2", "global")}
+"""The board controllers the report shows beside the baseline, and their boards (the NMPC and the hand-over
+are called per sample: their robustness v2 takes 8–30 min, run by ``flexarm benchmark``)."""
 
 
 def run_gallery(out: Path) -> dict:
@@ -758,7 +758,8 @@ class _Page:
         boards = ("robustness-v2", "performance-v2", "global")
         rows = []
         for name, by_board in {"tvlqr-baseline": self.boards, **self.gallery}.items():
-            cells = [by_board[b]["score"] if b in by_board else "not run (called per sample)" for b in boards]
+            cells = [by_board[b]["score"] if b in by_board else "not run here (per sample; see the README)"
+                     for b in boards]
             p99 = max((r["step_time_us"]["p99"] or 0.0) for r in by_board.values())
             rows.append([f"flexarm {name}", *cells, p99])
         for b in boards:

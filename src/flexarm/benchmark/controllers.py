@@ -27,6 +27,7 @@ CONTROLLERS = {
     "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window, box on the torque) towards the "
                    "nearest upright, warm-started along tvlqr-robust's plan; swings up again after a reset. Called "
                    "per sample: robustness v2's full grid takes about half an hour",
+    "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 
@@ -137,6 +138,8 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
         return designs.build(designs.DESIGNS[name], preset, n_steps)
     if name in designs.NMPC_DESIGNS:
         return designs.build_nmpc(designs.NMPC_DESIGNS[name], preset, n_steps)
+    if name in designs.HANDOVER_DESIGNS:
+        return designs.build_handover(designs.HANDOVER_DESIGNS[name], preset, n_steps)
     problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")

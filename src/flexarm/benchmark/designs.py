@@ -120,13 +120,60 @@ class NMPCDesign:
 NMPC_DESIGNS = {"nmpc-global": NMPCDesign()}
 
 
-def build_nmpc(design: NMPCDesign, preset: str, n_steps: int):
-    """The NMPC board controller (called per sample: it is no gain schedule)."""
+def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
+    """The NMPC board controller (called per sample: it is no gain schedule), warm-started along ``start``
+    (the board controller of ``design.start``, built here if None)."""
     from flexarm.app.presets import PLANTS
     from flexarm.control.nmpc import SwingUpNMPC
 
-    start = build(DESIGNS[design.start], preset, n_steps)
+    start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
     c = SwingUpNMPC(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
                     design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit)
     c.name = design.name
     return c
+
+
+class HandOver:
+    """A TV-LQR design along its plan, handing over to the NMPC for the rest of the run once the arm is
+    farther from the plan than ``threshold`` [rad] on either joint's angle (wrapped): the TV-LQR's
+    robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Called
+    as the boards call a controller; the TV-LQR's estimate (its own angles, as measured) is what is checked."""
+
+    def __init__(self, tvlqr, nmpc, threshold: float, name: str):
+        self.tvlqr, self.nmpc, self.threshold, self.name = tvlqr, nmpc, float(threshold), name
+        self.dt = tvlqr.dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.tvlqr.reset()
+        self.nmpc.reset()
+        self.handed_over_at = None
+
+    def __call__(self, t: float, x) -> float:
+        k = int(round(t / self.dt))
+        if self.handed_over_at is None:
+            ref = self.tvlqr.xs_ref[min(k, len(self.tvlqr.xs_ref) - 1)]
+            err = (np.asarray(x[:2], float) - ref[:2] + np.pi) % (2 * np.pi) - np.pi
+            if np.abs(err).max() <= self.threshold:
+                return self.tvlqr.control(k, x)
+            self.handed_over_at = k
+            self.nmpc.start_along_plan(k)
+        return self.nmpc.control(k, x)
+
+
+@dataclass(frozen=True)
+class HandOverDesign:
+    name: str = "tvlqr-nmpc"
+    tvlqr: str = "tvlqr-robust"
+    nmpc: str = "nmpc-global"
+    threshold: float = 0.6
+    """The angle error from the plan [rad] at which the NMPC takes over."""
+
+
+HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
+
+
+def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
+    tvlqr = build(DESIGNS[design.tvlqr], preset, n_steps)
+    return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
+                    design.name)

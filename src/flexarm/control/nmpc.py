@@ -132,6 +132,11 @@ class SwingUpNMPC:
         K = np.where(inside[:, None, None], self.plan_K[np.minimum(stages, T - 1)], self.K_top)
         return np.ascontiguousarray(xs), np.ascontiguousarray(us), np.ascontiguousarray(K)
 
+    def start_along_plan(self, k: int) -> None:
+        """Take over at sample k: the window from the plan's sample k on (a hand-over mid-run)."""
+        self.xw, self.uw, self.Kw = self._from_plan(k, self.N)
+        self._first = False
+
     def reset(self) -> None:
         self.xw, self.uw, self.Kw = self._from_plan(0, self.N)  # the window, updated in place per sample
         self._first = True
