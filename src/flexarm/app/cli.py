@@ -369,10 +369,10 @@ def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
     from flexarm.app.presets import PLANTS
-    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row
+    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, robustness_board
     from flexarm.benchmark.controllers import CONTROLLERS, build
     from flexarm.benchmark.published import PUBLISHED
-    from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
+    from flexarm.benchmark.robustness_v2 import steps
     from flexarm.viz import plotting
 
     if args.list:
@@ -388,13 +388,7 @@ def cmd_benchmark(args) -> int:
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
         boardable = sorted(k for k, v in PLANTS.items() if v.torque_limit is not None)
         raise ConfigError(f"preset {args.preset!r} is not a benchmark plant; expected one of {boardable}")
-    board = None
-    if args.board == "robustness-v2":
-        n, r, k = args.grid or (21, 10, 50)
-        board = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=args.strict, seed=args.seed or 0)
-    elif args.grid or args.strict or args.seed is not None:
-        raise ConfigError(f"--grid, --strict and --seed belong to robustness-v2, not {args.board} (performance-v2 has "
-                          "no random draws; the global board's are the suite's, seed 333)")
+    board = robustness_board(args.board, args.grid, args.seed, args.strict)
     preset = PLANTS[args.preset]
     with artifacts.output_dir(args.out, args.force) as out:
         t0 = time.perf_counter()
@@ -469,7 +463,8 @@ def cmd_tune(args) -> int:
 
         best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show)
         artifacts.write_table_csv(out / "history.csv", history)
-        print("scoring the best on the full grid, seeds 0 and 2 ...", flush=True)
+        seeds = " and ".join(str(s) for s in tuning.HOLDOUT_SEEDS)
+        print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         holdout = tuning.holdout(best, args.preset)
         write_json(out / "best.json", {"design": best.describe(), "objective": args.objective,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
@@ -483,7 +478,7 @@ def cmd_tune(args) -> int:
     best_trial = max(history, key=lambda h: h["value"])
     print(f"best trial {best_trial['trial']}: robustness {best_trial['robustness']:.3f}, performance "
           f"{best_trial['performance']:.3f} on the tuning board; full grid: "
-          + ", ".join(f"seed {s} {r['score']:.3f}" for s, r in zip((0, 2), holdout)))
+          + ", ".join(f"seed {s} {r['score']:.3f}" for s, r in zip(tuning.HOLDOUT_SEEDS, holdout)))
     print(f"{time.perf_counter() - t0:.0f} s in all; wrote {args.out}/best.json, history.csv, figures/search.png")
     return 0
 

@@ -376,25 +376,30 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     return 0 if ok else 1
 
 
+def _board_row(board: str, make, path: Path) -> dict:
+    """The row of the controller ``make(n_steps)`` builds on ``board`` (the build's time in its wall
+    time), written to ``path/row.json``."""
+    from flexarm.benchmark.boards import T_FINAL, board_row
+    from flexarm.benchmark.robustness_v2 import steps
+
+    t0 = time.perf_counter()
+    ctrl = make(steps(T_FINAL[board], PLANTS["dp-c1.1"].dt))
+    built = time.perf_counter() - t0
+    row, _ = board_row(board, ctrl, "dp-c1.1")
+    row["wall_time_s"] += built
+    path.mkdir(parents=True)
+    write_json(path / "row.json", row)
+    return row
+
+
 def run_boards(out: Path, plan) -> dict:
     """The rows of the TV-LQR baseline on the benchmark pendubot's three boards (robustness v2 on the full
     grid, performance v2, global), tracking ``plan`` = (problem, solution), the preset's swing-up; each row
     is written to ``out/<board>/row.json``."""
-    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row
+    from flexarm.benchmark.boards import BOARDS
     from flexarm.benchmark.controllers import build
-    from flexarm.benchmark.robustness_v2 import steps
 
-    preset = PLANTS["dp-c1.1"]
-    rows = {}
-    for name in BOARDS:
-        t0 = time.perf_counter()
-        ctrl = build("tvlqr-baseline", "dp-c1.1", steps(T_FINAL[name], preset.dt), plan=plan)
-        built = time.perf_counter() - t0
-        rows[name], _ = board_row(name, ctrl, "dp-c1.1")
-        rows[name]["wall_time_s"] += built
-        (out / name).mkdir(parents=True)
-        write_json(out / name / "row.json", rows[name])
-    return rows
+    return {b: _board_row(b, lambda n: build("tvlqr-baseline", "dp-c1.1", n, plan=plan), out / b) for b in BOARDS}
 
 
 _ALL = ("robustness-v2", "performance-v2", "global")
@@ -406,28 +411,11 @@ are called per sample: their robustness v2 takes 8–30 min, run by ``flexarm be
 
 def run_gallery(out: Path) -> dict:
     """controller -> board -> row of each :data:`GALLERY` entry on the benchmark pendubot; each row is
-    written to ``out/<controller>/<board>/row.json``."""
-    from flexarm.benchmark import designs
-    from flexarm.benchmark.boards import T_FINAL, board_row
+    written to ``out/<controller>/<board>/row.json`` (a design's plan is solved once for all its rows)."""
     from flexarm.benchmark.controllers import build
-    from flexarm.benchmark.robustness_v2 import steps
 
-    rows = {}
-    for name, boards in GALLERY.items():
-        rows[name] = {}
-        planned = designs.plan(designs.DESIGNS[name], "dp-c1.1") if name in designs.DESIGNS else None
-        for board in boards:
-            t0 = time.perf_counter()
-            n = steps(T_FINAL[board], PLANTS["dp-c1.1"].dt)
-            ctrl = (designs.build(designs.DESIGNS[name], "dp-c1.1", n, planned) if planned is not None
-                    else build(name, "dp-c1.1", n))
-            built = time.perf_counter() - t0
-            row, _ = board_row(board, ctrl, "dp-c1.1")
-            row["wall_time_s"] += built
-            (out / name / board).mkdir(parents=True)
-            write_json(out / name / board / "row.json", row)
-            rows[name][board] = row
-    return rows
+    return {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b) for b in boards}
+            for name, boards in GALLERY.items()}
 
 
 def _short(cfg: TrackConfig) -> str:

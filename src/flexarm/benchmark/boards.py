@@ -10,6 +10,7 @@ import numpy as np
 from flexarm.benchmark import global_policy, performance
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
                                              pulse_profile, scores, steps)
+from flexarm.model.discretize import Integrator
 from flexarm.model.params import ArmParams
 from flexarm.sim.goal import final_success
 from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
@@ -124,8 +125,9 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
         for r in range(R):
             c.reset()
             t_r, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), _plant_args(a, r), xs, us)
-            times.append(t_r[: N if stopped[r] < 0 else stopped[r]])
-            final[r] = xs[N if stopped[r] < 0 else stopped[r] - 1]
+            last = N if stopped[r] < 0 else stopped[r] - 1  # the last state simulated
+            times.append(t_r[:last + 1])
+            final[r] = xs[last]
     wall = time.perf_counter() - started
     if K is not None:  # the law's own cost, as a harness calls it, along its reference
         times = [call_times(controller, dt, controller.xs_ref)]
@@ -192,7 +194,7 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
 
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
-    method = 0 if preset.integrator == "euler" else 1
+    method = Integrator(preset.integrator).code
     t0 = time.perf_counter()
     if name == "robustness-v2":
         board = board or RobustnessV2()
@@ -217,8 +219,21 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     return row, res
 
 
-def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int, int] | None = None, seed: int = 0,
-          strict: bool = False) -> dict:
+def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed: int | None = None,
+                     strict: bool = False) -> RobustnessV2 | None:
+    """Robustness v2's settings for ``board`` (the suite's full grid and seed 0 by default); None for the
+    other boards, which refuse them."""
+    if board == "robustness-v2":
+        n, r, k = grid or (21, 10, 50)
+        return RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=strict, seed=0 if seed is None else seed)
+    if grid is not None or strict or seed is not None:
+        raise ValueError(f"grid, seed and strict belong to robustness-v2, not {board} (performance-v2 has no random "
+                         "draws; the global board's are the suite's, seed 333)")
+    return None
+
+
+def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int, int] | None = None,
+          seed: int | None = None, strict: bool = False) -> dict:
     """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
     (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: any object with ``reset()`` and
     ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
@@ -226,10 +241,4 @@ def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int,
     ``seed`` and ``strict`` set robustness v2 (the suite's full grid by default)."""
     if board not in BOARDS:
         raise ValueError(f"board {board!r} is not available; expected one of {list(BOARDS)}")
-    rv2 = None
-    if board == "robustness-v2":
-        n, r, k = grid or (21, 10, 50)
-        rv2 = RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=strict, seed=seed)
-    elif grid is not None or strict or seed:
-        raise ValueError(f"grid, seed and strict belong to robustness-v2, not {board}")
-    return board_row(board, controller, preset, rv2)[0]
+    return board_row(board, controller, preset, robustness_board(board, grid, seed, strict))[0]

@@ -52,7 +52,7 @@ class GainScheduleController(Tracker):
     """The measurement delay compensated [samples] (0: none)."""
 
     def __post_init__(self):
-        self.dt = self.model.dt
+        self.dt, self._method = self.model.dt, self.model.integrator.code
         self.estimator = None
         if self.alpha < 1.0 or self.pred > 0:
             self.estimator = (self.model.params.joint_params().vector(), float(self.alpha), int(self.pred))
@@ -71,8 +71,7 @@ class GainScheduleController(Tracker):
             self._cmd = np.concatenate([self._cmd, np.zeros(max(t + 1, len(self._cmd)))])
         if self.estimator is not None:
             p, alpha, pred = self.estimator
-            method = 0 if self.model.integrator.value == "euler" else 1
-            estimate(y, t, self._cmd, self._xhat, p, self.dt, method, alpha, pred, self._z)
+            estimate(y, t, self._cmd, self._xhat, p, self.dt, self._method, alpha, pred, self._z)
             y = self._z
         k = min(t, len(self.gains) - 1)
         u = float(self.us_ref[k, 0] + self.gains[k, 0] @ (y - self.xs_ref[k]))
@@ -134,12 +133,8 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
 
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; expected one of {sorted(CONTROLLERS)} (flexarm benchmark --list)")
-    if name in designs.DESIGNS:
-        return designs.build(designs.DESIGNS[name], preset, n_steps)
-    if name in designs.NMPC_DESIGNS:
-        return designs.build_nmpc(designs.NMPC_DESIGNS[name], preset, n_steps)
-    if name in designs.HANDOVER_DESIGNS:
-        return designs.build_handover(designs.HANDOVER_DESIGNS[name], preset, n_steps)
+    if name in designs.NAMED:
+        return designs.build_named(name, preset, n_steps)
     problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")

@@ -10,9 +10,12 @@ Every number is a field: :mod:`flexarm.benchmark.tuning` searches them on the bo
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from flexarm.sim.goal import wrapped_error
 
 
 @dataclass(frozen=True)
@@ -63,9 +66,12 @@ DESIGNS = {
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
 
+@functools.lru_cache(maxsize=16)
 def plan(design: MarginDesign, preset: str):
     """(problem, solution): the design's swing-up on the preset's arm, solved by regularized then exact
-    Newton from the hanging arm's resonance. Raises ValueError if it does not converge."""
+    Newton from the hanging arm's resonance. Raises ValueError if it does not converge. Kept for the next
+    call with the same design (the controllers built on it only read it): the boards' builds, the NMPC's
+    warm start and the hand-over all plan it once."""
     from flexarm.app.presets import PLANTS
     from flexarm.model.arm import TwoLinkArm
     from flexarm.model.discretize import discretize
@@ -127,10 +133,8 @@ def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
     from flexarm.control.nmpc import SwingUpNMPC
 
     start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
-    c = SwingUpNMPC(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
-                    design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit)
-    c.name = design.name
-    return c
+    return SwingUpNMPC(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
+                       design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
 
 
 class HandOver:
@@ -153,8 +157,7 @@ class HandOver:
         k = int(round(t / self.dt))
         if self.handed_over_at is None:
             ref = self.tvlqr.xs_ref[min(k, len(self.tvlqr.xs_ref) - 1)]
-            err = (np.asarray(x[:2], float) - ref[:2] + np.pi) % (2 * np.pi) - np.pi
-            if np.abs(err).max() <= self.threshold:
+            if np.abs(wrapped_error(x, ref)[:2]).max() <= self.threshold:
                 return self.tvlqr.control(k, x)
             self.handed_over_at = k
             self.nmpc.start_along_plan(k)
@@ -177,3 +180,14 @@ def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOve
     tvlqr = build(DESIGNS[design.tvlqr], preset, n_steps)
     return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
                     design.name)
+
+
+NAMED = {**DESIGNS, **NMPC_DESIGNS, **HANDOVER_DESIGNS}
+"""Every design by name, of whichever kind."""
+_BUILDERS = {MarginDesign: build, NMPCDesign: build_nmpc, HandOverDesign: build_handover}
+
+
+def build_named(name: str, preset: str, n_steps: int):
+    """The board controller of the design ``name`` (see :data:`NAMED`) over ``n_steps`` steps."""
+    design = NAMED[name]
+    return _BUILDERS[type(design)](design, preset, n_steps)

@@ -132,7 +132,7 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
     states, times = reset_schedule(board)
     times = np.append(times, np.inf)
     p = params.joint_params().vector()
-    method = 0 if Integrator(integrator) == Integrator.EULER else 1
+    method = Integrator(integrator).code
     act = params.actuated - 1
     limit = np.asarray(board.torque_limit, float)
     N = steps(board.t_final, dt)

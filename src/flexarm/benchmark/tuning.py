@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from flexarm.app.presets import PLANTS
 from flexarm.benchmark import designs
 from flexarm.benchmark.boards import T_FINAL, board_row
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
@@ -50,10 +51,9 @@ def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 | No
     """The design's robustness v2 score on ``board`` (None: not run, nan) and its performance v2 score (a
     plan that does not converge scores 0 on both)."""
     try:
-        planned = designs.plan(design, preset)
+        ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
     except ValueError as exc:
         return {"robustness": 0.0, "performance": 0.0, "error": str(exc)}
-    ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], planned[0].dt), planned=planned)
     perf, _ = board_row("performance-v2", ctrl, preset)
     if board is None:
         return {"robustness": float("nan"), "performance": perf["score"]}
@@ -101,10 +101,13 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     return best, history
 
 
-def holdout(design: designs.MarginDesign, preset: str = "dp-c1.1", seeds=(0, 2)) -> list[dict]:
+HOLDOUT_SEEDS = (0, 2)
+"""The seeds a search's best is reported on (0: the board's default), neither the tuning seed."""
+
+
+def holdout(design: designs.MarginDesign, preset: str = "dp-c1.1", seeds=HOLDOUT_SEEDS) -> list[dict]:
     """The design's full-grid robustness v2 rows on ``seeds`` (none of them the tuning seed)."""
-    planned = designs.plan(design, preset)
-    ctrl = designs.build(design, preset, steps(10.0, planned[0].dt), planned=planned)
+    ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
     return [board_row("robustness-v2", ctrl, preset, RobustnessV2(seed=s))[0] for s in seeds]
 
 

@@ -211,7 +211,7 @@ class LQMPC(_MPC):
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
             self._p = model.params.vector()
-            self._method = _k.EULER if model.integrator.value == "euler" else _k.RK4
+            self._method = model.integrator.code
 
     def gain_schedule(self) -> np.ndarray | None:
         """(T-1, 1, 4): this MPC as the equivalent time-varying gains (simulators run them compiled).

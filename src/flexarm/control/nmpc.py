@@ -4,7 +4,7 @@ Each sample: roll the nominal model out from the measured state under the previo
 (u = ū + K (x − x̄), clipped to the torque bound), linearize there, take the box-constrained Riccati step
 towards the nearest upright equilibrium at rest (the cost of a swing-up plan: Q, R and a final weight
 Q_T), keep the best of a few step lengths by the window's cost, apply the first input and shift the
-window. The same compiled iteration serves every call; a window of 1 s costs a few hundred µs.
+window. The same compiled iteration serves every call; a 0.6 s window costs about 0.6 ms here.
 """
 from __future__ import annotations
 
@@ -13,12 +13,12 @@ from numba import njit
 
 from flexarm import _kernels as _k
 
-STEPS = np.array([1.0, 0.5, 0.25, 0.0])
-"""The feed-forward step lengths tried each sample (0: the previous policy as it is)."""
+STEPS = np.array([1.0, 0.5, 0.25])
+"""The feed-forward step lengths tried each sample, beside the previous policy as it is."""
 
 
 @njit(cache=True)
-def _rollout_cost(y, xw, uw, Kw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
+def _rollout_cost(y, xw, uw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
     """Closed-loop rollout from y under u_s = clip(uw_s + α σ_s + K_s (x_s − xw_s)) into xs, us; its cost."""
     N = uw.shape[0]
     xs[0] = y
@@ -50,7 +50,7 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
     Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
     are work arrays of the window's sizes (zero: (N, 1) zeros)."""
     N = uw.shape[0]
-    best = _rollout_cost(y, xw, uw, Kw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+    best = _rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
     _k.linearize_into(xs, us, p, dt, method, A, B)  # the step's exact Jacobians (an O(dt²) stand-in lost
     # a fifth of the global board's uptime at the speeds a reset leaves)
     for s in range(N):
@@ -66,13 +66,11 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
     if bad >= 0:  # not convex here: keep the previous policy along the rollout
         K[:] = Kw
         return best
-    # the step lengths, around the rollout just made (α = 0 reproduces it: its cost is ``best``)
+    # the step lengths, around the rollout just made (α = 0 would reproduce it: its cost is ``best``)
     xw[:] = xs
     uw[:, 0] = us[:, 0]
     for a in steps:
-        if a == 0.0:
-            continue
-        c = _rollout_cost(y, xw, uw, K, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
+        c = _rollout_cost(y, xw, uw, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
         if c < best:
             best = c
             xs[:] = xt
@@ -105,15 +103,13 @@ class SwingUpNMPC:
     Q, QT : (4,) stage and final weights (diagonals);  R : torque weight;  u_max : torque bound [N m]
     """
 
-    name = "nmpc"
-
-    def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float):
-        self.model, self.dt, self.N = model, model.dt, int(horizon)
+    def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float, name: str = "nmpc"):
+        self.model, self.dt, self.N, self.name = model, model.dt, int(horizon), name
         self.plan_xs, self.plan_us, self.plan_K = (np.ascontiguousarray(a, float) for a in plan)
         self.K_top = np.asarray(K_top, float).reshape(1, 1, 4)
         self.Q, self.R, self.QT, self.u_max = np.asarray(Q, float), float(R), np.asarray(QT, float), float(u_max)
         self.p = model.params.joint_params().vector()
-        self.method = 0 if model.integrator.value == "euler" else 1
+        self.method = model.integrator.code
         N = self.N
         self._work = [np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1, 4)), np.empty((N, 4, 4)),
                       np.empty((N, 4, 1)), np.empty((N, 4)), np.empty((N, 1)), np.empty((N, 1)),

@@ -26,6 +26,11 @@ class Integrator(str, Enum):
     EULER = "euler"
     RK4 = "rk4"
 
+    @property
+    def code(self) -> int:
+        """The kernels' code of this integrator (``method``)."""
+        return _CODES[self]
+
 
 _CODES = {Integrator.EULER: K.EULER, Integrator.RK4: K.RK4}
 

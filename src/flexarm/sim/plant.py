@@ -89,7 +89,7 @@ class Plant:
 
     @property
     def method(self) -> int:
-        return _k.EULER if self.integrator == "euler" else _k.RK4
+        return Integrator(self.integrator).code
 
     def arrays(self) -> "PlantArrays":
         """The plant as the kernels take it (one run)."""
