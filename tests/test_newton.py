@@ -23,7 +23,7 @@ from conftest import slope_and_derivative
 
 @pytest.fixture(scope="module")
 def p1():
-    return solve_plan(P1)
+    return solve_plan(P1, figures=True)  # the tests below read the kept iterates and Armijo curves
 
 
 @pytest.fixture(scope="module")

@@ -52,14 +52,25 @@ def continuation_horizons(problem: OCProblem, tails) -> list[int]:
     return [h for h in (end + int(t) for t in tails) if h < problem.T] + [problem.T]
 
 
-def solve_plan(cfg: PlanConfig, progress=None):
+def solve_plan(cfg: PlanConfig, progress=None, figures: bool = False):
     """Solve P1 (Newton from the held first reference sample) or P2 (continuation over the horizon,
     started from the reference's model-consistent curve with a closed-loop rollout), as docs/problems.md says.
 
-    Returns (problem, solution). ``progress`` gets (stage, iteration, IterationRecord).
+    Parameters
+    ----------
+    cfg : PlanConfig
+    progress : called with (stage, iteration, IterationRecord) after each direction, or None
+    figures : collect what the plan's figures draw, as ``cfg.newton`` says: each iterate's (xs, us)
+        (``keep_iterates``) and the cost sampled along each line search (``armijo_curve_points``, one
+        extra rollout a sample: about two thirds of P1's solve time). False (the default): neither is
+        collected; the iterates, costs and solution are the same, to the bit.
+
+    Returns
+    -------
+    (problem, solution)
     """
     problem = build_problem(cfg)
-    options = cfg.newton
+    options = cfg.newton if figures else dataclasses.replace(cfg.newton, keep_iterates=False, armijo_curve_points=0)
     if cfg.problem == "p1":
         cb = None if progress is None else (lambda it, rec: progress(0, it, rec))
         return problem, solve_newton(problem, options, progress=cb)
