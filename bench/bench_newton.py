@@ -1,11 +1,21 @@
-"""P1 solved three ways in one run: flexarm's Newton, the same algorithm as a per-timestep NumPy loop,
-and CasADi's IPOPT on the full NLP (all x_t, u_t as variables, the Euler dynamics as equalities).
+"""P1 solved by flexarm's Newton beside a tight C reference of the same iteration, a per-timestep NumPy
+loop, and CasADi's IPOPT on the full NLP (all x_t, u_t as variables, the Euler dynamics as equalities).
 
-Run: pip install -e '.[bench]' && python bench/bench_newton.py
-Prints iterations, final cost and wall time for each, the ratios, flexarm's time per iteration and per
-kernel, and the compile time (a fresh cache vs a second process reusing it).
+Run: pip install -e '.[bench]' && python bench/bench_newton.py   (``--c-only``: the C comparison alone)
+
+First the table of issue #14: flexarm against ``reference/newton_p1.c`` (built here with the system's
+``cc -O3 -march=native`` when there is one, skipped with a line saying so otherwise), which must reach the
+same optimal cost; the work split into its passes, one whole direction, the whole solve and
+``solve_plan(P1)``, medians of many repetitions, the two sides interleaved so that their ratio holds on
+a noisy machine. :func:`c_reference_rows` returns that table for other scripts. Then iterations, final
+cost and wall time for the other solvers, flexarm's time per kernel, and the compile time (a fresh cache
+vs a second process reusing it).
 """
+import argparse
+import ctypes
+import dataclasses
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -19,10 +29,217 @@ sys.path.insert(0, str(Path(__file__).parent))
 from baseline_numpy import NumpyArm, newton as numpy_newton  # noqa: E402
 
 from flexarm import _kernels as K  # noqa: E402
+from flexarm.app.pipeline import build_problem, solve_plan  # noqa: E402
+from flexarm.app.presets import P1  # noqa: E402
 from flexarm.ocp.lq import solve_lq  # noqa: E402
-from flexarm.ocp.newton import NewtonOptions, solve_newton  # noqa: E402
-from flexarm.app.presets import P1# noqa: E402
-from flexarm.app.pipeline import build_problem
+from flexarm.ocp.newton import NewtonOptions, _Damping, _direction, _Workspace, solve_newton, trial_cost  # noqa: E402
+
+REFERENCE_C = Path(__file__).parent / "reference" / "newton_p1.c"
+PLAIN = dataclasses.replace(P1.newton, keep_iterates=False, armijo_curve_points=0)
+"""P1's Newton options as ``solve_plan(P1)`` runs them (no figure data)."""
+
+
+class _Arm(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in ("a", "b", "c", "d", "e", "f1", "f2", "dt")]
+
+
+def build_reference(workdir: str) -> tuple[ctypes.CDLL | None, str]:
+    """Compile ``reference/newton_p1.c`` into a shared library in ``workdir`` with ``$CC`` or ``cc``:
+    (the library, how it was built), or (None, why not)."""
+    cc = os.environ.get("CC") or shutil.which("cc")
+    if cc is None:
+        return None, "no C compiler (cc) on PATH: the C reference rows are skipped"
+    lib = Path(workdir) / "newton_p1.so"
+    cmd = [cc, "-O3", "-march=native", "-shared", "-fPIC", "-o", str(lib), str(REFERENCE_C), "-lm"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        return None, f"{' '.join(cmd)} failed, the C reference rows are skipped:\n{done.stderr.strip()}"
+    return ctypes.CDLL(str(lib)), " ".join(["cc" if cc == shutil.which("cc") else cc] + cmd[1:5])
+
+
+class CReference:
+    """The C reference on one OCProblem (P1's sizes), its arrays preallocated as the kernels' are."""
+
+    def __init__(self, lib: ctypes.CDLL, problem):
+        self.lib, self.problem = lib, problem
+        p = problem.model.params
+        self.arm = _Arm(p.a, p.b, p.c, p.d, p.e, p.f1, p.f2, problem.dt)
+        self.T = T = problem.T
+        self.N = N = T - 1
+        ref = problem.reference
+        c = lambda a: np.ascontiguousarray(a, dtype=float)
+        self.xr, self.ur = c(ref.xs), c(ref.us[:, 0])
+        self.Q, self.QT = c(problem.cost.Q), c(problem.cost.Q_T)
+        self.R = float(problem.cost.R[0, 0])
+        self.A, self.B, self.q, self.r = np.empty((N, 4, 4)), np.empty((N, 4)), np.empty((N, 4)), np.empty(N)
+        self.qT, self.K, self.sig = np.empty(4), np.empty((N, 4)), np.empty(N)
+        self.xs_new, self.us_new = np.empty((T, 4)), np.empty(N)
+        for name, res in (("fx_linearize", None), ("fx_backward", ctypes.c_int), ("fx_forward", ctypes.c_double),
+                          ("fx_rollout", ctypes.c_double), ("fx_solve", ctypes.c_int)):
+            getattr(lib, name).restype = res
+
+    @staticmethod
+    def _p(a):
+        return a.ctypes.data_as(ctypes.c_void_p)
+
+    def solve(self, tol=PLAIN.tol, max_iter=PLAIN.max_iter):
+        """The whole solve: (directions, costs per direction, xs (T, 4), us (T-1,)); directions < 0: failed."""
+        xs, us, costs = np.empty((self.T, 4)), np.empty(self.N), np.empty(max_iter)
+        a = PLAIN.armijo
+        n = self.lib.fx_solve(ctypes.byref(self.arm), self.T, self._p(self.xr), self._p(self.ur), self._p(self.Q),
+                              ctypes.c_double(self.R), self._p(self.QT), ctypes.c_double(tol), ctypes.c_double(a.beta),
+                              ctypes.c_double(a.c), max_iter, a.max_trials, self._p(xs), self._p(us), self._p(costs))
+        return n, costs[: abs(n)], xs, us
+
+    def linearize(self, xs, us):
+        self.lib.fx_linearize(ctypes.byref(self.arm), self.N, self._p(xs), self._p(us), self._p(self.xr),
+                              self._p(self.ur), self._p(self.Q), ctypes.c_double(self.R), self._p(self.QT),
+                              self._p(self.A), self._p(self.B), self._p(self.q), self._p(self.r), self._p(self.qT))
+
+    def backward(self):
+        """The Riccati sweep and the forward pass: (Σ Δu², slope)."""
+        p = self._p
+        bad = self.lib.fx_backward(self.N, p(self.A), p(self.B), p(self.Q), ctypes.c_double(self.R), p(self.QT),
+                                   p(self.q), p(self.r), p(self.qT), p(self.K), p(self.sig))
+        if bad >= 0:
+            raise ValueError(f"C reference: Q_uu not positive at stage {bad}")
+        slope = ctypes.c_double()
+        descent = self.lib.fx_forward(self.N, p(self.A), p(self.B), p(self.K), p(self.sig), p(self.q), p(self.r),
+                                      p(self.qT), ctypes.byref(slope))
+        return descent, slope.value
+
+    def rollout(self, xs, us, gamma):
+        p = self._p
+        return self.lib.fx_rollout(ctypes.byref(self.arm), self.N, p(xs), p(us), p(self.K), p(self.sig),
+                                   ctypes.c_double(gamma), p(self.xr), p(self.ur), p(self.Q), ctypes.c_double(self.R),
+                                   p(self.QT), p(self.xs_new), p(self.us_new))
+
+    def direction(self, xs, us):
+        """One Newton direction with one Armijo trial, as the solve does it."""
+        self.linearize(xs, us)
+        self.backward()
+        return self.rollout(xs, us, 1.0)
+
+
+def _paired(fa, fb, repeats):
+    """Medians [s] of fa and fb, timed alternately (a noisy machine slows both alike), after a warm call."""
+    fa()
+    fb()
+    ta, tb = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fa()
+        t1 = time.perf_counter()
+        fb()
+        t2 = time.perf_counter()
+        ta.append(t1 - t)
+        tb.append(t2 - t1)
+    return statistics.median(ta), statistics.median(tb)
+
+
+@dataclasses.dataclass(frozen=True)
+class Row:
+    """One row of the table: the work, flexarm's and the C reference's medians [ms], their ratio and
+    the ratio aimed at (None: no target)."""
+
+    work: str
+    flexarm_ms: float
+    reference_ms: float
+    target: float | None = None
+
+    @property
+    def ratio(self) -> float:
+        return self.flexarm_ms / self.reference_ms
+
+    @property
+    def met(self) -> bool | None:
+        return None if self.target is None else self.ratio <= self.target
+
+
+@dataclasses.dataclass(frozen=True)
+class Comparison:
+    """The C comparison: its rows (empty when skipped) and the lines to print before them (how the
+    reference was built, or why it was skipped, and the cost check)."""
+
+    rows: tuple[Row, ...]
+    notes: tuple[str, ...]
+
+    def lines(self) -> list[str]:
+        out = list(self.notes)
+        if self.rows:
+            out.append(f"{'work':<56} | {'flexarm':>9} | {'C reference':>11} | {'ratio':>6} | target")
+            for r in self.rows:
+                target = "" if r.target is None else f"≤ {r.target:g}×  {'met' if r.met else 'NOT MET'}"
+                out.append(f"{r.work:<56} | {r.flexarm_ms:>6.3f} ms | {r.reference_ms:>8.3f} ms | "
+                           f"{r.ratio:>5.2f}× | {target}")
+        return out
+
+
+def c_reference_rows(repeats: int = 200) -> Comparison:
+    """flexarm against the C reference on P1: the optimal costs (which must agree, else ValueError) and
+    the timed rows, ``repeats`` pairs for each pass (a quarter of it for the whole solves)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        lib, how = build_reference(tmp)
+        if lib is None:
+            return Comparison((), (how,))
+        problem = build_problem(P1)
+        ref = CReference(lib, problem)
+        sol = solve_newton(problem, PLAIN)
+        n, costs, xs_c, us_c = ref.solve()
+        rel = abs(costs[-1] - sol.cost) / sol.cost
+        notes = [f"C reference: {REFERENCE_C.name} built with {how}",
+                 f"P1 optimal cost: flexarm {sol.cost:.10f} ({len(sol.history)} directions), C reference "
+                 f"{costs[-1]:.10f} ({n} directions); relative difference {rel:.1e}, final states differ by "
+                 f"{np.abs(xs_c[-1] - sol.xs[-1]).max():.1e}"]
+        if n <= 0 or not sol.success or rel > 1e-9 or n != len(sol.history):
+            raise ValueError("the C reference and flexarm disagree on P1:\n" + "\n".join(notes))
+        rows = _timed_rows(problem, ref, sol, repeats)
+    return Comparison(tuple(rows), tuple(notes))
+
+
+def _timed_rows(problem, ref: CReference, sol, repeats: int) -> list[Row]:
+    """The rows, at the first Newton iterate of P1 (the held reference sample rolled out), where every
+    pass does the work it does in the solve."""
+    T = problem.T
+    first = solve_newton(problem, dataclasses.replace(PLAIN, max_iter=1, keep_iterates=True)).history[0]
+    xs, us = first.xs, np.ascontiguousarray(first.us[: T - 1])
+    us_c = np.ascontiguousarray(us[:, 0])
+    work = _Workspace(T, False)
+    damping = _Damping(1.0)
+    xs_try, us_try = np.empty_like(xs), np.empty_like(us)
+    lq, _ = _direction(problem, xs, us, False, work, damping)
+    Qs, Rs = problem.weights
+    q, r, qT = problem.gradients(xs, us)
+
+    def fx_linearize():
+        problem.model.linearize_into(xs, us, work.As, work.Bs)
+        problem.gradients(xs, us)
+
+    def fx_backward():
+        out = solve_lq(work.As, work.Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=qT, out=work.lq)
+        K.linear_cost(q, r, qT, out.dxs, out.dus)
+
+    def fx_direction():
+        d, _ = _direction(problem, xs, us, False, work, damping)
+        trial_cost(problem, xs, us, d, 1.0, xs_try, us_try)
+
+    ref.linearize(xs, us_c)
+    ref.backward()
+    pairs = [  # (work, flexarm, C, target, share of the repeats)
+        ("linearization (A_t, B_t and the cost gradients)", fx_linearize, lambda: ref.linearize(xs, us_c), None, 1),
+        ("backward pass (Riccati sweep, forward Δx, slope)", fx_backward, ref.backward, None, 1),
+        ("one rollout (closed-loop update and its cost)",
+         lambda: trial_cost(problem, xs, us, lq, 1.0, xs_try, us_try), lambda: ref.rollout(xs, us_c, 1.0), None, 1),
+        ("one Newton direction (all its passes, one Armijo trial)", fx_direction, lambda: ref.direction(xs, us_c),
+         1.3, 2),
+        ("whole P1 solve, solve_newton (4 directions)", lambda: solve_newton(problem, PLAIN), ref.solve, 1.5, 5),
+        ("P1 as the README calls it, solve_plan(P1)", lambda: solve_plan(P1), ref.solve, 1.5, 5),
+    ]
+    rows = []
+    for name, fa, fb, target, share in pairs:
+        ta, tb = _paired(fa, fb, max(5, repeats // share))
+        rows.append(Row(name, ta * 1e3, tb * 1e3, target))
+    return rows
 
 
 def solve_ipopt(problem, max_iter=200):
@@ -99,18 +316,27 @@ def compile_times():
     return out
 
 
-def main():
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--c-only", action="store_true", help="only the comparison with the C reference")
+    parser.add_argument("--repeats", type=int, default=200, help="timed pairs per pass (default 200)")
+    args = parser.parse_args(argv)
+    print(f"P1 (T = {P1.T}): flexarm beside the C reference, medians of interleaved repetitions")
+    for line in c_reference_rows(args.repeats).lines():
+        print(line)
+    if args.c_only:
+        return
+    print()
     problem = build_problem(P1)
-    opts = NewtonOptions(keep_iterates=False)
+    opts = PLAIN
     solve_newton(problem, opts)  # warm: loads the compiled kernels
     walls = []
     for _ in range(15):
         t = time.perf_counter()
         sol = solve_newton(problem, opts)
         walls.append(time.perf_counter() - t)
-    t_fast = statistics.median(walls)  # median of 7 whole solves
+    t_fast = statistics.median(walls)
     n_fast = len(sol.history)
-
     arm = NumpyArm(problem.model.params, problem.dt)
     ref = problem.reference
     t = time.perf_counter()
@@ -136,6 +362,8 @@ def main():
     if J_ip is not None:
         print(f"whole-solve speed-up vs IPOPT: {t_ip / t_fast:.0f}×;  "
               f"cost difference vs IPOPT: {abs(sol.cost - J_ip) / J_ip:.2e} relative")
+    else:
+        print("casadi is not installed (pip install -e '.[bench]'): the IPOPT row is skipped")
     print(f"cost difference vs numpy: {abs(sol.cost - J_slow) / J_slow:.2e} relative")
     print("flexarm kernels at T = 20000 [ms]:")
     for name, sec in kernel_times(problem, sol).items():
