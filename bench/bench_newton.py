@@ -208,26 +208,23 @@ def _timed_rows(problem, ref: CReference, sol, repeats: int) -> list[Row]:
     damping = _Damping(1.0)
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     lq, _ = _direction(problem, xs, us, False, work, damping)
-    Qs, Rs = problem.weights
-    q, r, qT = problem.gradients(xs, us)
 
-    def fx_linearize():
+    def fx_linearize():  # the standalone kernels (the fused backward pass does this work inside it)
         problem.model.linearize_into(xs, us, work.As, work.Bs)
         problem.gradients(xs, us)
 
-    def fx_backward():
-        out = solve_lq(work.As, work.Bs, Qs, Rs, problem.cost.Q_T, q=q, r=r, q_T=qT, out=work.lq)
-        K.linear_cost(q, r, qT, out.dxs, out.dus)
+    def c_backward():
+        ref.linearize(xs, us_c)
+        ref.backward()
 
     def fx_direction():
         d, _ = _direction(problem, xs, us, False, work, damping)
         trial_cost(problem, xs, us, d, 1.0, xs_try, us_try)
 
-    ref.linearize(xs, us_c)
-    ref.backward()
     pairs = [  # (work, flexarm, C, target, share of the repeats)
-        ("linearization (A_t, B_t and the cost gradients)", fx_linearize, lambda: ref.linearize(xs, us_c), None, 1),
-        ("backward pass (Riccati sweep, forward Δx, slope)", fx_backward, ref.backward, None, 1),
+        ("linearization and cost gradients, alone", fx_linearize, lambda: ref.linearize(xs, us_c), None, 1),
+        ("backward pass with linearization, gradients, forward Δx", lambda: _direction(problem, xs, us, False, work,
+                                                                                      damping), c_backward, None, 1),
         ("one rollout (closed-loop update and its cost)",
          lambda: trial_cost(problem, xs, us, lq, 1.0, xs_try, us_try), lambda: ref.rollout(xs, us_c, 1.0), None, 1),
         ("one Newton direction (all its passes, one Armijo trial)", fx_direction, lambda: ref.direction(xs, us_c),

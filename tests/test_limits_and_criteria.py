@@ -34,7 +34,7 @@ def test_an_inactive_bound_changes_nothing():
 def test_soft_velocity_bound_inside_the_optimizer():
     _, free = solve_plan(P1)
     bound = 0.8 * np.max(np.abs(free.xs[:, 2:]))
-    problem, sol = solve_plan(dataclasses.replace(P1, velocity_max=bound))
+    problem, sol = solve_plan(dataclasses.replace(P1, velocity_max=bound), figures=True)  # its iterates, below
     assert sol.success and sol.cost > free.cost
     assert np.max(np.abs(sol.xs[:, 2:])) <= 1.01 * bound  # an exterior penalty: within 1 % here
     assert np.allclose(sol.xs[-1, :2], [np.deg2rad(30), -np.deg2rad(30)], atol=0.01)

@@ -1,10 +1,14 @@
 """The LQ sweeps of the Newton step and of the MPC: the difference Riccati recursion backward and the
-affine policy's rollout forward, written for this plant's sizes (n = 4 states, one input).
+affine policy's rollout forward, written for this plant's sizes (n = 4 states, one input); and the
+Newton direction's own two walks, which fuse the linearization and the cost gradients into the
+backward sweep (``newton_backward``) and the slope into the forward one (``newton_forward``).
 """
 import numpy as np
 from numba import njit
 
-from flexarm._kernels.layout import FAST, NU, NX, NZ, stage
+from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac
+from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
+from flexarm.model._generated import accel_jac, accel_jac_smooth
 
 
 @njit(**FAST)
@@ -122,3 +126,193 @@ def lq_forward(A, B, c, K, sig, dx0, dx, du):
             for j in range(m):
                 acc += B[t, i, j] * du[t, j]
             dx[t + 1, i] = acc
+
+
+@njit(**FAST)
+def newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
+                    As, Bs, q, r, qT, K, sig, P, pv, hess=None):
+    """The Newton direction's backward pass in one walk down the trajectory: at each stage t, from the
+    last, the linearization A_t, B_t at (xs[t], us[t]) (written to As, Bs), the cost gradients
+    q_t = Q_t(x_t − x̄_t), r_t = R_t(u_t − ū_t) (to q, r; q_T to qT), and the Riccati update of
+    ``lq_backward`` with S = 0, c = 0 (K, sig, P, pv), all on numbers still in registers.
+
+    The soft velocity bound (vmax, rho; vmax = inf: none) adds its slope to q and its Gauss-Newton
+    curvature ρ to Q's velocity diagonal where active; ``mu`` is the Levenberg–Marquardt damping added
+    to R; the feed-forward is boxed so that |u_t + σ_t| ≤ u_max (inf: no bound), a clamped stage getting
+    K_t = 0; ``hess`` (a (4, 5, 5) scratch, or None) asks for the exact Hessian, the dynamics' ∂²F_i/∂z²
+    at stage t contracted with p_{t+1} (DDP). The same arithmetic, in the same order, as linearize_into,
+    tracking_gradients and lq_backward one after the other. Returns -1, or the stage at which Q_uu ≤ 0.
+
+    The 4×4 update is written out: P as its 10 distinct entries, PA = P A and Q_ux as scalars, the new
+    P's upper triangle computed and mirrored; no array temporaries in the loop.
+    """
+    if coulomb_free(p):  # the Euler Jacobian compiled without Coulomb friction's arctans
+        return _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
+                                As, Bs, q, r, qT, K, sig, P, pv, hess, None)
+    return _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
+                            As, Bs, q, r, qT, K, sig, P, pv, hess, (0.0, 0.0))
+
+
+@njit(**FAST)
+def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
+                     As, Bs, q, r, qT, K, sig, P, pv, hess, coulomb):
+    N = us.shape[0]
+    buf = np.zeros((7, NX, NZ))  # step_jac's RK4 scratch
+    if hess is not None:
+        H = np.zeros((NZ, NZ))
+    # The last stage: P_N = Q_T (+ the velocity bound's curvature), p_N = q_T.
+    for i in range(NX):
+        acc = 0.0
+        for j in range(NX):
+            acc += QT[i, j] * (xs[N, j] - xs_ref[N, j])
+        qT[i] = acc + _soft_slope(xs[N, i], vmax, rho) * (i >= 2)
+        pv[N, i] = qT[i]
+        for j in range(NX):
+            P[N, i, j] = QT[i, j] + (_soft_curvature(xs[N, i], vmax, rho) if i == j and i >= 2 else 0.0)
+    p00, p01, p02, p03 = P[N, 0, 0], P[N, 0, 1], P[N, 0, 2], P[N, 0, 3]
+    p11, p12, p13 = P[N, 1, 1], P[N, 1, 2], P[N, 1, 3]
+    p22, p23, p33 = P[N, 2, 2], P[N, 2, 3], P[N, 3, 3]
+    v0, v1, v2, v3 = pv[N, 0], pv[N, 1], pv[N, 2], pv[N, 3]
+    for t in range(N - 1, -1, -1):
+        x1, x2, x3, x4, u = xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0]
+        # Linearization at stage t.
+        if method == EULER:
+            if coulomb is None:
+                jac = accel_jac_smooth(x1, x2, x3, x4, u, p)
+            else:
+                jac = accel_jac(x1, x2, x3, x4, u, p)
+            a, b = euler_jac(jac, dt)
+            for i in range(NX):
+                As[t, i, 0], As[t, i, 1], As[t, i, 2], As[t, i, 3] = a[i]
+                Bs[t, i, 0] = b[i]
+        else:
+            step_jac(xs[t], u, p, dt, method, As[t], Bs[t], buf)
+        a00, a01, a02, a03 = As[t, 0, 0], As[t, 0, 1], As[t, 0, 2], As[t, 0, 3]
+        a10, a11, a12, a13 = As[t, 1, 0], As[t, 1, 1], As[t, 1, 2], As[t, 1, 3]
+        a20, a21, a22, a23 = As[t, 2, 0], As[t, 2, 1], As[t, 2, 2], As[t, 2, 3]
+        a30, a31, a32, a33 = As[t, 3, 0], As[t, 3, 1], As[t, 3, 2], As[t, 3, 3]
+        b0, b1, b2, b3 = Bs[t, 0, 0], Bs[t, 1, 0], Bs[t, 2, 0], Bs[t, 3, 0]
+        # Cost gradients at stage t.
+        tq, tr = stage(Qs, t), stage(Rs, t)
+        e0, e1, e2, e3 = x1 - xs_ref[t, 0], x2 - xs_ref[t, 1], x3 - xs_ref[t, 2], x4 - xs_ref[t, 3]
+        for i in range(NX):
+            q[t, i] = Qs[tq, i, 0] * e0 + Qs[tq, i, 1] * e1 + Qs[tq, i, 2] * e2 + Qs[tq, i, 3] * e3
+        q[t, 2] += _soft_slope(x3, vmax, rho)
+        q[t, 3] += _soft_slope(x4, vmax, rho)
+        r[t, 0] = Rs[tr, 0, 0] * (u - us_ref[t, 0])
+        # Q_xx, Q_ux, Q_uu before the value function: the cost's (+ the curvature's, DDP).
+        h00, h01, h02, h03 = Qs[tq, 0, 0], Qs[tq, 0, 1], Qs[tq, 0, 2], Qs[tq, 0, 3]
+        h11, h12, h13 = Qs[tq, 1, 1], Qs[tq, 1, 2], Qs[tq, 1, 3]
+        h22 = Qs[tq, 2, 2] + _soft_curvature(x3, vmax, rho)
+        h23 = Qs[tq, 2, 3]
+        h33 = Qs[tq, 3, 3] + _soft_curvature(x4, vmax, rho)
+        quu = Rs[tr, 0, 0] + mu
+        qux0 = qux1 = qux2 = qux3 = 0.0
+        if hess is not None:
+            step_hess(xs[t], u, p, dt, method, hess)
+            for j in range(NZ):
+                for l in range(j, NZ):
+                    acc = 0.0
+                    for i in range(NX):
+                        acc += pv[t + 1, i] * hess[i, j, l]
+                    H[j, l] = acc
+            h00, h01, h02, h03 = h00 + H[0, 0], h01 + H[0, 1], h02 + H[0, 2], h03 + H[0, 3]
+            h11, h12, h13 = h11 + H[1, 1], h12 + H[1, 2], h13 + H[1, 3]
+            h22, h23, h33 = h22 + H[2, 2], h23 + H[2, 3], h33 + H[3, 3]
+            quu += H[4, 4]
+            qux0, qux1, qux2, qux3 = H[0, 4], H[1, 4], H[2, 4], H[3, 4]
+        # PB = P B, PA = P A.
+        pb0 = p00 * b0 + p01 * b1 + p02 * b2 + p03 * b3
+        pb1 = p01 * b0 + p11 * b1 + p12 * b2 + p13 * b3
+        pb2 = p02 * b0 + p12 * b1 + p22 * b2 + p23 * b3
+        pb3 = p03 * b0 + p13 * b1 + p23 * b2 + p33 * b3
+        pa00 = p00 * a00 + p01 * a10 + p02 * a20 + p03 * a30
+        pa01 = p00 * a01 + p01 * a11 + p02 * a21 + p03 * a31
+        pa02 = p00 * a02 + p01 * a12 + p02 * a22 + p03 * a32
+        pa03 = p00 * a03 + p01 * a13 + p02 * a23 + p03 * a33
+        pa10 = p01 * a00 + p11 * a10 + p12 * a20 + p13 * a30
+        pa11 = p01 * a01 + p11 * a11 + p12 * a21 + p13 * a31
+        pa12 = p01 * a02 + p11 * a12 + p12 * a22 + p13 * a32
+        pa13 = p01 * a03 + p11 * a13 + p12 * a23 + p13 * a33
+        pa20 = p02 * a00 + p12 * a10 + p22 * a20 + p23 * a30
+        pa21 = p02 * a01 + p12 * a11 + p22 * a21 + p23 * a31
+        pa22 = p02 * a02 + p12 * a12 + p22 * a22 + p23 * a32
+        pa23 = p02 * a03 + p12 * a13 + p22 * a23 + p23 * a33
+        pa30 = p03 * a00 + p13 * a10 + p23 * a20 + p33 * a30
+        pa31 = p03 * a01 + p13 * a11 + p23 * a21 + p33 * a31
+        pa32 = p03 * a02 + p13 * a12 + p23 * a22 + p33 * a32
+        pa33 = p03 * a03 + p13 * a13 + p23 * a23 + p33 * a33
+        quu = quu + b0 * pb0 + b1 * pb1 + b2 * pb2 + b3 * pb3
+        qu = r[t, 0] + b0 * v0 + b1 * v1 + b2 * v2 + b3 * v3
+        if not quu > 0.0:
+            return t
+        inv = 1.0 / quu
+        qux0 = qux0 + b0 * pa00 + b1 * pa10 + b2 * pa20 + b3 * pa30
+        qux1 = qux1 + b0 * pa01 + b1 * pa11 + b2 * pa21 + b3 * pa31
+        qux2 = qux2 + b0 * pa02 + b1 * pa12 + b2 * pa22 + b3 * pa32
+        qux3 = qux3 + b0 * pa03 + b1 * pa13 + b2 * pa23 + b3 * pa33
+        s_free = -inv * qu
+        s = min(max(s_free, -u_max - u), u_max - u)
+        if s == s_free:
+            k0, k1, k2, k3 = -inv * qux0, -inv * qux1, -inv * qux2, -inv * qux3
+        else:  # clamped: the input sits on its bound whatever Δx
+            k0 = k1 = k2 = k3 = 0.0
+        K[t, 0, 0], K[t, 0, 1], K[t, 0, 2], K[t, 0, 3] = k0, k1, k2, k3
+        sig[t, 0] = s
+        # P = Q_xx + AᵀPA + Q_uxᵀK (upper triangle), p = q + Aᵀp + Q_uxᵀσ.
+        n00 = h00 + qux0 * k0 + a00 * pa00 + a10 * pa10 + a20 * pa20 + a30 * pa30
+        n01 = h01 + qux0 * k1 + a00 * pa01 + a10 * pa11 + a20 * pa21 + a30 * pa31
+        n02 = h02 + qux0 * k2 + a00 * pa02 + a10 * pa12 + a20 * pa22 + a30 * pa32
+        n03 = h03 + qux0 * k3 + a00 * pa03 + a10 * pa13 + a20 * pa23 + a30 * pa33
+        n11 = h11 + qux1 * k1 + a01 * pa01 + a11 * pa11 + a21 * pa21 + a31 * pa31
+        n12 = h12 + qux1 * k2 + a01 * pa02 + a11 * pa12 + a21 * pa22 + a31 * pa32
+        n13 = h13 + qux1 * k3 + a01 * pa03 + a11 * pa13 + a21 * pa23 + a31 * pa33
+        n22 = h22 + qux2 * k2 + a02 * pa02 + a12 * pa12 + a22 * pa22 + a32 * pa32
+        n23 = h23 + qux2 * k3 + a02 * pa03 + a12 * pa13 + a22 * pa23 + a32 * pa33
+        n33 = h33 + qux3 * k3 + a03 * pa03 + a13 * pa13 + a23 * pa23 + a33 * pa33
+        w0 = q[t, 0] + qux0 * s + a00 * v0 + a10 * v1 + a20 * v2 + a30 * v3
+        w1 = q[t, 1] + qux1 * s + a01 * v0 + a11 * v1 + a21 * v2 + a31 * v3
+        w2 = q[t, 2] + qux2 * s + a02 * v0 + a12 * v1 + a22 * v2 + a32 * v3
+        w3 = q[t, 3] + qux3 * s + a03 * v0 + a13 * v1 + a23 * v2 + a33 * v3
+        p00, p01, p02, p03, p11, p12, p13, p22, p23, p33 = n00, n01, n02, n03, n11, n12, n13, n22, n23, n33
+        v0, v1, v2, v3 = w0, w1, w2, w3
+        P[t, 0, 0], P[t, 0, 1], P[t, 0, 2], P[t, 0, 3] = p00, p01, p02, p03
+        P[t, 1, 0], P[t, 1, 1], P[t, 1, 2], P[t, 1, 3] = p01, p11, p12, p13
+        P[t, 2, 0], P[t, 2, 1], P[t, 2, 2], P[t, 2, 3] = p02, p12, p22, p23
+        P[t, 3, 0], P[t, 3, 1], P[t, 3, 2], P[t, 3, 3] = p03, p13, p23, p33
+        pv[t, 0], pv[t, 1], pv[t, 2], pv[t, 3] = v0, v1, v2, v3
+    return -1
+
+
+@njit(**FAST)
+def newton_forward(As, Bs, K, sig, q, r, qT, dxs, dus):
+    """The LQ policy forward from Δx_0 = 0 (``lq_forward`` with c = 0) and, in the same walk, the
+    Armijo slope Σ q_tᵀΔx_t + r_tΔu_t + q_Tᵀ Δx_N (``linear_cost``). Returns the slope."""
+    N = dus.shape[0]
+    d0 = d1 = d2 = d3 = 0.0
+    dxs[0, 0], dxs[0, 1], dxs[0, 2], dxs[0, 3] = d0, d1, d2, d3
+    slope = 0.0
+    for t in range(N):
+        du = sig[t, 0] + K[t, 0, 0] * d0 + K[t, 0, 1] * d1 + K[t, 0, 2] * d2 + K[t, 0, 3] * d3
+        dus[t, 0] = du
+        slope = slope + q[t, 0] * d0 + q[t, 1] * d1 + q[t, 2] * d2 + q[t, 3] * d3 + r[t, 0] * du
+        n0 = As[t, 0, 0] * d0 + As[t, 0, 1] * d1 + As[t, 0, 2] * d2 + As[t, 0, 3] * d3 + Bs[t, 0, 0] * du
+        n1 = As[t, 1, 0] * d0 + As[t, 1, 1] * d1 + As[t, 1, 2] * d2 + As[t, 1, 3] * d3 + Bs[t, 1, 0] * du
+        n2 = As[t, 2, 0] * d0 + As[t, 2, 1] * d1 + As[t, 2, 2] * d2 + As[t, 2, 3] * d3 + Bs[t, 2, 0] * du
+        n3 = As[t, 3, 0] * d0 + As[t, 3, 1] * d1 + As[t, 3, 2] * d2 + As[t, 3, 3] * d3 + Bs[t, 3, 0] * du
+        d0, d1, d2, d3 = n0, n1, n2, n3
+        dxs[t + 1, 0], dxs[t + 1, 1], dxs[t + 1, 2], dxs[t + 1, 3] = d0, d1, d2, d3
+    return slope + qT[0] * d0 + qT[1] * d1 + qT[2] * d2 + qT[3] * d3
+
+
+@njit(cache=True)
+def _soft_slope(v, vmax, rho):
+    """d/dv of ½ρ max(0, |v| − vmax)²."""
+    over = abs(v) - vmax
+    return rho * over * np.sign(v) if over > 0.0 else 0.0
+
+
+@njit(cache=True)
+def _soft_curvature(v, vmax, rho):
+    """The Gauss-Newton curvature of ½ρ max(0, |v| − vmax)²: ρ where active, else 0."""
+    return rho if abs(v) > vmax else 0.0

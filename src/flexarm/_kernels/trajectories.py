@@ -5,7 +5,7 @@ import numpy as np
 from numba import njit
 
 from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
-from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ
+from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
 from flexarm.model._generated import accel_jac, accel_jac_smooth
 
 
@@ -142,3 +142,57 @@ def linear_closed_loop_rollout(A, B, xs, us, K, sigma, gamma, xs_new, us_new, u_
                 acc += A[i, j] * xs_new[t, j]
             xs_new[t + 1, i] = acc
     return -1
+
+
+@njit(**FAST)
+def closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref, Qs, Rs, QT,
+                     vmax, rho):
+    """``closed_loop_rollout`` and the ``tracking_cost`` of the new trajectory in one walk: each stage's
+    cost is added as its state and input are made. Returns (the first sample whose state is not finite
+    or -1, J: inf after a blow-up)."""
+    if coulomb_free(p):
+        return _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref,
+                                 Qs, Rs, QT, vmax, rho, None)
+    return _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref,
+                             Qs, Rs, QT, vmax, rho, (0.0, 0.0))
+
+
+@njit(**FAST)
+def _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref, Qs, Rs, QT,
+                      vmax, rho, w):
+    N = us.shape[0]
+    x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
+    xs_new[0] = xs[0]
+    J = 0.0
+    for t in range(N):
+        v = (us[t, 0] + gamma * sigma[t, 0] + K[t, 0, 0] * (x1 - xs[t, 0]) + K[t, 0, 1] * (x2 - xs[t, 1])
+             + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
+        v = min(max(v, -u_max), u_max)
+        us_new[t, 0] = v
+        tq, tr = stage(Qs, t), stage(Rs, t)
+        du = v - us_ref[t, 0]
+        e0, e1, e2, e3 = x1 - xs_ref[t, 0], x2 - xs_ref[t, 1], x3 - xs_ref[t, 2], x4 - xs_ref[t, 3]
+        acc = Rs[tr, 0, 0] * du * du
+        acc += e0 * Qs[tq, 0, 0] * e0 + e0 * Qs[tq, 0, 1] * e1 + e0 * Qs[tq, 0, 2] * e2 + e0 * Qs[tq, 0, 3] * e3
+        acc += e1 * Qs[tq, 1, 0] * e0 + e1 * Qs[tq, 1, 1] * e1 + e1 * Qs[tq, 1, 2] * e2 + e1 * Qs[tq, 1, 3] * e3
+        acc += e2 * Qs[tq, 2, 0] * e0 + e2 * Qs[tq, 2, 1] * e1 + e2 * Qs[tq, 2, 2] * e2 + e2 * Qs[tq, 2, 3] * e3
+        acc += e3 * Qs[tq, 3, 0] * e0 + e3 * Qs[tq, 3, 1] * e1 + e3 * Qs[tq, 3, 2] * e2 + e3 * Qs[tq, 3, 3] * e3
+        acc += _soft_penalty(x3, vmax, rho) + _soft_penalty(x4, vmax, rho)
+        J += 0.5 * acc
+        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method, w)
+        xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
+        if not np.isfinite(x1 + x2 + x3 + x4):
+            xs_new[t + 2:] = np.nan
+            us_new[t + 1:] = np.nan
+            return t + 1, np.inf
+    for i in range(NX):
+        for j in range(NX):
+            J += 0.5 * (xs_new[N, i] - xs_ref[N, i]) * QT[i, j] * (xs_new[N, j] - xs_ref[N, j])
+    return -1, J + 0.5 * (_soft_penalty(x3, vmax, rho) + _soft_penalty(x4, vmax, rho))
+
+
+@njit(cache=True)
+def _soft_penalty(v, vmax, rho):
+    """ρ max(0, |v| − vmax)² (twice the soft velocity bound's cost)."""
+    over = abs(v) - vmax
+    return rho * over * over if over > 0.0 else 0.0

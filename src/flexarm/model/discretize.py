@@ -14,6 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from flexarm import _kernels as K
+from flexarm._kernels.layout import EULER, RK4  # not K's: K may still be importing (it imports the model)
 from flexarm._validate import as_input, as_inputs, as_state, as_states
 from flexarm.errors import ShapeError
 from flexarm.model.arm import TwoLinkArm
@@ -32,7 +33,7 @@ class Integrator(str, Enum):
         return _CODES[self]
 
 
-_CODES = {Integrator.EULER: K.EULER, Integrator.RK4: K.RK4}
+_CODES = {Integrator.EULER: EULER, Integrator.RK4: RK4}
 
 
 class DiscreteModel:
@@ -113,6 +114,12 @@ class DiscreteModel:
             raise ShapeError(f"xs has {xs.shape[0]} rows; expected len(us) = {us.shape[0]} or one more")
         return K.linearize(xs, us, self._p, self.dt, self._method)
 
+    @property
+    def kernel_params(self) -> tuple[np.ndarray, float, int]:
+        """(p (12,), dt [s], method code): what the compiled kernels take for this model, so that a
+        solver can call kernels that fuse the model's passes with others (Newton's backward sweep)."""
+        return self._p, self.dt, self._method
+
     # The solvers' entry points (the SolverModel protocol): arrays already validated, C-contiguous and
     # preallocated by the caller, so a Newton iteration allocates nothing.
     def linearize_into(self, xs, us, As, Bs) -> None:
@@ -157,7 +164,9 @@ class DiscreteModel:
 
 class SolverModel(Protocol):
     """What the solvers (Newton, the continuation) need of a discretized model: :class:`DiscreteModel`
-    has it, and so can a test double (a linear model whose Newton converges in one step)."""
+    has it, and so can a test double (a linear model whose Newton converges in one step). A model that
+    also has :attr:`DiscreteModel.kernel_params` gets Newton's fused kernels; any other takes each
+    direction as these methods' separate passes."""
 
     dt: float
     integrator: Integrator

@@ -34,6 +34,8 @@ from typing import Callable, Literal, Sequence
 import numpy as np
 
 from flexarm import _kernels as _k
+from flexarm._kernels.riccati import newton_backward, newton_forward
+from flexarm._kernels.trajectories import closed_loop_cost
 from flexarm.ocp.linesearch import ArmijoOptions, armijo
 from flexarm.ocp.lq import LQSolution, NotConvexError, solve_lq
 from flexarm.ocp.problem import OCProblem
@@ -91,9 +93,19 @@ class _Workspace:
     def __init__(self, T: int, exact: bool):
         N = T - 1
         self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
-        self.F_zz = np.empty((N, 4, 5, 5)) if exact else None
+        self.q, self.r, self.qT = np.empty((N, 4)), np.empty((N, 1)), np.empty(4)
+        self.hess = np.empty((4, 5, 5)) if exact else None  # the fused sweep's per-stage ∂²F/∂z²
+        self.exact = exact
+        self._F_zz = None
         self.lq = LQSolution(K=np.empty((N, 1, 4)), sigma=np.empty((N, 1)), P=np.empty((T, 4, 4)),
                              p=np.empty((T, 4)), dxs=np.empty((T, 4)), dus=np.empty((N, 1)))
+
+    @property
+    def F_zz(self) -> np.ndarray | None:
+        """(N, 4, 5, 5) for the unfused exact sweep (made on first use: the fused one needs none)."""
+        if self.exact and self._F_zz is None:
+            self._F_zz = np.empty((self.As.shape[0], 4, 5, 5))
+        return self._F_zz
 
 
 class _Damping:
@@ -136,7 +148,41 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     ------
     NotConvexError
         If some Q_uu,t is not positive (with ``damping``: even at its largest μ).
+
+    Notes
+    -----
+    On a :class:`~flexarm.model.discretize.DiscreteModel` (which has ``kernel_params``) the direction
+    takes two compiled walks down the trajectory: the backward one linearizes each stage, takes its cost
+    gradients and updates the Riccati recursion while the numbers are in registers; the forward one
+    rolls out Δx, Δu and sums the slope. Any other SolverModel (a test double) gets the same arithmetic
+    as separate passes: ``linearize_into``, the cost's gradients, :func:`solve_lq`, the slope.
     """
+    kernel = getattr(problem.model, "kernel_params", None)
+    if kernel is None:
+        return _direction_by_passes(problem, xs, us, exact, work, damping)
+    work = work if work is not None else _Workspace(problem.T, exact)
+    p, dt, method = kernel
+    u = us[: problem.T - 1]
+    ref, lq = problem.reference, work.lq
+    Qs, Rs = problem.weights
+    vmax, rho = problem.soft_bound
+    while True:
+        mu = 0.0 if damping is None else damping.mu
+        bad = newton_backward(xs, u, ref.xs, ref.us, Qs, Rs, problem.cost.Q_T, vmax, rho, mu, problem.bound, p, dt,
+                              method, work.As, work.Bs, work.q, work.r, work.qT, lq.K, lq.sigma, lq.P, lq.p,
+                              work.hess if exact else None)
+        if bad < 0:
+            break
+        if damping is None or not damping.increase():
+            raise NotConvexError(bad)
+    slope = newton_forward(work.As, work.Bs, lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs, lq.dus)
+    return lq, slope
+
+
+def _direction_by_passes(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None,
+                         damping: _Damping | None) -> tuple[LQSolution, float]:
+    """:func:`_direction` for a model without compiled kernels: one pass each (linearization, gradients,
+    the LQ solve, the slope)."""
     model = problem.model
     u = us[: problem.T - 1]
     N = u.shape[0]
@@ -223,6 +269,14 @@ def trial_cost(problem: OCProblem, xs, us, lq: LQSolution, gamma: float, xs_try,
     """J after the closed-loop update with step γ from the feasible (xs (T, 4), us[:T-1]) along ``lq``
     (inf if it blows up); the update is left in xs_try (T, 4), us_try (T-1, 1)."""
     u = us[: problem.T - 1]
+    kernel = getattr(problem.model, "kernel_params", None)
+    if kernel is not None:  # the rollout and its cost in one compiled walk
+        p, dt, method = kernel
+        ref = problem.reference
+        Qs, Rs = problem.weights
+        bad, J = closed_loop_cost(xs, u, lq.K, lq.sigma, gamma, p, dt, method, xs_try, us_try, problem.bound, ref.xs,
+                                  ref.us, Qs, Rs, problem.cost.Q_T, *problem.soft_bound)
+        return np.inf if bad >= 0 else J
     if problem.model.closed_loop_into(xs, u, lq.K, lq.sigma, gamma, xs_try, us_try, problem.bound) >= 0:
         return np.inf
     return problem.cost_of(xs_try, us_try)

@@ -76,7 +76,8 @@ class OCProblem:
         return self.model.dt
 
     @property
-    def _soft(self) -> tuple[float, float]:
+    def soft_bound(self) -> tuple[float, float]:
+        """(velocity_max, velocity_penalty) as the kernels take them: (inf, 0) for no bound."""
         return (np.inf, 0.0) if self.velocity_max is None else (float(self.velocity_max), float(self.velocity_penalty))
 
     def velocity_curvature(self, xs) -> np.ndarray | None:
@@ -98,14 +99,14 @@ class OCProblem:
     def cost_of(self, xs, us) -> float:
         """J of a trajectory (xs (T, 4), us [N m] with at least T-1 rows), with the soft velocity bound."""
         Qs, Rs = self.weights
-        return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T, *self._soft)
+        return _k.tracking_cost(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T, *self.soft_bound)
 
     def gradients(self, xs, us) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q (T-1, 4), r (T-1, 1), q_T (4,)): the cost's gradients (with the soft velocity bound's) at a
         trajectory xs (T, 4), us (at least T-1 rows)."""
         Qs, Rs = self.weights
         return _k.tracking_gradients(xs, us, self.reference.xs, self.reference.us, Qs, Rs, self.cost.Q_T,
-                                     *self._soft)
+                                     *self.soft_bound)
 
     def truncated(self, T: int) -> "OCProblem":
         """The same problem on the first T samples (time-varying weights cut likewise)."""
