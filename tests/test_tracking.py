@@ -80,8 +80,8 @@ def test_condensed_window_predicts_the_pre_stabilized_inputs_and_velocities():
     B = rng.standard_normal((n, 4, 1))
     K = rng.standard_normal((n, 1, 4))
     dx, v = rng.standard_normal(4), rng.standard_normal(n)
-    G, g, V, vg = np.zeros((n, n)), np.zeros(n), np.zeros((2 * n, n)), np.zeros(2 * n)
-    condense_window(A, B, K, dx, G, g, V, vg)
+    G, g, V, vg = np.zeros((n, n)), np.zeros(n), np.zeros((2 * n, n)), np.zeros(2 * n)  # zero above the diagonal
+    condense_window(A, B, K, dx, G, g, V, vg, np.empty((n, 4, 4)))
     x, du, vel = dx.copy(), [], []
     for s in range(n):
         u = K[s, 0] @ x + v[s]

@@ -228,10 +228,12 @@ CAMPAIGN = {
     "tvlqr": P3,
     "mpc": P4,
     "mpc-report": dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, terminal="Q_T")),
+    "mpc-qp": dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, solver="active-set")),
     "mpc-osqp": dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, solver="osqp")),
 }
 """The robustness campaign's controllers: P3's TV-LQR, P4's MPC with the TV-LQR terminal cost, with the
-report's Q_T, and constrained by OSQP to ``OSQP_BOUND_FACTOR`` max |u*|."""
+report's Q_T, and constrained to ``OSQP_BOUND_FACTOR`` max |u*| (by the compiled active-set QP, and by
+OSQP as its cross-check)."""
 
 
 @dataclass(frozen=True)

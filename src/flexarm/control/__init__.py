@@ -7,8 +7,8 @@ shared Riccati solver (``flexarm.ocp.lq``) on the linearization along (x̄, ū) 
 docs/problems.md. MPC solves, each sample, the LQ problem over a window of N samples on the same
 linearization and applies its first input.
 """
-from flexarm.control.mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, make_mpc
+from flexarm.control.mpc import CvxpyMPC, LQMPC, MPCOptions, OSQPMPC, QPMPC, make_mpc
 from flexarm.control.tracker import Tracker
 from flexarm.control.tvlqr import TVLQR
 
-__all__ = ["Tracker", "TVLQR", "LQMPC", "OSQPMPC", "CvxpyMPC", "MPCOptions", "make_mpc"]
+__all__ = ["Tracker", "TVLQR", "LQMPC", "QPMPC", "OSQPMPC", "CvxpyMPC", "MPCOptions", "make_mpc"]

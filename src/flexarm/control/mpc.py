@@ -20,6 +20,7 @@ trajectory predicted from y_t under the previous feedback and takes one Newton s
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -29,8 +30,9 @@ from flexarm.ocp.cost import as_weight
 from flexarm.errors import SolverError
 from flexarm.ocp.lq import solve_lq
 from flexarm.control.tracker import Tracker
+from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
 
-SOLVERS = ("riccati", "osqp", "cvxpy")
+SOLVERS = ("riccati", "active-set", "osqp", "cvxpy")
 
 
 @dataclass(frozen=True)
@@ -55,9 +57,9 @@ class MPCOptions:
     terminal: str = "tvlqr"
     """'tvlqr': the TV-LQR cost-to-go P_{t+N} as terminal cost (default); 'Q_T': the report's."""
     solver: str = "riccati"
-    """'riccati', 'osqp' or 'cvxpy'."""
+    """'riccati', 'active-set' (the compiled QP solver), 'osqp' or 'cvxpy'."""
     u_max: float | None = None
-    """Torque bound |u| ≤ u_max enforced by the QP solvers (osqp, cvxpy)."""
+    """Torque bound |u| ≤ u_max enforced by the QP solvers (active-set, osqp, cvxpy)."""
     velocity_max: float | None = None
     """Optional bound |θ̇1|, |θ̇2| ≤ velocity_max on the predicted states (QP solvers)."""
     relinearize: bool = False
@@ -234,38 +236,40 @@ class LQMPC(_MPC):
                                 self.N, y, self._K, self._P)
 
 
-@njit(cache=True)
-def _closed_loop_stage(As, Bs, K, s, x):
-    """(K_s x, (A_s + B_s K_s) x): one stage of the pre-stabilized dynamics."""
-    kx = 0.0
-    for j in range(4):
-        kx += K[s, 0, j] * x[j]
-    xn = np.empty(4)
-    for i in range(4):
-        a = Bs[s, i, 0] * kx
-        for j in range(4):
-            a += As[s, i, j] * x[j]
-        xn[i] = a
-    return kx, xn
-
-
-@njit(cache=True)
-def condense_window(As, Bs, K, dx, G, g, V, vg):
+@njit(**_k.FAST)
+def condense_window(As, Bs, K, dx, G, g, V, vg, Acl):
     """The window in the pre-stabilized input v: with Δu_s = K_s Δx_s + v_s, write Δu_s = g_s + Σ_j G_sj v_j
     and the velocity deviations of Δx_{s+1} as vg + V v (rows (stage, joint)). G is lower triangular
-    with unit diagonal. As, Bs are the window's open-loop stages; the feedback K is added here."""
+    with unit diagonal; only the entries (s, c ≤ s) of G and (2s + j, c ≤ s) of V are written (v_c acts
+    from stage c on: the others are zero and left as they are). As, Bs are the window's open-loop stages; the
+    feedback K is added here. O(n²) with no temporaries: the closed-loop stages A_s + B_s K_s first, into
+    Acl (≥ n, 4, 4)."""
     n = K.shape[0]
-    x = dx.copy()
+    for s in range(n):
+        for i in range(4):
+            for j in range(4):
+                Acl[s, i, j] = As[s, i, j] + Bs[s, i, 0] * K[s, 0, j]
+    x0, x1, x2, x3 = dx[0], dx[1], dx[2], dx[3]
     for s in range(n):  # free response
-        g[s], x = _closed_loop_stage(As, Bs, K, s, x)
-        vg[2 * s], vg[2 * s + 1] = x[2], x[3]
+        g[s] = K[s, 0, 0] * x0 + K[s, 0, 1] * x1 + K[s, 0, 2] * x2 + K[s, 0, 3] * x3
+        A = Acl[s]
+        x0, x1, x2, x3 = (A[0, 0] * x0 + A[0, 1] * x1 + A[0, 2] * x2 + A[0, 3] * x3,
+                          A[1, 0] * x0 + A[1, 1] * x1 + A[1, 2] * x2 + A[1, 3] * x3,
+                          A[2, 0] * x0 + A[2, 1] * x1 + A[2, 2] * x2 + A[2, 3] * x3,
+                          A[3, 0] * x0 + A[3, 1] * x1 + A[3, 2] * x2 + A[3, 3] * x3)
+        vg[2 * s], vg[2 * s + 1] = x2, x3
     for c in range(n):  # response to v_c, which enters at stage c
         G[c, c] = 1.0
-        z = Bs[c, :, 0].copy()
-        V[2 * c, c], V[2 * c + 1, c] = z[2], z[3]
+        z0, z1, z2, z3 = Bs[c, 0, 0], Bs[c, 1, 0], Bs[c, 2, 0], Bs[c, 3, 0]
+        V[2 * c, c], V[2 * c + 1, c] = z2, z3
         for s in range(c + 1, n):
-            G[s, c], z = _closed_loop_stage(As, Bs, K, s, z)
-            V[2 * s, c], V[2 * s + 1, c] = z[2], z[3]
+            G[s, c] = K[s, 0, 0] * z0 + K[s, 0, 1] * z1 + K[s, 0, 2] * z2 + K[s, 0, 3] * z3
+            A = Acl[s]
+            z0, z1, z2, z3 = (A[0, 0] * z0 + A[0, 1] * z1 + A[0, 2] * z2 + A[0, 3] * z3,
+                              A[1, 0] * z0 + A[1, 1] * z1 + A[1, 2] * z2 + A[1, 3] * z3,
+                              A[2, 0] * z0 + A[2, 1] * z1 + A[2, 2] * z2 + A[2, 3] * z3,
+                              A[3, 0] * z0 + A[3, 1] * z1 + A[3, 2] * z2 + A[3, 3] * z3)
+            V[2 * s, c], V[2 * s + 1, c] = z2, z3
 
 
 class OSQPMPC(_MPC):
@@ -330,7 +334,7 @@ class OSQPMPC(_MPC):
                          self.xs_ref[t], self._K, self._P)
         K, B = self._K[:n], self.Bs[t:t + n]
         W = self.R[0, 0] + np.einsum("si,sij,sj->s", B[:, :, 0], self._P[1:n + 1], B[:, :, 0])
-        condense_window(self.As[t:t + n], B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"])
+        condense_window(self.As[t:t + n], B, K, dx, qp["G"], qp["g"], qp["V"], qp["vg"], np.empty((n, 4, 4)))
         scale = 1.0 / np.sqrt(W)
         M = np.vstack([qp["G"], qp["V"]]) if qp["nrows"] > n else qp["G"]
         Ax = M[qp["rows"], qp["cols"]] * scale[qp["cols"]]
@@ -386,6 +390,167 @@ class OSQPMPC(_MPC):
     def describe(self) -> dict:
         """The settings as plain data, with the counts of inaccurate solves and of skipped QPs."""
         return {**super().describe(), "inaccurate_solves": self.inaccurate, "qp_skipped": self.skipped}
+
+
+class QPWork(NamedTuple):
+    """The constrained MPC's buffers for windows of up to N stages, allocated once (:func:`qp_work`) and
+    reused by every sample: at N = 5 allocating them each time cost more than the arithmetic."""
+
+    K: np.ndarray        # (N, 1, 4) the window's gains
+    P: np.ndarray        # (N+1, 4, 4) its cost-to-go
+    sig: np.ndarray      # (N, 1) the sweep's feed-forward (zero: no affine terms)
+    pv: np.ndarray       # (N+1, 4)
+    zeros_x: np.ndarray  # (N, 4) zero gradients
+    zeros_u: np.ndarray  # (N, 1)
+    S: np.ndarray        # (1, 1, 4) no cross weight
+    c: np.ndarray        # (1, 4) no defects
+    lo_u: np.ndarray     # (1, 1) the sweep's feed-forward box: none
+    hi_u: np.ndarray     # (1, 1)
+    Acl: np.ndarray      # (N, 4, 4) closed-loop stages
+    G: np.ndarray        # (N, N) the inputs' response to v
+    V: np.ndarray        # (2N, N) the velocities' response to v
+    g: np.ndarray        # (N,) the inputs' free response
+    vg: np.ndarray       # (2N,) the velocities' free response
+    M: np.ndarray        # (3N·N,) the QP's rows, (m, n) row-major
+    lo: np.ndarray       # (3N,) its bounds
+    hi: np.ndarray       # (3N,)
+    scale: np.ndarray    # (N,) W^(-1/2)
+    w: np.ndarray        # (N,) the QP's solution
+    active: np.ndarray   # (3N,) int64: its active bounds, the next sample's warm start
+    state: np.ndarray    # (3,) int64: their count, the sample solved, its window length
+
+
+@njit(cache=True)
+def qp_work(N):
+    """Buffers for the constrained MPC's windows of up to N stages, with no warm start (a QPWork)."""
+    return QPWork(np.empty((N, 1, 4)), np.empty((N + 1, 4, 4)), np.empty((N, 1)), np.empty((N + 1, 4)),
+                  np.zeros((N, 4)), np.zeros((N, 1)), np.zeros((1, 1, 4)), np.zeros((1, 4)),
+                  np.full((1, 1), -np.inf), np.full((1, 1), np.inf), np.empty((N, 4, 4)),
+                  np.empty((N, N)), np.empty((2 * N, N)), np.empty(N), np.empty(2 * N),
+                  np.empty(3 * N * N), np.empty(3 * N), np.empty(3 * N), np.empty(N), np.empty(N),
+                  np.zeros(3 * N, dtype=np.int64), np.array([0, -2, 0], dtype=np.int64))
+
+
+@njit(cache=True)
+def window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws):
+    """The constrained window [t, e) from the measured y as the least-distance QP of :class:`OSQPMPC`:
+    min ½‖w‖² s.t. lo ≤ M w ≤ hi, the rows the n inputs and (if v_max < inf) the 2n predicted
+    velocities; the input is then u_t = ū_t + g_0 + scale_0 w_0. u_max, v_max: the bounds (inf: none).
+    Writes the QPWork ``ws`` (K, P, g, scale, ...) and returns (M (m, n), lo (m,), hi (m,)), views of it."""
+    e = min(t + N, As.shape[0])
+    n = e - t
+    _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
+                   ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+    dx = y - xs_ref[t]
+    G, V, g, vg, scale = ws.G, ws.V, ws.g, ws.vg, ws.scale
+    condense_window(As[t:e], Bs[t:e], ws.K[:n], dx, G, g, V, vg, ws.Acl)
+    vel = v_max < np.inf
+    m = 3 * n if vel else n
+    M, lo, hi = ws.M[:m * n].reshape((m, n)), ws.lo[:m], ws.hi[:m]
+    for s in range(n):  # w_s = √W_s v_s, W_s = R + B_sᵀ P_{s+1} B_s: the Hessian in w is the identity
+        Wt = R[0, 0, 0]
+        for i in range(4):
+            for j in range(4):
+                Wt += Bs[t + s, i, 0] * ws.P[s + 1, i, j] * Bs[t + s, j, 0]
+        scale[s] = 1.0 / np.sqrt(Wt)
+    for s in range(n):
+        for c in range(n):
+            M[s, c] = G[s, c] * scale[c] if c <= s else 0.0
+        u_free = us_ref[t + s, 0] + g[s]
+        lo[s], hi[s] = -u_max - u_free, u_max - u_free
+        if vel:
+            for j in range(2):
+                row = n + 2 * s + j
+                for c in range(n):
+                    M[row, c] = V[2 * s + j, c] * scale[c] if c <= s else 0.0
+                v_free = xs_ref[t + 1 + s, 2 + j] + vg[2 * s + j]
+                lo[row], hi[row] = -v_max - v_free, v_max - v_free
+    return M, lo, hi
+
+
+@njit(cache=True)
+def qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws):
+    """u_t of the constrained window [t, e) from the measured y (:func:`window_qp`, solved by
+    :func:`~flexarm.control.qp.solve_least_distance`); NaN if the QP is infeasible, inf if the solver
+    hit its iteration cap. When w = 0 (the window's Riccati input) meets every bound it is the optimum
+    and no QP is solved. Otherwise the last sample's active bounds, one stage on, warm-start the solver
+    (``ws.active``, ``ws.state``); a call at any sample other than the next one starts cold.
+    """
+    M, lo, hi = window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws)
+    m, n = M.shape
+    state, active, w = ws.state, ws.active, ws.w[:n]
+    free = True
+    for i in range(m):
+        if lo[i] > 0.0 or hi[i] < 0.0:
+            free = False
+            break
+    if free:
+        state[0], state[1], state[2] = 0, t, n
+        return us_ref[t, 0] + ws.g[0]
+    k = 0  # the warm start: the last window's active bounds, one stage on
+    if state[1] == t - 1:
+        n_prev = state[2]
+        for q in range(state[0]):
+            i = abs(active[q]) - 1
+            if i < n_prev:  # an input row
+                i -= 1
+            else:  # a velocity row: (stage, joint) after the n_prev input rows
+                i = n + (i - n_prev) - 2
+                if i < n:
+                    i = -1
+            if 0 <= i < m:
+                active[k] = (i + 1) if active[q] > 0 else -(i + 1)
+                k += 1
+    status, k, _ = solve_least_distance(M, lo, hi, w, active, k)
+    state[0], state[1], state[2] = k, t, n
+    if status != SOLVED:
+        state[0], state[1] = 0, -2
+        return np.nan if status == INFEASIBLE else np.inf
+    return us_ref[t, 0] + ws.g[0] + w[0] * ws.scale[0]
+
+
+class QPMPC(_MPC):
+    """Constrained MPC (input bounds, optional velocity bounds) on the same window QP as
+    :class:`OSQPMPC`, solved in compiled code by the dual active-set method of
+    :mod:`flexarm.control.qp`, warm-started from the previous sample's active bounds: exact to
+    round-off, one compiled call per sample, and run inside the batched campaign kernel through
+    :meth:`qp_law`. Parameters as :class:`LQMPC`'s."""
+
+    name = "mpc"
+    solver = "active-set"
+
+    def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="active-set")):
+        super().__init__(model, xs_ref, us_ref, options)
+        self.command_limit = options.u_max
+        self.reset()
+
+    def qp_law(self) -> tuple:
+        """What the compiled loops need of this law: (As, Bs, Q, R, P_end, N, u_max, v_max)."""
+        o = self.options
+        return (self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N,
+                np.inf if o.u_max is None else float(o.u_max), np.inf if o.velocity_max is None else float(o.velocity_max))
+
+    def control(self, t: int, y) -> float:
+        """The torque [N m] at sample t from the measured state y (4,), clipped to ±u_max.
+
+        Raises
+        ------
+        SolverError
+            If the window's QP is infeasible (only velocity bounds can make it so) or the solver stops
+            at its cap on iterations.
+        """
+        As, Bs, Q, R, P_end, N, u_max, v_max = self._law
+        u = qp_mpc_step(As, Bs, Q, R, P_end, self.xs_ref, self.us_ref, t, N, np.asarray(y, float), u_max, v_max,
+                        self.work)
+        if not np.isfinite(u):
+            raise SolverError(f"the active-set QP {'is infeasible' if np.isnan(u) else 'hit its iteration cap'}"
+                              f" at sample {t}")
+        return self._bounded(u)
+
+    def reset(self) -> None:
+        """Forget the warm start."""
+        self.work = qp_work(self.N)
+        self._law = self.qp_law()
 
 
 class CvxpyMPC(_MPC):
@@ -463,7 +628,7 @@ class CvxpyMPC(_MPC):
 
 
 def make_mpc(model, xs_ref, us_ref, options: MPCOptions):
-    """The MPC of ``options.solver`` ('riccati': LQMPC, 'osqp': OSQPMPC, 'cvxpy': CvxpyMPC) on the
-    nominal ``model`` along xs_ref (T, 4), us_ref (T or T-1, 1)."""
-    cls = {"riccati": LQMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}[options.solver]
+    """The MPC of ``options.solver`` ('riccati': LQMPC, 'active-set': QPMPC, 'osqp': OSQPMPC, 'cvxpy':
+    CvxpyMPC) on the nominal ``model`` along xs_ref (T, 4), us_ref (T or T-1, 1)."""
+    cls = {"riccati": LQMPC, "active-set": QPMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}[options.solver]
     return cls(model, xs_ref, us_ref, options)

@@ -18,8 +18,9 @@ the goal (angles wrapped), or, with ``any_time``, some sample after the start.
 * region: the initial-state grid δθ1 × δθ2 of the P3 kind, reported beside the overall score.
 
 overall = the mean of the first six scores. Runs of a gain-schedule controller (TV-LQR, and LQ-MPC
-through its equivalent gains) go through one compiled kernel over the whole batch; the constrained
-(OSQP) MPC runs one by one in worker processes. ``scheduler='tcp://host:port'`` sends the same runs to
+through its equivalent gains) go through one compiled kernel over the whole batch, and so do those of
+the constrained MPC solved by the compiled active-set QP (``mpc-qp``); the same MPC solved by OSQP
+(``mpc-osqp``, its cross-check) runs one by one in worker processes. ``scheduler='tcp://host:port'`` sends the same runs to
 a Dask distributed cluster; the noise is seeded per run, so results are identical either way.
 """
 from __future__ import annotations
@@ -35,13 +36,16 @@ import numpy as np
 
 from flexarm.sim.goal import final_success, first_within, wrapped_error
 from flexarm.model.params import ArmParams
-from flexarm.sim.loop import NO_ESTIMATOR, run_batch, simulate
+from flexarm.sim.loop import NO_ESTIMATOR, run_batch, run_batch_qp, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
 MODEL_PARAMS = ("m1r1", "I1", "m2r2", "m2", "I2", "f1", "f2")
-CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-osqp")
+CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-qp")
 """The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
+CROSS_CHECKS = ("mpc-osqp",)
+"""Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
+check ``mpc-qp`` against (the same law; ~15× slower)."""
 
 
 @dataclass(frozen=True)
@@ -78,9 +82,9 @@ class RobustnessConfig:
     """Runs per task when the campaign is split over processes or a Dask cluster."""
 
     def __post_init__(self):
-        bad = sorted(set(self.controllers) - set(CONTROLLERS))
+        bad = sorted(set(self.controllers) - set(CONTROLLERS) - set(CROSS_CHECKS))
         if bad:
-            raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS)}")
+            raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}")
         bad = sorted(set(self.criteria) - set(CRITERIA) - {"region"})
         if bad:
             raise ValueError(f"unknown criteria {bad}; expected some of {list(CRITERIA) + ['region']}")
@@ -199,6 +203,17 @@ def _batch_chunk(job):
     return final, diverged, reached
 
 
+def _qp_chunk(job):
+    """Run one chunk of the constrained MPC's runs in its batched kernel."""
+    xs_ref, us_ref, law, X0, a, goal, eps = job
+    R = X0.shape[0]
+    final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
+    run_batch_qp(xs_ref, us_ref, *law, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay,
+                 a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged,
+                 reached)
+    return final, diverged, reached
+
+
 def _per_sample_chunk(job):
     """Run the runs of a controller that is no gain schedule one by one (a QP per sample cannot go
     inside a compiled kernel); ``make`` builds it, here or in a worker process. A run whose solver
@@ -306,15 +321,20 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
         ctrl = controllers[name]()
         K = ctrl.gain_schedule()
         limit = np.inf if ctrl.command_limit is None else float(ctrl.command_limit)
-        if K is None:
+        qp_law = getattr(ctrl, "qp_law", None)
+        if K is None and qp_law is None:
             jobs = [(controllers[name], X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
             flat = [r for part in exe.map(_per_sample_chunk, jobs, threaded=False, progress=tick) for r in part]
             final = np.array([f for f, _, _ in flat])
             stopped = np.array([d for _, d, _ in flat])
             reached = np.array([h for _, _, h in flat])
         else:
-            jobs = [(xs_ref, us_ref, K, limit, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
-            parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
+            if K is None:
+                jobs = [(xs_ref, us_ref, qp_law(), X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
+                parts = exe.map(_qp_chunk, jobs, threaded=True, progress=tick)
+            else:
+                jobs = [(xs_ref, us_ref, K, limit, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
+                parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
             final = np.concatenate([p[0] for p in parts])
             stopped = np.concatenate([p[1] for p in parts])
             reached = np.concatenate([p[2] for p in parts])

@@ -1,5 +1,6 @@
 """Closed loops: one controller run on a true plant (:func:`simulate`), and many runs of one gain
-schedule at once in a compiled kernel (:func:`run_batch`). The plant's step is :mod:`flexarm.sim.plant`'s.
+schedule (:func:`run_batch`) or of the constrained MPC's law (:func:`run_batch_qp`) at once in a compiled
+kernel. The plant's step is :mod:`flexarm.sim.plant`'s.
 """
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 from numba import njit, prange
 
 from flexarm.control.estimator import estimate
+from flexarm.control.mpc import qp_mpc_step, qp_work
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, first_within, run_status
 from flexarm.sim.plant import Plant, advance, measure
@@ -72,6 +74,56 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas,
         us = np.empty((T - 1, 1))
         bad = _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
+        diverged_at[r] = bad
+        last = T - 1 if bad < 0 else bad - 1
+        final[r] = xs[last]
+        reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+
+
+@njit(cache=True)
+def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, x0, p, sig_meas, sig_proc, sig_tau, lag,
+            torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of the constrained MPC (:func:`flexarm.control.mpc.qp_mpc_step`, warm-started
+    from sample to sample) on the measurement; fills xs (T, 4), us (T-1, 1). Returns the first diverged
+    sample, or the sample after one whose QP failed (the run stops there, as a failed solver does in
+    :func:`run_sampled`), or -1."""
+    T = us.shape[0]
+    rng = np.array([seed], dtype=np.uint64)
+    cmd = np.empty(T)
+    y = np.empty(4)
+    tau_prev = np.zeros(1)
+    ws = qp_work(N)
+    xs[0] = x0
+    for t in range(T):
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws)
+        if not np.isfinite(v):
+            xs[t + 1:] = np.nan
+            us[t:] = np.nan
+            return t + 1
+        cmd[t] = min(max(v, -u_max), u_max)
+        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
+                   substeps, max_speed, rng, tau_prev):
+            xs[t + 2:] = np.nan
+            us[t + 1:] = np.nan
+            return t + 1
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, X0, p, sig_meas, sig_proc, sig_tau, lag,
+                 torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final,
+                 diverged_at, reached):
+    """:func:`run_batch` for the constrained MPC's law, (As, Bs, Q, R, P_end, N, u_max, v_max) of
+    :meth:`flexarm.control.mpc.QPMPC.qp_law`, in place of the gain schedule: the same runs, the same
+    outputs (a run whose QP failed counts as stopped there)."""
+    R_, T = X0.shape[0], xs_ref.shape[0]
+    for r in prange(R_):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, X0[r], p[r], sig_meas[r], sig_proc[r],
+                      sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
+                      substeps, max_speed, xs, us)
         diverged_at[r] = bad
         last = T - 1 if bad < 0 else bad - 1
         final[r] = xs[last]
