@@ -1,12 +1,16 @@
-"""Writing results to a run directory: data (.npz, .csv), summary.json, config.toml and figures.
+"""Writing results to a run directory: data (.npz, .csv), summary.json, config.toml and figures; and
+the line that says where a long command's time went (:class:`Stopwatch`).
 
 Every file is written atomically; a directory that already holds files is refused unless ``force``.
+Matplotlib is imported by the functions that draw (``plan_figures``, ``track_figures``), not here: a
+command that writes no figure never loads it.
 """
 from __future__ import annotations
 
 import os
 import shutil
 import tempfile
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -14,16 +18,86 @@ import numpy as np
 
 from flexarm import __version__
 from flexarm.app import config
-from flexarm.viz import plotting
 from flexarm._io import save_figure, write_csv, write_json, write_toml
 from flexarm.sim.metrics import benchmark_criteria, tracking_metrics
 from flexarm.ocp.solution import Solution
 
 
+class Stopwatch:
+    """Where a command's time goes: the seconds of each named part, timed as it runs, and one line for
+    the record when the whole took long.
+
+    Parameters
+    ----------
+    before : float, optional
+        Seconds the process had run before the watch started (Python, numpy and numba starting up),
+        counted as the first part, "to start".
+    started : float, optional
+        The ``time.perf_counter()`` reading it starts from (default: now).
+
+    Examples
+    --------
+    >>> clock = Stopwatch(before=0.8)
+    >>> with clock.part("to plan"):
+    ...     solve()  # doctest: +SKIP
+    >>> clock.report()  # doctest: +SKIP
+    2.9 s in all (0.8 s to start, 1.9 s to plan, 0.2 s other)
+    """
+
+    LONG = 2.0
+    """A command that took at least this long [s] says where its time went."""
+
+    def __init__(self, before: float | None = None, started: float | None = None):
+        self.started = time.perf_counter() if started is None else started
+        self.parts: dict[str, float] = {"to start": before} if before else {}
+        self._mark = self.started
+
+    @contextmanager
+    def part(self, name: str):
+        """Time the block as part ``name`` (added to what that part already had)."""
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._mark = time.perf_counter()
+            self.parts[name] = self.parts.get(name, 0.0) + self._mark - t0
+
+    def lap(self, name: str) -> None:
+        """Add the time since the previous lap or part (or since the watch started) to part ``name``:
+        for a sequence of steps, each named as it ends."""
+        now = time.perf_counter()
+        self.parts[name] = self.parts.get(name, 0.0) + now - self._mark
+        self._mark = now
+
+    def total(self) -> float:
+        """Seconds since the watch started, with the start-up before it."""
+        return time.perf_counter() - self.started + self.parts.get("to start", 0.0)
+
+    def line(self, at_least: float | None = None) -> str | None:
+        """``"2.9 s in all (0.8 s to start, 0.4 s to plan, …)"`` when the total is at least ``at_least``
+        seconds (default :attr:`LONG`), else None; time in no part is "other" (parts and other are shown
+        from 0.1 s)."""
+        total = self.total()
+        if total < (self.LONG if at_least is None else at_least):
+            return None
+        parts = [f"{v:.1f} s {k}" for k, v in self.parts.items() if v >= 0.05]
+        other = total - sum(self.parts.values())
+        if other >= 0.05:
+            parts.append(f"{other:.1f} s other")
+        return f"{total:.1f} s in all" + (f" ({', '.join(parts)})" if parts else "")
+
+    def report(self) -> None:
+        """Print :meth:`line` when the command took long."""
+        line = self.line()
+        if line:
+            print(line, flush=True)
+
+
 @contextmanager
-def output_dir(out: str | Path, force: bool):
+def output_dir(out: str | Path, force: bool, figures: bool = True):
     """Where a command writes its results: yields a fresh staging directory beside ``out`` (with a
-    ``figures/`` subdirectory) that becomes ``out`` when the block ends without an exception.
+    ``figures/`` subdirectory unless ``figures`` is False) that becomes ``out`` when the block ends
+    without an exception.
 
     A directory ``out`` that already has files is refused unless ``force``, which replaces it whole
     (no old figure stays beside new ones). If the block fails or is interrupted, the staging directory
@@ -47,7 +121,8 @@ def output_dir(out: str | Path, force: bool):
         out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.partial-"))
         os.chmod(stage, 0o777 & ~_umask())  # mkdtemp makes 0700; a results directory is an ordinary one
-        (stage / "figures").mkdir()
+        if figures:
+            (stage / "figures").mkdir()
     except OSError as exc:
         _remove_empty(made)
         raise ValueError(f"cannot write the output directory {str(out)!r}: {exc.strerror or exc}") from None
@@ -82,13 +157,18 @@ def _remove_empty(dirs) -> None:
 
 
 def versions() -> dict[str, str]:
-    """The versions of flexarm, numpy, scipy, numba and matplotlib (the ``[versions]`` of config.toml)."""
-    import matplotlib
-    import numba
-    import scipy
+    """The versions of flexarm, numpy, scipy, numba and matplotlib (the ``[versions]`` of config.toml),
+    read from the installed distributions' metadata, so that recording them imports none of them."""
+    from importlib.metadata import PackageNotFoundError, version
 
-    return {"flexarm": __version__, "numpy": np.__version__, "scipy": scipy.__version__,
-            "numba": numba.__version__, "matplotlib": matplotlib.__version__}
+    def installed(name: str) -> str:
+        try:
+            return version(name)
+        except PackageNotFoundError:
+            return "not installed"
+
+    return {"flexarm": __version__, "numpy": np.__version__,
+            **{name: installed(name) for name in ("scipy", "numba", "matplotlib")}}
 
 
 def write_config(out: Path, cfg, section: str) -> None:
@@ -157,6 +237,8 @@ def plan_summary(cfg, sol: Solution) -> dict:
 
 def plan_figures(sol: Solution, prefix: str) -> dict[str, object]:
     """Every figure of the report's chapters 2-3 for one solution: name -> Figure."""
+    from flexarm.viz import plotting
+
     figs = {f"{prefix}_optimal_vs_desired": plotting.optimal_vs_desired(sol),
             f"{prefix}_convergence": plotting.convergence(sol)}
     if plotting.snapshot_iterations(sol):
@@ -217,6 +299,8 @@ def criteria_of(trace) -> dict:
 def track_figures(trace, prefix: str) -> dict:
     """The two figures of a tracking run (states and torque against the optimum, and the errors):
     name -> Figure."""
+    from flexarm.viz import plotting
+
     return {f"{prefix}_tracking": plotting.tracking(trace), f"{prefix}_errors": plotting.tracking_errors(trace)}
 
 

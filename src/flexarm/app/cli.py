@@ -1,8 +1,9 @@
 """The ``flexarm`` command. Every user error is one line on stderr and exit code 2."""
 # The docstring above is also the parser's description (``flexarm --help``): keep it to that line.
 # This module owns the command line only: parsing, turning flags into configs, and printing; the work
-# is done by flexarm.app.pipeline, artifacts and report (most imports are inside the command that
-# needs them).
+# is done by flexarm.app.pipeline, artifacts and report. Every flexarm import is inside the command
+# that needs it, so that `flexarm --help`, a refused flag and the quick commands load no kernel module
+# and no plotting library (tests/test_cli_speed.py checks it).
 from __future__ import annotations
 
 import argparse
@@ -16,7 +17,6 @@ from pathlib import Path
 
 import numpy as np
 
-from flexarm.app import artifacts, config
 from flexarm.errors import ConfigError
 
 
@@ -57,6 +57,13 @@ def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = Tru
                        help="replace a directory that already has files (its old contents are removed)")
 
 
+def _no_figures(p: argparse.ArgumentParser, more: str = "") -> None:
+    """Add --no-figures (sets ``figures`` False): the data only, without the figures' half a second
+    or more each."""
+    p.add_argument("--no-figures", dest="figures", action="store_false",
+                   help="write the data only, no figures/ (quicker" + (f"; {more}" if more else "") + ")")
+
+
 def cmd_equilibria(args) -> int:
     """``flexarm equilibria``: print the four equilibria near --theta1 (rad, or deg with --deg) with their
     holding torque, stability, controllability and the eigenvalues of the linearization. Writes nothing;
@@ -86,10 +93,10 @@ def cmd_simulate(args) -> int:
 
     Returns 0; a simulation that blows up is a ValueError (exit code 2, nothing written).
     """
-    from flexarm.viz import plotting
     from flexarm._io import save_figure, write_npz
     from flexarm.model.discretize import discretize
     from flexarm.model.arm import TwoLinkArm
+    from flexarm.app import artifacts, config
     from flexarm.app.presets import SimulateConfig
 
     cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
@@ -97,25 +104,32 @@ def cmd_simulate(args) -> int:
     _no_twice(args.set, cli)
     cfg = config.load(SimulateConfig(), args.config, "simulate", args.set, args.param)
     cfg = config.apply(cfg, cli)
+    clock = args.clock
     with artifacts.output_dir(args.out, args.force) as out:
-        dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
-        n = int(round(cfg.duration / cfg.dt))
-        us = np.full((n, 1), cfg.u)
-        xs = dm.rollout(np.array(cfg.x0), us)
+        with clock.part("to simulate"):
+            dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
+            n = int(round(cfg.duration / cfg.dt))
+            us = np.full((n, 1), cfg.u)
+            xs = dm.rollout(np.array(cfg.x0), us)
         bad = np.flatnonzero(~np.all(np.isfinite(xs), axis=1))
         if bad.size:
             raise ValueError(f"the simulation blew up at t = {bad[0] * cfg.dt:.4g} s; try a smaller dt or rk4")
         time_ = np.arange(n + 1) * cfg.dt
         us_full = np.vstack([us, us[-1:]])
-        write_npz(out / "trajectory.npz", time=time_, xs=xs, us=us_full)
-        artifacts.trajectory_csv(out / "trajectory.csv", time_, xs, us_full)
-        artifacts.write_config(out, cfg, "simulate")
-        title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
-        save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
+        with clock.part("to write the results"):
+            write_npz(out / "trajectory.npz", time=time_, xs=xs, us=us_full)
+            artifacts.trajectory_csv(out / "trajectory.csv", time_, xs, us_full)
+            artifacts.write_config(out, cfg, "simulate")
+        with clock.part("to draw the figure"):
+            from flexarm.viz import plotting
+
+            title = f"Open loop, u = {cfg.u:g} N m, {cfg.integrator}, dt = {cfg.dt:g} s"
+            save_figure(plotting.states_and_input(time_, xs, us_full, title=title), out / "figures" / "simulation.png")
     energy = dm.arm.energy(xs[[0, -1]])  # the first and last only: what the line below prints
     print(f"simulated {cfg.duration:g} s ({n} steps, {cfg.integrator}); final state "
           f"{np.array2string(xs[-1], precision=4)}; energy {energy[0]:.4f} -> {energy[-1]:.4f} J")
     print(f"wrote {args.out}/trajectory.npz, trajectory.csv, config.toml, figures/simulation.png")
+    clock.report()
     return 0
 
 
@@ -127,6 +141,7 @@ PLAN_FLAGS = {"tol": "newton.tol", "max_iter": "newton.max_iter", "hessian": "ne
 def _plan_config(args):
     """The PlanConfig of ``plan``: the problem's defaults, moved onto --preset, then --config, --param,
     --set and the flags of ``PLAN_FLAGS``, in that order."""
+    from flexarm.app import config
     from flexarm.app.presets import PROBLEMS, with_preset
 
     base = PROBLEMS[args.problem]
@@ -150,33 +165,44 @@ def print_iteration(stage: int | None, it: int, rec) -> None:
 def cmd_plan(args) -> int:
     """``flexarm plan p1|swingup``: solve the problem by Newton's method (continuation for the swing-up),
     printing one line per iteration, and write solution.npz, solution.csv, summary.json, config.toml and
-    figures/ under --out. Returns 0 when it converged, else 1."""
+    (unless --no-figures) figures/ under --out. Returns 0 when it converged, else 1."""
+    from flexarm.app import artifacts
     from flexarm.app.pipeline import solve_plan
 
     cfg = _plan_config(args)
-    with artifacts.output_dir(args.out, args.force) as out:
+    clock = args.clock
+    with artifacts.output_dir(args.out, args.force, figures=args.figures) as out:
         print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.newton.hessian} Hessian, "
               f"tol {cfg.newton.tol:g})")
         staged = cfg.problem == "swingup"
-        _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec))
-        summary = artifacts.write_plan(out, cfg, sol)
+        with clock.part("to plan"):
+            _, sol = solve_plan(cfg, progress=lambda s, it, rec: print_iteration(s if staged else None, it, rec),
+                                figures=args.figures)
+        with clock.part("to write the results"):
+            summary = artifacts.write_plan(out, cfg, sol, figures=False)
+        if args.figures:
+            with clock.part("to draw the figures"):
+                artifacts.save_figures(out, artifacts.plan_figures(sol, cfg.problem))
     print(f"{sol.status.value}: {sol.message}")
     print(f"cost {sol.cost:.10g} after {sol.nit} iterations in {summary['wall_time_s']:.3f} s; "
           f"final state {np.array2string(sol.xs[-1], precision=5)}")
-    print(f"wrote {args.out}/solution.npz, solution.csv, summary.json, config.toml, figures/")
+    print(f"wrote {args.out}/solution.npz, solution.csv, summary.json, config.toml"
+          + (", figures/" if args.figures else ""))
+    clock.report()
     return 0 if sol.success else 1
 
 
-def _reference(cfg):
+def _reference(cfg, clock):
     """(model, xs*, us*, torque bound of the plan) that a TrackConfig tracks: its solution file, or
-    its problem solved here."""
+    its problem solved here (timed on ``clock``)."""
     from flexarm.model.discretize import discretize
     from flexarm.model.arm import TwoLinkArm
     from flexarm.model.params import ArmParams
     from flexarm.ocp.solution import Solution
 
     if cfg.solution:
-        sol = Solution.load(cfg.solution)
+        with clock.part("to read the plan"):
+            sol = Solution.load(cfg.solution)
         info = sol.info
         if info.get("params") is None:
             raise ValueError(f"{cfg.solution!r} does not record the arm's parameters")
@@ -186,7 +212,8 @@ def _reference(cfg):
         if not sol.success:
             print(f"warning: this plan did not converge ({sol.message}); its trajectory is not optimal")
         return model, sol.xs, sol.us, info.get("u_max")
-    plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
+    with clock.part("to plan"):
+        plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
     return model, sol.xs, sol.us, plan.u_max
 
 
@@ -208,6 +235,7 @@ def _with_params(cfg, assignments):
     it names none)."""
     if not assignments:
         return cfg
+    from flexarm.app import config
     from flexarm.app.pipeline import nominal_plan
 
     base = cfg.params if cfg.params is not None else nominal_plan(cfg.problem, cfg.preset, None).params
@@ -223,10 +251,12 @@ TRACK_FLAGS = ("problem", "preset", "delta", "delay", "measurement_noise", "proc
 def cmd_track(args) -> int:
     """``flexarm track tvlqr|mpc``: track a plan (a --solution file, or --problem solved here first) from
     x0* + delta on the true plant, and write trace.npz, trace.csv, summary.json, config.toml and
-    figures/ under --out. Prints the run's status, errors, step times and benchmark criteria.
+    (unless --no-figures) figures/ under --out. Prints the run's status, errors, step times and
+    benchmark criteria.
 
     Returns 0 when the run reached its goal, else 1. MPC-only flags given to TV-LQR are a ConfigError.
     """
+    from flexarm.app import artifacts, config
     from flexarm.app.presets import TRACKS
     from flexarm.app.pipeline import run_track
 
@@ -247,26 +277,60 @@ def cmd_track(args) -> int:
     elif args.problem is not None:
         cli["solution"] = None
     cfg = _with_params(config.apply(cfg, cli), args.param)
-    with artifacts.output_dir(args.out, args.force) as out:
-        model, xs_ref, us_ref, u_max = _reference(cfg)
+    clock = args.clock
+    with artifacts.output_dir(args.out, args.force, figures=args.figures) as out:
+        model, xs_ref, us_ref, u_max = _reference(cfg, clock)
         if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
             cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
             print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
         print(f"{cfg.controller} ({cfg.mpc.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
               f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
         t0 = time.perf_counter()
-        trace = run_track(cfg, model, xs_ref, us_ref)
+        with clock.part("to track"):
+            trace = run_track(cfg, model, xs_ref, us_ref)
         wall = time.perf_counter() - t0
-        s = artifacts.write_track(out, cfg, trace)
+        with clock.part("to write the results"):
+            s = artifacts.write_track(out, cfg, trace, figures=False)
+        if args.figures:
+            with clock.part("to draw the figures"):
+                artifacts.save_figures(out, artifacts.track_figures(trace, f"{trace.controller}_{trace.solver}"))
     print(f"{trace.status.value}: {trace.message}; final error {s['final_error']:.3e} "
           f"(tolerance {list(cfg.goal_tolerance)}), RMS error "
           f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
           f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
-          f"(budget {s['step_budget_s'] * 1e6:.0f} µs); {wall:.2f} s in all")
+          f"(budget {s['step_budget_s'] * 1e6:.0f} µs); the run took {wall:.2f} s")
     if artifacts.is_swingup(trace):
         print_criteria(s["criteria"])
-    print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml, figures/")
+    print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml" + (", figures/" if args.figures else ""))
+    clock.report()
     return 0 if trace.ok else 1
+
+
+def cmd_plot(args) -> int:
+    """``flexarm plot DIR``: draw the figures of a run that ``plan`` or ``track`` wrote, from its
+    solution.npz or trace.npz, into DIR/figures/ (the same figures, replacing those of the same name);
+    nothing is solved or run again. Returns 0."""
+    from flexarm.app import artifacts
+    from flexarm.ocp.solution import Solution
+    from flexarm.sim.trace import Trace
+
+    run, clock = Path(args.dir), args.clock
+    if not (run / "solution.npz").is_file() and not (run / "trace.npz").is_file():
+        raise FileNotFoundError(f"{str(run)!r} holds no solution.npz or trace.npz (a directory that 'flexarm plan' "
+                                "or 'flexarm track' wrote)")
+    with clock.part("to read the results"):
+        plan = (run / "solution.npz").is_file()
+        result = Solution.load(run / "solution.npz") if plan else Trace.load(run / "trace.npz")
+    if plan and not any(h.xs is not None for h in result.history):
+        print("this plan was solved with --no-figures: it kept no iterates or line searches, so only its "
+              "optimal-vs-desired and convergence figures can be drawn")
+    with clock.part("to draw the figures"):
+        figs = (artifacts.plan_figures(result, result.info.get("problem", "plan")) if plan else
+                artifacts.track_figures(result, f"{result.controller}_{result.solver}"))
+        paths = artifacts.save_figures(run, figs)
+    print(f"wrote {len(paths)} figures in {run / 'figures'}: " + ", ".join(p.name for p in paths))
+    clock.report()
+    return 0
 
 
 def print_criteria(c: dict) -> None:
@@ -277,6 +341,7 @@ def print_criteria(c: dict) -> None:
 
 def cmd_score(args) -> int:
     """Print a trace's status and the pendubot benchmark's criteria; exit 1 when the run missed its goal."""
+    from flexarm.app import artifacts
     from flexarm.sim.trace import Trace
 
     trace = Trace.load(args.trace)
@@ -313,9 +378,9 @@ def cmd_robustness(args) -> int:
     write scores.json, curves.json, runs.csv, config.toml and figures/ under --out. Prints the score
     table; returns 0."""
     from flexarm._io import save_figure, write_json
+    from flexarm.app import artifacts, config
     from flexarm.app.pipeline import run_robustness
     from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
-    from flexarm.viz import plotting
 
     cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set)
     cli = {"problem": args.problem, "preset": args.preset}
@@ -326,27 +391,34 @@ def cmd_robustness(args) -> int:
     cfg = _with_params(config.apply(cfg, {k: v for k, v in cli.items() if v is not None}), args.param)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    clock = args.clock
     with artifacts.output_dir(args.out, args.force) as out:
-        plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
+        with clock.part("to plan"):
+            plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
         if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
             cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
         t0 = time.perf_counter()
-        res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
-                           progress=lambda s: print(f"  {s}", flush=True))
+        with clock.part("for the runs"):
+            res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=args.scheduler, workers=args.workers,
+                                 progress=lambda s: print(f"  {s}", flush=True))
         wall = time.perf_counter() - t0
-        curves = success_curves(cfg, res["runs"])
-        write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(res["runs"])})
-        write_json(out / "curves.json", curves)
         rows = res["runs"]
-        artifacts.write_table_csv(out / "runs.csv", rows)
-        artifacts.write_config(out, cfg, "robustness")
-        for criterion in cfg.criteria:
-            if criterion != "region":
-                save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
-        if "region" in cfg.criteria:
-            for name in cfg.controllers:
-                save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
-        save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
+        with clock.part("to write the results"):
+            curves = success_curves(cfg, rows)
+            write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(rows)})
+            write_json(out / "curves.json", curves)
+            artifacts.write_table_csv(out / "runs.csv", rows)
+            artifacts.write_config(out, cfg, "robustness")
+        with clock.part("to draw the figures"):
+            from flexarm.viz import plotting
+
+            for criterion in cfg.criteria:
+                if criterion != "region":
+                    save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
+            if "region" in cfg.criteria:
+                for name in cfg.controllers:
+                    save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
+            save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
     names = list(res["scores"])
     crit = list(next(iter(res["scores"].values())))
     print(f"{'criterion':<16}" + "".join(f"{n:>12}" for n in names))
@@ -354,6 +426,7 @@ def cmd_robustness(args) -> int:
         print(f"{c:<16}" + "".join(f"{res['scores'][n].get(c, float('nan')):>12.3f}" for n in names))
     print(f"{len(rows)} runs in {wall:.1f} s; wrote {args.out}/scores.json, runs.csv, curves.json, figures/, "
           "config.toml")
+    clock.report()
     return 0
 
 
@@ -368,12 +441,12 @@ def _grid(text: str) -> tuple[int, int, int]:
 def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
+    from flexarm.app import artifacts
     from flexarm.app.presets import PLANTS
     from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, robustness_board
     from flexarm.benchmark.controllers import CONTROLLERS, build
     from flexarm.benchmark.published import PUBLISHED
     from flexarm.benchmark.robustness_v2 import steps
-    from flexarm.viz import plotting
 
     if args.list:
         for name, text in CONTROLLERS.items():
@@ -411,6 +484,8 @@ def cmd_benchmark(args) -> int:
         write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
                      for p in PUBLISHED[args.board] if "criteria" in p}
+        from flexarm.viz import plotting
+
         title = f"{args.board} · {args.controller} on {args.preset}: score {score:.3f}"
         if board is not None:
             fig = plotting.robustness_bars({f"flexarm {args.controller}": res["scores"], **published},
@@ -442,9 +517,9 @@ def cmd_tune(args) -> int:
     best on the full grid with seeds other than the tuning seed; writes history.csv, best.json, the
     holdout rows and figures/search.png."""
     from flexarm._io import save_figure, write_json
+    from flexarm.app import artifacts
     from flexarm.app.presets import PLANTS
     from flexarm.benchmark import tuning
-    from flexarm.viz import plotting
 
     if args.trials < 1:
         raise ConfigError(f"--trials must be >= 1, got {args.trials}")
@@ -473,6 +548,8 @@ def cmd_tune(args) -> int:
                                                         "seed": tuning.TUNING_GRID.seed},
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
                                        "wall_time_s": time.perf_counter() - t0})
+        from flexarm.viz import plotting
+
         save_figure(plotting.search_history(history, tuning.best_so_far(history), args.objective),
                     out / "figures" / "search.png")
     best_trial = max(history, key=lambda h: h["value"])
@@ -527,7 +604,7 @@ def cmd_all(args) -> int:
     """``flexarm all``: the main job, :func:`flexarm.app.report.run_all`; returns its exit code."""
     from flexarm.app.report import run_all
 
-    return run_all(args.out, force=args.force, config_path=args.config, params=args.param)
+    return run_all(args.out, force=args.force, config_path=args.config, params=args.param, clock=args.clock)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -574,6 +651,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--u-max", dest="u_max", type=float, help="torque bound |u| ≤ U inside the optimizer [N m]")
     p.add_argument("--velocity-max", dest="velocity_max", type=float,
                    help="soft bound |θ̇1|, |θ̇2| ≤ V inside the optimizer [rad/s] (penalty: --set velocity_penalty=…)")
+    _no_figures(p, "the iterates and the line searches are then not kept either")
     _common(p, out="plan")
     p.set_defaults(func=cmd_plan)
 
@@ -599,9 +677,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--delay", type=int, help="input delay [samples]")
     p.add_argument("--seed", type=int)
     p.add_argument("--preset", help="plant preset of the plan when solved here with --problem")
+    _no_figures(p)
     _common(p, out="track", param_help="override one parameter of the nominal arm that the plan is solved on "
                                        "(not with --solution; the true plant: --mismatch)")
     p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser("plot", help="draw a plan's or a tracking run's figures again from its saved results "
+                                    "(nothing is re-run)")
+    p.add_argument("dir", metavar="DIR", help="a directory that 'flexarm plan' or 'flexarm track' wrote")
+    p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("score", help="the pendubot benchmark's performance criteria and score of a trace")
     p.add_argument("--trace", required=True, metavar="FILE", help="a trace.npz written by 'flexarm track'")
@@ -689,6 +773,8 @@ def _terminated(signum, frame):
 
 def _no_twice(sets, flags: dict) -> None:
     """Refuse a setting given both by a flag and by ``--set`` (neither would be honoured)."""
+    from flexarm.app import config
+
     both = sorted(set(config.parse_assignments(sets)) & set(flags))
     if both:
         raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
@@ -706,14 +792,31 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _process_age(now: float) -> float | None:
+    """Seconds this process had run at ``time.perf_counter()`` reading ``now`` (Python, numpy and numba
+    starting up, before :func:`main`); None where the system does not say (it is read from /proc)."""
+    try:
+        with open("/proc/self/stat") as f:
+            ticks = int(f.read().rsplit(")", 1)[1].split()[19])  # field 22, starttime, after the name
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    age -= time.perf_counter() - now
+    return age if 0.0 <= age < 600.0 else None
+
+
 def main(argv=None) -> int:
     """Run the command ``argv`` (default: the process's arguments); returns the exit code."""
+    started = time.perf_counter()
     parser = build_parser()
     try:
         args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
         return int(exc.code or 0)
     signal.signal(signal.SIGTERM, _terminated)  # a kill cleans up as Ctrl-C does
+    from flexarm.app.artifacts import Stopwatch
+
+    args.clock = Stopwatch(before=_process_age(started) if argv is None else None, started=started)
     try:
         return args.func(args)
     except (ValueError, FileNotFoundError, ConfigError) as exc:

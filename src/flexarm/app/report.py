@@ -176,17 +176,19 @@ def job_toml(job: JobConfig) -> dict:
 
 
 class _Progress:
-    """Prints numbered progress lines ``[done/total] text (elapsed s)``."""
+    """Prints numbered progress lines ``[done/total] text (elapsed s)``, and adds the time of each step
+    to the part of ``clock`` it names."""
 
-    def __init__(self, total: int):
-        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+    def __init__(self, total: int, clock: artifacts.Stopwatch):
+        self.total, self.done, self.t0, self.clock = total, 0, time.perf_counter(), clock
 
-    def __call__(self, text: str) -> None:
+    def __call__(self, text: str, part: str) -> None:
         self.done += 1
+        self.clock.lap(part)
         print(f"[{self.done}/{self.total}] {text}  ({time.perf_counter() - self.t0:.1f} s)", flush=True)
 
 
-def run_all(out, force: bool = False, config_path=None, params=()) -> int:
+def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -> int:
     """Run P1..P5 and write everything under ``out``.
 
     Parameters
@@ -200,6 +202,8 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
         A TOML file for :func:`job_config` (a config.toml that this wrote reproduces its run).
     params : sequence of str
         ``NAME=VALUE`` arm parameters, applied after the file.
+    clock : flexarm.app.artifacts.Stopwatch, optional
+        Times the job's steps (default: a new one); the job ends with its line of where the time went.
 
     Returns
     -------
@@ -209,7 +213,8 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
     """
     job = job_config(config_path, params)
     arm, runs = job.arm, dict(job.tracking)
-    progress = _Progress(10 + len(runs))
+    clock = artifacts.Stopwatch() if clock is None else clock
+    progress = _Progress(10 + len(runs), clock)
     figs: dict[str, dict[str, tuple]] = {}
     with artifacts.output_dir(out, force) as stage:
         started = time.perf_counter()
@@ -231,19 +236,19 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                                                          f"N m ({sim.integrator}, dt = {_num(sim.dt * 1e3)} ms)"),
             f"The arm released from x0 = {_vec(sim.x0)} with a constant torque u = {_num(sim.u)} N m: the four "
             f"states and the input over {_num(sim.duration)} s ({sim.integrator}, dt = {_num(sim.dt * 1e3)} ms).")}
-        progress("task 0: equilibria and an open-loop simulation")
+        progress("task 0: equilibria and an open-loop simulation", "for task 0")
 
         # Tasks 1 and 2: the plans.
         plans, problems = {}, {}
         for name, cfg in job.plans.items():
-            problem, sol = solve_plan(cfg)
+            problem, sol = solve_plan(cfg, figures=True)  # the report draws its iterates and line searches
             problems[name], plans[name] = problem, sol
             (stage / name).mkdir()
             artifacts.write_plan(stage / name, cfg, sol, figures=False)
             figs[name] = {k: (f, _plan_caption(k, name, cfg, sol))
                           for k, f in artifacts.plan_figures(sol, name).items()}
             progress(f"{name}: {sol.status.value} after {len(sol.history)} iterations ({sol.nit} steps), cost "
-                     f"{sol.cost:.8g}, {sol.info['wall_time_s']:.2f} s")
+                     f"{sol.cost:.8g}, {sol.info['wall_time_s']:.2f} s", "to plan")
 
         # Tasks 3 and 4: tracking.
         traces, summaries = {}, {}
@@ -257,7 +262,8 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
             # The run's own config.toml names the arm, so 'flexarm track --config' tracks the same plan.
             summaries[name] = {**artifacts.write_track(d, dataclasses.replace(cfg, params=arm), trace, figures=False),
                                "delta": list(cfg.delta), "plan": cfg.problem, "config": config.to_dict(cfg)}
-            progress(f"track {name}: {trace.status.value}, final error {summaries[name]['final_error']:.3g}")
+            progress(f"track {name}: {trace.status.value}, final error {summaries[name]['final_error']:.3g}",
+                     "to track")
         missed = [n for n, t in traces.items() if not t.ok]
         unexpected = [n for n in missed if not may_miss(runs[n])]
         figs["task3"], figs["task4"] = {}, {}
@@ -306,14 +312,16 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                 f"{bench_trace.status.value}.")}
         bench_ok = bench_sol.success and bench_trace.ok
         progress(f"pendubot dp-c1.1: {bench_sol.status.value}, max |u| {np.max(np.abs(bench_sol.us)):.3f} N m, "
-                 f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}")
+                 f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}",
+                 "for the pendubot")
 
         # Beyond the report: the benchmark suite's boards for the TV-LQR baseline on the pendubot.
         boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
-        progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()))
+        progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()),
+                 "for the boards")
         gallery = run_gallery(stage / "benchmark")
         progress("gallery: " + "; ".join(f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items())
-                                         for c, rows in gallery.items()))
+                                         for c, rows in gallery.items()), "for the gallery")
 
         # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
         rcfg = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"))
@@ -337,13 +345,13 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                 f"{name}: which starts x0* + (δθ1, δθ2, 0, 0) on the {rcfg.region_n} × {rcfg.region_n} grid reach "
                 "the goal (green) or miss it (red)."))
         progress(f"robustness: {len(rob['runs'])} runs; overall " + ", ".join(
-            f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()))
+            f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()), "for robustness")
 
         # Task 5: the animation.
         anim = stage / "animation.gif"
         export(traces["swingup_lqr_small"], arm, anim, fps=ANIMATION_FPS, realtime=1.0, size=(420, 320))
         progress(f"task 5: animation of TV-LQR on the swing-up, δ = {_vec(runs['swingup_lqr_small'].delta)} "
-                 f"({anim.stat().st_size / 1e6:.1f} MB)")
+                 f"({anim.stat().st_size / 1e6:.1f} MB)", "for the animation")
 
         paths = {}
         for chapter, group in figs.items():
@@ -351,7 +359,7 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                 path = stage / "figures" / f"{name}.png"
                 save_figure(fig, path)
                 paths.setdefault(chapter, []).append((path, caption))
-        progress(f"figures: {sum(len(v) for v in paths.values())} written")
+        progress(f"figures: {sum(len(v) for v in paths.values())} written", "to draw the figures")
 
         wall = time.perf_counter() - started
         write_toml(stage / "config.toml", job_toml(dataclasses.replace(job, tracking=runs)))
@@ -366,13 +374,14 @@ def run_all(out, force: bool = False, config_path=None, params=()) -> int:
                      bench_track=bench_track, pendubot=summary["pendubot"], rcfg=rcfg, robustness=rob["scores"],
                      boards=boards, gallery=gallery, config_text=(stage / "config.toml").read_text())
         write_text(stage / "report.html", page.html())
-        progress(f"report.html written; all done in {wall:.1f} s")
+        progress(f"report.html written; all done in {wall:.1f} s", "to write the report")
     allowed = [n for n in missed if n not in unexpected]
     print(f"tracking: {len(missed)} of {len(traces)} runs missed their goal"
           + (f"; allowed to (the report's terminal Q_T loses the swing-up): {', '.join(allowed)}" if allowed else "")
           + (f"; must have reached it: {', '.join(unexpected)}" if unexpected else ""))
     ok = all(s.success for s in plans.values()) and bench_ok and not unexpected
     print(f"open {Path(out) / 'report.html'}")
+    clock.report()
     return 0 if ok else 1
 
 
