@@ -663,9 +663,9 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--solution", metavar="FILE",
                      help="a solution.npz written by 'flexarm plan' (it brings its own arm: no --param/--preset)")
     p.add_argument("--delta", type=_state, help="initial perturbation δθ1,δθ2,δθ̇1,δθ̇2")
-    p.add_argument("--solver", choices=("riccati", "osqp", "cvxpy"), help="MPC solver")
+    p.add_argument("--solver", choices=("riccati", "active-set", "osqp", "cvxpy"), help="MPC solver")
     p.add_argument("--horizon", type=int, help="MPC horizon [samples]")
-    p.add_argument("--u-max", dest="u_max", type=float, help="MPC torque bound [N m] (osqp, cvxpy)")
+    p.add_argument("--u-max", dest="u_max", type=float, help="MPC torque bound [N m] (active-set, osqp, cvxpy)")
     p.add_argument("--terminal", choices=("tvlqr", "Q_T"), help="MPC terminal cost (Q_T: the report's)")
     p.add_argument("--relinearize", action="store_true", default=None, help="MPC real-time iteration (riccati)")
     p.add_argument("--mismatch", action="append", default=[], metavar="NAME=VALUE",
@@ -696,9 +696,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, lag, delay, pushes, region")
     p.add_argument("--problem", choices=("p1", "swingup"), help="the plan tracked (default swingup)")
-    p.add_argument("--controller", choices=("tvlqr", "mpc", "mpc-report", "mpc-osqp", "all"),
+    p.add_argument("--controller", choices=("tvlqr", "mpc", "mpc-report", "mpc-qp", "mpc-osqp", "all"),
                    help="mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; "
-                        "mpc-osqp: constrained, |u| ≤ 1.2 max|u*|")
+                        "mpc-qp: constrained, |u| ≤ 1.2 max|u*| (compiled active-set QP); mpc-osqp: the same "
+                        "MPC by OSQP, its cross-check (slow); all: every one but mpc-osqp")
     p.add_argument("--criteria", help="comma-separated: model,velocity_noise,torque_noise,torque_lag,delay,"
                                       "pushes,region")
     p.add_argument("--quick", action="store_true", help="the reduced fixed-seed campaign the tests run")
