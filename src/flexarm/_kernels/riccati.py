@@ -144,7 +144,9 @@ def newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p,
     tracking_gradients and lq_backward one after the other. Returns -1, or the stage at which Q_uu ≤ 0.
 
     The 4×4 update is written out: P as its 10 distinct entries, PA = P A and Q_ux as scalars, the new
-    P's upper triangle computed and mirrored; no array temporaries in the loop.
+    P's upper triangle computed and mirrored; no array temporaries in the loop. P (N+1, 4, 4) and
+    pv (N+1, 4) receive the cost-to-go along the horizon or, given as (1, 4, 4) and (1, 4), P_0 and p_0
+    alone (all Newton needs: the memory traffic of the others is saved at every stage).
     """
     if coulomb_free(p):  # the Euler Jacobian compiled without Coulomb friction's arctans
         return _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
@@ -157,6 +159,7 @@ def newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p,
 def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
                      As, Bs, q, r, qT, K, sig, P, pv, hess, coulomb):
     N = us.shape[0]
+    keep = P.shape[0] > 1  # P, pv along the horizon, or (1, ...) for P_0, p_0 alone
     buf = np.zeros((7, NX, NZ))  # step_jac's RK4 scratch
     if hess is not None:
         H = np.zeros((NZ, NZ))
@@ -166,13 +169,14 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
         for j in range(NX):
             acc += QT[i, j] * (xs[N, j] - xs_ref[N, j])
         qT[i] = acc + _soft_slope(xs[N, i], vmax, rho) * (i >= 2)
-        pv[N, i] = qT[i]
-        for j in range(NX):
-            P[N, i, j] = QT[i, j] + (_soft_curvature(xs[N, i], vmax, rho) if i == j and i >= 2 else 0.0)
-    p00, p01, p02, p03 = P[N, 0, 0], P[N, 0, 1], P[N, 0, 2], P[N, 0, 3]
-    p11, p12, p13 = P[N, 1, 1], P[N, 1, 2], P[N, 1, 3]
-    p22, p23, p33 = P[N, 2, 2], P[N, 2, 3], P[N, 3, 3]
-    v0, v1, v2, v3 = pv[N, 0], pv[N, 1], pv[N, 2], pv[N, 3]
+    v0, v1, v2, v3 = qT[0], qT[1], qT[2], qT[3]
+    p00, p01, p02, p03 = QT[0, 0], QT[0, 1], QT[0, 2], QT[0, 3]
+    p11, p12, p13 = QT[1, 1], QT[1, 2], QT[1, 3]
+    p22 = QT[2, 2] + _soft_curvature(xs[N, 2], vmax, rho)
+    p23 = QT[2, 3]
+    p33 = QT[3, 3] + _soft_curvature(xs[N, 3], vmax, rho)
+    if keep:
+        _store(P, pv, N, p00, p01, p02, p03, p11, p12, p13, p22, p23, p33, v0, v1, v2, v3)
     for t in range(N - 1, -1, -1):
         x1, x2, x3, x4, u = xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3], us[t, 0]
         # Linearization at stage t.
@@ -212,10 +216,7 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
             step_hess(xs[t], u, p, dt, method, hess)
             for j in range(NZ):
                 for l in range(j, NZ):
-                    acc = 0.0
-                    for i in range(NX):
-                        acc += pv[t + 1, i] * hess[i, j, l]
-                    H[j, l] = acc
+                    H[j, l] = v0 * hess[0, j, l] + v1 * hess[1, j, l] + v2 * hess[2, j, l] + v3 * hess[3, j, l]
             h00, h01, h02, h03 = h00 + H[0, 0], h01 + H[0, 1], h02 + H[0, 2], h03 + H[0, 3]
             h11, h12, h13 = h11 + H[1, 1], h12 + H[1, 2], h13 + H[1, 3]
             h22, h23, h33 = h22 + H[2, 2], h23 + H[2, 3], h33 + H[3, 3]
@@ -276,19 +277,28 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
         w3 = q[t, 3] + qux3 * s + a03 * v0 + a13 * v1 + a23 * v2 + a33 * v3
         p00, p01, p02, p03, p11, p12, p13, p22, p23, p33 = n00, n01, n02, n03, n11, n12, n13, n22, n23, n33
         v0, v1, v2, v3 = w0, w1, w2, w3
-        P[t, 0, 0], P[t, 0, 1], P[t, 0, 2], P[t, 0, 3] = p00, p01, p02, p03
-        P[t, 1, 0], P[t, 1, 1], P[t, 1, 2], P[t, 1, 3] = p01, p11, p12, p13
-        P[t, 2, 0], P[t, 2, 1], P[t, 2, 2], P[t, 2, 3] = p02, p12, p22, p23
-        P[t, 3, 0], P[t, 3, 1], P[t, 3, 2], P[t, 3, 3] = p03, p13, p23, p33
-        pv[t, 0], pv[t, 1], pv[t, 2], pv[t, 3] = v0, v1, v2, v3
+        if keep or t == 0:
+            _store(P, pv, t, p00, p01, p02, p03, p11, p12, p13, p22, p23, p33, v0, v1, v2, v3)
     return -1
+
+
+@njit(cache=True)
+def _store(P, pv, t, p00, p01, p02, p03, p11, p12, p13, p22, p23, p33, v0, v1, v2, v3):
+    """P_t (mirrored from its upper triangle) and p_t into P[t], pv[t]."""
+    P[t, 0, 0], P[t, 0, 1], P[t, 0, 2], P[t, 0, 3] = p00, p01, p02, p03
+    P[t, 1, 0], P[t, 1, 1], P[t, 1, 2], P[t, 1, 3] = p01, p11, p12, p13
+    P[t, 2, 0], P[t, 2, 1], P[t, 2, 2], P[t, 2, 3] = p02, p12, p22, p23
+    P[t, 3, 0], P[t, 3, 1], P[t, 3, 2], P[t, 3, 3] = p03, p13, p23, p33
+    pv[t, 0], pv[t, 1], pv[t, 2], pv[t, 3] = v0, v1, v2, v3
 
 
 @njit(**FAST)
 def newton_forward(As, Bs, K, sig, q, r, qT, dxs, dus):
     """The LQ policy forward from Δx_0 = 0 (``lq_forward`` with c = 0) and, in the same walk, the
-    Armijo slope Σ q_tᵀΔx_t + r_tΔu_t + q_Tᵀ Δx_N (``linear_cost``). Returns the slope."""
+    Armijo slope Σ q_tᵀΔx_t + r_tΔu_t + q_Tᵀ Δx_N (``linear_cost``). Returns the slope. dxs (N+1, 4)
+    receives Δx_t, or is (1, 4) for Δx_0 = 0 alone (Newton needs only Δu and the slope)."""
     N = dus.shape[0]
+    keep = dxs.shape[0] > 1
     d0 = d1 = d2 = d3 = 0.0
     dxs[0, 0], dxs[0, 1], dxs[0, 2], dxs[0, 3] = d0, d1, d2, d3
     slope = 0.0
@@ -301,7 +311,8 @@ def newton_forward(As, Bs, K, sig, q, r, qT, dxs, dus):
         n2 = As[t, 2, 0] * d0 + As[t, 2, 1] * d1 + As[t, 2, 2] * d2 + As[t, 2, 3] * d3 + Bs[t, 2, 0] * du
         n3 = As[t, 3, 0] * d0 + As[t, 3, 1] * d1 + As[t, 3, 2] * d2 + As[t, 3, 3] * d3 + Bs[t, 3, 0] * du
         d0, d1, d2, d3 = n0, n1, n2, n3
-        dxs[t + 1, 0], dxs[t + 1, 1], dxs[t + 1, 2], dxs[t + 1, 3] = d0, d1, d2, d3
+        if keep:
+            dxs[t + 1, 0], dxs[t + 1, 1], dxs[t + 1, 2], dxs[t + 1, 3] = d0, d1, d2, d3
     return slope + qT[0] * d0 + qT[1] * d1 + qT[2] * d2 + qT[3] * d3
 
 

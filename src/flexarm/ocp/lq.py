@@ -54,11 +54,12 @@ class LQSolution:
     sigma : (N, m) ndarray
         Feed-forward terms σ_t.
     P : (N+1, n, n) ndarray
-        Cost-to-go Hessians P_t (P_N = Q_T).
+        Cost-to-go Hessians P_t (P_N = Q_T); (1, n, n), P_0 alone, in Newton's fused direction.
     p : (N+1, n) ndarray
-        Cost-to-go gradients p_t (p_N = q_T).
+        Cost-to-go gradients p_t (p_N = q_T); (1, n), p_0 alone, in Newton's fused direction.
     dxs : (N+1, n) ndarray
-        The optimal Δx_t from Δx_0 = dx0, by the forward pass.
+        The optimal Δx_t from Δx_0 = dx0, by the forward pass; (1, n), Δx_0 = 0 alone, in Newton's
+        fused direction (which needs only Δu and the slope).
     dus : (N, m) ndarray
         The optimal Δu_t.
     """

@@ -90,15 +90,16 @@ class NewtonOptions:
 class _Workspace:
     """Arrays reused across iterations: fresh multi-megabyte arrays cost page faults at every call."""
 
-    def __init__(self, T: int, exact: bool):
+    def __init__(self, T: int, exact: bool, fused: bool = True):
         N = T - 1
+        M = 1 if fused else T  # the fused direction keeps P, p and Δx at t = 0 only: it needs no more
         self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
         self.q, self.r, self.qT = np.empty((N, 4)), np.empty((N, 1)), np.empty(4)
         self.hess = np.empty((4, 5, 5)) if exact else None  # the fused sweep's per-stage ∂²F/∂z²
         self.exact = exact
         self._F_zz = None
-        self.lq = LQSolution(K=np.empty((N, 1, 4)), sigma=np.empty((N, 1)), P=np.empty((T, 4, 4)),
-                             p=np.empty((T, 4)), dxs=np.empty((T, 4)), dus=np.empty((N, 1)))
+        self.lq = LQSolution(K=np.empty((N, 1, 4)), sigma=np.empty((N, 1)), P=np.empty((M, 4, 4)),
+                             p=np.empty((M, 4)), dxs=np.empty((M, 4)), dus=np.empty((N, 1)))
 
     @property
     def F_zz(self) -> np.ndarray | None:
@@ -161,6 +162,8 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     if kernel is None:
         return _direction_by_passes(problem, xs, us, exact, work, damping)
     work = work if work is not None else _Workspace(problem.T, exact)
+    if work.lq.P.shape[0] != 1:
+        raise ValueError("the fused direction takes a _Workspace made with fused=True")
     p, dt, method = kernel
     u = us[: problem.T - 1]
     ref, lq = problem.reference, work.lq
@@ -330,7 +333,7 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     history: list[IterationRecord] = []
     lq = None
     exact = options.hessian == "exact"
-    work = _Workspace(T, exact)
+    work = _Workspace(T, exact, fused=getattr(problem.model, "kernel_params", None) is not None)
     damping = _Damping(float(np.abs(problem.weights[1]).max()))
     mus = info["mu"]  # the Levenberg–Marquardt μ of each direction
     status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
@@ -341,7 +344,9 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
             return _finish(problem, xs, us, None, cost, Status.DIVERGED,
                            f"{exc} at iteration {it}, even with μ = {damping.mu:.3g}", it, history, info, started)
         mus.append(damping.mu)
-        descent = float(lq.dus[:, 0] @ lq.dus[:, 0])
+        # Not `dus @ dus`: that is OpenBLAS's threaded dot at this length, whose spinning workers then
+        # slowed the compiled passes beside them 4-fold on a busy 2-core machine (80 against 19 ms a solve).
+        descent = float(np.square(lq.dus).sum())
         converged = descent < options.tol and damping.mu == 0.0
 
         def phi(gamma):
