@@ -11,10 +11,15 @@ a noisy machine. :func:`c_reference_rows` returns that table for other scripts. 
 cost and wall time for the other solvers, flexarm's time per kernel, and the compile time (a fresh cache
 vs a second process reusing it).
 """
-import argparse
-import ctypes
-import dataclasses
 import os
+
+# Neither side calls BLAS in the timed work, but an OpenBLAS worker woken by any numpy call of the
+# process spins on the cores both sides share (4-fold slower whole solves seen on this 2-core machine).
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import ctypes  # noqa: E402
+import dataclasses  # noqa: E402
 import shutil
 import statistics
 import subprocess
