@@ -54,7 +54,7 @@ def mpc_steps(model, sol, N, solvers=("riccati", "active-set", "osqp", "cvxpy"))
 def window_qps(model, sol, N):
     """The window QPs (M, lo, hi) along SAMPLES whose unconstrained optimum breaks a bound."""
     ctrl = make_mpc(model, sol.xs, sol.us, MPCOptions(horizon=N, solver="active-set", u_max=1.2 * np.max(np.abs(sol.us))))
-    As, Bs, Q, R, P_end, N, u_max, v_max = ctrl.qp_law()
+    As, Bs, Q, R, P_end, N, u_max, v_max, _, _ = ctrl.qp_law()
     ws = qp_work(N)
     qps = []
     for t, y in zip(SAMPLES, _states(sol)):

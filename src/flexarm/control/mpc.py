@@ -469,24 +469,76 @@ def window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws):
 
 
 @njit(cache=True)
-def qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws):
+def free_response_gains(As, Bs, Q, R, P_end, N, velocities, Gam, Psi):
+    """For every sample t, the window's free response as gains on the measured deviation Δx_t: the
+    inputs ū + Gam[t] Δx_t (N, 4) and, if ``velocities``, the predicted velocities x̄ + Psi[t] Δx_t
+    (2N, 4) of the window's own Riccati policy (rows past a shortened window's end are zero). They
+    depend on t only, so a sample whose free response meets every bound (the QP's optimum is then
+    w = 0) costs a few products instead of a sweep and a condensation."""
+    ws = qp_work(N)
+    Gam[:] = 0.0
+    Psi[:] = 0.0
+    for t in range(As.shape[0]):
+        e = min(t + N, As.shape[0])
+        n = e - t
+        _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
+                       ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+        for j in range(4):  # the response to a unit deviation in state j
+            x = np.zeros(4)
+            x[j] = 1.0
+            for s_ in range(n):
+                u = 0.0
+                for i in range(4):
+                    u += ws.K[s_, 0, i] * x[i]
+                Gam[t, s_, j] = u
+                xn = np.empty(4)
+                for i in range(4):
+                    acc = Bs[t + s_, i, 0] * u
+                    for l in range(4):
+                        acc += As[t + s_, i, l] * x[l]
+                    xn[i] = acc
+                x = xn
+                if velocities:
+                    Psi[t, 2 * s_, j], Psi[t, 2 * s_ + 1, j] = x[2], x[3]
+
+
+@njit(cache=True)
+def qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, Gam, Psi, ws):
     """u_t of the constrained window [t, e) from the measured y (:func:`window_qp`, solved by
     :func:`~flexarm.control.qp.solve_least_distance`); NaN if the QP is infeasible, inf if the solver
-    hit its iteration cap. When w = 0 (the window's Riccati input) meets every bound it is the optimum
-    and no QP is solved. Otherwise the last sample's active bounds, one stage on, warm-start the solver
-    (``ws.active``, ``ws.state``); a call at any sample other than the next one starts cold.
+    hit its iteration cap. When the window's free response (its Riccati input, w = 0; by the gains
+    Gam, Psi of :func:`free_response_gains`) meets every bound it is the optimum and no QP is set up.
+    Otherwise the last sample's active bounds, one stage on, warm-start the solver (``ws.active``,
+    ``ws.state``); a call at any sample other than the next one starts cold.
     """
-    M, lo, hi = window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws)
-    m, n = M.shape
-    state, active, w = ws.state, ws.active, ws.w[:n]
-    free = True
-    for i in range(m):
-        if lo[i] > 0.0 or hi[i] < 0.0:
+    state = ws.state
+    e = min(t + N, As.shape[0])
+    n = e - t
+    free = True  # does the window's free response (the QP's w = 0) meet every bound?
+    for s in range(n):
+        u = us_ref[t + s, 0]
+        for j in range(4):
+            u += Gam[t, s, j] * (y[j] - xs_ref[t, j])
+        if s == 0:
+            u0 = u
+        if abs(u) > u_max:
             free = False
+            break
+        if v_max < np.inf:
+            for i in range(2):
+                v = xs_ref[t + 1 + s, 2 + i]
+                for j in range(4):
+                    v += Psi[t, 2 * s + i, j] * (y[j] - xs_ref[t, j])
+                if abs(v) > v_max:
+                    free = False
+        if not free:
             break
     if free:
         state[0], state[1], state[2] = 0, t, n
-        return us_ref[t, 0] + ws.g[0]
+        return u0
+    M, lo, hi = window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws)
+    m = M.shape[0]
+    active, w = ws.active, ws.w[:n]
     k = 0  # the warm start: the last window's active bounds, one stage on
     if state[1] == t - 1:
         n_prev = state[2]
@@ -522,13 +574,18 @@ class QPMPC(_MPC):
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="active-set")):
         super().__init__(model, xs_ref, us_ref, options)
         self.command_limit = options.u_max
+        vel = options.velocity_max is not None
+        self._Gam = np.empty((self.T - 1, self.N, 4))
+        self._Psi = np.empty((self.T - 1, 2 * self.N, 4) if vel else (1, 1, 4))
+        free_response_gains(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, vel, self._Gam, self._Psi)
         self.reset()
 
     def qp_law(self) -> tuple:
-        """What the compiled loops need of this law: (As, Bs, Q, R, P_end, N, u_max, v_max)."""
+        """What the compiled loops need of this law: (As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi)."""
         o = self.options
         return (self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N,
-                np.inf if o.u_max is None else float(o.u_max), np.inf if o.velocity_max is None else float(o.velocity_max))
+                np.inf if o.u_max is None else float(o.u_max), np.inf if o.velocity_max is None else float(o.velocity_max),
+                self._Gam, self._Psi)
 
     def control(self, t: int, y) -> float:
         """The torque [N m] at sample t from the measured state y (4,), clipped to ±u_max.
@@ -539,9 +596,9 @@ class QPMPC(_MPC):
             If the window's QP is infeasible (only velocity bounds can make it so) or the solver stops
             at its cap on iterations.
         """
-        As, Bs, Q, R, P_end, N, u_max, v_max = self._law
+        As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi = self._law
         u = qp_mpc_step(As, Bs, Q, R, P_end, self.xs_ref, self.us_ref, t, N, np.asarray(y, float), u_max, v_max,
-                        self.work)
+                        Gam, Psi, self.work)
         if not np.isfinite(u):
             raise SolverError(f"the active-set QP {'is infeasible' if np.isnan(u) else 'hit its iteration cap'}"
                               f" at sample {t}")

@@ -81,7 +81,7 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas,
 
 
 @njit(cache=True)
-def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, x0, p, sig_meas, sig_proc, sig_tau, lag,
+def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, p, sig_meas, sig_proc, sig_tau, lag,
             torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of the constrained MPC (:func:`flexarm.control.mpc.qp_mpc_step`, warm-started
     from sample to sample) on the measurement; fills xs (T, 4), us (T-1, 1). Returns the first diverged
@@ -96,7 +96,7 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, x0, p, sig_mea
     xs[0] = x0
     for t in range(T):
         measure(xs, t, mdelay, sig_meas, rng, y)
-        v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws)
+        v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, Gam, Psi, ws)
         if not np.isfinite(v):
             xs[t + 1:] = np.nan
             us[t:] = np.nan
@@ -111,17 +111,17 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, x0, p, sig_mea
 
 
 @njit(cache=True, parallel=True)
-def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, X0, p, sig_meas, sig_proc, sig_tau, lag,
+def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
                  torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final,
                  diverged_at, reached):
-    """:func:`run_batch` for the constrained MPC's law, (As, Bs, Q, R, P_end, N, u_max, v_max) of
+    """:func:`run_batch` for the constrained MPC's law, (As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi) of
     :meth:`flexarm.control.mpc.QPMPC.qp_law`, in place of the gain schedule: the same runs, the same
     outputs (a run whose QP failed counts as stopped there)."""
     R_, T = X0.shape[0], xs_ref.shape[0]
     for r in prange(R_):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, X0[r], p[r], sig_meas[r], sig_proc[r],
+        bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0[r], p[r], sig_meas[r], sig_proc[r],
                       sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
                       substeps, max_speed, xs, us)
         diverged_at[r] = bad
