@@ -112,3 +112,20 @@ def test_stopwatch_says_where_the_time_went_only_when_it_was_long():
     quick.lap("to write the results")
     assert quick.line() is None and set(quick.parts) == {"to plan", "to write the results"}
     assert quick.parts["to plan"] + quick.parts["to write the results"] <= quick.total()
+
+
+def test_the_kernel_cache_is_chosen_without_importing_numba_and_numba_uses_it(tmp_path):
+    """import flexarm names the versioned cache in NUMBA_CACHE_DIR (numba is not imported for that);
+    numba, imported after, caches there; a user's own NUMBA_CACHE_DIR is left alone."""
+    import os
+
+    probe = ("import os, sys, flexarm; before = 'numba' in sys.modules; import numba; "
+             "print(before, os.environ['NUMBA_CACHE_DIR'] == numba.config.CACHE_DIR, os.environ['NUMBA_CACHE_DIR'])")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120)
+    before, same, where = run.stdout.split()
+    assert (before, same) == ("False", "True") and where.startswith(str(tmp_path / "flexarm" / "numba"))
+    env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120)
+    assert run.stdout.split()[1:] == ["True", str(tmp_path / "mine")]

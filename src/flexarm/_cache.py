@@ -8,6 +8,7 @@ packages' kernels compiled after importing flexarm are cached there too, which i
 """
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 
@@ -18,12 +19,12 @@ def use_versioned_cache() -> None:
     file of the package, so an edited or upgraded flexarm never loads kernels compiled from other
     sources. Only the three most recently modified such directories are kept. Does nothing when
     ``NUMBA_CACHE_DIR`` is set, and falls back to numba's default when the directory cannot be made.
+    Sets ``NUMBA_CACHE_DIR`` (so worker processes use the same cache) and, if numba is imported already,
+    its config.
     Must run before the first kernel is defined (``flexarm/__init__.py`` calls it first).
     """
     if os.environ.get("NUMBA_CACHE_DIR"):
         return
-    import numba
-
     here = Path(__file__).resolve().parent
     digest = hashlib.sha256()
     for path in sorted(here.rglob("*.py")):
@@ -36,7 +37,12 @@ def use_versioned_cache() -> None:
         _prune(base, keep=target)
     except (OSError, RuntimeError):  # no home or not writable: numba's default (beside the sources) still works
         return
-    numba.config.CACHE_DIR = str(target)
+    # numba reads the variable when it is first imported; importing it here only to set its config
+    # cost a command that defines no kernel (--help, a refused flag) 0.3 s
+    os.environ["NUMBA_CACHE_DIR"] = str(target)
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        numba.config.CACHE_DIR = str(target)
 
 
 def _prune(base: Path, keep: Path, n: int = 3) -> None:
