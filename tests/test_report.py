@@ -100,7 +100,7 @@ def test_every_stage_writes_its_data(results):
 def test_report_embeds_decodable_figures_and_the_animation(results, page):
     assert "http://" not in page and "https://" not in page  # self-contained
     images = re.findall(r'src="data:image/(png|gif);base64,([^"]+)"', page)
-    assert len(images) == len(list((results / "figures").glob("*.png"))) + 1
+    assert len(images) == len(list((results / "figures").glob("*.png"))) + 2  # the two GIFs: task 5, the global board
     for kind, data in images:
         with Image.open(io.BytesIO(base64.b64decode(data))) as im:
             im.load()
@@ -337,3 +337,7 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
     row = json.loads((results / "benchmark" / "tvlqr-robust" / "robustness-v2" / "row.json").read_text())
     assert row["runs"] == 722
     assert "Controller gallery" in page and "VIMPPI (published)" in page
+    from PIL import Image
+
+    with Image.open(results / "benchmark" / "global.gif") as gif:  # 20 s of the global board at 10 frames/s
+        assert gif.n_frames == 200 and "nmpc-global swinging up again after each reset" in page

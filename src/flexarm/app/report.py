@@ -29,9 +29,10 @@ from flexarm.errors import ConfigError
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.params import ArmParams, read_toml
 from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
-from flexarm.app.presets import (P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
+from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
                                  SimulateConfig, TrackConfig, with_preset)
 from flexarm.robustness.campaign import RobustnessConfig, success_curves
+from flexarm.sim.trace import Trace
 
 PLAN_CFG = {"p1": P1, "swingup": P2}
 """The plans of the main job, by name (each the config of that problem)."""
@@ -323,8 +324,8 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         progress("gallery: " + "; ".join(f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items())
                                          for c, rows in gallery.items()), "for the gallery")
 
-        # Beyond the report: the robustness scorecard of the gain-schedule controllers on the swing-up.
-        rcfg = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"))
+        # Beyond the report: the robustness scorecard of the campaign's controllers on the swing-up.
+        rcfg = RobustnessConfig()
         rob = run_robustness(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
         rdir = stage / "robustness"
         rdir.mkdir()
@@ -372,7 +373,8 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         page = _Page(job=dataclasses.replace(job, tracking=runs), fam=fam, sim=sim, plans=plans, tracks=summaries,
                      traces=traces, figures=paths, anim=anim, wall=wall, bench_cfg=bench_cfg,
                      bench_track=bench_track, pendubot=summary["pendubot"], rcfg=rcfg, robustness=rob["scores"],
-                     boards=boards, gallery=gallery, config_text=(stage / "config.toml").read_text())
+                     boards=boards, gallery=gallery, global_gif=stage / "benchmark" / "global.gif",
+                     config_text=(stage / "config.toml").read_text())
         write_text(stage / "report.html", page.html())
         progress(f"report.html written; all done in {wall:.1f} s", "to write the report")
     allowed = [n for n in missed if n not in unexpected]
@@ -385,19 +387,21 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
     return 0 if ok else 1
 
 
-def _board_row(board: str, make, path: Path) -> dict:
+def _board_row(board: str, make, path: Path, runs: dict | None = None) -> dict:
     """The row of the controller ``make(n_steps)`` builds on ``board`` (the build's time in its wall
-    time), written to ``path/row.json``."""
+    time), written to ``path/row.json``; the run itself is kept in ``runs[board]`` when a dict is given."""
     from flexarm.benchmark.boards import T_FINAL, board_row
     from flexarm.benchmark.robustness_v2 import steps
 
     t0 = time.perf_counter()
     ctrl = make(steps(T_FINAL[board], PLANTS["dp-c1.1"].dt))
     built = time.perf_counter() - t0
-    row, _ = board_row(board, ctrl, "dp-c1.1")
+    row, res = board_row(board, ctrl, "dp-c1.1")
     row["wall_time_s"] += built
     path.mkdir(parents=True)
     write_json(path / "row.json", row)
+    if runs is not None:
+        runs[board] = res
     return row
 
 
@@ -418,13 +422,35 @@ GALLERY = {"tvlqr-margin": _ALL, "tvlqr-robust": _ALL, "tvlqr-smooth": _ALL,
 are called per sample: their robustness v2 takes 8–30 min, run by ``flexarm benchmark``)."""
 
 
+GLOBAL_GIF = ("nmpc-global", 20.0)
+"""The gallery's animation: this controller's run of the global board, its first seconds."""
+
+
 def run_gallery(out: Path) -> dict:
     """controller -> board -> row of each :data:`GALLERY` entry on the benchmark pendubot; each row is
-    written to ``out/<controller>/<board>/row.json`` (a design's plan is solved once for all its rows)."""
+    written to ``out/<controller>/<board>/row.json`` (a design's plan is solved once for all its rows), and
+    the first seconds of :data:`GLOBAL_GIF`'s global board to ``out/global.gif``."""
     from flexarm.benchmark.controllers import build
 
-    return {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b) for b in boards}
+    kept = {}
+    rows = {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b,
+                                 kept if name == GLOBAL_GIF[0] else None) for b in boards}
             for name, boards in GALLERY.items()}
+    export(_board_trace(kept["global"], GLOBAL_GIF[0], GLOBAL_GIF[1]), PLANTS["dp-c1.1"].params, out / "global.gif",
+           fps=10, realtime=1.0, size=(360, 280))
+    return rows
+
+
+def _board_trace(run: dict, name: str, seconds: float) -> Trace:
+    """The first ``seconds`` of a global-board run as a Trace for the animation: the goal (upright) is
+    its reference, the reset phases' torques those of the suite's PID."""
+    from flexarm.benchmark.controllers import GOAL
+
+    n = int(np.searchsorted(run["time"], seconds)) + 1
+    xs = run["xs"][:n]
+    return Trace(time=run["time"][:n], xs=xs, us=run["taus"][:n, :1], xs_ref=np.repeat(GOAL[None], n, 0),
+                 us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1), controller=f"{name}, global board",
+                 solver="15 resets in 60 s")
 
 
 def _short(cfg: TrackConfig) -> str:
@@ -605,6 +631,7 @@ class _Page:
     robustness: dict
     boards: dict
     gallery: dict
+    global_gif: Path
     config_text: str
 
     def figs(self, chapter: str) -> str:
@@ -769,7 +796,12 @@ class _Page:
                 "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample, beside "
                 "the published leaderboard rows. Each controller gets the nominal model, the time and the "
                 "measured state only; the designs were tuned on other seeds (see the README).</p>",
-                _table(["controller", *boards, "p99 step [µs]"], rows, sig=3), f"<ul>{desc}</ul>"]
+                _table(["controller", *boards, "p99 step [µs]"], rows, sig=3), f"<ul>{desc}</ul>",
+                f"<p>The global board's first {_num(GLOBAL_GIF[1])} s under <code>{GLOBAL_GIF[0]}</code>: every few "
+                "seconds the suite's PID drives the arm to a random state for 0.2 s (both joints, 6 N m), then the "
+                "controller swings it up again; the grey arm is the goal.</p>",
+                _img(self.global_gif, f"{GLOBAL_GIF[0]} swinging up again after each reset of the global board "
+                                      "(animated GIF).")]
 
     def robustness_section(self) -> list[str]:
         r, scores = self.rcfg, self.robustness
@@ -782,8 +814,9 @@ class _Page:
                 f"when its final state is within {_vec(r.eps)} of upright (angles wrapped). tvlqr: TV-LQR "
                 f"(Q = {_diag(lqr.Q)}, R = {_num(lqr.R)}); mpc: N = {mpc.mpc.horizon}, Q = {_diag(mpc.mpc.Q)}, "
                 f"R = {_num(mpc.mpc.R)}, the TV-LQR terminal cost; mpc-report: the same with the report's terminal "
-                "Q_T. The constrained (OSQP) MPC's campaign takes minutes: "
-                "<code>flexarm robustness --controller mpc-osqp</code>.</p>",
+                f"Q_T; mpc-qp: mpc with |u| ≤ {OSQP_BOUND_FACTOR} max |u*|, its window QP solved exactly by the "
+                "compiled active-set solver (the same inputs as OSQP's to 1e-6; OSQP's own campaign, "
+                "<code>flexarm robustness --controller mpc-osqp</code>, takes minutes).</p>",
                 _table(["criterion"] + list(scores), rows, sig=2), self.figs("robustness")]
 
     def animation_section(self) -> list[str]:
