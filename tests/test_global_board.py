@@ -124,3 +124,7 @@ def test_the_cli_writes_the_global_row(tmp_path):
     assert row["step_time_us"]["p99"] < 2000.0  # within the 2 ms sample
     series = np.loadtxt(out / "timeseries.csv", delimiter=",", skiprows=1)
     assert series.shape == (30001, 8) and (out / "figures" / "timeseries.png").exists()
+    from flexarm.sim.trace import Trace  # the run, for 'flexarm animate --trace': its states, the goal as reference
+
+    trace = Trace.load(out / "trace.npz")
+    assert np.allclose(trace.xs, series[:, 1:5], rtol=1e-8, atol=1e-12) and np.allclose(trace.xs_ref, [np.pi, 0, 0, 0])

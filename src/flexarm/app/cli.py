@@ -443,7 +443,7 @@ def cmd_benchmark(args) -> int:
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
     from flexarm.app.presets import PLANTS
-    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, robustness_board
+    from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace, robustness_board
     from flexarm.benchmark.controllers import CONTROLLERS, build
     from flexarm.benchmark.published import PUBLISHED
     from flexarm.benchmark.robustness_v2 import steps
@@ -477,8 +477,7 @@ def cmd_benchmark(args) -> int:
             artifacts.write_table_csv(out / "runs.csv", res["rows"])
         else:
             artifacts.write_timeseries_csv(out / "timeseries.csv", res)
-            if "trace" in res:  # the swing-up, for 'flexarm animate --trace'
-                res["trace"].save(out / "trace.npz")
+            board_trace(res, args.controller).save(out / "trace.npz")  # for 'flexarm animate --trace
         wall = time.perf_counter() - t0
         row.update(wall_time_s=wall, build_time_s=built)
         write_json(out / "row.json", row)
@@ -508,7 +507,8 @@ def cmd_benchmark(args) -> int:
         print("published rows:")
         for p in PUBLISHED[args.board]:
             print(f"  {p['controller']:<22} {p['score']:.3f}")
-    print(f"{wall:.1f} s in all ({built:.1f} s to plan and build the controller); wrote {args.out}/row.json")
+    written = "runs.csv, figures/" if board is not None else "timeseries.csv, trace.npz (for flexarm animate), figures/"
+    print(f"{wall:.1f} s in all ({built:.1f} s to plan and build the controller); wrote {args.out}/row.json, {written}")
     return 0
 
 
@@ -711,7 +711,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("animate", help="the arm executing a tracking run: a window (UP, RESTART) or --save")
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track'")
+    src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track' or 'flexarm benchmark'")
     src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="plan and track it first")
     p.add_argument("--controller", choices=("tvlqr", "mpc"), default="tvlqr")
     p.add_argument("--delta", type=_state, help="initial perturbation (default P3's)")

@@ -32,7 +32,6 @@ from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
 from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
                                  SimulateConfig, TrackConfig, with_preset)
 from flexarm.robustness.campaign import RobustnessConfig, success_curves
-from flexarm.sim.trace import Trace
 
 PLAN_CFG = {"p1": P1, "swingup": P2}
 """The plans of the main job, by name (each the config of that problem)."""
@@ -436,21 +435,11 @@ def run_gallery(out: Path) -> dict:
     rows = {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b,
                                  kept if name == GLOBAL_GIF[0] else None) for b in boards}
             for name, boards in GALLERY.items()}
-    export(_board_trace(kept["global"], GLOBAL_GIF[0], GLOBAL_GIF[1]), PLANTS["dp-c1.1"].params, out / "global.gif",
+    from flexarm.benchmark.boards import board_trace
+
+    export(board_trace(kept["global"], GLOBAL_GIF[0], GLOBAL_GIF[1]), PLANTS["dp-c1.1"].params, out / "global.gif",
            fps=10, realtime=1.0, size=(360, 280))
     return rows
-
-
-def _board_trace(run: dict, name: str, seconds: float) -> Trace:
-    """The first ``seconds`` of a global-board run as a Trace for the animation: the goal (upright) is
-    its reference, the reset phases' torques those of the suite's PID."""
-    from flexarm.benchmark.controllers import GOAL
-
-    n = int(np.searchsorted(run["time"], seconds)) + 1
-    xs = run["xs"][:n]
-    return Trace(time=run["time"][:n], xs=xs, us=run["taus"][:n, :1], xs_ref=np.repeat(GOAL[None], n, 0),
-                 us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1), controller=f"{name}, global board",
-                 solver="15 resets in 60 s")
 
 
 def _short(cfg: TrackConfig) -> str:

@@ -15,6 +15,7 @@ from flexarm.model.params import ArmParams
 from flexarm.sim.goal import final_success
 from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
 from flexarm.sim.plant import Plant, PlantArrays
+from flexarm.sim.trace import Trace
 
 BOARDS = ("robustness-v2", "performance-v2", "global")
 """The boards ``flexarm benchmark`` runs."""
@@ -217,6 +218,20 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     row = {"board": name, "controller": getattr(controller, "name", type(controller).__name__), "preset": preset_name,
            "criteria": criteria, "score": score, "wall_time_s": time.perf_counter() - t0, **extra}
     return row, res
+
+
+def board_trace(res: dict, name: str, seconds: float | None = None) -> Trace:
+    """A performance or global board's run (``res`` of :func:`board_row`), or its first ``seconds``, as a
+    Trace for the animation (``flexarm animate --trace``): the goal, upright at rest, is its reference;
+    the torques are those applied (on the global board, the reset PID's while it drives the arm)."""
+    from flexarm.benchmark.controllers import GOAL
+
+    if "trace" in res and seconds is None:
+        return res["trace"]
+    n = len(res["time"]) if seconds is None else int(np.searchsorted(res["time"], seconds)) + 1
+    return Trace(time=res["time"][:n], xs=res["xs"][:n], us=res["taus"][:n, :1], xs_ref=np.repeat(GOAL[None], n, 0),
+                 us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1), controller=name,
+                 solver="global board" if "resetting" in res else "performance board")
 
 
 def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed: int | None = None,
