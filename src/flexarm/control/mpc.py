@@ -483,21 +483,21 @@ def free_response_gains(As, Bs, Q, R, P_end, N, velocities, Gam, Psi):
         n = e - t
         _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
                        ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+        x, xn = np.empty(4), np.empty(4)
         for j in range(4):  # the response to a unit deviation in state j
-            x = np.zeros(4)
+            x[:] = 0.0
             x[j] = 1.0
             for s_ in range(n):
                 u = 0.0
                 for i in range(4):
                     u += ws.K[s_, 0, i] * x[i]
                 Gam[t, s_, j] = u
-                xn = np.empty(4)
                 for i in range(4):
                     acc = Bs[t + s_, i, 0] * u
                     for l in range(4):
                         acc += As[t + s_, i, l] * x[l]
                     xn[i] = acc
-                x = xn
+                x[:] = xn
                 if velocities:
                     Psi[t, 2 * s_, j], Psi[t, 2 * s_ + 1, j] = x[2], x[3]
 

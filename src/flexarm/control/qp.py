@@ -9,14 +9,14 @@ Solved by the dual active-set method of Goldfarb and Idnani (Math. Programming 2
 identity Hessian: from the optimum with some bounds active, add the most violated bound, step in the
 null space of the active normals, drop a bound whose multiplier would turn negative. Every iterate is
 the exact optimum of the problem with its active bounds alone, so the answer is exact to round-off once
-no bound is violated. The active normals' Gram matrix is kept as a Cholesky factor: extended by rows
-(their Gram entries by one matrix product), shrunk by Givens rotations.
+no bound is violated. The active normals' Gram matrix is kept as a Cholesky factor, extended by rows
+and shrunk by Givens rotations (no refactoring).
 
 Before the one-bound-at-a-time method starts it guesses: the previous window's active bounds (a warm
 start), then, for a few rounds, every bound the guess's optimum violates, dropping those whose
 multiplier comes out negative. A window whose bounds turn active together (a saturated stretch of the
-swing-up) is then found in one or two products instead of fifty single steps, and the exact method
-only finishes.
+swing-up) is then found in a round or two instead of fifty single steps, and the exact method only
+finishes.
 
 A bound is coded as a signed row number: +(i + 1) for lo_i ≤ M_i w, −(i + 1) for M_i w ≤ hi_i.
 """
