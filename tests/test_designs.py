@@ -71,3 +71,21 @@ def test_a_search_trial_proposes_a_design_and_scores_it():
     assert list(tuning.best_so_far([{"value": v} for v in (0.2, 0.5, 0.3)])) == [0.2, 0.5, 0.5]
     bad = dataclasses.replace(d, u_plan=0.05)  # too weak to swing up: the plan fails and scores 0
     assert tuning.evaluate(bad, "dp-c1.1")["robustness"] == 0.0
+
+
+def test_a_search_on_a_dask_cluster_scores_each_proposed_design_as_here():
+    """Trials proposed in batches and scored on Dask workers: each trial's score is the design's own
+    (evaluated here again), and trial 0 is the base design."""
+    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("optuna")
+    with distributed.Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None) as client:
+        best, history = tuning.search(3, "performance", scheduler=client, batch=2)
+    assert [h["trial"] for h in history] == [0, 1, 2]
+    base = designs.DESIGNS["tvlqr-margin"]
+    assert history[0]["performance"] == pytest.approx(tuning.evaluate(base, "dp-c1.1", None)["performance"], abs=1e-12)
+    import optuna
+
+    d2 = tuning.propose(optuna.trial.FixedTrial({k: v for k, v in history[2].items() if k in history[0] and k not in (
+        "trial", "robustness", "performance", "value", "seconds")}), base)
+    assert history[2]["performance"] == pytest.approx(tuning.evaluate(d2, "dp-c1.1", None)["performance"], abs=1e-12)
+    assert max(h["value"] for h in history) == pytest.approx(tuning.evaluate(best, "dp-c1.1", None)["performance"])

@@ -525,6 +525,8 @@ def cmd_tune(args) -> int:
         raise ConfigError(f"--trials must be >= 1, got {args.trials}")
     if args.seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {args.seed}")
+    if args.batch < 1:
+        raise ConfigError(f"--batch must be >= 1, got {args.batch}")
     if args.objective not in tuning.OBJECTIVES:
         raise ConfigError(f"--objective must be one of {list(tuning.OBJECTIVES)}, got {args.objective!r}")
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
@@ -536,7 +538,8 @@ def cmd_tune(args) -> int:
             print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {h['robustness']:.3f}  "
                   f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s)", flush=True)
 
-        best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show)
+        best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show,
+                                      scheduler=args.scheduler, batch=args.batch)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(s) for s in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
@@ -744,6 +747,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "robustness / 0.93 and performance / 0.70)")
     p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:port): the trials run on "
+                   "its workers, --batch at a time")
+    p.add_argument("--batch", type=int, default=8, help="trials proposed and scored together on --scheduler (default 8)")
     p.add_argument("--out", default="tune", metavar="DIR", help="output directory (default tune)")
     p.add_argument("--force", action="store_true", help="replace a directory that already has files")
     p.set_defaults(func=cmd_tune)

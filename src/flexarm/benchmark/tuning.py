@@ -67,10 +67,22 @@ def objective_value(scores: dict, objective: str) -> float:
     return min(scores["robustness"] / 0.93, scores["performance"] / 0.70)
 
 
+def _timed_evaluate(job) -> tuple[dict, float]:
+    """evaluate(*job) and its wall time [s]: a plain function, so that a Dask worker can run it."""
+    t0 = time.perf_counter()
+    return evaluate(*job), time.perf_counter() - t0
+
+
 def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", seed: int = 0,
-           base: designs.MarginDesign | None = None, progress=None) -> tuple[designs.MarginDesign, list[dict]]:
+           base: designs.MarginDesign | None = None, progress=None, scheduler=None,
+           batch: int = 8) -> tuple[designs.MarginDesign, list[dict]]:
     """Run ``trials`` trials of TPE from ``base`` (tvlqr-margin's defaults, which trial 0 scores);
-    returns the best design and the history, one dict per trial (its parameters, scores, value, time)."""
+    returns the best design and the history, one dict per trial (its parameters, scores, value, time).
+
+    With a Dask ``scheduler`` ('tcp://host:port' or a Client) the trials run on its workers ``batch``
+    at a time: TPE proposes a batch, the workers score it, the scores return in order (so a search is
+    reproducible for a given batch, though not the same as one trial at a time). Without one, trials run
+    here one after another (each board run already uses every core)."""
     import optuna
 
     if objective not in OBJECTIVES:
@@ -84,19 +96,32 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
                          "pred": base.pred, "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top,
                          "Q_angle": base.Q[0], "horizon": base.horizon})
     history = []
+    board = None if objective == "performance" else TUNING_GRID
 
-    def run(trial):
-        t0 = time.perf_counter()
-        design = propose(trial, base)
-        scores = evaluate(design, preset, None if objective == "performance" else TUNING_GRID)
+    def record(trial, scores, seconds):
         value = objective_value(scores, objective)
-        history.append({"trial": trial.number, **trial.params, **scores, "value": value,
-                        "seconds": time.perf_counter() - t0})
+        history.append({"trial": trial.number, **trial.params, **scores, "value": value, "seconds": seconds})
         if progress is not None:
             progress(history[-1])
         return value
 
-    study.optimize(run, n_trials=trials)
+    if scheduler is None:
+        study.optimize(lambda trial: record(trial, *_timed_evaluate((propose(trial, base), preset, board))),
+                       n_trials=trials)
+    else:
+        from flexarm.robustness.campaign import Executor
+
+        if int(batch) != batch or batch < 1:
+            raise ValueError(f"batch must be a positive integer, got {batch!r}")
+        exe = Executor(scheduler, None)
+        try:
+            while len(history) < trials:
+                asked = [study.ask() for _ in range(min(batch, trials - len(history)))]
+                jobs = [(propose(t, base), preset, board) for t in asked]
+                for trial, (scores, seconds) in zip(asked, exe.map(_timed_evaluate, jobs, threaded=False)):
+                    study.tell(trial, record(trial, scores, seconds))
+        finally:
+            exe.close()
     best = propose(optuna.trial.FixedTrial(study.best_params), base)
     return best, history
 

@@ -234,8 +234,10 @@ SCHEDULER_TIMEOUT = 10
 """Seconds to wait for a Dask scheduler to answer before giving up."""
 
 
-class _Executor:
-    """Where chunks run: this process's threads (the kernel's), local processes, or a Dask cluster."""
+class Executor:
+    """Where chunks of work run: this process's threads (the kernel's), local processes, or the Dask
+    cluster at ``scheduler`` ('tcp://host:port', or a distributed Client); the campaigns and the design
+    search (:mod:`flexarm.benchmark.tuning`) share it."""
 
     def __init__(self, scheduler: str | None, workers: int | None):
         self.scheduler, self.workers = scheduler, workers or os.cpu_count() or 1
@@ -302,7 +304,7 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
     R = len(runs.criterion)
     arrays = PlantArrays.stack(runs.plants, p=np.array(runs.p))
     X0 = np.array(runs.x0)
-    exe = _Executor(scheduler, workers)
+    exe = Executor(scheduler, workers)
     chunks = [slice(i, min(i + cfg.chunk, R)) for i in range(0, R, cfg.chunk)]
     rows, scores = [], {}
     started, shown = time.perf_counter(), [0.0]
