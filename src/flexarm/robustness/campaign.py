@@ -20,8 +20,9 @@ the goal (angles wrapped), or, with ``any_time``, some sample after the start.
 overall = the mean of the first six scores. Runs of a gain-schedule controller (TV-LQR, and LQ-MPC
 through its equivalent gains) go through one compiled kernel over the whole batch, and so do those of
 the constrained MPC solved by the compiled active-set QP (``mpc-qp``); the same MPC solved by OSQP
-(``mpc-osqp``, its cross-check) runs one by one in worker processes. ``scheduler='tcp://host:port'`` sends the same runs to
-a Dask distributed cluster; the noise is seeded per run, so results are identical either way.
+(``mpc-osqp``, its cross-check) runs one by one in worker processes. ``scheduler='tcp://host:port'``
+sends the same runs to a Dask distributed cluster; the noise is seeded per run, so results are
+identical either way.
 """
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-qp")
 """The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
 CROSS_CHECKS = ("mpc-osqp",)
 """Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
-check ``mpc-qp`` against (the same law; ~15× slower)."""
+check ``mpc-qp`` against (the same law; 481 s for the default campaign where ``mpc-qp`` takes 12–21 s)."""
 
 
 @dataclass(frozen=True)
@@ -215,8 +216,8 @@ def _qp_chunk(job):
 
 
 def _per_sample_chunk(job):
-    """Run the runs of a controller that is no gain schedule one by one (a QP per sample cannot go
-    inside a compiled kernel); ``make`` builds it, here or in a worker process. A run whose solver
+    """Run the runs of a controller whose law has no compiled form (OSQP's MPC) one by one; ``make``
+    builds it, here or in a worker process. A run whose solver
     fails stops there and counts as failed."""
     make, starts, plants, goal, eps = job
     ctrl = make()
