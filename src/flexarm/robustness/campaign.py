@@ -46,7 +46,8 @@ CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-qp")
 """The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
 CROSS_CHECKS = ("mpc-osqp",)
 """Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
-check ``mpc-qp`` against (the same law; 481 s for the default campaign where ``mpc-qp`` takes 12–21 s)."""
+check ``mpc-qp`` against (the same law; its default campaign took 481 s when last timed, ``mpc-qp``'s
+12–21 s)."""
 
 
 @dataclass(frozen=True)
