@@ -188,6 +188,9 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("all --config {d}/adir", "cannot be read"),
     ("equilibria --config {d}/p1/solution.npz", "is not a text (TOML) file"),
     ("track tvlqr --solution {d}/pickled.npz", "holds pickled Python objects"),
+    ("track tvlqr --solution {d}/bad.toml", "not an .npz archive"),  # once called a pickle by numpy
+    ("tune --batch 0", "--batch must be >= 1"),
+    ("robustness --controller mpc-qp --set u_max=1", "unknown setting"),
     ("simulate --set dt=2 --duration 1", "gives 0 steps"),
     ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),
     ("simulate --out .", "holds the working directory"),

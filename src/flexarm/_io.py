@@ -117,6 +117,10 @@ def read_npz(path, required: set[str], kind: str) -> dict:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"no {kind} file at {str(path)!r}")
+    with open(path, "rb") as f:
+        magic = f.read(6)
+    if not (magic.startswith(b"PK\x03\x04") or magic.startswith(b"\x93NUMPY")):  # neither zip nor .npy: numpy
+        raise ValueError(f"{str(path)!r} is not a flexarm {kind}: not an .npz archive")  # would call it a pickle
     try:
         z = np.load(path, allow_pickle=False)
         if not isinstance(z, np.lib.npyio.NpzFile):
