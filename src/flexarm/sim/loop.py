@@ -22,6 +22,36 @@ NO_ESTIMATOR = (np.zeros(12), 1.0, 0)
 
 
 @njit(cache=True)
+def _stop(xs, us, k):
+    """End a run at sample k: xs[k] is its last state; the states after it and the inputs from k on are NaN."""
+    xs[k + 1:] = np.nan
+    us[k:] = np.nan
+
+
+@njit(cache=True)
+def _apply(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
+           substeps, max_speed, rng, tau_prev):
+    """Command v, clipped to ±limit, at sample t and the plant advanced to t + 1; returns the first
+    diverged sample (the run then ends there) or -1."""
+    cmd[t] = min(max(v, -limit), limit)
+    if advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
+               max_speed, rng, tau_prev):
+        _stop(xs, us, t + 1)
+        return t + 1
+    return -1
+
+
+@njit(cache=True)
+def _record(r, xs, bad, goal, eps, final, diverged_at, reached):
+    """Run r's outputs of a batch: its first diverged (or stopped) sample, last state, and whether a
+    sample after t = 0 was within eps of goal."""
+    diverged_at[r] = bad
+    last = xs.shape[0] - 1 if bad < 0 else bad - 1
+    final[r] = xs[last]
+    reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+
+
+@njit(cache=True)
 def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
                delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of u = clip(ū + K (x̂ − x̄), ±cmd_limit), x̂ the estimate of
@@ -39,12 +69,10 @@ def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas
         v = us_ref[t, 0]
         for j in range(4):
             v += K[t, 0, j] * (z[j] - xs_ref[t, j])
-        cmd[t] = min(max(v, -cmd_limit), cmd_limit)
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
-                  substeps, max_speed, rng, tau_prev):
-            xs[t + 2:] = np.nan
-            us[t + 1:] = np.nan
-            return t + 1
+        bad = _apply(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+                     dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return bad
     return -1
 
 
@@ -74,10 +102,7 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas,
         us = np.empty((T - 1, 1))
         bad = _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
-        diverged_at[r] = bad
-        last = T - 1 if bad < 0 else bad - 1
-        final[r] = xs[last]
-        reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+        _record(r, xs, bad, goal, eps, final, diverged_at, reached)
 
 
 @njit(cache=True)
@@ -97,16 +122,13 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, 
     for t in range(T):
         measure(xs, t, mdelay, sig_meas, rng, y)
         v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, Gam, Psi, ws)
-        if not np.isfinite(v):
-            xs[t + 1:] = np.nan
-            us[t:] = np.nan
+        if not np.isfinite(v):  # the QP failed: the state at t stands, nothing after it is simulated
+            _stop(xs, us, t)
             return t + 1
-        cmd[t] = min(max(v, -u_max), u_max)
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
-                   substeps, max_speed, rng, tau_prev):
-            xs[t + 2:] = np.nan
-            us[t + 1:] = np.nan
-            return t + 1
+        bad = _apply(v, u_max, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+                     dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return bad
     return -1
 
 
@@ -124,10 +146,7 @@ def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi,
         bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0[r], p[r], sig_meas[r], sig_proc[r],
                       sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
                       substeps, max_speed, xs, us)
-        diverged_at[r] = bad
-        last = T - 1 if bad < 0 else bad - 1
-        final[r] = xs[last]
-        reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+        _record(r, xs, bad, goal, eps, final, diverged_at, reached)
 
 
 def estimator_args(controller) -> tuple:
@@ -220,15 +239,13 @@ def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple
         measure(xs, t, mdelay, sig_meas, rng, y)
         t0 = _time.perf_counter()
         try:
-            cmd[t] = min(max(control(t, y.copy()), -limit), limit)
+            v = control(t, y.copy())
         except SolverError as exc:  # the state at t stands; nothing after it was simulated
-            xs[t + 1:] = np.nan
-            us[t:] = np.nan
+            _stop(xs, us, t)
             return solve_time, t + 1, str(exc)
         solve_time[t] = _time.perf_counter() - t0
-        if advance(xs, us, cmd, t, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
-                   substeps, max_speed, rng, tau_prev):
-            xs[t + 2:] = np.nan
-            us[t + 1:] = np.nan
-            return solve_time, t + 1, ""
+        bad = _apply(float(v), limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
+                     sig_proc, p, dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return solve_time, bad, ""
     return solve_time, -1, ""
