@@ -97,11 +97,6 @@ def _sampled(controller, dt: float):
     return c, (lambda k, y: float(c(k * dt, y)))
 
 
-def _plant_args(a: PlantArrays, r: int) -> tuple:
-    return (a.p[r], a.sig_meas[r], a.sig_proc[r], a.sig_tau[r], a.lag[r], a.torque_limit[r], a.delay[r], a.mdelay[r],
-            a.pushes[r], a.seed[r], a.dt, a.method, a.substeps, a.max_speed)
-
-
 def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque_limit: float, dt: float,
                       method: int) -> dict:
     """The board's row for ``controller``: criteria, overall score, and the runs (criterion, parameter,
@@ -125,7 +120,7 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
         times = []
         for r in range(R):
             c.reset()
-            t_r, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), _plant_args(a, r), xs, us)
+            t_r, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), a.run_args(r), xs, us)
             last = N if stopped[r] < 0 else stopped[r] - 1  # the last state simulated
             times.append(t_r[:last + 1])
             final[r] = xs[last]
@@ -175,7 +170,7 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
         c.reset()
         xs, u = np.empty((N + 1, 4)), np.empty((N, 1))
         out["call_times"], _, _ = run_sampled(control, np.inf, np.zeros((N, 1)), np.zeros(4),
-                                              _plant_args(plant.arrays(), 0), xs, u)
+                                              plant.arrays().run_args(0), xs, u)
         time_, us = np.arange(N + 1) * dt, np.append(u[:, 0], u[-1, 0])
     taus = np.zeros((len(time_), 2))
     taus[:, params.actuated - 1] = us

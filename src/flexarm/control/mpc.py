@@ -432,15 +432,23 @@ def qp_work(N):
 
 
 @njit(cache=True)
+def _window_sweep(As, Bs, Q, R, P_end, t, N, ws):
+    """The Riccati sweep of the window [t, e), e = min(t + N, T − 1), into ws.K, ws.P; returns its length."""
+    e = min(t + N, As.shape[0])
+    n = e - t
+    _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
+                   ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+    return n
+
+
+@njit(cache=True)
 def window_qp(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, ws):
     """The constrained window [t, e) from the measured y as the least-distance QP of :class:`OSQPMPC`:
     min ½‖w‖² s.t. lo ≤ M w ≤ hi, the rows the n inputs and (if v_max < inf) the 2n predicted
     velocities; the input is then u_t = ū_t + g_0 + scale_0 w_0. u_max, v_max: the bounds (inf: none).
     Writes the QPWork ``ws`` (K, P, g, scale, ...) and returns (M (m, n), lo (m,), hi (m,)), views of it."""
-    e = min(t + N, As.shape[0])
-    n = e - t
-    _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
-                   ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+    n = _window_sweep(As, Bs, Q, R, P_end, t, N, ws)
+    e = t + n
     dx = y - xs_ref[t]
     G, V, g, vg, scale = ws.G, ws.V, ws.g, ws.vg, ws.scale
     condense_window(As[t:e], Bs[t:e], ws.K[:n], dx, G, g, V, vg, ws.Acl)
@@ -479,10 +487,7 @@ def free_response_gains(As, Bs, Q, R, P_end, N, velocities, Gam, Psi):
     Gam[:] = 0.0
     Psi[:] = 0.0
     for t in range(As.shape[0]):
-        e = min(t + N, As.shape[0])
-        n = e - t
-        _k.lq_backward(As[t:e], Bs[t:e], Q, R, ws.S, ws.zeros_x[:n], ws.zeros_u[:n], ws.c, P_end[e], ws.zeros_x[0],
-                       ws.K[:n], ws.sig[:n], ws.P[:n + 1], ws.pv[:n + 1], ws.lo_u, ws.hi_u)
+        n = _window_sweep(As, Bs, Q, R, P_end, t, N, ws)
         x, xn = np.empty(4), np.empty(4)
         for j in range(4):  # the response to a unit deviation in state j
             x[:] = 0.0

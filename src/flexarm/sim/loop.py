@@ -204,9 +204,7 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     tolerance = tuple(float(e) for e in tolerance)
     if len(tolerance) != 4 or not all(e > 0 for e in tolerance):
         raise ValueError(f"tolerance must be 4 positive numbers, got {tolerance!r}")
-    a = plant.arrays()
-    args = (a.p[0], a.sig_meas[0], a.sig_proc[0], a.sig_tau[0], a.lag[0], a.torque_limit[0], a.delay[0], a.mdelay[0],
-            a.pushes[0], a.seed[0], a.dt, a.method, a.substeps, a.max_speed)
+    args = plant.arrays().run_args(0)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     gains = controller.gain_schedule()
@@ -227,9 +225,10 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
 
 def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple[np.ndarray, int, str]:
     """One run with one Python call ``control(t, y)`` per sample t (the plant's parts compiled): fills
-    xs (T, 4) and us (T-1, 1) from x0 on the plant ``args`` (one row of PlantArrays' fields, then its dt,
-    method, substeps and max_speed). Returns each call's time [s], the first diverged sample (-1: none)
-    and, if the controller's solver failed there (:class:`~flexarm.errors.SolverError`), its message."""
+    xs (T, 4) and us (T-1, 1) from x0 on the plant ``args`` (one run's
+    :meth:`~flexarm.sim.plant.PlantArrays.run_args`). Returns each call's time [s], the first diverged
+    sample (-1: none) and, if the controller's solver failed there (:class:`~flexarm.errors.SolverError`),
+    its message."""
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed = args
     T = xs.shape[0]
     rng = np.array([seed], dtype=np.uint64)

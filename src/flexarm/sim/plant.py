@@ -146,6 +146,13 @@ class PlantArrays:
                    pushes=pushes, seed=np.array([pl.seed for pl in plants], np.uint64),
                    dt=first.dt, method=first.method, substeps=first.substeps, max_speed=first.max_speed)
 
+    def run_args(self, r: int) -> tuple:
+        """Run r's plant as the single-run loops take it: its fields (p … seed), then dt, method,
+        substeps and max_speed."""
+        return (self.p[r], self.sig_meas[r], self.sig_proc[r], self.sig_tau[r], self.lag[r], self.torque_limit[r],
+                self.delay[r], self.mdelay[r], self.pushes[r], self.seed[r], self.dt, self.method, self.substeps,
+                self.max_speed)
+
 
 # ---- the plant's step, shared by every loop -------------------------------------------------------
 
