@@ -463,24 +463,27 @@ def cmd_benchmark(args) -> int:
         raise ConfigError(f"preset {args.preset!r} is not a benchmark plant; expected one of {boardable}")
     board = robustness_board(args.board, args.grid, args.seed, args.strict)
     preset = PLANTS[args.preset]
+    clock = args.clock
     with artifacts.output_dir(args.out, args.force) as out:
         t0 = time.perf_counter()
         print(f"building {args.controller} on {args.preset} ...", flush=True)
-        controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
+        with clock.part("to plan and build the controller"):
+            controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
         built = time.perf_counter() - t0
         if args.board == "robustness-v2" and controller.__class__.__name__ != "GainScheduleController":
             print(f"{args.controller} is called once per sample ({board.name}: every run of 5000 samples in "
                   "Python); this takes long, minutes per hundred runs", flush=True)
-        row, res = board_row(args.board, controller, args.preset, board)
+        with clock.part("for the board"):
+            row, res = board_row(args.board, controller, args.preset, board)
         criteria, score = row["criteria"], row["score"]
-        if args.board == "robustness-v2":
-            artifacts.write_table_csv(out / "runs.csv", res["rows"])
-        else:
-            artifacts.write_timeseries_csv(out / "timeseries.csv", res)
-            board_trace(res, args.controller).save(out / "trace.npz")  # for 'flexarm animate --trace
-        wall = time.perf_counter() - t0
-        row.update(wall_time_s=wall, build_time_s=built)
-        write_json(out / "row.json", row)
+        with clock.part("to write the results"):
+            if args.board == "robustness-v2":
+                artifacts.write_table_csv(out / "runs.csv", res["rows"])
+            else:
+                artifacts.write_timeseries_csv(out / "timeseries.csv", res)
+                board_trace(res, args.controller).save(out / "trace.npz")  # for 'flexarm animate --trace'
+            row.update(wall_time_s=time.perf_counter() - t0, build_time_s=built)
+            write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
                      for p in PUBLISHED[args.board] if "criteria" in p}
         from flexarm.viz import plotting
@@ -496,6 +499,7 @@ def cmd_benchmark(args) -> int:
         if board is not None:
             save_figure(plotting.board_sweeps(res["rows"], title=f"{board.name} · {args.controller} on {args.preset}"),
                         out / "figures" / "sweeps.png")
+        clock.lap("to draw the figures")
     print(f"{args.board} · {args.controller} · {args.preset}: score {score:.3f}")
     for c, v in criteria.items():
         print(f"  {c:<16} {v:.4g}")
@@ -508,7 +512,8 @@ def cmd_benchmark(args) -> int:
         for p in PUBLISHED[args.board]:
             print(f"  {p['controller']:<22} {p['score']:.3f}")
     written = "runs.csv, figures/" if board is not None else "timeseries.csv, trace.npz (for flexarm animate), figures/"
-    print(f"{wall:.1f} s in all ({built:.1f} s to plan and build the controller); wrote {args.out}/row.json, {written}")
+    print(f"wrote {args.out}/row.json, {written}")
+    clock.report()
     return 0
 
 
@@ -531,6 +536,7 @@ def cmd_tune(args) -> int:
         raise ConfigError(f"--objective must be one of {list(tuning.OBJECTIVES)}, got {args.objective!r}")
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
         raise ConfigError(f"preset {args.preset!r} is not a benchmark plant")
+    clock = args.clock
     with artifacts.output_dir(args.out, args.force) as out:
         t0 = time.perf_counter()
 
@@ -538,12 +544,14 @@ def cmd_tune(args) -> int:
             print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {h['robustness']:.3f}  "
                   f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s)", flush=True)
 
-        best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show,
-                                      scheduler=args.scheduler, batch=args.batch)
+        with clock.part("for the search"):
+            best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show,
+                                          scheduler=args.scheduler, batch=args.batch)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(s) for s in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
-        holdout = tuning.holdout(best, args.preset)
+        with clock.part("for the holdout rows"):
+            holdout = tuning.holdout(best, args.preset)
         write_json(out / "best.json", {"design": best.describe(), "objective": args.objective,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
                                                         "repetitions": tuning.TUNING_GRID.repetitions,
@@ -559,7 +567,8 @@ def cmd_tune(args) -> int:
     print(f"best trial {best_trial['trial']}: robustness {best_trial['robustness']:.3f}, performance "
           f"{best_trial['performance']:.3f} on the tuning board; full grid: "
           + ", ".join(f"seed {s} {r['score']:.3f}" for s, r in zip(tuning.HOLDOUT_SEEDS, holdout)))
-    print(f"{time.perf_counter() - t0:.0f} s in all; wrote {args.out}/best.json, history.csv, figures/search.png")
+    print(f"wrote {args.out}/best.json, history.csv, figures/search.png")
+    clock.report()
     return 0
 
 
