@@ -237,6 +237,30 @@ class LQMPC(_MPC):
 
 
 @njit(**_k.FAST)
+def _closed_loop_stages(As, Bs, K, Acl):
+    """Acl[s] = A_s + B_s K_s for the window's n = len(K) stages."""
+    for s in range(K.shape[0]):
+        for i in range(4):
+            for j in range(4):
+                Acl[s, i, j] = As[s, i, j] + Bs[s, i, 0] * K[s, 0, j]
+
+
+@njit(**_k.FAST)
+def _free_response(Acl, K, first, x, u, vel):
+    """From the deviation x (4,) at stage ``first``, the window policy's inputs u[s] = K_s x_s and the
+    velocities of x_{s+1} = Acl_s x_s into vel[2s], vel[2s+1], for s = first … n − 1."""
+    x0, x1, x2, x3 = x[0], x[1], x[2], x[3]
+    for s in range(first, K.shape[0]):
+        u[s] = K[s, 0, 0] * x0 + K[s, 0, 1] * x1 + K[s, 0, 2] * x2 + K[s, 0, 3] * x3
+        A = Acl[s]
+        x0, x1, x2, x3 = (A[0, 0] * x0 + A[0, 1] * x1 + A[0, 2] * x2 + A[0, 3] * x3,
+                          A[1, 0] * x0 + A[1, 1] * x1 + A[1, 2] * x2 + A[1, 3] * x3,
+                          A[2, 0] * x0 + A[2, 1] * x1 + A[2, 2] * x2 + A[2, 3] * x3,
+                          A[3, 0] * x0 + A[3, 1] * x1 + A[3, 2] * x2 + A[3, 3] * x3)
+        vel[2 * s], vel[2 * s + 1] = x2, x3
+
+
+@njit(**_k.FAST)
 def condense_window(As, Bs, K, dx, G, g, V, vg, Acl):
     """The window in the pre-stabilized input v: with Δu_s = K_s Δx_s + v_s, write Δu_s = g_s + Σ_j G_sj v_j
     and the velocity deviations of Δx_{s+1} as vg + V v (rows (stage, joint)). G is lower triangular
@@ -244,32 +268,12 @@ def condense_window(As, Bs, K, dx, G, g, V, vg, Acl):
     from stage c on: the others are zero and left as they are). As, Bs are the window's open-loop stages; the
     feedback K is added here. O(n²) with no temporaries: the closed-loop stages A_s + B_s K_s first, into
     Acl (≥ n, 4, 4)."""
-    n = K.shape[0]
-    for s in range(n):
-        for i in range(4):
-            for j in range(4):
-                Acl[s, i, j] = As[s, i, j] + Bs[s, i, 0] * K[s, 0, j]
-    x0, x1, x2, x3 = dx[0], dx[1], dx[2], dx[3]
-    for s in range(n):  # free response
-        g[s] = K[s, 0, 0] * x0 + K[s, 0, 1] * x1 + K[s, 0, 2] * x2 + K[s, 0, 3] * x3
-        A = Acl[s]
-        x0, x1, x2, x3 = (A[0, 0] * x0 + A[0, 1] * x1 + A[0, 2] * x2 + A[0, 3] * x3,
-                          A[1, 0] * x0 + A[1, 1] * x1 + A[1, 2] * x2 + A[1, 3] * x3,
-                          A[2, 0] * x0 + A[2, 1] * x1 + A[2, 2] * x2 + A[2, 3] * x3,
-                          A[3, 0] * x0 + A[3, 1] * x1 + A[3, 2] * x2 + A[3, 3] * x3)
-        vg[2 * s], vg[2 * s + 1] = x2, x3
-    for c in range(n):  # response to v_c, which enters at stage c
+    _closed_loop_stages(As, Bs, K, Acl)
+    _free_response(Acl, K, 0, dx, g, vg)
+    for c in range(K.shape[0]):  # v_c enters at stage c: Δx_{c+1} = B_c, then the policy's response
         G[c, c] = 1.0
-        z0, z1, z2, z3 = Bs[c, 0, 0], Bs[c, 1, 0], Bs[c, 2, 0], Bs[c, 3, 0]
-        V[2 * c, c], V[2 * c + 1, c] = z2, z3
-        for s in range(c + 1, n):
-            G[s, c] = K[s, 0, 0] * z0 + K[s, 0, 1] * z1 + K[s, 0, 2] * z2 + K[s, 0, 3] * z3
-            A = Acl[s]
-            z0, z1, z2, z3 = (A[0, 0] * z0 + A[0, 1] * z1 + A[0, 2] * z2 + A[0, 3] * z3,
-                              A[1, 0] * z0 + A[1, 1] * z1 + A[1, 2] * z2 + A[1, 3] * z3,
-                              A[2, 0] * z0 + A[2, 1] * z1 + A[2, 2] * z2 + A[2, 3] * z3,
-                              A[3, 0] * z0 + A[3, 1] * z1 + A[3, 2] * z2 + A[3, 3] * z3)
-            V[2 * s, c], V[2 * s + 1, c] = z2, z3
+        V[2 * c, c], V[2 * c + 1, c] = Bs[c, 2, 0], Bs[c, 3, 0]
+        _free_response(Acl, K, c + 1, Bs[c, :, 0], G[:, c], V[:, c])
 
 
 class OSQPMPC(_MPC):
@@ -486,25 +490,12 @@ def free_response_gains(As, Bs, Q, R, P_end, N, velocities, Gam, Psi):
     ws = qp_work(N)
     Gam[:] = 0.0
     Psi[:] = 0.0
+    unit = np.eye(4)
     for t in range(As.shape[0]):
         n = _window_sweep(As, Bs, Q, R, P_end, t, N, ws)
-        x, xn = np.empty(4), np.empty(4)
+        _closed_loop_stages(As[t:t + n], Bs[t:t + n], ws.K[:n], ws.Acl)
         for j in range(4):  # the response to a unit deviation in state j
-            x[:] = 0.0
-            x[j] = 1.0
-            for s_ in range(n):
-                u = 0.0
-                for i in range(4):
-                    u += ws.K[s_, 0, i] * x[i]
-                Gam[t, s_, j] = u
-                for i in range(4):
-                    acc = Bs[t + s_, i, 0] * u
-                    for l in range(4):
-                        acc += As[t + s_, i, l] * x[l]
-                    xn[i] = acc
-                x[:] = xn
-                if velocities:
-                    Psi[t, 2 * s_, j], Psi[t, 2 * s_ + 1, j] = x[2], x[3]
+            _free_response(ws.Acl, ws.K[:n], 0, unit[j], Gam[t, :, j], Psi[t, :, j] if velocities else ws.vg)
 
 
 @njit(cache=True)
