@@ -31,6 +31,8 @@ from flexarm.model.params import ArmParams, read_toml
 from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
 from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
                                  SimulateConfig, TrackConfig, with_preset)
+from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace
+from flexarm.benchmark.robustness_v2 import steps
 from flexarm.robustness.campaign import RobustnessConfig, success_curves
 
 PLAN_CFG = {"p1": P1, "swingup": P2}
@@ -389,9 +391,6 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
 def _board_row(board: str, make, path: Path, runs: dict | None = None) -> dict:
     """The row of the controller ``make(n_steps)`` builds on ``board`` (the build's time in its wall
     time), written to ``path/row.json``; the run itself is kept in ``runs[board]`` when a dict is given."""
-    from flexarm.benchmark.boards import T_FINAL, board_row
-    from flexarm.benchmark.robustness_v2 import steps
-
     t0 = time.perf_counter()
     ctrl = make(steps(T_FINAL[board], PLANTS["dp-c1.1"].dt))
     built = time.perf_counter() - t0
@@ -408,14 +407,12 @@ def run_boards(out: Path, plan) -> dict:
     """The rows of the TV-LQR baseline on the benchmark pendubot's three boards (robustness v2 on the full
     grid, performance v2, global), tracking ``plan`` = (problem, solution), the preset's swing-up; each row
     is written to ``out/<board>/row.json``."""
-    from flexarm.benchmark.boards import BOARDS
     from flexarm.benchmark.controllers import build
 
     return {b: _board_row(b, lambda n: build("tvlqr-baseline", "dp-c1.1", n, plan=plan), out / b) for b in BOARDS}
 
 
-_ALL = ("robustness-v2", "performance-v2", "global")
-GALLERY = {"tvlqr-margin": _ALL, "tvlqr-robust": _ALL, "tvlqr-smooth": _ALL,
+GALLERY = {"tvlqr-margin": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-smooth": BOARDS,
            "nmpc-global": ("performance-v2", "global"), "tvlqr-nmpc": ("performance-v2", "global")}
 """The board controllers the report shows beside the baseline, and their boards (the NMPC and the hand-over
 are called per sample: their robustness v2 takes 8–30 min, run by ``flexarm benchmark``)."""
@@ -435,8 +432,6 @@ def run_gallery(out: Path) -> dict:
     rows = {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b,
                                  kept if name == GLOBAL_GIF[0] else None) for b in boards}
             for name, boards in GALLERY.items()}
-    from flexarm.benchmark.boards import board_trace
-
     export(board_trace(kept["global"], GLOBAL_GIF[0], GLOBAL_GIF[1]), PLANTS["dp-c1.1"].params, out / "global.gif",
            fps=10, realtime=1.0, size=(360, 280))
     return rows
@@ -768,7 +763,7 @@ class _Page:
         from flexarm.benchmark.controllers import CONTROLLERS
         from flexarm.benchmark.published import PUBLISHED
 
-        boards = ("robustness-v2", "performance-v2", "global")
+        boards = BOARDS
         rows = []
         for name, by_board in {"tvlqr-baseline": self.boards, **self.gallery}.items():
             cells = [by_board[b]["score"] if b in by_board else "not run here (per sample; see the README)"
