@@ -226,7 +226,7 @@ def board_trace(res: dict, name: str, seconds: float | None = None) -> Trace:
     n = len(res["time"]) if seconds is None else int(np.searchsorted(res["time"], seconds)) + 1
     return Trace(time=res["time"][:n], xs=res["xs"][:n], us=res["taus"][:n, :1], xs_ref=np.repeat(GOAL[None], n, 0),
                  us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1), controller=name,
-                 solver="global board" if "resetting" in res else "performance board")
+                 solver="global" if "resetting" in res else "performance-v2")  # the board (names files: no spaces)
 
 
 def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed: int | None = None,
