@@ -37,7 +37,7 @@ from flexarm import _kernels as K  # noqa: E402
 from flexarm.app.pipeline import build_problem, solve_plan  # noqa: E402
 from flexarm.app.presets import P1  # noqa: E402
 from flexarm.ocp.lq import solve_lq  # noqa: E402
-from flexarm.ocp.newton import NewtonOptions, _Damping, _direction, _Workspace, solve_newton, trial_cost  # noqa: E402
+from flexarm.ocp.newton import _Damping, _direction, _Workspace, solve_newton, trial_cost  # noqa: E402
 
 REFERENCE_C = Path(__file__).parent / "reference" / "newton_p1.c"
 PLAIN = dataclasses.replace(P1.newton, keep_iterates=False, armijo_curve_points=0)

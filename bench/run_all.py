@@ -8,7 +8,6 @@ compiler (their reference is bench/reference/newton_p1.c, built here) and say so
 import argparse
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time

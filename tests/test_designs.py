@@ -1,6 +1,7 @@
 """The board designs: each swings up and holds the nominal benchmark pendubot, the search's pieces, and a
 reduced robustness board in CI with the design's estimator (sampled and batched runs agree)."""
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -50,6 +51,32 @@ def test_the_estimator_runs_the_same_in_the_kernel_and_sample_by_sample():
     sampled, rs = board_row("robustness-v2", Wrapped(ExternalController(ctrl)), "dp-c1.1", board)
     assert [r["success"] for r in rs["rows"]] == [r["success"] for r in rb["rows"]]
     assert sampled["criteria"] == batched["criteria"]
+
+
+def test_track_runs_a_board_controller_as_the_board_does(tmp_path):
+    from flexarm.app.cli import main
+
+    assert main(["track", "tvlqr-smooth", "--out", str(tmp_path / "t"), "--no-figures"]) == 0
+    summary = json.loads((tmp_path / "t" / "summary.json").read_text())
+    row = score("performance-v2", build("tvlqr-smooth", "dp-c1.1", steps(10.0, 0.002)))
+    assert summary["criteria"]["score"] == pytest.approx(row["score"], abs=1e-9)
+    assert "Q =" not in (tmp_path / "t" / "config.toml").read_text()  # not its weights: left out
+    assert main(["track", "tvlqr-smooth", "--config", str(tmp_path / "t" / "config.toml"), "--out", str(tmp_path / "r"),
+                 "--no-figures", "--mismatch", "m2=0.8"]) in (0, 1)
+    assert json.loads((tmp_path / "r" / "summary.json").read_text())["criteria"] != summary["criteria"]
+
+
+def test_a_board_controller_called_per_sample_runs_in_the_simulator():
+    from flexarm.app.pipeline import run_board_track
+    from flexarm.app.presets import track_preset
+
+    # the hand-over never hands over on the nominal swing-up: its trace is tvlqr-robust's, called per sample
+    handover = run_board_track(track_preset("tvlqr-nmpc"))
+    robust = run_board_track(track_preset("tvlqr-robust"))
+    assert handover.ok and handover.info["solve_time"] == "per step" and robust.info["solve_time"] == "amortized"
+    assert np.allclose(handover.xs, robust.xs, atol=1e-9) and np.allclose(handover.xs_ref[-1], [np.pi, 0, 0, 0])
+    pushed = run_board_track(dataclasses.replace(track_preset("tvlqr-nmpc"), delta=(1.0, 0.0, 0.0, 0.0)))
+    assert pushed.ok  # 1 rad off the plan at once: the NMPC swings it up
 
 
 def test_a_reduced_robustness_board_of_the_robust_design():

@@ -110,7 +110,7 @@ def test_each_criterion_on_a_hand_computed_trace():
     assert c["energy"] == pytest.approx(abs(1.0 * 2) + abs((np.pi - 1) * -1) + 0 + 0)
     assert c["integrated_torque"] == pytest.approx((2 + 1 + 3 + 0) * 0.5)
     assert c["torque_cost"] == pytest.approx((4 + 1 + 9) * 0.5)
-    assert c["torque_smoothness"] == pytest.approx(np.std([-3.0, 4.0, -3.0]))
+    assert c["torque_smoothness"] == pytest.approx(np.std([-3.0, 4.0, -3.0, 0.0]))  # the suite's: every row's Δ
     assert c["velocity_cost"] == pytest.approx((0 + 1 + 4 + 0) * 0.5)
     norms = {"swingup_time": 20, "energy": 60, "torque_cost": 20, "torque_smoothness": 0.1, "velocity_cost": 400}
     expected = 1 - np.mean([np.tanh(np.pi * c[k] / n) for k, n in norms.items()])
@@ -119,7 +119,8 @@ def test_each_criterion_on_a_hand_computed_trace():
 
 def test_a_run_that_falls_or_ends_early_does_not_succeed():
     up, down = [np.pi, 0, 0, 0], [0.0, 0, 0, 0]
-    fell = benchmark_criteria(hand_trace([down, up, up, down], [0, 0, 0, 0]), 0.2, 0.3)
+    # the suite's swing-up time never looks at the last sample: this run falls one sample before it
+    fell = benchmark_criteria(hand_trace([down, up, up, down, down], [0, 0, 0, 0, 0]), 0.2, 0.3)
     assert fell["swingup_time"] == np.inf and not fell["success"] and fell["score"] == 0
     early = benchmark_criteria(hand_trace([down, up, up, [np.nan] * 4], [0, 0, 0, 0], diverged_at=3), 0.2, 0.3)
     assert not early["success"] and early["score"] == 0

@@ -11,7 +11,7 @@ from flexarm.app.presets import P2
 from flexarm.control import MPCOptions, make_mpc
 from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
 from flexarm.errors import SolverError
-from flexarm.sim.loop import run_batch_qp, run_sampled, simulate
+from flexarm.sim.loop import run_batch_qp, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 

@@ -194,6 +194,12 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("simulate --set dt=2 --duration 1", "gives 0 steps"),
     ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),
     ("simulate --out .", "holds the working directory"),
+    ("track tvlqr-x", "or a board controller"),
+    ("track tvlqr-robust --problem p1", "plans its own swing-up"),
+    ("track tvlqr-robust --param m1=2", "plans its own swing-up"),
+    ("track tvlqr-robust --horizon 5", "does not take them"),
+    ("track tvlqr-robust --set R=3", "brings its own weights"),
+    ("animate --controller tvlqr-robust --problem p1 --save {d}/a.gif", "plans its own swing-up"),
 ]
 
 

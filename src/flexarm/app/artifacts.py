@@ -175,6 +175,8 @@ def write_config(out: Path, cfg, section: str) -> None:
     """Write ``out/config.toml``: ``[arm]`` (when the config has an arm), the config as table
     ``[section]`` and ``[versions]``; ``flexarm <command> --config`` reads it back."""
     data = config.to_dict(cfg)
+    for name in getattr(cfg, "unused_fields", ()):
+        data.pop(name, None)
     arm = data.pop("arm", None)
     write_toml(out / "config.toml", {**({"arm": arm} if arm else {}), section: data,
                                      "versions": versions()})
@@ -289,11 +291,11 @@ def is_swingup(trace) -> bool:
 
 
 def criteria_of(trace) -> dict:
-    """The benchmark criteria of a trace, with the link lengths of the plant it ran on."""
+    """The benchmark criteria of a trace, with the link lengths and the actuated joint of the plant it ran on."""
     p = trace.info.get("plant", {}).get("params")
     if p is None:
         raise ValueError("the trace does not record its plant's parameters (l1, l2) for the criteria")
-    return benchmark_criteria(trace, p["l1"], p["l2"])
+    return benchmark_criteria(trace, p["l1"], p["l2"], p.get("actuated", 1))
 
 
 def track_figures(trace, prefix: str) -> dict:

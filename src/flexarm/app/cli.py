@@ -249,25 +249,26 @@ TRACK_FLAGS = ("problem", "preset", "delta", "delay", "measurement_noise", "proc
 
 
 def cmd_track(args) -> int:
-    """``flexarm track tvlqr|mpc``: track a plan (a --solution file, or --problem solved here first) from
-    x0* + delta on the true plant, and write trace.npz, trace.csv, summary.json, config.toml and
+    """``flexarm track CONTROLLER``: track a plan (a --solution file, or --problem solved here first) by
+    TV-LQR or MPC from x0* + delta, or run a board controller (which plans its own swing-up) from rest
+    hanging + delta, on the true plant; write trace.npz, trace.csv, summary.json, config.toml and
     (unless --no-figures) figures/ under --out. Prints the run's status, errors, step times and
     benchmark criteria.
 
-    Returns 0 when the run reached its goal, else 1. MPC-only flags given to TV-LQR are a ConfigError.
+    Returns 0 when the run reached its goal, else 1. MPC-only flags given to another controller are a
+    ConfigError.
     """
     from flexarm.app import artifacts, config
-    from flexarm.app.presets import TRACKS
-    from flexarm.app.pipeline import run_track
+    from flexarm.app.presets import track_preset
 
-    cfg = config.load(TRACKS[args.controller], args.config, "track", args.set)
+    cfg = config.load(track_preset(args.controller), args.config, "track", args.set)
     if cfg.controller != args.controller:
         raise ConfigError(f"{args.config!r} is a config of controller {cfg.controller!r}, not {args.controller!r}")
     cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
     mpc_only = sorted(k for k in MPC_FLAGS if getattr(args, k, None) is not None)
-    if args.controller == "tvlqr" and mpc_only:
+    if args.controller != "mpc" and mpc_only:
         raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} set the MPC; "
-                          "TV-LQR ('track tvlqr') does not take them")
+                          f"'track {args.controller}' does not take them")
     cli.update({f"mpc.{k}": getattr(args, k) for k in mpc_only})
     _no_twice(args.set, cli)
     if args.mismatch:
@@ -279,16 +280,7 @@ def cmd_track(args) -> int:
     cfg = _with_params(config.apply(cfg, cli), args.param)
     clock = args.clock
     with artifacts.output_dir(args.out, args.force, figures=args.figures) as out:
-        model, xs_ref, us_ref, u_max = _reference(cfg, clock)
-        if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
-            cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
-            print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
-        print(f"{cfg.controller} ({cfg.mpc.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
-              f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
-        t0 = time.perf_counter()
-        with clock.part("to track"):
-            trace = run_track(cfg, model, xs_ref, us_ref)
-        wall = time.perf_counter() - t0
+        trace, wall = _track(cfg, clock)
         with clock.part("to write the results"):
             s = artifacts.write_track(out, cfg, trace, figures=False)
         if args.figures:
@@ -304,6 +296,30 @@ def cmd_track(args) -> int:
     print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml" + (", figures/" if args.figures else ""))
     clock.report()
     return 0 if trace.ok else 1
+
+
+def _track(cfg, clock):
+    """(trace, wall time [s]) of the run a TrackConfig describes: a plan tracked by TV-LQR or MPC, or a
+    board controller from rest hanging."""
+    from flexarm.app.presets import CONTROLLERS
+    from flexarm.app.pipeline import run_board_track, run_track
+
+    if cfg.controller not in CONTROLLERS:
+        print(f"{cfg.controller} on {cfg.preset} from rest hanging + {list(cfg.delta)} for 10 s ...", flush=True)
+        t0 = time.perf_counter()
+        with clock.part("to plan and track"):
+            trace = run_board_track(cfg)
+        return trace, time.perf_counter() - t0
+    model, xs_ref, us_ref, u_max = _reference(cfg, clock)
+    if cfg.torque_limit is None and u_max is not None:  # planned within a limit: the arm has that limit
+        cfg = dataclasses.replace(cfg, torque_limit=float(u_max))
+        print(f"the plant saturates at the plan's torque limit, {u_max:g} N m")
+    print(f"{cfg.controller} ({cfg.mpc.solver if cfg.controller == 'mpc' else 'riccati'}) from x0* + "
+          f"{list(cfg.delta)} on {len(xs_ref)} samples ...", flush=True)
+    t0 = time.perf_counter()
+    with clock.part("to track"):
+        trace = run_track(cfg, model, xs_ref, us_ref)
+    return trace, time.perf_counter() - t0
 
 
 def cmd_plot(args) -> int:
@@ -573,18 +589,28 @@ def cmd_tune(args) -> int:
 
 
 def cmd_animate(args) -> int:
-    """``flexarm animate``: show a tracking run (a --trace file, or a plan solved and tracked here) in a
-    window, or write it to a GIF or MP4 with --save. Returns 0; no usable display is a ValueError
-    (exit code 2) that suggests --save."""
+    """``flexarm animate``: show a run (a --trace file; a plan solved and tracked here; or a board
+    controller's own swing-up) in a window, or write it to a GIF or MP4 with --save. Returns 0; no usable
+    display is a ValueError (exit code 2) that suggests --save."""
     from flexarm.model.params import ArmParams
     from flexarm.app.presets import TRACKS
-    from flexarm.app.pipeline import run_track
+    from flexarm.app.pipeline import run_board_track, run_track
     from flexarm.sim.trace import Trace
 
     if args.trace:
         trace = Trace.load(args.trace)
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
+    elif args.controller not in TRACKS:  # a board controller: its own swing-up
+        from flexarm.app.presets import PLANTS, track_preset
+
+        if args.problem != "swingup" or args.param:
+            raise ValueError(f"the board controller {args.controller!r} plans its own swing-up on a preset's arm: "
+                             "no --problem p1 or --param")
+        cfg = track_preset(args.controller)
+        cfg = dataclasses.replace(cfg, preset=args.preset or cfg.preset, delta=args.delta or cfg.delta)
+        print(f"{cfg.controller} on {cfg.preset} from rest hanging + {list(cfg.delta)} ...", flush=True)
+        trace, params = run_board_track(cfg), PLANTS[cfg.preset].params
     else:
         from flexarm.app.pipeline import nominal_plan
 
@@ -667,8 +693,10 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, out="plan")
     p.set_defaults(func=cmd_plan)
 
-    p = sub.add_parser("track", help="track an optimal trajectory by TV-LQR or MPC on a (perturbed) plant")
-    p.add_argument("controller", choices=("tvlqr", "mpc"))
+    p = sub.add_parser("track", help="track an optimal trajectory by TV-LQR or MPC, or run a board controller, on a "
+                                     "(perturbed) plant")
+    p.add_argument("controller", help="tvlqr or mpc (tracking the plan), or a board controller of 'flexarm "
+                                      "benchmark --list' (its own swing-up from rest hanging + --delta, 10 s)")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--problem", choices=("p1", "swingup"),
                      help="solve this plan first (default swingup; --param and --preset change its arm)")
@@ -688,7 +716,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--torque-limit", dest="torque_limit", type=float, help="plant saturation [N m]")
     p.add_argument("--delay", type=int, help="input delay [samples]")
     p.add_argument("--seed", type=int)
-    p.add_argument("--preset", help="plant preset of the plan when solved here with --problem")
+    p.add_argument("--preset", help="plant preset of the plan when solved here with --problem (a board "
+                                    "controller's: dp-c1.1 by default)")
     _no_figures(p)
     _common(p, out="track", param_help="override one parameter of the nominal arm that the plan is solved on "
                                        "(not with --solution; the true plant: --mismatch)")
@@ -725,8 +754,9 @@ def build_parser() -> argparse.ArgumentParser:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track' or 'flexarm benchmark'")
     src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="plan and track it first")
-    p.add_argument("--controller", choices=("tvlqr", "mpc"), default="tvlqr")
-    p.add_argument("--delta", type=_state, help="initial perturbation (default P3's)")
+    p.add_argument("--controller", default="tvlqr", help="tvlqr or mpc (tracking the plan), or a board controller "
+                                                         "of 'flexarm benchmark --list' (its own swing-up)")
+    p.add_argument("--delta", type=_state, help="initial perturbation (default P3's; a board controller's: none)")
     p.add_argument("--preset", help="plant preset")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--save", metavar="FILE", help="write a GIF or MP4 instead of opening a window")

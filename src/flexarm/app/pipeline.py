@@ -7,7 +7,7 @@ import functools
 
 import numpy as np
 
-from flexarm.app.presets import CAMPAIGN, OSQP_BOUND_FACTOR, PROBLEMS, PlanConfig, TrackConfig, with_preset
+from flexarm.app.presets import CAMPAIGN, OSQP_BOUND_FACTOR, PLANTS, PROBLEMS, PlanConfig, TrackConfig, with_preset
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize
 from flexarm.model.equilibria import equilibrium
@@ -108,6 +108,22 @@ def run_track(cfg: TrackConfig, model, xs_ref, us_ref):
 
     controller = build_controller(cfg, model, xs_ref, us_ref)
     return simulate(controller, xs_ref[0] + np.asarray(cfg.delta), true_plant(cfg, model), cfg.goal_tolerance)
+
+
+def run_board_track(cfg: TrackConfig):
+    """The board controller ``cfg.controller`` on ``cfg``'s true plant (with the preset's torque limit
+    unless it sets one) from rest hanging + delta, for the performance board's 10 s. Returns the Trace;
+    its reference is the controller's plan, then the goal."""
+    from flexarm.benchmark.boards import T_FINAL
+    from flexarm.benchmark.controllers import board_tracker
+    from flexarm.benchmark.robustness_v2 import steps
+    from flexarm.sim.loop import simulate
+
+    pr = PLANTS[cfg.preset]
+    tracker = board_tracker(cfg.controller, cfg.preset, steps(T_FINAL["performance-v2"], pr.dt))
+    if cfg.torque_limit is None:
+        cfg = dataclasses.replace(cfg, torque_limit=pr.torque_limit)
+    return simulate(tracker, np.asarray(cfg.delta, float), true_plant(cfg, tracker.model), cfg.goal_tolerance)
 
 
 def nominal_plan(problem: str, preset: str | None = None, params: ArmParams | None = None) -> PlanConfig:

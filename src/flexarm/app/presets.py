@@ -148,7 +148,9 @@ class TrackConfig:
     """
 
     controller: str = "tvlqr"
-    """'tvlqr' or 'mpc'."""
+    """'tvlqr' or 'mpc' (tracking the plan), or a board controller (``flexarm benchmark --list``), which
+    plans its own swing-up on ``preset``'s arm and is run from rest hanging + ``delta`` for the
+    performance board's 10 s."""
     problem: str = "swingup"
     """The canonical plan tracked when no ``solution`` is given: 'p1' or 'swingup'."""
     preset: str | None = None
@@ -189,7 +191,7 @@ class TrackConfig:
 
     def __post_init__(self):
         if self.controller not in CONTROLLERS:
-            raise ValueError(f"controller must be one of {list(CONTROLLERS)}, got {self.controller!r}")
+            self._check_board_controller()
         if self.problem not in PROBLEM_NAMES:
             raise ValueError(f"unknown problem {self.problem!r}; expected one of {list(PROBLEM_NAMES)}")
         if self.preset is not None and self.preset not in PLANTS:
@@ -211,7 +213,30 @@ class TrackConfig:
                 raise ValueError(f"{name} must be an integer >= {1 if name == 'substeps' else 0}, got {v!r}")
 
 
+    @property
+    def unused_fields(self) -> tuple[str, ...]:
+        """Fields that do not set this run (a board controller brings its own weights): left out of the
+        config.toml a run writes."""
+        return () if self.controller in CONTROLLERS else ("Q", "R", "Q_T", "mpc")
+
+    def _check_board_controller(self):
+        from flexarm.benchmark.controllers import CONTROLLERS as BOARD
+
+        if self.controller not in BOARD:
+            raise ValueError(f"controller must be one of {list(CONTROLLERS)} or a board controller "
+                             f"{sorted(BOARD)}, got {self.controller!r}")
+        if self.solution is not None or self.params is not None or self.problem != "swingup" or self.preset is None:
+            raise ValueError(f"the board controller {self.controller!r} plans its own swing-up on a preset's arm: "
+                             "it takes a preset, and no solution, problem or arm parameters")
+        own = [f.name for f in dataclasses.fields(self) if f.name in ("Q", "R", "Q_T", "mpc")
+               and getattr(self, f.name) != (f.default if f.default is not dataclasses.MISSING else f.default_factory())]
+        if own:
+            raise ValueError(f"the board controller {self.controller!r} brings its own weights; "
+                             f"{', '.join(own)} set TV-LQR's or the MPC's")
+
+
 CONTROLLERS = ("tvlqr", "mpc")
+"""The report's trackers of a plan; ``track`` also runs the board controllers."""
 
 P3 = TrackConfig(controller="tvlqr")
 P3_LARGE = TrackConfig(controller="tvlqr", delta=(0.5, -0.6, 0.2, 0.2))
@@ -220,6 +245,14 @@ P4 = TrackConfig(controller="mpc", delta=(0.1, -0.1, 0.0, 0.0),
 P4_SECOND = dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, Q=_diag(1e5, 1e5, 0.1, 0.1),
                                                             Q_T=_diag(1e6, 1e6, 1.0, 1.0)))
 TRACKS = {"tvlqr": P3, "mpc": P4}
+
+
+def track_preset(controller: str) -> TrackConfig:
+    """The defaults of ``flexarm track CONTROLLER``: P3 for TV-LQR, P4 for the MPC, and for a board
+    controller the performance board's start (rest hanging) on the benchmark pendubot."""
+    if controller in TRACKS:
+        return TRACKS[controller]
+    return TrackConfig(controller=controller, preset="dp-c1.1", delta=(0.0, 0.0, 0.0, 0.0))
 
 OSQP_BOUND_FACTOR = 1.2
 """The constrained (OSQP) MPC of the report and the campaigns bounds |u| by this multiple of max |u*|."""

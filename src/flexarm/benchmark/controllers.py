@@ -141,6 +141,37 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     return schedule(problem.model, sol.xs, sol.us, P3.Q, P3.R, n_steps, PLANTS[preset].torque_limit, name, Q_T=P3.Q)
 
 
+class CalledController(Tracker):
+    """A board controller that is called sample by sample (the NMPC, the hand-over) as a Tracker of the
+    goal, upright at rest, over ``n_steps``: what flexarm's simulator runs (``flexarm track NAME``)."""
+
+    solver = "per-sample"
+
+    def __init__(self, controller, model, n_steps: int):
+        super().__init__(model, np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1)))
+        self.controller, self.name = controller, controller.name
+
+    def reset(self) -> None:
+        self.controller.reset()
+
+    def control(self, t: int, y) -> float:
+        return float(self.controller(t * self.dt, y))
+
+
+def board_tracker(name: str, preset: str, n_steps: int) -> Tracker:
+    """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, as a Tracker (its own plan
+    then the goal, or the goal alone for one called per sample), for :func:`flexarm.sim.loop.simulate`."""
+    from flexarm.app.presets import PLANTS
+    from flexarm.model.arm import TwoLinkArm
+    from flexarm.model.discretize import discretize
+
+    c = build(name, preset, n_steps)
+    if isinstance(c, Tracker):
+        return c
+    pr = PLANTS[preset]
+    return CalledController(c, discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator), n_steps)
+
+
 class ExternalController:
     """A board controller as another harness calls it: ``reset()``, then ``c(t, x)`` once per sample."""
 

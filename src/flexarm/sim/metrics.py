@@ -49,56 +49,42 @@ def tracking_metrics(trace: Trace) -> dict:
     }
 
 
-# The double-pendulum benchmark suite's performance criteria: normalizations of the five that enter its score.
-SCORE_NORMS = {"swingup_time": 20.0, "energy": 60.0, "torque_cost": 20.0, "torque_smoothness": 0.1,
-               "velocity_cost": 400.0}
+# The names a trace's summary gives the performance board's criteria (flexarm.benchmark.performance).
+CRITERIA_NAMES = {"swingup_time": "swingup_time", "max_tau": "max_torque", "energy": "energy",
+                  "integ_tau": "integrated_torque", "tau_cost": "torque_cost", "tau_smoothness": "torque_smoothness",
+                  "velocity_cost": "velocity_cost"}
 
 
-def benchmark_criteria(trace: Trace, l1: float, l2: float, height: float = 0.9) -> dict:
-    """The pendubot benchmark's criteria for a run, and its score.
-
-    swing-up time: the earliest time from which the tip stays above ``height`` (l1 + l2) to the end
-    (infinite if never, or if the run diverged); success: a finite swing-up time; max |τ|; energy
-    Σ|Δq1 u1|; integrated torque Σ|u1| dt; torque cost Σ u1² dt; torque smoothness std(diff(u1));
-    velocity cost Σ q̇ᵀq̇ dt; score S = success · (1 − ⅕ Σ tanh(π c_i / n_i)) over swing-up time,
-    energy, torque cost, smoothness and velocity cost, with the normalizations of ``SCORE_NORMS``.
+def benchmark_criteria(trace: Trace, l1: float, l2: float, actuated: int = 1) -> dict:
+    """The criteria and score of the double_pendulum suite's performance v2 board
+    (:mod:`flexarm.benchmark.performance`, its definitions) for a run, under this module's names:
+    swing-up time, max |τ| (``max_torque``), energy, integrated torque, torque cost, smoothness and velocity
+    cost, ``success`` and ``score``. On the same run they equal the board's row (tested). One difference
+    kept on purpose: a run that never swings up, or that diverged (its criteria are then taken up to its
+    last finite state), has an infinite swing-up time, where the board writes its last sample's time;
+    both score 0.
 
     Parameters
     ----------
     trace : Trace
     l1, l2 : float
         Link lengths [m] of the plant the run was on.
-    height : float
-        Fraction of the reach l1 + l2 the tip must stay above (the pivot at 0, y up).
-
-    Returns
-    -------
-    dict
-        The criteria by name (times [s], torques [N m], costs in the units of their sums) and ``score``
-        in [0, 1].
+    actuated : int
+        The joint the trace's torque drives (1: the pendubot, 2: the acrobot).
     """
-    t, xs, u = trace.time, trace.xs, trace.us[:-1, 0]
-    dt = float(t[1] - t[0])
-    tip_y = -l1 * np.cos(xs[:, 0]) - l2 * np.cos(xs[:, 0] + xs[:, 1])
-    above = np.isfinite(tip_y) & (tip_y > height * (l1 + l2))
-    if trace.stopped_at >= 0 or not above[-1]:
-        swingup_time = np.inf
-    else:
-        below = np.flatnonzero(~above)
-        swingup_time = float(t[below[-1] + 1] if below.size else t[0])
-    finite = np.all(np.isfinite(xs), axis=1)
-    n = int(np.argmin(finite)) if not finite.all() else len(t)
-    uu = u[: max(n - 1, 0)]
-    c = {
-        "swingup_time": swingup_time,
-        "success": bool(np.isfinite(swingup_time)),
-        "max_torque": float(np.max(np.abs(uu))) if uu.size else 0.0,
-        "energy": float(np.sum(np.abs(np.diff(xs[:n, 0]) * uu))),
-        "integrated_torque": float(np.sum(np.abs(uu)) * dt),
-        "torque_cost": float(np.sum(uu**2) * dt),
-        "torque_smoothness": float(np.std(np.diff(uu))) if uu.size > 1 else 0.0,
-        "velocity_cost": float(np.sum(xs[: n - 1, 2:] ** 2) * dt),
-    }
-    penalty = sum(np.tanh(np.pi * c[k] / norm) for k, norm in SCORE_NORMS.items()) / len(SCORE_NORMS)
-    c["score"] = float(c["success"] * (1.0 - penalty)) if c["success"] else 0.0
+    from flexarm.benchmark import performance
+
+    finite = np.all(np.isfinite(trace.xs), axis=1)
+    n = len(trace.time) if finite.all() else int(np.argmin(finite))
+    if n < 2:
+        return {**{v: (np.inf if v == "swingup_time" else 0.0) for v in CRITERIA_NAMES.values()},
+                "success": False, "score": 0.0}
+    taus = np.zeros((n, 2))
+    taus[:, actuated - 1] = trace.us[:n, 0]
+    board = performance.criteria(trace.time[:n], trace.xs[:n], taus, l1, l2)
+    c = {name: board[key] for key, name in CRITERIA_NAMES.items()}
+    c["success"] = trace.stopped_at < 0 and n == len(trace.time) and board["swingup_time"] < trace.time[-1]
+    c["score"] = performance.score(board, float(trace.time[-1])) if c["success"] else 0.0
+    if not c["success"]:
+        c["swingup_time"] = np.inf
     return c
