@@ -44,3 +44,22 @@ def test_tvlqr_holds_the_acrobot_up_on_the_performance_board(plan):
     assert res["criteria"]["swingup_time"] == pytest.approx(1.478, abs=0.01)
     assert np.allclose(res["xs"][-1], [np.pi, 0, 0, 0], atol=1e-3) and res["score"] > 0.5
     assert np.all(res["taus"][:, 0] == 0.0)  # the torque is on joint 2
+
+
+def test_a_trace_on_the_acrobot_has_the_boards_criteria_with_its_torque_on_joint_2(plan):
+    from flexarm.app.artifacts import criteria_of
+
+    ctrl = build("tvlqr-baseline", "dp-acrobot-c1.1", steps(10.0, ACROBOT.dt), plan=plan)
+    res = run_performance_v2(ctrl, ACROBOT.params, ACROBOT.torque_limit, ACROBOT.dt, "rk4")
+    c = criteria_of(res["trace"])
+    assert c["energy"] == pytest.approx(res["criteria"]["energy"], rel=1e-12) and c["energy"] > 1.0
+    assert c["score"] == pytest.approx(res["score"], abs=1e-12)
+
+
+def test_compare_prints_the_acrobots_own_published_rows(tmp_path, capsys):
+    from flexarm.app.cli import main
+
+    assert main(["benchmark", "performance-v2", "--controller", "tvlqr-margin", "--preset", "dp-acrobot-c1.1",
+                 "--compare", "--out", str(tmp_path / "b")]) == 0
+    out = capsys.readouterr().out.split("published rows:")[1]
+    assert "History SAC" in out and "0.655" in out and "0.682" not in out  # 0.682: the pendubot's

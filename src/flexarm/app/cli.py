@@ -461,7 +461,7 @@ def cmd_benchmark(args) -> int:
     from flexarm.app.presets import PLANTS
     from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace, robustness_board
     from flexarm.benchmark.controllers import CONTROLLERS, build
-    from flexarm.benchmark.published import PUBLISHED
+    from flexarm.benchmark.published import published_rows
     from flexarm.benchmark.robustness_v2 import steps
 
     if args.list:
@@ -501,7 +501,7 @@ def cmd_benchmark(args) -> int:
             row.update(wall_time_s=time.perf_counter() - t0, build_time_s=built)
             write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
-                     for p in PUBLISHED[args.board] if "criteria" in p}
+                     for p in published_rows(args.board, preset.params.actuated) if "criteria" in p}
         from flexarm.viz import plotting
 
         title = f"{args.board} · {args.controller} on {args.preset}: score {score:.3f}"
@@ -525,8 +525,8 @@ def cmd_benchmark(args) -> int:
               + ("" if st["within_budget"] else ": OVER the real-time budget"))
     if args.compare:
         print("published rows:")
-        for p in PUBLISHED[args.board]:
-            print(f"  {p['controller']:<22} {p['score']:.3f}")
+        for p in published_rows(args.board, preset.params.actuated):
+            print(f"  {p['controller']:<22} {p['score']:.3f}" + (f" (on {p['plant']})" if "plant" in p else ""))
     written = "runs.csv, figures/" if board is not None else "timeseries.csv, trace.npz (for flexarm animate), figures/"
     print(f"wrote {args.out}/row.json, {written}")
     clock.report()
@@ -782,8 +782,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("tune", help="search a board design's weights, margin and estimator on the boards (optuna)")
     p.add_argument("--trials", type=int, default=60, help="trials of the search (default 60, about 3 s each)")
-    p.add_argument("--objective", default="robustness", help="robustness (v2's score) or balanced (the lower of "
-                   "robustness / 0.93 and performance / 0.70)")
+    p.add_argument("--objective", default="robustness", help="robustness or performance (that v2 board's score), or "
+                   "balanced (the lower of robustness / 0.93 and performance / 0.70)")
     p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant")
     p.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:port): the trials run on "

@@ -1,5 +1,6 @@
-"""The published RealAIGym leaderboard rows (the double_pendulum suite's CSVs, 2026), shown beside
-flexarm's rows by ``flexarm benchmark --compare``. Scores in [0, 1]; criteria as the boards print them."""
+"""The published RealAIGym leaderboard rows (the double_pendulum suite's CSVs and leaderboard pages, 2026),
+shown beside flexarm's rows by ``flexarm benchmark --compare``: the pendubot's (:data:`PUBLISHED`) and the
+acrobot's (:data:`PUBLISHED_ACROBOT`). Scores in [0, 1]; criteria as the boards print them."""
 
 PUBLISHED = {
     "robustness-v2": [
@@ -29,3 +30,39 @@ PUBLISHED = {
         {"controller": "LQR with exploration", "score": 0.24},
     ],
 }
+
+
+PUBLISHED_ACROBOT = {
+    "robustness-v2": [
+        {"controller": "History SAC", "score": 0.751},
+        {"controller": "AR-EAPO", "score": 0.727},
+        {"controller": "EvolSAC", "score": 0.687},
+        {"controller": "TVLQR", "score": 0.607,
+         "criteria": {"model": 0.481, "velocity_noise": 0.190, "torque_noise": 1.0, "torque_response": 0.952,
+                      "delay": 0.238, "perturbations": 0.78}},
+        {"controller": "iLQR-MPC stabilization", "score": 0.343},
+        {"controller": "MC-PILCO", "score": 0.241},
+        {"controller": "iLQR Riccati", "score": 0.138},
+    ],
+    "performance-v2": [
+        {"controller": "History SAC", "score": 0.655},
+        {"controller": "AR-EAPO", "score": 0.633},
+        {"controller": "EvolSAC", "score": 0.524},
+        {"controller": "TVLQR", "score": 0.504,
+         "criteria": {"swingup_time": 4.05, "energy": 10.43, "tau_cost": 1.87, "tau_smoothness": 0.016,
+                      "velocity_cost": 105.83}},
+        {"controller": "iLQR Riccati", "score": 0.396},
+        {"controller": "iLQR-MPC stabilization", "score": 0.345},
+        {"controller": "MC-PILCO", "score": 0.316},
+    ],
+    # the suite's acrobot global board runs on model 1.0 with its friction, damping and motor inertia kept
+    # (leaderboard/acrobot/simulation_v3/sim_parameters.py); flexarm's acrobot is model 1.1, without them
+    "global": [
+        {"controller": "acados MPC", "score": 0.508, "plant": "design C.1, model 1.0 with friction"},
+    ],
+}
+
+
+def published_rows(board: str, actuated: int = 1) -> list[dict]:
+    """The published rows of ``board`` for the pendubot (``actuated`` = 1) or the acrobot (2)."""
+    return (PUBLISHED if actuated == 1 else PUBLISHED_ACROBOT)[board]
