@@ -12,7 +12,7 @@ from flexarm.benchmark.controllers import ExternalController, build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
 
-@pytest.fixture(scope="module", params=["tvlqr-margin", "tvlqr-robust"])
+@pytest.fixture(scope="module", params=["tvlqr-margin", "tvlqr-robust", "tvlqr-rate"])
 def controller(request):
     return build(request.param, "dp-c1.1", steps(10.0, 0.002))
 
@@ -22,6 +22,13 @@ def test_each_design_swings_up_and_holds_the_nominal_pendubot(controller):
     assert np.allclose(res["xs"][-1], [np.pi, 0, 0, 0], atol=1e-3)
     assert row["criteria"]["swingup_time"] < 1.3 and row["criteria"]["max_tau"] < 4.0  # within its plan's margin
     assert row["score"] > 0.65  # DP's TV-LQR: 0.526
+
+
+def test_the_plan_that_weighs_its_torque_rate_tops_performance_v2():
+    row = score("performance-v2", build("tvlqr-rate", "dp-c1.1", steps(10.0, 0.002)))
+    smooth = score("performance-v2", build("tvlqr-smooth", "dp-c1.1", steps(10.0, 0.002)))
+    assert row["score"] == pytest.approx(0.700346, abs=2e-6) and row["score"] >= 0.70  # the target
+    assert row["criteria"]["tau_smoothness"] < 0.95 * smooth["criteria"]["tau_smoothness"]
 
 
 def test_the_designs_plan_keeps_its_torque_margin():

@@ -45,6 +45,11 @@ class MarginDesign:
     """The velocity filter's gain of the estimator (1: the measured velocity as it is)."""
     pred: int = 0
     """The measurement delay the estimator compensates [samples] (0: none)."""
+    rate: float = 0.0
+    """The plan's torque-rate weight W: ½ W Σ (u_t − u_{t−1})² added to its cost
+    (:func:`flexarm.ocp.rate.refine_rate`; 0: none), for the boards' torque smoothness."""
+    guess_amplitude: float = 1.0
+    """The amplitude [N m] of the resonant initial guess the plan starts from."""
 
     def describe(self) -> dict:
         return asdict(self)
@@ -62,6 +67,15 @@ DESIGNS = {
     "tvlqr-smooth": MarginDesign(
         name="tvlqr-smooth", u_plan=3.115, R=10.035, Q=(1.0, 1.0, 0.311, 0.311), Q_track=(3645.5, 3645.5, 14.96, 14.96),
         R_track=83.21, Q_top=(85.711, 85.711, 109.29, 109.29), R_top=40.043, alpha=0.597, pred=2),
+    # tvlqr-smooth's design with the plan's torque rate weighed (``rate``), searched for performance v2 by optuna's
+    # TPE over tuning.propose's space plus the rate (200 trials, seed 0), then around the best with Q_T's scale,
+    # the horizon and the guess's amplitude (150 trials, seed 1); a script beside `flexarm tune`, whose space has
+    # no rate. Many designs of that search score 0.7000-0.7003.
+    "tvlqr-rate": MarginDesign(
+        name="tvlqr-rate", horizon=2.941, u_plan=3.942, Q=(1.8164, 1.8164, 0.81318, 0.81318), R=17.058,
+        Q_T=(18591.0, 18591.0, 1859.1, 1859.1), Q_track=(1915.0, 1915.0, 50.092, 50.092), R_track=96.903,
+        Q_top=(29.693, 29.693, 136.22, 136.22), R_top=60.630, alpha=0.31160, pred=0, rate=44038.0,
+        guess_amplitude=0.8720),
 }
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
@@ -84,10 +98,20 @@ def plan(design: MarginDesign, preset: str):
     T = int(round(design.horizon / pr.dt)) + 1
     model = discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator)
     cost = TrackingCost(np.diag(design.Q), np.array([[design.R]]), np.diag(design.Q_T))
-    problem = OCProblem(model, resonant_swing_up(pr.params, pr.dt, T), cost, name=design.name, u_max=design.u_plan)
+    problem = OCProblem(model, resonant_swing_up(pr.params, pr.dt, T, design.guess_amplitude), cost, name=design.name,
+                        u_max=design.u_plan)
     sol = solve_regularized_then_exact(problem, NewtonOptions(max_iter=150, keep_iterates=False))
     if not sol.success:
         raise ValueError(f"the {design.name} plan on {preset!r} did not converge ({sol.message})")
+    if design.rate > 0:  # the same plan with the torque rate weighed as well (K, σ: those of the plan without)
+        from dataclasses import replace
+
+        from flexarm.ocp.rate import refine_rate
+
+        xs, us, J, _, status = refine_rate(problem, sol.xs, sol.us, design.rate)
+        if status == "max_iterations":
+            raise ValueError(f"the {design.name} plan's torque-rate refinement did not converge on {preset!r}")
+        sol = replace(sol, xs=xs, us=us, cost=J)
     return problem, sol
 
 
