@@ -306,3 +306,11 @@ def test_an_infeasible_velocity_bound_fails_the_run_not_the_command(pendubot_ref
     ctrl = OSQPMPC(model, xs, us, MPCOptions(solver="osqp", horizon=10, velocity_max=1e-3))
     trace = simulate(ctrl, xs[0] + [0, 0, 0.5, 0.5])
     assert trace.status is RunStatus.SOLVER_FAILED and "infeasible" in trace.message
+
+
+def test_a_table_whose_rows_differ_keeps_every_column(tmp_path):
+    # a search's failed trial has an error and no criteria; once the whole search was lost at the end for it
+    from flexarm.app.artifacts import write_table_csv
+
+    write_table_csv(tmp_path / "h.csv", [{"trial": 0, "value": 0.5, "r_model": 0.9}, {"trial": 1, "value": 0.0, "error": "x"}])
+    assert (tmp_path / "h.csv").read_text().splitlines() == ["trial,value,r_model,error", "0,0.5,0.9,", "1,0.0,,x"]

@@ -204,12 +204,13 @@ def trajectory_csv(path, time, xs, us, xs_ref=None, us_ref=None) -> None:
 
 
 def write_table_csv(path, rows: list[dict]) -> None:
-    """Rows of plain values (same keys) as CSV with a header."""
+    """Rows of plain values as CSV with a header: every key any row has, in the order first met (a search's
+    failed trial has an error and no criteria); a cell a row does not have is empty."""
     import csv
     import io
 
     buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else [])
+    writer = csv.DictWriter(buf, fieldnames=list(dict.fromkeys(k for row in rows for k in row)))
     writer.writeheader()
     writer.writerows(rows)
     from flexarm._io import write_text
