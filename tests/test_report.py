@@ -326,10 +326,11 @@ def test_the_boards_rows_are_in_the_report(results, page, summary):
 
 def test_the_controller_gallery_is_in_the_report(results, page, summary):
     """The board designs' rows, beside the published ones: tvlqr-robust tops robustness v2 and beats DP's
-    TV-LQR on performance v2 too; the NMPC swings up again on the global board."""
+    TV-LQR on performance v2 too, tvlqr-rate tops performance v2; the NMPC swings up again on the global board."""
     g = summary["gallery"]
     assert g["tvlqr-robust"]["robustness-v2"]["score"] > 0.913  # AR-EAPO, the published best
     assert g["tvlqr-robust"]["performance-v2"]["score"] > 0.526  # DP's TV-LQR
+    assert g["tvlqr-rate"]["performance-v2"]["score"] >= 0.70  # above History SAC's 0.682, the published best
     assert g["nmpc-global"]["global"]["score"] > 0.7 and g["nmpc-global"]["global"]["criteria"]["n_swingups"] >= 14
     assert g["tvlqr-nmpc"]["global"]["score"] > 0.7  # the hand-over: the TV-LQR's row and a swing-up again
     assert g["tvlqr-nmpc"]["performance-v2"]["score"] == pytest.approx(g["tvlqr-robust"]["performance-v2"]["score"])
