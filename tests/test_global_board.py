@@ -128,3 +128,8 @@ def test_the_cli_writes_the_global_row(tmp_path):
 
     trace = Trace.load(out / "trace.npz")
     assert np.allclose(trace.xs, series[:, 1:5], rtol=1e-8, atol=1e-12) and np.allclose(trace.xs_ref, [np.pi, 0, 0, 0])
+    # the baseline ends the board spinning: the one success test says missed (once a trace said success), and
+    # the trace carries its arm (the animation once drew the report's)
+    assert trace.status.value == "missed" and abs(trace.xs[-1, 2]) > 100
+    assert trace.info["plant"]["params"]["l1"] == 0.2 and trace.info["plant"]["integrator"] == "rk4"
+    assert main(["score", "--trace", str(out / "trace.npz")]) == 1

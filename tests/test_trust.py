@@ -181,7 +181,7 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track mpc --solution {d}/p1/solution.npz --u-max 0", "u_max must be > 0"),
     ("track mpc --solution {d}/p1/solution.npz --horizon 0", "horizon must be a positive integer"),
     ("track tvlqr --solution {d}/p1/solution.npz --torque-limit 0", "torque_limit must be > 0"),
-    ("track tvlqr --solution {d}/p1/solution.npz --relinearize", "does not take them"),
+    ("track tvlqr --solution {d}/p1/solution.npz --relinearize", "--relinearize sets the MPC; 'track tvlqr' does not take it"),
     ("score --trace {d}/p1/solution.npz", "it is a solution"),
     ("animate --trace {d}/short.npz --save {d}/a.gif", "shapes do not fit"),
     ("robustness --quick --workers 0", "--workers must be >= 1"),
@@ -195,10 +195,16 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),
     ("simulate --out .", "holds the working directory"),
     ("track tvlqr-x", "or a board controller"),
+    ("track tvlqr-robust --preset report", "is not a benchmark plant"),
+    ("animate --trace {d}/tr/trace.npz --fps 1000 --save {d}/a.gif", "at most 50 frames per second"),
+    ("track tvlqr-robust --mismatch m2=0.7 --mismatch m2=0.8", "parameter 'm2' is given twice"),
+    ("track tvlqr-robust --mismatch actuated=2", "not a parameter the true plant may mismatch"),
+    ("animate --trace {d}/tr/trace.npz --delta 1,0,0,0 --save {d}/a.gif", "--trace brings its own run"),
     ("track tvlqr-robust --problem p1", "plans its own swing-up"),
     ("track tvlqr-robust --param m1=2", "plans its own swing-up"),
-    ("track tvlqr-robust --horizon 5", "does not take them"),
-    ("track tvlqr-robust --set R=3", "brings its own weights"),
+    ("track tvlqr-robust --horizon 5 --u-max 3", "--horizon, --u-max set the MPC; 'track tvlqr-robust' does not take them"),
+    ("track tvlqr-robust --set R=3", "R is for TV-LQR or the MPC; the board controller"),
+    ("track tvlqr-robust --set mpc.horizon=5", "mpc is for TV-LQR or the MPC"),  # the default value: still not read
     ("animate --controller tvlqr-robust --problem p1 --save {d}/a.gif", "plans its own swing-up"),
 ]
 

@@ -263,12 +263,14 @@ def cmd_track(args) -> int:
 
     cfg = config.load(track_preset(args.controller), args.config, "track", args.set)
     if cfg.controller != args.controller:
-        raise ConfigError(f"{args.config!r} is a config of controller {cfg.controller!r}, not {args.controller!r}")
+        where = f"{args.config!r} is a config of" if args.config else "--set names"
+        raise ConfigError(f"{where} controller {cfg.controller!r}, not {args.controller!r}")
     cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
     mpc_only = sorted(k for k in MPC_FLAGS if getattr(args, k, None) is not None)
     if args.controller != "mpc" and mpc_only:
-        raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} set the MPC; "
-                          f"'track {args.controller}' does not take them")
+        one = len(mpc_only) == 1
+        raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} {'sets' if one else 'set'} "
+                          f"the MPC; 'track {args.controller}' does not take {'it' if one else 'them'}")
     cli.update({f"mpc.{k}": getattr(args, k) for k in mpc_only})
     _no_twice(args.set, cli)
     if args.mismatch:
@@ -289,13 +291,21 @@ def cmd_track(args) -> int:
     print(f"{trace.status.value}: {trace.message}; final error {s['final_error']:.3e} "
           f"(tolerance {list(cfg.goal_tolerance)}), RMS error "
           f"{np.array2string(np.array(s['rms_error']), precision=4)}, max |u| {s['max_abs_u']:.3f} N m, "
-          f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs "
-          f"(budget {s['step_budget_s'] * 1e6:.0f} µs); the run took {wall:.2f} s")
+          f"{_step_times(s)}; the run took {wall:.2f} s")
     if artifacts.is_swingup(trace):
         print_criteria(s["criteria"])
     print(f"wrote {args.out}/trace.npz, trace.csv, summary.json, config.toml" + (", figures/" if args.figures else ""))
     clock.report()
     return 0 if trace.ok else 1
+
+
+def _step_times(s: dict) -> str:
+    """A run's controller time per step, in words: a compiled gain schedule's is the run's mean, not timed
+    call by call."""
+    budget = f"(budget {s['step_budget_s'] * 1e6:.0f} µs)"
+    if s["solve_time_kind"] == "amortized":
+        return f"step time {s['step_time_median_s'] * 1e6:.1f} µs a step, amortized over one compiled run {budget}"
+    return f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs {budget}"
 
 
 def _track(cfg, clock):
@@ -497,7 +507,7 @@ def cmd_benchmark(args) -> int:
                 artifacts.write_table_csv(out / "runs.csv", res["rows"])
             else:
                 artifacts.write_timeseries_csv(out / "timeseries.csv", res)
-                board_trace(res, args.controller).save(out / "trace.npz")  # for 'flexarm animate --trace'
+                board_trace(res, args.controller, preset).save(out / "trace.npz")  # for animate, score
             row.update(wall_time_s=time.perf_counter() - t0, build_time_s=built)
             write_json(out / "row.json", row)
         published = {p["controller"] + " (published)": {**p.get("criteria", {}), "overall": p["score"]}
@@ -597,17 +607,21 @@ def cmd_animate(args) -> int:
     from flexarm.app.pipeline import run_board_track, run_track
     from flexarm.sim.trace import Trace
 
+    given = [f"--{k}" for k in ("controller", "delta", "preset", "param") if getattr(args, k)]
+    if args.trace and given:
+        raise ConfigError(f"{', '.join(given)} set a run made here; --trace brings its own run")
+    controller = args.controller or "tvlqr"
     if args.trace:
         trace = Trace.load(args.trace)
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
-    elif args.controller not in TRACKS:  # a board controller: its own swing-up
+    elif controller not in TRACKS:  # a board controller: its own swing-up
         from flexarm.app.presets import PLANTS, track_preset
 
         if args.problem != "swingup" or args.param:
-            raise ValueError(f"the board controller {args.controller!r} plans its own swing-up on a preset's arm: "
+            raise ValueError(f"the board controller {controller!r} plans its own swing-up on a preset's arm: "
                              "no --problem p1 or --param")
-        cfg = track_preset(args.controller)
+        cfg = track_preset(controller)
         cfg = dataclasses.replace(cfg, preset=args.preset or cfg.preset, delta=args.delta or cfg.delta)
         print(f"{cfg.controller} on {cfg.preset} from rest hanging + {list(cfg.delta)} ...", flush=True)
         trace, params = run_board_track(cfg), PLANTS[cfg.preset].params
@@ -616,10 +630,10 @@ def cmd_animate(args) -> int:
 
         params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
         plan, model, sol = _solve_nominal(args.problem, args.preset, params)
-        cfg = TRACKS[args.controller]
+        cfg = TRACKS[controller]
         if args.delta is not None:
             cfg = dataclasses.replace(cfg, delta=args.delta)
-        print(f"tracking by {args.controller} from x0* + {list(cfg.delta)} ...", flush=True)
+        print(f"tracking by {controller} from x0* + {list(cfg.delta)} ...", flush=True)
         trace = run_track(cfg, model, sol.xs, sol.us)
         params = model.params
     if args.save:
@@ -754,8 +768,8 @@ def build_parser() -> argparse.ArgumentParser:
     src = p.add_mutually_exclusive_group()
     src.add_argument("--trace", metavar="FILE", help="a trace.npz written by 'flexarm track' or 'flexarm benchmark'")
     src.add_argument("--problem", choices=("p1", "swingup"), default="swingup", help="plan and track it first")
-    p.add_argument("--controller", default="tvlqr", help="tvlqr or mpc (tracking the plan), or a board controller "
-                                                         "of 'flexarm benchmark --list' (its own swing-up)")
+    p.add_argument("--controller", help="tvlqr (default) or mpc (tracking the plan), or a board controller of "
+                                        "'flexarm benchmark --list' (its own swing-up)")
     p.add_argument("--delta", type=_state, help="initial perturbation (default P3's; a board controller's: none)")
     p.add_argument("--preset", help="plant preset")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
@@ -868,6 +882,9 @@ def main(argv=None) -> int:
     except (ValueError, FileNotFoundError, ConfigError) as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader went away (`| head`): stop quietly, as a command killed by SIGPIPE
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error as Python flushes it
+        return 141
     except KeyboardInterrupt as exc:
         code = 143 if isinstance(exc, _Terminated) else 130
         print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)

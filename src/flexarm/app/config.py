@@ -78,6 +78,9 @@ def apply(config, values: dict, section: str = ""):
         For an arm parameter out of its range (ArmParams').
     """
     names = {f.name for f in dataclasses.fields(config)}
+    unused = sorted({key.partition(".")[0] for key in values} & set(getattr(config, "unused_fields", ())))
+    if unused:  # a setting this run would not read is refused, not ignored
+        raise ConfigError(f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} {config.unused_reason}")
     hints = typing.get_type_hints(type(config))
     nested: dict[str, dict] = {}
     for key, value in values.items():  # dotted keys become sub-tables

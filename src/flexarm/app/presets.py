@@ -201,6 +201,9 @@ class TrackConfig:
                              "problem solved here (for the true plant, use mismatch)")
         if len(self.delta) != 4:
             raise ValueError(f"delta must have 4 values, got {self.delta!r}")
+        if any(m.partition("=")[0].strip() == "actuated" for m in self.mismatch):
+            raise ValueError("the actuated joint is the arm's design, not a parameter the true plant may mismatch")
+        ArmParams().with_overrides(list(self.mismatch))  # names, numbers, none twice: refused here, before any run
         if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
             raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
         if self.torque_limit is not None and not self.torque_limit > 0:
@@ -215,9 +218,13 @@ class TrackConfig:
 
     @property
     def unused_fields(self) -> tuple[str, ...]:
-        """Fields that do not set this run (a board controller brings its own weights): left out of the
-        config.toml a run writes."""
+        """Fields that do not set this run (a board controller brings its own weights): refused when set,
+        and left out of the config.toml a run writes."""
         return () if self.controller in CONTROLLERS else ("Q", "R", "Q_T", "mpc")
+
+    @property
+    def unused_reason(self) -> str:
+        return f"for TV-LQR or the MPC; the board controller {self.controller!r} brings its own weights"
 
     def _check_board_controller(self):
         from flexarm.benchmark.controllers import CONTROLLERS as BOARD
@@ -228,11 +235,14 @@ class TrackConfig:
         if self.solution is not None or self.params is not None or self.problem != "swingup" or self.preset is None:
             raise ValueError(f"the board controller {self.controller!r} plans its own swing-up on a preset's arm: "
                              "it takes a preset, and no solution, problem or arm parameters")
+        if self.preset in PLANTS and PLANTS[self.preset].torque_limit is None:
+            boardable = sorted(k for k, v in PLANTS.items() if v.torque_limit is not None)
+            raise ValueError(f"preset {self.preset!r} is not a benchmark plant, which a board controller is built for; "
+                             f"expected one of {boardable}")
         own = [f.name for f in dataclasses.fields(self) if f.name in ("Q", "R", "Q_T", "mpc")
                and getattr(self, f.name) != (f.default if f.default is not dataclasses.MISSING else f.default_factory())]
         if own:
-            raise ValueError(f"the board controller {self.controller!r} brings its own weights; "
-                             f"{', '.join(own)} set TV-LQR's or the MPC's")
+            raise ValueError(f"{', '.join(own)} {'is' if len(own) == 1 else 'are'} {self.unused_reason}")
 
 
 CONTROLLERS = ("tvlqr", "mpc")

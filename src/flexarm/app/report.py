@@ -432,7 +432,8 @@ def run_gallery(out: Path) -> dict:
     rows = {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b,
                                  kept if name == GLOBAL_GIF[0] else None) for b in boards}
             for name, boards in GALLERY.items()}
-    export(board_trace(kept["global"], GLOBAL_GIF[0], GLOBAL_GIF[1]), PLANTS["dp-c1.1"].params, out / "global.gif",
+    pendubot = PLANTS["dp-c1.1"]
+    export(board_trace(kept["global"], GLOBAL_GIF[0], pendubot, GLOBAL_GIF[1]), pendubot.params, out / "global.gif",
            fps=10, realtime=1.0, size=(360, 280))
     return rows
 

@@ -12,7 +12,7 @@ from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS,
                                              pulse_profile, scores, steps)
 from flexarm.model.discretize import Integrator
 from flexarm.model.params import ArmParams
-from flexarm.sim.goal import final_success
+from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
 from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 from flexarm.sim.trace import Trace
@@ -215,18 +215,31 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     return row, res
 
 
-def board_trace(res: dict, name: str, seconds: float | None = None) -> Trace:
-    """A performance or global board's run (``res`` of :func:`board_row`), or its first ``seconds``, as a
-    Trace for the animation (``flexarm animate --trace``): the goal, upright at rest, is its reference;
-    the torques are those applied (on the global board, the reset PID's while it drives the arm)."""
+def board_trace(res: dict, name: str, preset, seconds: float | None = None) -> Trace:
+    """A performance or global board's run (``res`` of :func:`board_row`) on the plant preset ``preset`` (a
+    :class:`~flexarm.app.presets.PlantPreset`), or its first ``seconds``, as a Trace for the animation and ``flexarm score`` (``--trace``): the goal, upright at
+    rest, is its reference, and its status is the one success test's against it (a run that ends spinning
+    has missed); the torques are those applied (on the global board, the reset PID's while it drives)."""
     from flexarm.benchmark.controllers import GOAL
 
     if "trace" in res and seconds is None:
         return res["trace"]
     n = len(res["time"]) if seconds is None else int(np.searchsorted(res["time"], seconds)) + 1
-    return Trace(time=res["time"][:n], xs=res["xs"][:n], us=res["taus"][:n, :1], xs_ref=np.repeat(GOAL[None], n, 0),
-                 us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1), controller=name,
-                 solver="global" if "resetting" in res else "performance-v2")  # the board (names files: no spaces)
+    xs = res["xs"][:n]
+    finite = np.all(np.isfinite(xs), axis=1)
+    stopped = -1 if finite.all() else int(np.argmin(finite))
+    failed = res.get("status") == "solver_failed"
+    status = run_status(xs, GOAL, DEFAULT_TOLERANCE, stopped, solver_failed=failed)
+    message = res.get("message") or {"success": "ended upright at rest (within the tolerance)",
+                                     "missed": "ended away from upright at rest (outside the tolerance)",
+                                     "diverged": "diverged"}.get(status.value, "")
+    board = "global" if "resetting" in res else "performance-v2"  # names files: no spaces
+    plant = Plant(params=preset.params, dt=preset.dt, integrator=preset.integrator, torque_limit=preset.torque_limit)
+    joint = preset.params.actuated - 1
+    return Trace(time=res["time"][:n], xs=xs, us=res["taus"][:n, joint:joint + 1],
+                 xs_ref=np.repeat(GOAL[None], n, 0), us_ref=np.zeros((n, 1)), solve_time=np.zeros(n - 1),
+                 controller=name, solver=board, status=status, stopped_at=stopped, message=message,
+                 info={"plant": plant.to_dict(), "board": board, "goal_tolerance": list(DEFAULT_TOLERANCE)})
 
 
 def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed: int | None = None,

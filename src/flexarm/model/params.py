@@ -260,6 +260,8 @@ def _parse_assignments(assignments, names) -> dict[str, float]:
             raise ConfigError(f"expected NAME=VALUE, got {item!r}")
         if key not in names:
             raise ConfigError(f"unknown parameter {key!r} in {item!r}; expected one of {sorted(names)}")
+        if key in out:
+            raise ConfigError(f"parameter {key!r} is given twice ({key}={out[key]:g} and {item!r})")
         try:
             out[key] = float(value)
         except ValueError:

@@ -74,7 +74,7 @@ def benchmark_criteria(trace: Trace, l1: float, l2: float, actuated: int = 1) ->
     """
     from flexarm.benchmark import performance
 
-    finite = np.all(np.isfinite(trace.xs), axis=1)
+    finite = np.all(np.isfinite(trace.xs), axis=1) & np.isfinite(trace.us[:len(trace.time), 0])
     n = len(trace.time) if finite.all() else int(np.argmin(finite))
     if n < 2:
         return {**{v: (np.inf if v == "swingup_time" else 0.0) for v in CRITERIA_NAMES.values()},

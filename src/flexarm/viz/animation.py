@@ -331,6 +331,8 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
         raise ValueError(f"export path must end in .gif or .mp4, got {str(path)!r}")
     if not (fps > 0 and realtime > 0):
         raise ValueError(f"fps and realtime must be > 0, got fps = {fps!r}, realtime = {realtime!r}")
+    if suffix == ".gif" and fps > 50:
+        raise ValueError(f"a GIF shows at most 50 frames per second (its delays are whole centiseconds), got fps = {fps}")
     samples, durations = frame_plan(trace.time, fps, realtime, gif=suffix == ".gif")
     scene = Scene(trace, params, size, buttons=False)
     frames = []
