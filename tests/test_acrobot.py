@@ -63,3 +63,13 @@ def test_compare_prints_the_acrobots_own_published_rows(tmp_path, capsys):
                  "--compare", "--out", str(tmp_path / "b")]) == 0
     out = capsys.readouterr().out.split("published rows:")[1]
     assert "History SAC" in out and "0.655" in out and "0.682" not in out  # 0.682: the pendubot's
+
+
+def test_the_acrobots_own_design_swings_up_and_keeps_its_tuning_score():
+    from flexarm.benchmark import score
+
+    ctrl = build("tvlqr-acrobot", "dp-acrobot-c1.1", steps(10.0, ACROBOT.dt))
+    perf = score("performance-v2", ctrl, preset="dp-acrobot-c1.1")
+    assert perf["score"] == pytest.approx(0.5213, abs=1e-3)  # above the published TV-LQR's 0.504
+    rob = score("robustness-v2", ctrl, preset="dp-acrobot-c1.1", grid=(7, 3, 10), seed=1)
+    assert rob["score"] == pytest.approx(0.8095, abs=1e-3)  # the search's best trial, on its own board

@@ -26,6 +26,8 @@ CONTROLLERS = {
     "tvlqr-smooth": "the same design as a search chose it for performance v2",
     "tvlqr-rate": "tvlqr-smooth's design with the plan's torque rate weighed (½ W Σ Δu² in its cost), searched "
                   "again for performance v2",
+    "tvlqr-acrobot": "the same design as a search on the acrobot's boards chose it for robustness (for "
+                     "--preset dp-acrobot-c1.1)",
     "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window, box on the torque) towards the "
                    "nearest upright, warm-started along tvlqr-robust's plan; swings up again after a reset. Called "
                    "per sample: robustness v2's full grid takes about half an hour",

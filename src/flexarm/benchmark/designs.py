@@ -76,6 +76,14 @@ DESIGNS = {
         Q_T=(18591.0, 18591.0, 1859.1, 1859.1), Q_track=(1915.0, 1915.0, 50.092, 50.092), R_track=96.903,
         Q_top=(29.693, 29.693, 136.22, 136.22), R_top=60.630, alpha=0.31160, pred=0, rate=44038.0,
         guess_amplitude=0.8720),
+    # `flexarm tune --preset dp-acrobot-c1.1 --trials 200` (robustness, sampler seed 0) on the acrobot's reduced
+    # robustness v2 grid with seed 1, its best trial kept; reported on the full grid with seeds 0 and 2
+    "tvlqr-acrobot": MarginDesign(  # at full precision: five digits move its plan to another optimum
+        name="tvlqr-acrobot", horizon=4.0, u_plan=2.7819857226124367, R=4.87059744252484,
+        Q=(3.6451225210151303, 3.6451225210151303, 0.023119728051609244, 0.023119728051609244),
+        Q_track=(729.4838133274168, 729.4838133274168, 43.02876600823109, 43.02876600823109),
+        R_track=0.9214155875783057, Q_top=(59.2521026664891, 59.2521026664891, 40.33936722483789, 40.33936722483789),
+        R_top=10.9246310341958, alpha=0.20161097626323005, pred=7),
 }
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
