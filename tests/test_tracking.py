@@ -216,7 +216,7 @@ def test_metrics_on_a_hand_made_trace():
     time = np.arange(4) * 0.5
     xs_ref = np.zeros((4, 4))
     xs = np.zeros((4, 4))
-    xs[:, 0] = [1.0, -1.0, 1.0, -1.0]
+    xs[:, 0] = [1.0, -1.0, 1.0 + 2 * np.pi, -1.0 - 4 * np.pi]  # whole turns are no error: angles wrap
     us = np.array([[1.0], [-2.0], [3.0], [3.0]])
     tr = Trace(time=time, xs=xs, us=us, xs_ref=xs_ref, us_ref=np.zeros((4, 1)),
                solve_time=np.array([1e-6, 2e-6, 3e-6]), controller="x")

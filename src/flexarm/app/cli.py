@@ -611,6 +611,7 @@ def cmd_animate(args) -> int:
     if args.trace and given:
         raise ConfigError(f"{', '.join(given)} set a run made here; --trace brings its own run")
     controller = args.controller or "tvlqr"
+    clock = args.clock
     if args.trace:
         trace = Trace.load(args.trace)
         p = trace.info.get("plant", {}).get("params")
@@ -624,24 +625,31 @@ def cmd_animate(args) -> int:
         cfg = track_preset(controller)
         cfg = dataclasses.replace(cfg, preset=args.preset or cfg.preset, delta=args.delta or cfg.delta)
         print(f"{cfg.controller} on {cfg.preset} from rest hanging + {list(cfg.delta)} ...", flush=True)
-        trace, params = run_board_track(cfg), PLANTS[cfg.preset].params
+        with clock.part("to plan and run"):
+            trace, params = run_board_track(cfg), PLANTS[cfg.preset].params
     else:
         from flexarm.app.pipeline import nominal_plan
 
         params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
-        plan, model, sol = _solve_nominal(args.problem, args.preset, params)
+        with clock.part("to plan"):
+            plan, model, sol = _solve_nominal(args.problem, args.preset, params)
         cfg = TRACKS[controller]
         if args.delta is not None:
             cfg = dataclasses.replace(cfg, delta=args.delta)
         print(f"tracking by {controller} from x0* + {list(cfg.delta)} ...", flush=True)
-        trace = run_track(cfg, model, sol.xs, sol.us)
+        with clock.part("to track"):
+            trace = run_track(cfg, model, sol.xs, sol.us)
         params = model.params
+    if not args.trace:
+        print(f"{trace.status.value}: {trace.message}")
     if args.save:
         from flexarm.viz.animation import export
 
-        path = export(trace, params, args.save, fps=args.fps, realtime=args.realtime,
-                      progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
+        with clock.part("to draw and write the frames"):
+            path = export(trace, params, args.save, fps=args.fps, realtime=args.realtime,
+                          progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
+        clock.report()
         return 0
     from flexarm.viz.animation import run_window
 
@@ -739,7 +747,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("plot", help="draw a plan's or a tracking run's figures again from its saved results "
                                     "(nothing is re-run)")
-    p.add_argument("dir", metavar="DIR", help="a directory that 'flexarm plan' or 'flexarm track' wrote")
+    p.add_argument("dir", metavar="DIR", help="a directory that 'flexarm plan' or 'flexarm track' wrote (or "
+                                              "'flexarm benchmark' on the performance or global board: its run)")
     p.set_defaults(func=cmd_plot)
 
     p = sub.add_parser("score", help="the pendubot benchmark's performance criteria and score of a trace")

@@ -11,8 +11,8 @@ def tracking_metrics(trace: Trace) -> dict:
     """RMS and final tracking error per state, the norm of the final error, max |u|, control effort
     Σ u² dt [N² m² s], and the controller's time per step (median, 99th percentile) against the budget dt.
 
-    The final error is the last state's difference to the goal (the reference's last state), angles
-    wrapped into [−π, π): what the success test of :mod:`flexarm.sim.goal` compares with the tolerance. A
+    Every error has its angles wrapped into [−π, π) (a run that ends upright one turn on is on its goal).
+    The final error is the last state's difference to the goal (the reference's last state): what the success test of :mod:`flexarm.sim.goal` compares with the tolerance. A
     run that stopped early (diverged, solver failed) has its errors computed over the samples before
     the stop and an infinite final error.
 
@@ -26,7 +26,7 @@ def tracking_metrics(trace: Trace) -> dict:
     stopped = trace.stopped_at >= 0
     T = trace.stopped_at if stopped else trace.xs.shape[0]
     dt = float(trace.time[1] - trace.time[0])
-    err = trace.xs[:T] - trace.xs_ref[:T]
+    err = wrapped_error(trace.xs[:T], trace.xs_ref[:T])
     u = trace.us[: max(T - 1, 1), 0]
     final = np.full(4, np.inf) if stopped else wrapped_error(trace.xs[-1], trace.xs_ref[-1])
     st = trace.solve_time[: max(T - 1, 1)]
