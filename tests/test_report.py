@@ -332,6 +332,7 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
     assert g["tvlqr-robust"]["performance-v2"]["score"] > 0.526  # DP's TV-LQR
     assert g["tvlqr-rate"]["performance-v2"]["score"] >= 0.70  # above History SAC's 0.682, the published best
     assert g["nmpc-global"]["global"]["score"] > 0.7 and g["nmpc-global"]["global"]["criteria"]["n_swingups"] >= 14
+    assert g["nmpc-recover"]["global"]["score"] > 0.799  # above VIMPPI, the published best
     assert g["tvlqr-nmpc"]["global"]["score"] > 0.7  # the hand-over: the TV-LQR's row and a swing-up again
     assert g["tvlqr-nmpc"]["performance-v2"]["score"] == pytest.approx(g["tvlqr-robust"]["performance-v2"]["score"])
     assert all(r["step_time_us"]["within_budget"] for rows in g.values() for r in rows.values())

@@ -413,7 +413,8 @@ def run_boards(out: Path, plan) -> dict:
 
 
 GALLERY = {"tvlqr-margin": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-smooth": BOARDS, "tvlqr-rate": BOARDS,
-           "nmpc-global": ("performance-v2", "global"), "tvlqr-nmpc": ("performance-v2", "global")}
+           "nmpc-global": ("performance-v2", "global"), "nmpc-recover": ("performance-v2", "global"),
+           "tvlqr-nmpc": ("performance-v2", "global")}
 """The board controllers the report shows beside the baseline, and their boards (the NMPC and the hand-over
 are called per sample: their robustness v2 takes 8–30 min, run by ``flexarm benchmark``)."""
 

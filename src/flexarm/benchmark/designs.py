@@ -150,12 +150,17 @@ class NMPCDesign:
     Q: tuple[float, ...] = (30.0, 30.0, 0.14, 0.14)
     R: float = 1.0
     Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
+    recovery: bool = False
+    """Plan and track a recovery after a surprise (:class:`flexarm.control.recovery.RecoveryNMPC`, its defaults)."""
 
     def describe(self) -> dict:
         return asdict(self)
 
 
-NMPC_DESIGNS = {"nmpc-global": NMPCDesign()}
+NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
+                # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's
+                # search: arrival 325 samples after the surprise, tracked from sample 15, handed over 50 before)
+                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True)}
 
 
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
@@ -163,9 +168,10 @@ def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
     (the board controller of ``design.start``, built here if None)."""
     from flexarm.app.presets import PLANTS
     from flexarm.control.nmpc import SwingUpNMPC
+    from flexarm.control.recovery import RecoveryNMPC
 
     start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
-    return SwingUpNMPC(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
+    return (RecoveryNMPC if design.recovery else SwingUpNMPC)(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
                        design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
 
 

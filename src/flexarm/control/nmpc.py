@@ -116,6 +116,8 @@ class SwingUpNMPC:
                       np.empty((N + 1, 4, 4)), np.empty((N + 1, 4)), np.empty((N + 1, 4)), np.empty((N, 1)),
                       np.empty((N, 1)), np.empty((N, 1)), np.zeros((N, 1))]
         self.reset()
+        self.control(0, self.plan_xs[0])  # the kernels load now, not in a run's first call (tens of ms)
+        self.reset()
 
     def _from_plan(self, k: int, n: int):
         """The plan's window of n stages from sample k (past its end: upright at rest under the top LQR)."""
