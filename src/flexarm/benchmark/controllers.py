@@ -31,8 +31,8 @@ CONTROLLERS = {
     "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window, box on the torque) towards the "
                    "nearest upright, warm-started along tvlqr-robust's plan; swings up again after a reset. Called "
                    "per sample: robustness v2's full grid takes about half an hour",
-    "nmpc-recover": "nmpc-global that, after a surprise (a reset, a push), plans a 0.65 s recovery to upright at rest "
-                    "over its next 15 samples and tracks it (flexarm.control.recovery); called per sample",
+    "nmpc-recover": "nmpc-global that, after a surprise (a reset, a push), plans a 0.7 s recovery to upright at rest "
+                    "over its next 20 samples and tracks it (flexarm.control.recovery); called per sample",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
 }
 """The board controllers (``flexarm benchmark --list``)."""

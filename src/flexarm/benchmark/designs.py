@@ -158,8 +158,9 @@ class NMPCDesign:
 
 
 NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
-                # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's
-                # search: arrival 325 samples after the surprise, tracked from sample 15, handed over 50 before)
+                # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
+                # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
+                # 333, 1, 2; seeds 4 and 5 took no part
                 "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True)}
 
 

@@ -93,7 +93,7 @@ class RecoveryNMPC(SwingUpNMPC):
     E = 3
     """Samples of zero torque after a surprise, over which the guesses are scored (five a call)."""
 
-    def __init__(self, *args, threshold: float = 0.3, H: int = 325, D: int = 25, handover: int = 50,
+    def __init__(self, *args, threshold: float = 0.3, H: int = 350, D: int = 20, handover: int = 50,
                  Qr=(1e-2, 1e-2, 0.0, 0.0), Rr: float = 1e-3, QTr=(1e4, 1e4, 3e2, 3e2), mu0: float = 10.0, **kwargs):
         self.threshold, self.H, self.D, self.handover, self.mu0 = float(threshold), int(H), int(D), int(handover), mu0
         self.Qr, self.Rr, self.QTr = np.asarray(Qr, float), float(Rr), np.asarray(QTr, float)
