@@ -44,13 +44,11 @@ def _rollout_cost(y, xw, uw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max,
 
 
 @njit(cache=True)
-def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, A, B, q, r, sig, P, pv,
-                   xt, ut, lo, hi, zero):
-    """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
-    Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
-    are work arrays of the window's sizes (zero: (N, 1) zeros)."""
-    N = uw.shape[0]
-    best = _rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+def box_lq_step(xs, us, ref, Q, R, QT, mu, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi):
+    """The box-constrained Riccati step along the window (xs (N+1, 4), us (N, 1)) towards ref, for the cost
+    of diagonals Q, QT and weight R (its curvature damped by mu): gains into K, feed-forward into sig.
+    Returns lq_backward's first non-convex stage, or −1."""
+    N = us.shape[0]
     _k.linearize_into(xs, us, p, dt, method, A, B)  # the step's exact Jacobians (an O(dt²) stand-in lost
     # a fifth of the global board's uptime at the speeds a reset leaves)
     for s in range(N):
@@ -58,11 +56,21 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
             q[s, i] = Q[i] * (xs[s, i] - ref[i])
         r[s, 0] = R * us[s, 0]
         lo[s, 0], hi[s, 0] = -u_max - us[s, 0], u_max - us[s, 0]
-    Qm, Rm, QTm = np.zeros((1, 4, 4)), np.full((1, 1, 1), R), np.zeros((4, 4))
+    Qm, Rm, QTm = np.zeros((1, 4, 4)), np.full((1, 1, 1), R + mu), np.zeros((4, 4))
     qT = np.empty(4)
     for i in range(4):
         Qm[0, i, i], QTm[i, i], qT[i] = Q[i], QT[i], QT[i] * (xs[N, i] - ref[i])
-    bad = _k.lq_backward(A, B, Qm, Rm, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), QTm, qT, K, sig, P, pv, lo, hi)
+    return _k.lq_backward(A, B, Qm, Rm, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), QTm, qT, K, sig, P, pv, lo, hi)
+
+
+@njit(cache=True)
+def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, A, B, q, r, sig, P, pv,
+                   xt, ut, lo, hi, zero):
+    """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
+    Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
+    are work arrays of the window's sizes (zero: (N, 1) zeros)."""
+    best = _rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+    bad = box_lq_step(xs, us, ref, Q, R, QT, 0.0, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi)
     if bad >= 0:  # not convex here: keep the previous policy along the rollout
         K[:] = Kw
         return best

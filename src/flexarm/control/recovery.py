@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from flexarm import _kernels as _k
-from flexarm.control.nmpc import SwingUpNMPC, _rollout_cost
+from flexarm.control.nmpc import SwingUpNMPC, _rollout_cost, box_lq_step
 
 STEPS = 0.5 ** np.arange(8)
 """The step lengths a recovery step tries, the first that lowers the cost taken."""
@@ -41,20 +41,8 @@ def recovery_step(y, xw, uw, cost, ref, Q, R, QT, p, dt, method, u_max, mu, step
     """One box-constrained Gauss-Newton step, damped by mu on R, of the plan (xw (N+1, 4), uw (N, 1)) from y,
     whose cost is ``cost``: the first of ``steps`` that lowers it replaces xw, uw (and K, the plan's gains).
     Returns the new cost (``cost`` if no step lowered it, or the LQ step was not convex)."""
-    N = uw.shape[0]
-    _k.linearize_into(xw, uw, p, dt, method, A, B)
-    for s in range(N):
-        for i in range(4):
-            q[s, i] = Q[i] * (xw[s, i] - ref[i])
-        r[s, 0] = R * uw[s, 0]
-        lo[s, 0], hi[s, 0] = -u_max - uw[s, 0], u_max - uw[s, 0]
-    Qm, Rm, QTm = np.zeros((1, 4, 4)), np.full((1, 1, 1), R + mu), np.zeros((4, 4))
-    qT = np.empty(4)
-    for i in range(4):
-        Qm[0, i, i], QTm[i, i], qT[i] = Q[i], QT[i], QT[i] * (xw[N, i] - ref[i])
     Kt = np.empty_like(K)
-    if _k.lq_backward(A, B, Qm, Rm, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), QTm, qT, Kt, sig, P, pv,
-                      lo, hi) >= 0:
+    if box_lq_step(xw, uw, ref, Q, R, QT, mu, p, dt, method, u_max, Kt, A, B, q, r, sig, P, pv, lo, hi) >= 0:
         return cost
     K[:] = Kt
     for a in steps:
