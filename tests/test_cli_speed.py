@@ -129,3 +129,26 @@ def test_the_kernel_cache_is_chosen_without_importing_numba_and_numba_uses_it(tm
     env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
     run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env, timeout=120)
     assert run.stdout.split()[1:] == ["True", str(tmp_path / "mine")]
+
+
+def test_the_kernel_cache_key_covers_what_kernels_reach_and_not_the_command_line(tmp_path):
+    """The cache's key hashes the files that define a kernel and every flexarm module they import,
+    transitively (a package's __init__ too), and no other: an edit to the figures keeps the kernels."""
+    from pathlib import Path
+
+    import flexarm
+    from flexarm._cache import kernel_sources
+
+    pkg = tmp_path / "flexarm"
+    (pkg / "sub").mkdir(parents=True)
+    files = {"__init__.py": "", "kernels.py": "from numba import njit\nfrom flexarm.consts import A\n",
+             "consts.py": "from flexarm.sub import helper\nA = 1\n", "sub/__init__.py": "", "sub/helper.py": "",
+             "cli.py": "import flexarm.kernels\n", "plots.py": ""}
+    for name, text in files.items():
+        (pkg / name).write_text(text)
+    assert {p.relative_to(pkg).as_posix() for p in kernel_sources(pkg)} == {
+        "__init__.py", "kernels.py", "consts.py", "sub/__init__.py", "sub/helper.py"}
+    real = {p.relative_to(Path(flexarm.__file__).parent).as_posix() for p in kernel_sources(
+        Path(flexarm.__file__).parent)}
+    assert {"_kernels/riccati.py", "model/_generated.py", "ocp/newton.py", "sim/loop.py"} <= real
+    assert not real & {"viz/plotting.py", "app/cli.py", "app/artifacts.py"}

@@ -2,25 +2,50 @@
 matplotlib Figure, built without pyplot so nothing is shown or kept globally; the caller saves it."""
 from __future__ import annotations
 
+import re
+
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import LogFormatterSciNotation, MaxNLocator
 
 from flexarm.ocp.solution import Solution
 
-LABELS = (r"$\theta_1$ [rad]", r"$\theta_2$ [rad]", r"$\dot\theta_1$ [rad/s]", r"$\dot\theta_2$ [rad/s]",
-          r"$u$ [N m]")
+LABELS = ("θ₁ [rad]", "θ₂ [rad]", "θ̇₁ [rad/s]", "θ̇₂ [rad/s]", "u [N m]")
 """Axis labels of the four states and the input, with units."""
 STYLE = {"figsize_row": (9.0, 1.7), "ref": dict(ls="--", color="0.35", lw=1.2), "lw": 1.4}
 """Shared look: the size of one row of panels [in], the reference's dashed line, the line width."""
 
 
+class _PlainLogFormatter(LogFormatterSciNotation):
+    """Matplotlib's log-axis labels (10⁵, 2×10³) as plain text: typesetting them as mathtext would take
+    a tenth of a second a figure. A label of another form is left as matplotlib writes it."""
+    _SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+    def __call__(self, x, pos=None):
+        label = super().__call__(x, pos)
+        math = re.fullmatch(r"\$\\mathdefault\{(.*)\}\$", label)
+        if math is None:
+            return label
+        body = math.group(1).replace(r"\times", "×")
+        return re.sub(r"\^\{(-?\d+)\}", lambda e: e.group(1).translate(self._SUPERSCRIPTS), body)
+
+
+def _fixed_margins(fig: Figure, rows: int = 1, left: float = 0.85, right: float = 0.15, top: float = 0.45,
+                   bottom: float = 0.5, gap: float = 0.12) -> None:
+    """Margins and the gap between stacked panels fixed in inches. These figures' labels have a known
+    size, and a layout engine would measure every text of a figure on each save: half its drawing time."""
+    w, h = fig.get_size_inches()
+    panel = (h - top - bottom - (rows - 1) * gap) / rows
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h, hspace=gap / panel)
+
+
 def _rows(n: int, title: str) -> tuple[Figure, np.ndarray]:
     w, h = STYLE["figsize_row"]
-    fig = Figure(figsize=(w, h * n + 0.6), layout="constrained")
+    fig = Figure(figsize=(w, h * n + 0.6))
+    _fixed_margins(fig, n)
     axes = np.atleast_1d(fig.subplots(n, 1, sharex=True))
     fig.suptitle(title)
     for ax in axes:
@@ -104,11 +129,12 @@ def iterations(sol: Solution, which: list[int] | None = None,
 
 def convergence(sol: Solution, title: str = "Descent direction norm and cost along the iterations") -> Figure:
     """Report §2.3.5 / §3.2.3: Σ‖Δu‖² and the cost per iteration on log scales; continuation stages marked."""
-    fig = Figure(figsize=(9.0, 5.0), layout="constrained")
+    fig = Figure(figsize=(9.0, 5.0))
+    _fixed_margins(fig, 2)
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     k = np.arange(len(sol.history))
     ax1.semilogy(k, sol.du_squared, "o-", ms=3)
-    ax1.set_ylabel(r"$\sum_t\|\Delta u_t\|^2$")
+    ax1.set_ylabel("Σₜ ‖Δuₜ‖²")
     tol = sol.info.get("options", {}).get("tol")
     if tol:
         ax1.axhline(tol, color="0.5", ls=":", label=f"tolerance {tol:g}")
@@ -125,6 +151,8 @@ def convergence(sol: Solution, title: str = "Descent direction norm and cost alo
             ax.axvline(start - 0.5, color="0.7", lw=0.8)
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3, which="both")
+        ax.yaxis.set_major_formatter(_PlainLogFormatter())
+        ax.yaxis.set_minor_formatter(_PlainLogFormatter(labelOnlyBase=False))
     fig.suptitle(title)
     return fig
 
@@ -135,12 +163,13 @@ def armijo(sol: Solution, iteration: int) -> Figure:
     rec = sol.history[iteration].armijo
     if rec is None:
         raise ValueError(f"iteration {iteration} has no line search (it met the tolerance)")
-    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    fig = Figure(figsize=(7.0, 4.0))
+    _fixed_margins(fig, top=0.35)
     ax = fig.subplots()
     top = rec.curve_steps.max() if rec.curve_steps is not None else max(rec.steps_tried.max(initial=1.0), 1.0)
     g = np.linspace(0.0, top, 50)
     if rec.curve_steps is not None:
-        ax.plot(rec.curve_steps, rec.curve_costs, "-", color="tab:green", lw=1.8, label=r"$J(u + \gamma\,d)$")
+        ax.plot(rec.curve_steps, rec.curve_costs, "-", color="tab:green", lw=1.8, label="J(u + γ d)")
     ax.plot(g, rec.phi0 + rec.c * g * rec.slope, "--", color="tab:blue", label=f"Armijo line (c = {rec.c:g})")
     ax.plot(g, rec.phi0 + g * rec.slope, "-", color="tab:red", lw=1.0, label="tangent")
     rejected = rec.steps_tried != rec.accepted
@@ -154,7 +183,7 @@ def armijo(sol: Solution, iteration: int) -> Figure:
     hi = max(rec.phi0, finite.max(initial=rec.phi0)) if rec.curve_costs is None else \
         max(rec.phi0, np.nanmax(np.where(np.isfinite(rec.curve_costs), rec.curve_costs, np.nan)))
     ax.set_ylim(lo - 0.1 * span, min(hi, rec.phi0 + 2 * span) + 0.1 * span)
-    ax.set_xlabel(r"step size $\gamma$")
+    ax.set_xlabel("step size γ")
     ax.set_ylabel("cost")
     ax.set_title(f"Armijo line search, iteration {iteration}")
     ax.grid(alpha=0.3)
@@ -199,8 +228,8 @@ def compare_controllers(traces: dict, title: str = "Controllers on one perturbat
         axes[2].plot(tr.time, tr.us[:, 0], lw=1.0, label=name)
     first = next(iter(traces.values()))
     axes[2].plot(first.time, first.us_ref[:, 0], **STYLE["ref"], label="optimal u*")
-    axes[0].set_ylabel(r"$\theta_1 - \theta_1^*$ [rad]")
-    axes[1].set_ylabel(r"$\theta_2 - \theta_2^*$ [rad]")
+    axes[0].set_ylabel("θ₁ − θ₁* [rad]")
+    axes[1].set_ylabel("θ₂ − θ₂* [rad]")
     axes[2].set_ylabel(LABELS[4])
     axes[0].legend(fontsize=8, ncol=2)
     axes[2].legend(fontsize=8, ncol=3)
@@ -208,11 +237,11 @@ def compare_controllers(traces: dict, title: str = "Controllers on one perturbat
 
 
 SWEEP_AXES = {
-    "model:m1r1": r"$m_1 r_1$ [× nominal]", "model:I1": r"$J_1$ about the joint [× nominal]",
-    "model:m2r2": r"$m_2 r_2$ [× nominal]", "model:m2": r"$m_2$ [× nominal]",
-    "model:I2": r"$J_2$ about the joint [× nominal]", "model:f1": r"$f_1$ − nominal [N m s/rad]",
-    "model:f2": r"$f_2$ − nominal [N m s/rad]", "velocity_noise": r"velocity measurement noise σ [rad/s]",
-    "torque_noise": "torque noise σ [N m]", "torque_lag": r"torque lag gain κ (1: no lag) [–]",
+    "model:m1r1": "m₁ r₁ [× nominal]", "model:I1": "J₁ about the joint [× nominal]",
+    "model:m2r2": "m₂ r₂ [× nominal]", "model:m2": "m₂ [× nominal]",
+    "model:I2": "J₂ about the joint [× nominal]", "model:f1": "f₁ − nominal [N m s/rad]",
+    "model:f2": "f₂ − nominal [N m s/rad]", "velocity_noise": "velocity measurement noise σ [rad/s]",
+    "torque_noise": "torque noise σ [N m]", "torque_lag": "torque lag gain κ (1: no lag) [–]",
     "delay": "measurement delay [s]", "pushes": "push profile (drawn at random, in no order)"}
 """The x-axis of each criterion of the robustness campaign, with its unit."""
 
@@ -295,8 +324,8 @@ def robustness_region(rows: list[dict], controller: str) -> Figure:
     h2 = (d2[-1] - d2[0]) / (len(d2) - 1) if len(d2) > 1 else 1.0
     ax.imshow(grid, origin="lower", cmap=_OUTCOME_CMAP, vmin=0, vmax=1, aspect="auto", interpolation="nearest",
               extent=(d1[0] - h1 / 2, d1[-1] + h1 / 2, d2[0] - h2 / 2, d2[-1] + h2 / 2))
-    ax.set_xlabel(r"$\delta\theta_1$ of the start [rad]")
-    ax.set_ylabel(r"$\delta\theta_2$ of the start [rad]")
+    ax.set_xlabel("δθ₁ of the start [rad]")
+    ax.set_ylabel("δθ₂ of the start [rad]")
     ax.set_title(f"{controller}: start x0* + (δθ1, δθ2, 0, 0); {grid.mean():.0%} reach the goal", fontsize=10)
     _outcome_key(fig)
     return fig
@@ -336,9 +365,9 @@ def board_timeseries(time, xs, taus, torque_limit: float, resetting=None, title:
     """
     fig, axes = _rows(3, title)
     wrapped = (xs[:, :2] + np.pi) % (2 * np.pi) - np.pi  # readable even when the arm spins
-    panels = ((wrapped, (r"$q_1$", r"$q_2$"), "angle, wrapped [rad]", (-np.pi, 0.0, np.pi)),
-              (xs[:, 2:], (r"$\dot q_1$", r"$\dot q_2$"), "velocity [rad/s]", (0.0,)),
-              (taus, (r"$\tau_1$", r"$\tau_2$"), "torque [N m]", (-torque_limit, 0.0, torque_limit)))
+    panels = ((wrapped, ("q₁", "q₂"), "angle, wrapped [rad]", (-np.pi, 0.0, np.pi)),
+              (xs[:, 2:], ("q̇₁", "q̇₂"), "velocity [rad/s]", (0.0,)),
+              (taus, ("τ₁", "τ₂"), "torque [N m]", (-torque_limit, 0.0, torque_limit)))
     for ax, (ys, names, label, lines) in zip(axes, panels):
         for y, name in zip(ys.T, names):
             ax.plot(time, y, lw=1.0, label=name)
