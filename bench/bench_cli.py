@@ -1,5 +1,7 @@
 """The command line's own time (issue #14, "a quick command line"): `flexarm plan p1` warm, with and
-without figures, and `flexarm --help`, each the whole command in a fresh process.
+without figures, and `flexarm --help`, each the whole command in a fresh process; beside them the two
+floors a plan with figures cannot go below, each a fresh Python doing only that: loading numba and one
+cached kernel, and importing matplotlib.
 
 Run: python bench/bench_cli.py [--runs N]   (prints rows "work | now | target": median and range of N
 runs, default 7; the first plan, which may compile the kernels, is not counted)
@@ -16,6 +18,11 @@ from pathlib import Path
 
 TARGETS = {"plan": 1.5, "help": 0.5}
 """Seconds aimed at for the whole warm `flexarm plan p1` (issue #14) and for `flexarm --help`."""
+
+
+FIRST_KERNEL = ("import numpy as np; from flexarm.model.arm import TwoLinkArm; from flexarm.model.params import "
+                "ArmParams; TwoLinkArm(ArmParams()).jacobians(np.zeros(4), np.zeros(1))")
+"""The least a plan does before it solves: start numba and load one kernel from flexarm's cache."""
 
 
 def command(*args: str) -> list[str]:
@@ -42,7 +49,9 @@ def main(runs: int = 7) -> list[tuple[str, list[float], float]]:
     cases = {"flexarm plan p1 (warm, with figures)": (command("plan", "p1", "--force", "--out", out), TARGETS["plan"]),
              "flexarm plan p1 --no-figures (warm)": (command("plan", "p1", "--no-figures", "--force", "--out", out),
                                                      TARGETS["plan"]),
-             "flexarm --help": (command("--help"), TARGETS["help"])}
+             "flexarm --help": (command("--help"), TARGETS["help"]),
+             "floor: Python, numba and one cached kernel": ([sys.executable, "-c", FIRST_KERNEL], None),
+             "floor: Python importing matplotlib": ([sys.executable, "-c", "import matplotlib.figure"], None)}
     try:
         seconds(cases["flexarm plan p1 (warm, with figures)"][0])  # warm: compile or load the kernels once
         times = {name: [] for name in cases}
@@ -53,13 +62,13 @@ def main(runs: int = 7) -> list[tuple[str, list[float], float]]:
         shutil.rmtree(work, ignore_errors=True)
     print(f"whole commands in a fresh process, {runs} runs each, interleaved; {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}")
-    print(f"{'work':<40} | {'now: median (range) [s]':>26} | target")
+    print(f"{'work':<44} | {'now: median (range) [s]':>26} | target")
     rows = []
     for name, (_, target) in cases.items():
         t = times[name]
         med = statistics.median(t)
-        print(f"{name:<40} | {med:>8.2f} ({min(t):.2f}–{max(t):.2f}){'':>8} | ≤ {target:g} s  "
-              f"{'met' if med <= target else 'NOT MET'}")
+        verdict = "" if target is None else f"≤ {target:g} s  {'met' if med <= target else 'NOT MET'}"
+        print(f"{name:<44} | {med:>8.2f} ({min(t):.2f}–{max(t):.2f}){'':>8} | {verdict}")
         rows.append((name, t, target))
     return rows
 

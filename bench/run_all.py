@@ -63,7 +63,8 @@ def cli_rows():
     rows = []
     for work, times, target in bench_cli.main(runs=3):
         med = statistics.median(times)
-        rows.append((work, f"{med:.2f} s ({min(times):.2f}–{max(times):.2f})", "", "", f"≤ {target} s", med <= target))
+        rows.append((work, f"{med:.2f} s ({min(times):.2f}–{max(times):.2f})", "", "",
+                     "—" if target is None else f"≤ {target} s", None if target is None else med <= target))
     return rows
 
 

@@ -69,9 +69,10 @@ def write_toml(path, data: dict) -> None:
 
 
 def write_npz(path, **arrays) -> None:
-    """Write ``arrays`` (name -> array) to a compressed .npz atomically."""
+    """Write ``arrays`` (name -> array) to an .npz atomically. Uncompressed: deflating a plan's 6 MB of
+    float64 took 0.2 s (a sixth of `flexarm plan p1 --no-figures`) and saved a third of its size."""
     with atomic_path(path, suffix=".npz") as tmp:
-        np.savez_compressed(tmp, **arrays)
+        np.savez(tmp, **arrays)
 
 
 def write_csv(path, header: list[str], columns: np.ndarray) -> None:
