@@ -100,6 +100,12 @@ def test_animate_command_exports_a_trace(tmp_path):
     assert main(["animate", "--trace", str(tmp_path / "trace.npz"), "--save", str(tmp_path / "a.gif"),
                  "--fps", "5"]) == 0
     assert (tmp_path / "a.gif").stat().st_size > 1000
+    (tmp_path / "a.gif").write_bytes(b"mine")
+    again = ["animate", "--trace", str(tmp_path / "trace.npz"), "--save", str(tmp_path / "a.gif"), "--fps", "5"]
+    assert main(again) == 2 and (tmp_path / "a.gif").read_bytes() == b"mine"  # refused: no --force
+    assert main(again + ["--force"]) == 0 and (tmp_path / "a.gif").stat().st_size > 1000
+    assert main(["animate", "--trace", str(tmp_path / "missing.npz"), "--save", str(tmp_path / "new" / "b.gif"),
+                 "--fps", "5"]) == 2 and not (tmp_path / "new").exists()
     assert main(["animate", "--trace", str(tmp_path / "missing.npz")]) == 2
 
 

@@ -206,6 +206,12 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track tvlqr-robust --set R=3", "R is for TV-LQR or the MPC; the board controller"),
     ("track tvlqr-robust --set mpc.horizon=5", "mpc is for TV-LQR or the MPC"),  # the default value: still not read
     ("animate --controller tvlqr-robust --problem p1 --save {d}/a.gif", "plans its own swing-up"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/afile", "exists; pass --force to replace it"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/adir", "is a directory"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/afile/a.gif", "'{d}/afile' is not a directory"),
+    ("animate --trace {d}/tr/trace.npz --save /proc/a.gif", "cannot write --save '/proc/a.gif'"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/a.png", "must end in .gif or .mp4"),
+    ("track tvlqr --solution {d}/p1/solution.npz --delay 19999", "would never act on the arm"),
 ]
 
 
@@ -217,7 +223,7 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(p1_files, tmp_path, ca
         args += ["--out", str(out)]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert message.format(d=p1_files) in err and err.count("\n") == 1 and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
 
 

@@ -610,6 +610,8 @@ def cmd_animate(args) -> int:
     given = [f"--{k}" for k in ("controller", "delta", "preset", "param") if getattr(args, k)]
     if args.trace and given:
         raise ConfigError(f"{', '.join(given)} set a run made here; --trace brings its own run")
+    if args.save:
+        _check_save(args.save, args.force)
     controller = args.controller or "tvlqr"
     clock = args.clock
     if args.trace:
@@ -658,6 +660,28 @@ def cmd_animate(args) -> int:
     except RuntimeError as exc:
         raise ValueError(str(exc)) from None
     return 0
+
+
+def _check_save(save: str, force: bool) -> None:
+    """Refuse an animation's --save target before the run, not after it: an existing file (unless
+    ``force``), a directory, another format, or a place no file can be written."""
+    import tempfile
+
+    path = Path(save)
+    if path.is_dir():
+        raise ValueError(f"--save {save!r} is a directory; name a .gif or .mp4 file")
+    if path.exists() and not force:
+        raise ValueError(f"--save {save!r} exists; pass --force to replace it")
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"--save must end in .gif or .mp4, got {save!r}")
+    existing = next(p for p in [path.parent, *path.parent.parents] if p.exists())  # the rest is made
+    if not existing.is_dir():
+        raise ValueError(f"cannot write --save {save!r}: {str(existing)!r} is not a directory")
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as exc:
+        raise ValueError(f"cannot write --save {save!r}: {exc.strerror or exc}") from None
 
 
 def cmd_all(args) -> int:
@@ -783,6 +807,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--preset", help="plant preset")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--save", metavar="FILE", help="write a GIF or MP4 instead of opening a window")
+    p.add_argument("--force", action="store_true", help="replace an existing --save file")
     p.add_argument("--fps", type=int, default=20, help="frames per second of the export")
     p.add_argument("--realtime", type=float, default=1.0, help="playback speed of the export (2: twice as fast)")
     p.set_defaults(func=cmd_animate)

@@ -188,8 +188,9 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     Raises
     ------
     ValueError
-        If the plant's dt differs from the controller's, x0 is not a finite (4,), or ``tolerance`` is
-        not 4 positive numbers (|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s]).
+        If the plant's dt differs from the controller's, x0 is not a finite (4,), ``tolerance`` is
+        not 4 positive numbers (|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s]), or a delay of the plant
+        lasts the whole run.
     """
     if plant is None:
         model = controller.model
@@ -204,6 +205,10 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     tolerance = tuple(float(e) for e in tolerance)
     if len(tolerance) != 4 or not all(e > 0 for e in tolerance):
         raise ValueError(f"tolerance must be 4 positive numbers, got {tolerance!r}")
+    for name, d in (("input delay", plant.delay), ("measurement delay", plant.measurement_delay)):
+        if d >= T - 1:
+            raise ValueError(f"the {name} of {d} samples is as long as the run ({T - 1} steps): the controller "
+                             "would never act on the arm")
     args = plant.arrays().run_args(0)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
