@@ -36,3 +36,23 @@ def test_named_upright():
     assert np.max(eq.eigenvalues.real) > 1.0
     with pytest.raises(ValueError, match="unknown equilibrium 'sideways'"):
         named_equilibrium(ArmParams(), "sideways")
+
+
+@pytest.mark.parametrize("theta1", [-0.35, 0.0, 0.3, np.pi - 0.2])
+@pytest.mark.parametrize("k", [0, 1, -1, 2])
+def test_acrobot_equilibria_are_rest_points_with_the_mass_centre_over_joint_1(theta1, k):
+    """With the motor on joint 2, joint 1 is free: a rest point puts the whole arm's centre of mass on
+    the vertical through joint 1, and the held torque is on joint 2."""
+    from flexarm.app.presets import PLANTS
+    from flexarm.model.arm import TwoLinkArm
+
+    arm = TwoLinkArm(PLANTS["dp-acrobot-c1.1"].params)
+    p = arm.params
+    eq = equilibrium(arm, theta1, k)
+    assert np.allclose(arm.f(eq.x, eq.u), 0.0, atol=1e-12)
+    link2 = eq.x[0] + eq.x[1]
+    assert p.d * np.sin(eq.x[0]) + p.e * np.sin(link2) == pytest.approx(0.0, abs=1e-12)
+    assert np.cos(link2 - k * np.pi) > 0  # link 2 down for k even, up for k odd
+    assert p.d * np.sin(1.5) > p.e  # past the last θ1 whose centre of mass link 2 can bring under joint 1
+    with pytest.raises(ValueError, match="the acrobot has no equilibrium with θ1 = 1.5"):
+        equilibrium(arm, 1.5)

@@ -77,9 +77,10 @@ def cmd_equilibria(args) -> int:
         raise ValueError(f"--theta1 must be a finite angle, got {args.theta1!r}")
     theta1 = np.deg2rad(args.theta1) if args.deg else args.theta1
     unit, conv = ("deg", np.rad2deg) if args.deg else ("rad", lambda v: v)
+    family = equilibrium_family(params, theta1)
     print(f"{'name':<10} {'θ1 [' + unit + ']':>10} {'θ2 [' + unit + ']':>10} {'u_E [N m]':>10} "
           f"{'stable':>7} {'ctrb':>5} {'max Re λ':>9}  eigenvalues of A")
-    for name, eq in equilibrium_family(params, theta1).items():
+    for name, eq in family.items():
         eig = " ".join(f"{z.real:+.3f}{z.imag:+.3f}j" for z in sorted(eq.eigenvalues, key=lambda z: z.real))
         print(f"{name:<10} {conv(eq.x[0]):>10.4f} {conv(eq.x[1]):>10.4f} {eq.u[0]:>10.4f} "
               f"{'yes' if eq.stable else 'no':>7} {'yes' if eq.controllable else 'no':>5} "

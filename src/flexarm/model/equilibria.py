@@ -1,11 +1,15 @@
-"""Equilibria of the arm (report §2.1): θ̇ = 0, θ1 + θ2 = kπ, u_E = d sin θ1.
+"""Equilibria of the arm (report §2.1): θ̇ = 0 and G(θ) = the input's torques, with
+G = [d sin θ1 + e sin(θ1 + θ2), e sin(θ1 + θ2)].
 
-With θ̇ = 0 the equations reduce to G(θ) = [u, 0]ᵀ: the second row forces sin(θ1 + θ2) = 0 (link 2
-vertical), the first then gives the holding torque u_E = d sin θ1.
+Pendubot (input on joint 1): G = [u, 0]ᵀ; the second row forces sin(θ1 + θ2) = 0 (link 2 vertical), the
+first gives the holding torque u_E = d sin θ1, so θ1 + θ2 = kπ.
+Acrobot (input on joint 2): G = [0, u]ᵀ; joint 1 is free, so the first row puts the arm's centre of
+mass on the vertical through it: sin(θ1 + θ2) = −(d/e) sin θ1, and u_E = e sin(θ1 + θ2) = −d sin θ1.
+Such a θ1 exists only where (d/e) |sin θ1| ≤ 1.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,7 +59,8 @@ def _wrap(angle: float) -> float:
 
 
 def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Equilibrium:
-    """The equilibrium with θ1 given [rad] and θ2 = kπ − θ1 (k even: link 2 down; odd: up).
+    """The equilibrium with θ1 given [rad] and link 2 down (k even) or up (k odd): θ1 + θ2 = kπ for the
+    pendubot, kπ + (−1)ᵏ arcsin(−(d/e) sin θ1) for the acrobot (see the module's doc).
 
     Parameters
     ----------
@@ -69,20 +74,32 @@ def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Eq
     Returns
     -------
     Equilibrium
-        The state, the holding torque u_E = d sin θ1 [N m] and the continuous linearization there.
+        The state, the holding torque u_E [N m] (on the actuated joint) and the continuous
+        linearization there.
 
     Raises
     ------
     ValueError
-        If θ1 is not finite or k is not an integer.
+        If θ1 is not finite, k is not an integer, or (an acrobot) no equilibrium has this θ1.
     """
     arm = params if isinstance(params, TwoLinkArm) else TwoLinkArm(params)
     if not np.isfinite(theta1):
         raise ValueError(f"theta1 must be finite, got {theta1!r}")
     if int(k) != k:
         raise ValueError(f"k must be an integer, got {k!r}")
-    x = np.array([theta1, k * np.pi - theta1, 0.0, 0.0])
-    u = np.array([arm.params.d * np.sin(theta1)])
+    p = arm.params
+    if p.actuated == 1:
+        link2 = k * np.pi
+        u = np.array([p.d * np.sin(theta1)])
+    else:
+        s = -p.d / p.e * np.sin(theta1)
+        if abs(s) > 1.0:
+            raise ValueError(f"the acrobot has no equilibrium with θ1 = {theta1:.6g} rad: its motor on joint 2 "
+                             f"cannot put the centre of mass under or over joint 1 (needs |sin θ1| ≤ e/d = "
+                             f"{p.e / p.d:.4g})")
+        link2 = k * np.pi + (-1) ** (int(k) % 2) * np.arcsin(s)
+        u = np.array([p.e * s])
+    x = np.array([theta1, link2 - theta1, 0.0, 0.0])
     A, B = arm.jacobians(x, u)
     eig = np.linalg.eigvals(A)
     ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(4)])
@@ -117,5 +134,6 @@ def equilibrium_family(params: ArmParams | TwoLinkArm, theta1: float) -> dict[st
         th1 = _wrap(theta1 + shift)
         th2 = _wrap(link2 - th1)
         k = int(round((th1 + th2) / np.pi))
-        out[name] = equilibrium(params, th1, k)
+        eq = equilibrium(params, th1, k)
+        out[name] = replace(eq, x=np.array([eq.x[0], _wrap(eq.x[1]), 0.0, 0.0]))  # an acrobot's θ2 is not th2
     return out
