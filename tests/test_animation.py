@@ -109,6 +109,14 @@ def test_animate_command_exports_a_trace(tmp_path):
     assert main(["animate", "--trace", str(tmp_path / "missing.npz")]) == 2
 
 
+def test_animate_exits_1_when_the_run_it_made_missed_its_goal(tmp_path):
+    from flexarm.app.cli import main
+
+    gif = tmp_path / "lost.gif"
+    assert main(["animate", "--problem", "p1", "--delta", "3,3,20,20", "--save", str(gif), "--fps", "1"]) == 1
+    assert gif.stat().st_size > 1000  # shown all the same
+
+
 def test_window_runs_headless():
     player = run_window(make_trace(), ArmParams(), size=(320, 240), max_frames=5, headless=True)
     assert player.sample == 0 and not player.playing

@@ -178,7 +178,7 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track tvlqr --solution {d}/p1/solution.npz --param m1=abc", "m1 = 'abc' is not a number"),
     ("track tvlqr --solution {d}/p1/solution.npz --param m1=2", "brings its own arm"),
     ("track tvlqr --solution {d}/p1/solution.npz --preset dp-c1.1", "brings its own arm"),
-    ("track mpc --solution {d}/p1/solution.npz --u-max 0", "u_max must be > 0"),
+    ("track mpc --solution {d}/p1/solution.npz --u-max 0", "u_max must be a finite number > 0"),
     ("track mpc --solution {d}/p1/solution.npz --horizon 0", "horizon must be a positive integer"),
     ("track tvlqr --solution {d}/p1/solution.npz --torque-limit 0", "torque_limit must be > 0"),
     ("track tvlqr --solution {d}/p1/solution.npz --relinearize", "--relinearize sets the MPC; 'track tvlqr' does not take it"),
@@ -212,6 +212,14 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("animate --trace {d}/tr/trace.npz --save /proc/a.gif", "cannot write --save '/proc/a.gif'"),
     ("animate --trace {d}/tr/trace.npz --save {d}/a.png", "must end in .gif or .mp4"),
     ("track tvlqr --solution {d}/p1/solution.npz --delay 19999", "would never act on the arm"),
+    ("simulate --duration inf", "duration must be a finite number > 0"),
+    ("simulate --dt 0.3 --duration 1", "is not a whole number of steps of dt = 0.3 s (the nearest: 0.9 s)"),
+    ("plan p1 --tol inf", "tol must be a finite number > 0"),
+    ("track mpc --solution {d}/p1/solution.npz --u-max 40", "the Riccati MPC would ignore it"),
+    ("track mpc --solution {d}/p1/solution.npz --solver active-set --u-max inf", "u_max must be a finite number"),
+    ("track mpc --solution {d}/p1/solution.npz --solver osqp --u-max 40 --set mpc.eps=-1", "eps must be a finite"),
+    ("track tvlqr --solution {d}/p1/solution.npz --out {d}/p1 --force", "holds this command's input"),
+    ("equilibria --theta1 -20 --deg --param actuated=2", "the acrobot has no equilibrium with θ1 = -0.349066"),
 ]
 
 
@@ -227,10 +235,25 @@ def test_bad_input_is_one_line_exit_2_and_nothing_written(p1_files, tmp_path, ca
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("argv", [["plan", "p1", "--preset", ""], ["robustness", "--criteria", " "], ["plot", ""],
+                                  ["animate", "--save", ""], ["plan", "p1", "--param", ""]])
+def test_an_empty_value_is_refused_not_taken_for_the_default(tmp_path, capsys, monkeypatch, argv):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "is empty; give it a value or leave it out" in err and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(["simulate", "--duration", "0.01", "--out", ""]) == 2
-    assert "must be named" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
+    assert "--out is empty" in capsys.readouterr().err and list(tmp_path.iterdir()) == []
+    from flexarm.app.artifacts import output_dir
+
+    with pytest.raises(ValueError, match="must be named"):  # the library's own check, for its callers
+        with output_dir(" ", force=False):
+            pass
 
 
 def test_argparse_errors_are_one_line_too(capsys):

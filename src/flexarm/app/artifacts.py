@@ -94,14 +94,16 @@ class Stopwatch:
 
 
 @contextmanager
-def output_dir(out: str | Path, force: bool, figures: bool = True):
+def output_dir(out: str | Path, force: bool, figures: bool = True, inputs=()):
     """Where a command writes its results: yields a fresh staging directory beside ``out`` (with a
     ``figures/`` subdirectory unless ``figures`` is False) that becomes ``out`` when the block ends
     without an exception.
 
     A directory ``out`` that already has files is refused unless ``force``, which replaces it whole
-    (no old figure stays beside new ones). If the block fails or is interrupted, the staging directory
-    and any parent directories made for it are removed: nothing is left at ``out``.
+    (no old figure stays beside new ones), and it is refused when it holds one of the command's
+    ``inputs`` (paths; None skipped), which replacing it would delete. If the block fails or is
+    interrupted, the staging directory and any parent directories made for it are removed: nothing is
+    left at ``out``.
     """
     if not str(out).strip():
         raise ValueError("the output directory must be named (--out DIR), got an empty path")
@@ -113,6 +115,10 @@ def output_dir(out: str | Path, force: bool, figures: bool = True):
         raise ValueError(f"output directory {str(out)!r} holds the working directory; it cannot be replaced")
     if out.is_dir() and any(out.iterdir()) and not force:
         raise ValueError(f"output directory {str(out)!r} already has files; pass --force to replace them")
+    for given in (i for i in inputs if i is not None):
+        if out.resolve() in Path(given).resolve().parents:
+            raise ValueError(f"output directory {str(out)!r} holds this command's input {str(given)!r}, which "
+                             "replacing it would delete; write the results elsewhere")
     made = [p for p in [out.parent, *out.parent.parents] if not p.exists()]
     existing = next(p for p in [out.parent, *out.parent.parents] if p.exists())
     if not existing.is_dir():

@@ -102,11 +102,9 @@ def cmd_simulate(args) -> int:
 
     cli = {k: v for k, v in (("x0", args.x0), ("u", args.u), ("duration", args.duration), ("dt", args.dt),
                              ("integrator", args.integrator)) if v is not None}
-    _no_twice(args.set, cli)
-    cfg = config.load(SimulateConfig(), args.config, "simulate", args.set, args.param)
-    cfg = config.apply(cfg, cli)
+    cfg = config.load(SimulateConfig(), args.config, "simulate", args.set, args.param, cli)
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force) as out:
+    with _output_dir(args) as out:
         with clock.part("to simulate"):
             dm = discretize(TwoLinkArm(cfg.params), cfg.dt, cfg.integrator)
             n = int(round(cfg.duration / cfg.dt))
@@ -148,12 +146,11 @@ def _plan_config(args):
     base = PROBLEMS[args.problem]
     if args.preset:
         base = with_preset(base, args.preset)
-    cfg = config.load(base, args.config, "plan", args.set, args.param)
+    cli = {key: getattr(args, flag) for flag, key in PLAN_FLAGS.items() if getattr(args, flag) is not None}
+    cfg = config.load(base, args.config, "plan", args.set, args.param, cli)
     if cfg.problem != args.problem:
         raise ConfigError(f"{args.config!r} is a config of problem {cfg.problem!r}, not {args.problem!r}")
-    cli = {key: getattr(args, flag) for flag, key in PLAN_FLAGS.items() if getattr(args, flag) is not None}
-    _no_twice(args.set, cli)
-    return config.apply(cfg, cli)
+    return cfg
 
 
 def print_iteration(stage: int | None, it: int, rec) -> None:
@@ -172,7 +169,7 @@ def cmd_plan(args) -> int:
 
     cfg = _plan_config(args)
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force, figures=args.figures) as out:
+    with _output_dir(args, figures=args.figures) as out:
         print(f"solving {cfg.problem} (T = {cfg.T}, dt = {cfg.dt:g} s, {cfg.newton.hessian} Hessian, "
               f"tol {cfg.newton.tol:g})")
         staged = cfg.problem == "swingup"
@@ -262,10 +259,6 @@ def cmd_track(args) -> int:
     from flexarm.app import artifacts, config
     from flexarm.app.presets import track_preset
 
-    cfg = config.load(track_preset(args.controller), args.config, "track", args.set)
-    if cfg.controller != args.controller:
-        where = f"{args.config!r} is a config of" if args.config else "--set names"
-        raise ConfigError(f"{where} controller {cfg.controller!r}, not {args.controller!r}")
     cli = {k: getattr(args, k) for k in TRACK_FLAGS if getattr(args, k, None) is not None}
     mpc_only = sorted(k for k in MPC_FLAGS if getattr(args, k, None) is not None)
     if args.controller != "mpc" and mpc_only:
@@ -273,16 +266,19 @@ def cmd_track(args) -> int:
         raise ConfigError(f"{', '.join('--' + k.replace('_', '-') for k in mpc_only)} {'sets' if one else 'set'} "
                           f"the MPC; 'track {args.controller}' does not take {'it' if one else 'them'}")
     cli.update({f"mpc.{k}": getattr(args, k) for k in mpc_only})
-    _no_twice(args.set, cli)
     if args.mismatch:
         cli["mismatch"] = tuple(args.mismatch)
     if args.solution is not None:
         cli["solution"] = str(Path(args.solution).resolve())
     elif args.problem is not None:
         cli["solution"] = None
-    cfg = _with_params(config.apply(cfg, cli), args.param)
+    cfg = config.load(track_preset(args.controller), args.config, "track", args.set, flags=cli)
+    if cfg.controller != args.controller:
+        where = f"{args.config!r} is a config of" if args.config else "--set names"
+        raise ConfigError(f"{where} controller {cfg.controller!r}, not {args.controller!r}")
+    cfg = _with_params(cfg, args.param)
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force, figures=args.figures) as out:
+    with _output_dir(args, figures=args.figures) as out:
         trace, wall = _track(cfg, clock)
         with clock.part("to write the results"):
             s = artifacts.write_track(out, cfg, trace, figures=False)
@@ -409,17 +405,18 @@ def cmd_robustness(args) -> int:
     from flexarm.app.pipeline import run_robustness
     from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
 
-    cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set)
     cli = {"problem": args.problem, "preset": args.preset}
     if args.controller:
         cli["controllers"] = CONTROLLERS if args.controller == "all" else (args.controller,)
     if args.criteria:
         cli["criteria"] = tuple(args.criteria.split(","))
-    cfg = _with_params(config.apply(cfg, {k: v for k, v in cli.items() if v is not None}), args.param)
+    cfg = config.load(QUICK if args.quick else RobustnessConfig(), args.config, "robustness", args.set,
+                      flags={k: v for k, v in cli.items() if v is not None})
+    cfg = _with_params(cfg, args.param)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force) as out:
+    with _output_dir(args) as out:
         with clock.part("to plan"):
             plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
         if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
@@ -491,7 +488,7 @@ def cmd_benchmark(args) -> int:
     board = robustness_board(args.board, args.grid, args.seed, args.strict)
     preset = PLANTS[args.preset]
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force) as out:
+    with _output_dir(args) as out:
         t0 = time.perf_counter()
         print(f"building {args.controller} on {args.preset} ...", flush=True)
         with clock.part("to plan and build the controller"):
@@ -564,7 +561,7 @@ def cmd_tune(args) -> int:
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
         raise ConfigError(f"preset {args.preset!r} is not a benchmark plant")
     clock = args.clock
-    with artifacts.output_dir(args.out, args.force) as out:
+    with _output_dir(args) as out:
         t0 = time.perf_counter()
 
         def show(h):
@@ -601,8 +598,9 @@ def cmd_tune(args) -> int:
 
 def cmd_animate(args) -> int:
     """``flexarm animate``: show a run (a --trace file; a plan solved and tracked here; or a board
-    controller's own swing-up) in a window, or write it to a GIF or MP4 with --save. Returns 0; no usable
-    display is a ValueError (exit code 2) that suggests --save."""
+    controller's own swing-up) in a window, or write it to a GIF or MP4 with --save. Returns 0, or 1 when
+    the run made here missed its goal (it is shown all the same); no usable display is a ValueError
+    (exit code 2) that suggests --save."""
     from flexarm.model.params import ArmParams
     from flexarm.app.presets import TRACKS
     from flexarm.app.pipeline import run_board_track, run_track
@@ -643,6 +641,7 @@ def cmd_animate(args) -> int:
         with clock.part("to track"):
             trace = run_track(cfg, model, sol.xs, sol.us)
         params = model.params
+    missed = 0 if args.trace or trace.ok else 1  # a run made here that missed its goal says so
     if not args.trace:
         print(f"{trace.status.value}: {trace.message}")
     if args.save:
@@ -653,14 +652,14 @@ def cmd_animate(args) -> int:
                           progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         clock.report()
-        return 0
+        return missed
     from flexarm.viz.animation import run_window
 
     try:
         run_window(trace, params)
     except RuntimeError as exc:
         raise ValueError(str(exc)) from None
-    return 0
+    return missed
 
 
 def _check_save(save: str, force: bool) -> None:
@@ -866,15 +865,6 @@ def _terminated(signum, frame):
     raise _Terminated
 
 
-def _no_twice(sets, flags: dict) -> None:
-    """Refuse a setting given both by a flag and by ``--set`` (neither would be honoured)."""
-    from flexarm.app import config
-
-    both = sorted(set(config.parse_assignments(sets)) & set(flags))
-    if both:
-        raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
-
-
 def _join_negative_values(argv: list[str]) -> list[str]:
     """``--x0 -0.5,0.5,0,0`` as ``--x0=-0.5,0.5,0,0``: argparse would take a value that starts with a
     minus sign for an option (no flexarm option starts with a digit, so this is never ambiguous)."""
@@ -900,6 +890,29 @@ def _process_age(now: float) -> float | None:
     return age if 0.0 <= age < 600.0 else None
 
 
+def _output_dir(args, figures: bool = True):
+    """The staging directory of a command's --out (:func:`flexarm.app.artifacts.output_dir`), which may
+    not hold the --solution a track reads: its config.toml names that file, so it must stay. (A --config
+    may be there: it is read first, and the config.toml written in its place is whole.)"""
+    from flexarm.app import artifacts
+
+    return artifacts.output_dir(args.out, args.force, figures=figures, inputs=[getattr(args, "solution", None)])
+
+
+POSITIONALS = ("problem", "controller", "dir", "board")
+"""The positional arguments' names (the rest are options, written --name)."""
+
+
+def _empty_option(args) -> str | None:
+    """The first option given as an empty string (which a default must not silently replace), named as
+    the user wrote it; None if there is none."""
+    for name, value in vars(args).items():
+        values = value if isinstance(value, list) else [value]
+        if any(isinstance(v, str) and not v.strip() for v in values):
+            return name.upper() if name in POSITIONALS else f"--{name.replace('_', '-')}"
+    return None
+
+
 def main(argv=None) -> int:
     """Run the command ``argv`` (default: the process's arguments); returns the exit code."""
     started = time.perf_counter()
@@ -908,6 +921,10 @@ def main(argv=None) -> int:
         args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
         return int(exc.code or 0)
+    empty = _empty_option(args)
+    if empty:
+        print(f"flexarm: error: {empty} is empty; give it a value or leave it out", file=sys.stderr)
+        return 2
     signal.signal(signal.SIGTERM, _terminated)  # a kill cleans up as Ctrl-C does
     from flexarm.app.artifacts import Stopwatch
 

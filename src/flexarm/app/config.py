@@ -147,8 +147,10 @@ def parse_assignments(items) -> dict[str, str]:
     return out
 
 
-def load(config, path: str | Path | None, section: str, sets=(), params=()):
-    """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param`` and ``--set``.
+def load(config, path: str | Path | None, section: str, sets=(), params=(), flags=None):
+    """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param``, and then
+    ``--set`` with the command's own flags, applied together (so that no check sees some of them
+    without the others: ``--set dt=2 --duration 1``).
 
     A file may also hold ``[versions]`` (provenance that flexarm writes beside every run; not applied);
     any other table is refused by name.
@@ -165,12 +167,15 @@ def load(config, path: str | Path | None, section: str, sets=(), params=()):
         ``KEY=VALUE`` overrides of the command's settings (dotted keys reach nested options).
     params : sequence of str
         ``NAME=VALUE`` overrides of the arm parameters.
+    flags : dict, optional
+        Setting -> value that the command's flags gave (dotted keys reach nested options).
 
     Raises
     ------
     ConfigError
         For an unreadable file, an unknown table or setting, an ``[arm]`` table for a config without
-        an arm, or a bad value.
+        an arm, a bad value, or a setting given both by a flag and by ``--set`` (neither would be
+        honoured).
     ValueError
         For an arm parameter out of its range.
     """
@@ -186,7 +191,11 @@ def load(config, path: str | Path | None, section: str, sets=(), params=()):
         config = apply(config, data.get(section, {}), section)
     if params:
         config = apply(config, {"arm": parse_assignments(params)}, "arm")
-    return apply(config, parse_assignments(sets))
+    values, flags = parse_assignments(sets), flags or {}
+    both = sorted(set(values) & set(flags))
+    if both:
+        raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
+    return apply(config, {**values, **flags})
 
 
 def to_dict(config) -> dict:

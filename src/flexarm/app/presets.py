@@ -9,6 +9,7 @@ are the configuration's schema. ``dataclasses.replace`` (or :mod:`flexarm.app.co
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from flexarm.control.mpc import MPCOptions
@@ -125,14 +126,17 @@ class SimulateConfig:
     def __post_init__(self):
         if len(self.x0) != 4:
             raise ValueError(f"x0 must have 4 values (θ1, θ2, θ̇1, θ̇2), got {self.x0!r}")
-        if not self.duration > 0:
-            raise ValueError(f"duration must be > 0 seconds, got {self.duration!r}")
-        if not self.dt > 0:
-            raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
+        if not 0 < self.duration < math.inf:
+            raise ValueError(f"duration must be a finite number > 0 seconds, got {self.duration!r}")
+        if not 0 < self.dt < math.inf:
+            raise ValueError(f"dt must be a finite number > 0 seconds, got {self.dt!r}")
         steps = round(self.duration / self.dt)
         if not 1 <= steps <= 5e7:
             raise ValueError(f"duration / dt = {self.duration!r} / {self.dt!r} gives {steps} steps; between 1 and "
                              "5e7 are accepted")
+        if abs(steps * self.dt - self.duration) > 1e-9 * self.duration:
+            raise ValueError(f"duration {self.duration!r} s is not a whole number of steps of dt = {self.dt!r} s "
+                             f"(the nearest: {steps * self.dt:.12g} s)")
 
 
 @dataclass(frozen=True)

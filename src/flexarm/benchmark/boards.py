@@ -181,7 +181,7 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
 
 def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | None = None) -> tuple[dict, dict]:
     """The leaderboard row (board, controller, preset, criteria, score, wall_time_s, and for robustness v2
-    its grid, runs and kernel time; for the global board its status and the controller's call times) of
+    its grid, seed, runs and kernel time; for the global board its seed, status and the controller's call times) of
     ``controller`` on the board ``name`` for the plant preset ``preset_name``, and the board's whole result
     (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
     (the suite's full one if None). ``controller``: a flexarm board controller, or any object with
@@ -196,7 +196,7 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
         board = board or RobustnessV2()
         res = run_robustness_v2(board, controller, params, torque_limit, dt, method)
         extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
-                          "n_perturbations": board.n_perturbations}, "runs": res["runs"],
+                          "n_perturbations": board.n_perturbations}, "seed": board.seed, "runs": res["runs"],
                  "kernel_time_s": res["kernel_time_s"], "variant": board.name,
                  "step_time_us": step_time(res["call_times"], dt)}
         criteria, score = {c: res["scores"][c] for c in CRITERIA}, res["scores"]["overall"]
@@ -205,9 +205,11 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
         criteria, score, extra = res["criteria"], res["score"], {"step_time_us": step_time(res["call_times"], dt)}
     elif name == "global":
         c, _ = _sampled(controller, dt)
-        res = global_policy.run_global(global_policy.GlobalPolicy(), c, params, dt, preset.integrator)
+        policy = global_policy.GlobalPolicy()
+        res = global_policy.run_global(policy, c, params, dt, preset.integrator)
         criteria, score = res["criteria"], res["score"]
-        extra = {"status": res["status"], "message": res["message"], "step_time_us": step_time(res["call_times"], dt)}
+        extra = {"seed": policy.seed, "status": res["status"], "message": res["message"],
+                 "step_time_us": step_time(res["call_times"], dt)}
     else:
         raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
     row = {"board": name, "controller": getattr(controller, "name", type(controller).__name__), "preset": preset_name,

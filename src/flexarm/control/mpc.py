@@ -43,7 +43,8 @@ class MPCOptions:
     ------
     ValueError
         If horizon is not a positive integer, terminal or solver is unknown, relinearize is asked of a
-        QP solver, u_max ≤ 0, or Q or Q_T is not a diagonal of 4 numbers.
+        QP solver, u_max or velocity_max is not a finite positive number, eps is not a finite positive
+        number, or Q or Q_T is not a diagonal of 4 numbers.
     """
 
     horizon: int = 5
@@ -79,8 +80,12 @@ class MPCOptions:
             raise ValueError(f"MPCOptions.solver must be one of {SOLVERS}, got {self.solver!r}")
         if self.relinearize and self.solver != "riccati":
             raise ValueError("MPCOptions.relinearize works with solver='riccati' only")
-        if self.u_max is not None and not self.u_max > 0:
-            raise ValueError(f"MPCOptions.u_max must be > 0 or None, got {self.u_max!r}")
+        for name in ("u_max", "velocity_max"):
+            value = getattr(self, name)
+            if value is not None and not 0 < value < np.inf:
+                raise ValueError(f"MPCOptions.{name} must be a finite number > 0 or None, got {value!r}")
+        if not 0 < self.eps < np.inf:
+            raise ValueError(f"MPCOptions.eps must be a finite number > 0, got {self.eps!r}")
         if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
             raise ValueError(f"MPCOptions.Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
 
@@ -209,6 +214,10 @@ class LQMPC(_MPC):
     solver = "riccati"
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
+        bounds = [n for n in ("u_max", "velocity_max") if getattr(options, n) is not None]
+        if bounds:  # the Riccati MPC has no constraints: a bound given to it is refused, not ignored
+            raise ValueError(f"{', '.join(bounds)} bound{'s' if len(bounds) == 1 else ''} the QP solvers (active-set, "
+                             "osqp, cvxpy); the Riccati MPC would ignore it")
         super().__init__(model, xs_ref, us_ref, options)
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K

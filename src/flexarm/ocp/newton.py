@@ -74,8 +74,8 @@ class NewtonOptions:
     """If > 0, also sample the cost on this many steps in [0, γ0] each iteration, for the Armijo figures."""
 
     def __post_init__(self):
-        if not (self.tol > 0):
-            raise ValueError(f"NewtonOptions.tol must be > 0, got {self.tol!r}")
+        if not 0 < self.tol < np.inf:
+            raise ValueError(f"NewtonOptions.tol must be a finite number > 0, got {self.tol!r}")
         if int(self.max_iter) != self.max_iter or self.max_iter < 1:
             raise ValueError(f"NewtonOptions.max_iter must be a positive integer, got {self.max_iter!r}")
         if self.hessian not in ("regularized", "exact"):

@@ -205,11 +205,12 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     tolerance = tuple(float(e) for e in tolerance)
     if len(tolerance) != 4 or not all(e > 0 for e in tolerance):
         raise ValueError(f"tolerance must be 4 positive numbers, got {tolerance!r}")
-    for name, d in (("input delay", plant.delay), ("measurement delay", plant.measurement_delay)):
+    arrays = plant.arrays()
+    for name, d in (("input delay", arrays.delay[0]), ("measurement delay", arrays.mdelay[0])):
         if d >= T - 1:
             raise ValueError(f"the {name} of {d} samples is as long as the run ({T - 1} steps): the controller "
                              "would never act on the arm")
-    args = plant.arrays().run_args(0)
+    args = arrays.run_args(0)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     gains = controller.gain_schedule()
