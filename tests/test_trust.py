@@ -220,6 +220,11 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track mpc --solution {d}/p1/solution.npz --solver osqp --u-max 40 --set mpc.eps=-1", "eps must be a finite"),
     ("track tvlqr --solution {d}/p1/solution.npz --out {d}/p1 --force", "holds this command's input"),
     ("equilibria --theta1 -20 --deg --param actuated=2", "the acrobot has no equilibrium with θ1 = -0.349066"),
+    ("robustness --quick --controller tvlqr --workers 2", "tvlqr run in the batched kernels"),
+    ("tune --trials 2 --batch 4", "--batch sets how many trials a --scheduler's cluster scores at once"),
+    ("plan p1 --set tails=100,200", "tails is not read by this plan"),
+    ("plan swingup --set theta1_end_deg=45", "theta1_end_deg is not read by this plan"),
+    ("plan p1 --set velocity_penalty=1", "velocity_penalty is not read by this plan"),
 ]
 
 

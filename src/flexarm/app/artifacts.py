@@ -181,8 +181,6 @@ def write_config(out: Path, cfg, section: str) -> None:
     """Write ``out/config.toml``: ``[arm]`` (when the config has an arm), the config as table
     ``[section]`` and ``[versions]``; ``flexarm <command> --config`` reads it back."""
     data = config.to_dict(cfg)
-    for name in getattr(cfg, "unused_fields", ()):
-        data.pop(name, None)
     arm = data.pop("arm", None)
     write_toml(out / "config.toml", {**({"arm": arm} if arm else {}), section: data,
                                      "versions": versions()})

@@ -415,6 +415,14 @@ def cmd_robustness(args) -> int:
     cfg = _with_params(cfg, args.param)
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    from flexarm.app.presets import CAMPAIGN
+
+    per_sample = [n for n in cfg.controllers if CAMPAIGN[n].mpc.solver in ("osqp", "cvxpy")]
+    if args.workers is not None and (args.scheduler or not per_sample):
+        where = ("--scheduler runs them on its cluster" if args.scheduler else
+                 f"{', '.join(cfg.controllers)} run in the batched kernels, on every core")
+        raise ValueError(f"--workers sets the local processes of the controllers run sample by sample "
+                         f"(mpc-osqp); {where}")
     clock = args.clock
     with _output_dir(args) as out:
         with clock.part("to plan"):
@@ -554,8 +562,11 @@ def cmd_tune(args) -> int:
         raise ConfigError(f"--trials must be >= 1, got {args.trials}")
     if args.seed < 0:
         raise ConfigError(f"--seed must be >= 0, got {args.seed}")
-    if args.batch < 1:
+    if args.batch is not None and args.batch < 1:
         raise ConfigError(f"--batch must be >= 1, got {args.batch}")
+    if args.batch is not None and args.scheduler is None:
+        raise ConfigError("--batch sets how many trials a --scheduler's cluster scores at once; without one "
+                          "the trials run one by one")
     if args.objective not in tuning.OBJECTIVES:
         raise ConfigError(f"--objective must be one of {list(tuning.OBJECTIVES)}, got {args.objective!r}")
     if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
@@ -570,7 +581,7 @@ def cmd_tune(args) -> int:
 
         with clock.part("for the search"):
             best, history = tuning.search(args.trials, args.objective, args.preset, args.seed, progress=show,
-                                          scheduler=args.scheduler, batch=args.batch)
+                                          scheduler=args.scheduler, batch=args.batch or 8)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(s) for s in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
@@ -793,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="the reduced fixed-seed campaign the tests run")
     p.add_argument("--preset", help="plant preset (see 'flexarm presets')")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")
-    p.add_argument("--workers", type=int, help="local worker processes for the constrained MPC")
+    p.add_argument("--workers", type=int, help="local worker processes for mpc-osqp (run sample by sample)")
     _common(p, out="robustness")
     p.set_defaults(func=cmd_robustness)
 
@@ -836,7 +847,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="seed of the sampler (default 0)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:port): the trials run on "
                    "its workers, --batch at a time")
-    p.add_argument("--batch", type=int, default=8, help="trials proposed and scored together on --scheduler (default 8)")
+    p.add_argument("--batch", type=int, help="trials proposed and scored together on --scheduler (default 8)")
     p.add_argument("--out", default="tune", metavar="DIR", help="output directory (default tune)")
     p.add_argument("--force", action="store_true", help="replace a directory that already has files")
     p.set_defaults(func=cmd_tune)

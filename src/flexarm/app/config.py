@@ -78,9 +78,6 @@ def apply(config, values: dict, section: str = ""):
         For an arm parameter out of its range (ArmParams').
     """
     names = {f.name for f in dataclasses.fields(config)}
-    unused = sorted({key.partition(".")[0] for key in values} & set(getattr(config, "unused_fields", ())))
-    if unused:  # a setting this run would not read is refused, not ignored
-        raise ConfigError(f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} {config.unused_reason}")
     hints = typing.get_type_hints(type(config))
     nested: dict[str, dict] = {}
     for key, value in values.items():  # dotted keys become sub-tables
@@ -107,11 +104,17 @@ def apply(config, values: dict, section: str = ""):
             continue
         changes[key] = _coerce(key, value, hints.get(key), current)
     try:
-        return dataclasses.replace(config, **changes)
+        new = dataclasses.replace(config, **changes)
     except ConfigError:
         raise
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+    # a setting the run would not read is refused, not ignored (judged on the new config: the same
+    # values may choose what it reads, as --set velocity_max=5 --set velocity_penalty=10 do)
+    unused = sorted({key.partition(".")[0] for key in values} & set(getattr(new, "unused_fields", ())))
+    if unused:
+        raise ConfigError(f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} {new.unused_reason}")
+    return new
 
 
 def _arm(base: ArmParams, values: dict) -> ArmParams:
@@ -199,9 +202,12 @@ def load(config, path: str | Path | None, section: str, sets=(), params=(), flag
 
 
 def to_dict(config) -> dict:
-    """Plain data for config.toml (ArmParams under ``arm``)."""
+    """Plain data for config.toml (ArmParams under ``arm``), without the fields the config says its run
+    does not read (``unused_fields``), which reading it back would refuse."""
     out = {}
     for f in dataclasses.fields(config):
+        if f.name in getattr(config, "unused_fields", ()):
+            continue
         v = getattr(config, f.name)
         if isinstance(v, ArmParams):
             out["arm"] = v.to_dict()

@@ -77,6 +77,22 @@ class PlanConfig:
     newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(armijo_curve_points=15))
     """The solver's settings: tolerance, Hessian, Armijo line search, initial rollout."""
 
+    @property
+    def unused_fields(self) -> tuple[str, ...]:
+        """Fields this plan does not read: the other problem's, P2's for the acrobot's swing-up (its
+        reference is the resonant one, solved in one go), and velocity_penalty without velocity_max.
+        Refused when set, and left out of the config.toml a plan writes."""
+        if self.problem == "p1":
+            unused = P2_FIELDS
+        else:
+            unused = P1_FIELDS + (P2_FIELDS if self.params.actuated == 2 else ())
+        return unused + (("velocity_penalty",) if self.velocity_max is None else ())
+
+    @property
+    def unused_reason(self) -> str:
+        return (f"not read by this plan (P1 reads {', '.join(P1_FIELDS)}; the pendubot's P2 {', '.join(P2_FIELDS)}; "
+                "velocity_penalty needs velocity_max)")
+
     def __post_init__(self):
         if self.problem not in PROBLEM_NAMES:
             raise ValueError(f"unknown problem {self.problem!r}; expected one of {list(PROBLEM_NAMES)}")
@@ -95,6 +111,10 @@ class PlanConfig:
             raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
 
 
+P1_FIELDS = ("theta1_start_deg", "theta1_end_deg", "n_before", "n_transition", "shape")
+"""The settings of PlanConfig that only P1 reads."""
+P2_FIELDS = ("n_rest", "n_range", "tails")
+"""The settings of PlanConfig that only the pendubot's P2 reads."""
 MAX_SAMPLES = 5_000_000
 """The longest horizon accepted: a solve keeps about ``BYTES_PER_SAMPLE`` bytes per sample."""
 BYTES_PER_SAMPLE = 2500
