@@ -155,6 +155,7 @@ def p1_files(tmp_path_factory):
         np.savez(d / "pickled.npz", **{**{k: z[k] for k in z.files}, "meta": np.array([{"a": 1}], dtype=object)})
     (d / "bad.toml").write_text("[plan\nx = 1\n")
     (d / "typo.toml").write_text("[plan]\ntoll = 1\n")
+    (d / "booleanT.toml").write_text("[plan]\nT = true\n")
     (d / "adir").mkdir()
     (d / "afile").write_text("x")
     return d
@@ -225,6 +226,10 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan p1 --set tails=100,200", "tails is not read by this plan"),
     ("plan swingup --set theta1_end_deg=45", "theta1_end_deg is not read by this plan"),
     ("plan p1 --set velocity_penalty=1", "velocity_penalty is not read by this plan"),
+    ("plan p1 --config {d}/booleanT.toml", "T = True is not a valid value"),
+    ("robustness --quick --set push_gap=-1", "push_gap must be a finite number >= 0"),
+    ("robustness --quick --set model_scale=1.5,0.5", "model_scale must be a range low,high"),
+    ("robustness --quick --set delay_max=nan", "delay_max must be a finite number >= 0, got nan"),
 ]
 
 

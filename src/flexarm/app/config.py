@@ -39,6 +39,8 @@ def _coerce(name: str, value, annotation, current):
 def _number(value, kind):
     if kind is str:
         return str(value).strip()
+    if isinstance(value, bool):  # TOML's true is no number (float(True) would make it 1)
+        raise ValueError
     f = float(value)
     if kind is int:
         if f != int(f):

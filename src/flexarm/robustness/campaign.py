@@ -29,6 +29,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import dataclasses
+import math
 import os
 import time
 from dataclasses import dataclass
@@ -96,6 +97,17 @@ class RobustnessConfig:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
         if len(self.eps) != 4 or min(self.eps) <= 0:
             raise ValueError(f"eps must be 4 positive tolerances, got {self.eps!r}")
+        for name in ("model_scale", "friction_offset", "torque_lag", "push_width", "push_amplitude"):
+            lo_hi = getattr(self, name)  # a swept range: two finite numbers, the low one first
+            if len(lo_hi) != 2 or not all(math.isfinite(v) for v in lo_hi) or not lo_hi[0] < lo_hi[1]:
+                raise ValueError(f"{name} must be a range low,high of two finite numbers, low < high, got {lo_hi!r}")
+        for name in ("velocity_noise_max", "torque_noise_max", "delay_max", "push_gap"):
+            v = getattr(self, name)
+            if not 0 <= v < math.inf:
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if min(self.model_scale) <= 0 or min(self.torque_lag) <= 0 or min(self.push_width) <= 0:
+            raise ValueError("model_scale, torque_lag and push_width must be > 0, got "
+                             f"{self.model_scale!r}, {self.torque_lag!r}, {self.push_width!r}")
 
 
 QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5, seeds=3, n_pushes=6, region_n=5)
