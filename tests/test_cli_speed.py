@@ -141,13 +141,14 @@ def test_the_kernel_cache_key_covers_what_kernels_reach_and_not_the_command_line
 
     pkg = tmp_path / "flexarm"
     (pkg / "sub").mkdir(parents=True)
-    files = {"__init__.py": "", "kernels.py": "from numba import njit\nfrom flexarm.consts import A\n",
-             "consts.py": "from flexarm.sub import helper\nA = 1\n", "sub/__init__.py": "", "sub/helper.py": "",
-             "cli.py": "import flexarm.kernels\n", "plots.py": ""}
+    files = {"__init__.py": "", "kernels.py": "from numba import njit\nfrom flexarm.consts import (\n    A,\n    B)\n",
+             "consts.py": "from flexarm.sub import helper\nimport flexarm.more, flexarm.other\nA = B = 1\n",
+             "sub/__init__.py": "", "sub/helper.py": "", "more.py": "", "other.py": "",
+             "vec.py": "import numba\n", "cli.py": "import flexarm.kernels  # numba kernels\n", "plots.py": ""}
     for name, text in files.items():
         (pkg / name).write_text(text)
     assert {p.relative_to(pkg).as_posix() for p in kernel_sources(pkg)} == {
-        "__init__.py", "kernels.py", "consts.py", "sub/__init__.py", "sub/helper.py"}
+        "__init__.py", "kernels.py", "consts.py", "sub/__init__.py", "sub/helper.py", "more.py", "other.py", "vec.py"}
     real = {p.relative_to(Path(flexarm.__file__).parent).as_posix() for p in kernel_sources(
         Path(flexarm.__file__).parent)}
     assert {"_kernels/riccati.py", "model/_generated.py", "ocp/newton.py", "sim/loop.py"} <= real

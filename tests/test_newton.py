@@ -155,8 +155,10 @@ def test_statuses_are_never_a_silent_success():
 
 
 def test_bad_options_are_named():
-    with pytest.raises(ValueError, match="tol must be > 0"):
+    with pytest.raises(ValueError, match="tol must be a finite number > 0"):
         NewtonOptions(tol=0)
+    with pytest.raises(ValueError, match="tol must be a finite number > 0"):
+        NewtonOptions(tol=float("inf"))  # "converged" after no iteration, otherwise
     with pytest.raises(ValueError, match="hessian must be"):
         NewtonOptions(hessian="bfgs")
     with pytest.raises(ValueError, match="beta must be in"):

@@ -51,3 +51,35 @@ def test_figures_follow_the_config(both):
     _, sol = solve_plan(cfg, figures=True)
     assert sol.cost == both[0].cost
     assert all(h.xs is None and (h.armijo is None or h.armijo.curve_steps is None) for h in sol.history)
+
+
+def test_stacked_figures_keep_every_text_inside_and_off_the_next_panel():
+    """The stacked-panel figures have fixed margins (no layout engine): with wide tick labels, an
+    offset text and long labels, every text stays inside the figure, and no panel's texts reach into
+    the panel above."""
+    from types import SimpleNamespace
+
+    import numpy as np
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from flexarm.viz import plotting
+
+    t = np.linspace(0.0, 10.0, 501)
+    xs = np.c_[-12345.6 * np.sin(t), 2.5e-4 * np.cos(t), 1e6 + 30 * np.sin(t), -np.cos(t)]
+    us = (-40000.0 * np.sin(3 * t))[:-1, None]
+    trace = SimpleNamespace(controller="tvlqr", solver="riccati", time=t, xs=xs, xs_ref=0.9 * xs, us=us,
+                            us_ref=0.8 * us)
+    figures = [plotting.tracking(trace), plotting.tracking_errors(trace),
+               plotting.board_timeseries(t, xs, np.c_[np.r_[us[:, 0], 0.0], np.zeros(len(t))], 6.0, title="board")]
+    for fig in figures:
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        box = fig.bbox
+        renderer = canvas.get_renderer()
+        drawn = [ax.get_tightbbox(renderer) for ax in fig.axes] + [  # an axes' drawn ticks, labels, legend
+            t.get_window_extent(renderer) for t in fig.texts if t.get_text()]
+        for e in drawn:
+            assert box.x0 - 1 <= e.x0 and e.x1 <= box.x1 + 1 and box.y0 - 1 <= e.y0 and e.y1 <= box.y1 + 1
+        axes = fig.axes
+        for upper, lower in zip(axes, axes[1:]):  # stacked top to bottom
+            assert lower.get_tightbbox(renderer).y1 <= upper.get_window_extent(renderer).y0 + 1, lower.get_ylabel()

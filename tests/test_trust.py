@@ -230,6 +230,15 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("robustness --quick --set push_gap=-1", "push_gap must be a finite number >= 0"),
     ("robustness --quick --set model_scale=1.5,0.5", "model_scale must be a range low,high"),
     ("robustness --quick --set delay_max=nan", "delay_max must be a finite number >= 0, got nan"),
+    ("robustness --quick --set region_theta1=1,-1", "region_theta1 must be a range low,high"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/a.gif --fps 0", "--fps must be a positive number"),
+    ("animate --trace {d}/tr/trace.npz --save {d}/a.gif --realtime inf", "--realtime must be a finite"),
+    ("animate --trace {d}/tr/trace.npz --fps 5", "--fps only applies to a --save export"),
+    ("track tvlqr --problem p1 --set mpc.horizon=3", "mpc is the MPC's settings; 'track tvlqr' does not read them"),
+    ("track mpc --problem p1 --set Q=1,1,1,1", "Q is TV-LQR's weights; the MPC reads its own"),
+    ("track tvlqr --set solution={d}/p1/solution.npz --out {d}/p1 --force", "holds this command's input"),
+    ("track tvlqr --problem p1 --set plant_integrator=", "plant_integrator is empty"),
+    ("plan p1 --set dt=0.001 --set dt=0.002", "dt is given twice"),
 ]
 
 
@@ -253,6 +262,25 @@ def test_an_empty_value_is_refused_not_taken_for_the_default(tmp_path, capsys, m
     err = capsys.readouterr().err
     assert "is empty; give it a value or leave it out" in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_setting_made_read_by_another_is_accepted_and_an_older_config_toml_reads_back(p1_files, tmp_path,
+                                                                                          capsys):
+    """The check for settings a run would not read looks at the resulting config: velocity_penalty is
+    read once velocity_max is given with it. A config.toml of an older flexarm, holding every field,
+    reads back; a file's setting the run does not read, changed, is named on stderr as ignored."""
+    assert main(["plan", "p1", "--set", "velocity_max=5", "--set", "velocity_penalty=10", "--max-iter", "1",
+                 "--no-figures", "--out", str(tmp_path / "v")]) in (0, 1)
+    old = (p1_files / "p1" / "config.toml").read_text().replace("[plan]\n", "[plan]\ntails = [400, 800, 1600, "
+                                                                 "3200, 6400]\nn_rest = 7500\n")
+    (tmp_path / "old.toml").write_text(old)
+    capsys.readouterr()
+    assert main(["plan", "p1", "--config", str(tmp_path / "old.toml"), "--no-figures", "--out", str(tmp_path / "o")]) == 0
+    assert "note" not in capsys.readouterr().err
+    (tmp_path / "changed.toml").write_text(old.replace("n_rest = 7500", "n_rest = 100"))
+    assert main(["plan", "p1", "--config", str(tmp_path / "changed.toml"), "--no-figures",
+                 "--out", str(tmp_path / "c")]) == 0
+    assert "note: n_rest in [plan] is not read by this plan" in capsys.readouterr().err
 
 
 def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):

@@ -48,18 +48,21 @@ def use_versioned_cache() -> None:
         numba.config.CACHE_DIR = str(target)
 
 
-_IMPORT = re.compile(rb"^\s*(?:from\s+(flexarm[\w.]*)\s+import\s+([\w, ()]+)|import\s+(flexarm[\w.]*))", re.M)
+_IMPORT = re.compile(rb"^[ \t]*(?:from[ \t]+(flexarm[\w.]*)[ \t]+import[ \t]+(\([^)]*\)|[\w, \t]+)"
+                     rb"|import[ \t]+(flexarm[\w.]*(?:[ \t]*,[ \t]*flexarm[\w.]*)*))", re.M)
+_NUMBA = re.compile(rb"^[ \t]*(?:from[ \t]+numba\b|import[ \t]+numba\b)", re.M)
 
 
 def kernel_sources(package: Path) -> dict[Path, bytes]:
     """The files of ``package`` (flexarm's directory) whose change can change a compiled kernel: those
-    that define one (they use ``njit``) and, transitively, every flexarm module they import. Path -> bytes."""
+    that define one (they import numba) and, transitively, every flexarm module they import (``from X
+    import (a, b)`` across lines and ``import X, Y`` included). Path -> bytes."""
     files = {}
     for path in package.rglob("*.py"):
         parts = path.relative_to(package.parent).with_suffix("").parts
         files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
     texts = {module: path.read_bytes() for module, path in files.items()}
-    todo = [module for module, text in texts.items() if b"njit" in text]
+    todo = [module for module, text in texts.items() if _NUMBA.search(text)]
     reached = set()
     while todo:
         module = todo.pop()
@@ -67,7 +70,8 @@ def kernel_sources(package: Path) -> dict[Path, bytes]:
             continue
         reached.add(module)
         for frm, names, plain in _IMPORT.findall(texts[module]):
-            named = [plain] if plain else [frm] + [frm + b"." + n for n in re.findall(rb"\w+", names)]  # a module?
+            named = re.findall(rb"[\w.]+", plain) if plain else [frm] + [
+                frm + b"." + n for n in re.findall(rb"\w+", names)]  # a name may be a module
             for name in named:  # and the packages above it, whose __init__ runs too
                 dots = name.decode().split(".")
                 todo += [m for m in (".".join(dots[:k]) for k in range(1, len(dots) + 1)) if m in texts]

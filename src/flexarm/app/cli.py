@@ -149,7 +149,8 @@ def _plan_config(args):
     cli = {key: getattr(args, flag) for flag, key in PLAN_FLAGS.items() if getattr(args, flag) is not None}
     cfg = config.load(base, args.config, "plan", args.set, args.param, cli)
     if cfg.problem != args.problem:
-        raise ConfigError(f"{args.config!r} is a config of problem {cfg.problem!r}, not {args.problem!r}")
+        where = f"{args.config!r} is a config of" if args.config else "--set names"
+        raise ConfigError(f"{where} problem {cfg.problem!r}, not {args.problem!r}")
     return cfg
 
 
@@ -278,7 +279,7 @@ def cmd_track(args) -> int:
         raise ConfigError(f"{where} controller {cfg.controller!r}, not {args.controller!r}")
     cfg = _with_params(cfg, args.param)
     clock = args.clock
-    with _output_dir(args, figures=args.figures) as out:
+    with _output_dir(args, figures=args.figures, solution=cfg.solution) as out:
         trace, wall = _track(cfg, clock)
         with clock.part("to write the results"):
             s = artifacts.write_track(out, cfg, trace, figures=False)
@@ -620,8 +621,14 @@ def cmd_animate(args) -> int:
     given = [f"--{k}" for k in ("controller", "delta", "preset", "param") if getattr(args, k)]
     if args.trace and given:
         raise ConfigError(f"{', '.join(given)} set a run made here; --trace brings its own run")
+    export_only = [f"--{k}" for k in ("fps", "realtime", "force") if getattr(args, k) not in (None, False)]
+    if export_only and not args.save:
+        raise ConfigError(f"{', '.join(export_only)} only appl{'ies' if len(export_only) == 1 else 'y'} to a --save "
+                          "export (the window plays in real time, and writes nothing)")
+    fps = 20 if args.fps is None else args.fps
+    realtime = 1.0 if args.realtime is None else args.realtime
     if args.save:
-        _check_save(args.save, args.force)
+        _check_save(args.save, args.force, fps, realtime)
     controller = args.controller or "tvlqr"
     clock = args.clock
     if args.trace:
@@ -659,7 +666,7 @@ def cmd_animate(args) -> int:
         from flexarm.viz.animation import export
 
         with clock.part("to draw and write the frames"):
-            path = export(trace, params, args.save, fps=args.fps, realtime=args.realtime,
+            path = export(trace, params, args.save, fps=fps, realtime=realtime,
                           progress=lambda i, n: print(f"  frame {i}/{n}", flush=True))
         print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB)")
         clock.report()
@@ -673,11 +680,18 @@ def cmd_animate(args) -> int:
     return missed
 
 
-def _check_save(save: str, force: bool) -> None:
-    """Refuse an animation's --save target before the run, not after it: an existing file (unless
-    ``force``), a directory, another format, or a place no file can be written."""
+def _check_save(save: str, force: bool, fps: int, realtime: float) -> None:
+    """Refuse an animation's --save target and its settings before the run, not after it: an existing
+    file (unless ``force``), a directory, another format, a place no file can be written, a frame rate
+    that is not positive (or above a GIF's 50), a playback speed that is not finite and positive."""
     import tempfile
 
+    if fps is None or fps < 1:
+        raise ValueError(f"--fps must be a positive number of frames per second, got {fps!r}")
+    if not 0 < realtime < np.inf:
+        raise ValueError(f"--realtime must be a finite playback speed > 0, got {realtime!r}")
+    if Path(save).suffix.lower() == ".gif" and fps > 50:
+        raise ValueError(f"a GIF shows at most 50 frames per second (its delays are whole centiseconds), got --fps {fps}")
     path = Path(save)
     if path.is_dir():
         raise ValueError(f"--save {save!r} is a directory; name a .gif or .mp4 file")
@@ -819,8 +833,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
     p.add_argument("--save", metavar="FILE", help="write a GIF or MP4 instead of opening a window")
     p.add_argument("--force", action="store_true", help="replace an existing --save file")
-    p.add_argument("--fps", type=int, default=20, help="frames per second of the export")
-    p.add_argument("--realtime", type=float, default=1.0, help="playback speed of the export (2: twice as fast)")
+    p.add_argument("--fps", type=int, help="frames per second of the export (default 20)")
+    p.add_argument("--realtime", type=float, help="playback speed of the export (default 1; 2: twice as fast)")
     p.set_defaults(func=cmd_animate)
 
     p = sub.add_parser("benchmark", help="a controller on a RealAIGym board (robustness-v2, performance-v2, global): "
@@ -901,13 +915,13 @@ def _process_age(now: float) -> float | None:
     return age if 0.0 <= age < 600.0 else None
 
 
-def _output_dir(args, figures: bool = True):
+def _output_dir(args, figures: bool = True, solution: str | None = None):
     """The staging directory of a command's --out (:func:`flexarm.app.artifacts.output_dir`), which may
-    not hold the --solution a track reads: its config.toml names that file, so it must stay. (A --config
-    may be there: it is read first, and the config.toml written in its place is whole.)"""
+    not hold the ``solution`` a track reads: its config.toml names that file, so it must stay. (A
+    --config may be there: it is read first, and the config.toml written in its place is whole.)"""
     from flexarm.app import artifacts
 
-    return artifacts.output_dir(args.out, args.force, figures=figures, inputs=[getattr(args, "solution", None)])
+    return artifacts.output_dir(args.out, args.force, figures=figures, inputs=[solution])
 
 
 POSITIONALS = ("problem", "controller", "dir", "board")

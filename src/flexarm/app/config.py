@@ -7,6 +7,7 @@ field of that command's config dataclass; the solver options nested in a config 
 from __future__ import annotations
 
 import dataclasses
+import sys
 import typing
 from pathlib import Path
 
@@ -18,6 +19,8 @@ def _coerce(name: str, value, annotation, current):
     """Convert a TOML value or a command-line string to the type of field ``name`` (that of its
     current value, or of its annotation when that is None)."""
     text = str(annotation)
+    if isinstance(value, str) and not value.strip():
+        raise ConfigError(f"{name} is empty; give it a value (none, where a setting may be none)")
     if isinstance(value, str) and value.lower() == "none" and "None" in text:
         return None
     try:
@@ -49,7 +52,7 @@ def _number(value, kind):
     return f
 
 
-def apply(config, values: dict, section: str = ""):
+def apply(config, values: dict, section: str = "", strict: bool = True):
     """``dataclasses.replace(config, **values)`` with every value coerced to its field's type.
 
     A field that is itself an options dataclass (``newton``, ``mpc``, ``newton.armijo``) takes a mapping
@@ -65,6 +68,10 @@ def apply(config, values: dict, section: str = ""):
         tuples, true/false/yes/no/1/0 for booleans).
     section : str
         Where the values come from (``plan``, ``plan.newton``), for the messages.
+    strict : bool
+        Refuse every setting the resulting config does not read (its ``unused_fields``). False (a
+        file's table): say so on stderr for those whose value differs from the config's, and go on, so
+        that a config.toml an older flexarm wrote with every field still reads back.
 
     Returns
     -------
@@ -102,7 +109,7 @@ def apply(config, values: dict, section: str = ""):
             if not isinstance(value, dict):
                 raise ConfigError(f"{key}{where} is a table of settings, not a value; set e.g. {key}.NAME=VALUE")
             inner = changes.get(key, current)
-            changes[key] = apply(inner, value, f"{section}.{key}" if section else key)
+            changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict)
             continue
         changes[key] = _coerce(key, value, hints.get(key), current)
     try:
@@ -114,9 +121,17 @@ def apply(config, values: dict, section: str = ""):
     # a setting the run would not read is refused, not ignored (judged on the new config: the same
     # values may choose what it reads, as --set velocity_max=5 --set velocity_penalty=10 do)
     unused = sorted({key.partition(".")[0] for key in values} & set(getattr(new, "unused_fields", ())))
-    if unused:
+    if unused and strict:
         raise ConfigError(f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} {new.unused_reason}")
+    _note_unread([k for k in unused if getattr(new, k) != getattr(config, k)], new, section)
     return new
+
+
+def _note_unread(names, config, where: str) -> None:
+    """Say on stderr that a file's settings ``names`` are not read by ``config``'s run."""
+    if names:
+        print(f"flexarm: note: {', '.join(names)} in [{where}] {'is' if len(names) == 1 else 'are'} "
+              f"{config.unused_reason}; ignored", file=sys.stderr)
 
 
 def _arm(base: ArmParams, values: dict) -> ArmParams:
@@ -141,14 +156,19 @@ def parse_assignments(items) -> dict[str, str]:
     Raises
     ------
     ConfigError
-        If an item has no ``=`` or an empty key.
+        If an item has no ``=``, an empty key or value, or a key given twice (only one could be
+        honoured).
     """
     out = {}
     for item in items or ():
-        key, sep, value = item.partition("=")
-        if not sep or not key.strip():
+        key, sep, value = (part.strip() for part in item.partition("="))
+        if not sep or not key:
             raise ConfigError(f"expected KEY=VALUE, got {item!r}")
-        out[key.strip()] = value.strip()
+        if not value:
+            raise ConfigError(f"{key} is empty in {item!r}; give it a value (none, where a setting may be none)")
+        if key in out:
+            raise ConfigError(f"{key} is given twice ({key}={out[key]}, {key}={value}); give it once")
+        out[key] = value
     return out
 
 
@@ -184,6 +204,7 @@ def load(config, path: str | Path | None, section: str, sets=(), params=(), flag
     ValueError
         For an arm parameter out of its range.
     """
+    base, from_file = config, {}
     if path is not None:
         data = read_toml(path)
         unknown = sorted(set(data) - {"arm", section, "versions"})
@@ -193,14 +214,21 @@ def load(config, path: str | Path | None, section: str, sets=(), params=(), flag
             if "params" not in {f.name for f in dataclasses.fields(config)}:
                 raise ConfigError(f"{str(path)!r} has an [arm] table, which [{section}] does not take")
             config = apply(config, {"arm": data["arm"]}, "arm")
-        config = apply(config, data.get(section, {}), section)
+        from_file = data.get(section, {})
+        config = apply(config, from_file, section, strict=False)
+    before = config  # what the file left (its unread settings are noted already)
     if params:
         config = apply(config, {"arm": parse_assignments(params)}, "arm")
     values, flags = parse_assignments(sets), flags or {}
     both = sorted(set(values) & set(flags))
     if both:
         raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
-    return apply(config, {**values, **flags})
+    config = apply(config, {**values, **flags})
+    # a file's setting that a later one made unread (velocity_penalty, then --set velocity_max=none)
+    _note_unread(sorted(k for k in set(from_file) & set(getattr(config, "unused_fields", ()))
+                        if getattr(config, k) != getattr(base, k) and k not in getattr(before, "unused_fields", ())),
+                 config, section)
+    return config
 
 
 def to_dict(config) -> dict:

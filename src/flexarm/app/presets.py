@@ -45,7 +45,8 @@ class PlanConfig:
     """Horizon [samples], at most ``MAX_SAMPLES``."""
     # P1
     theta1_start_deg: float = -20.0
-    """P1: θ1 of the start equilibrium [deg] (θ2 = −θ1: link 2 hanging)."""
+    """P1: θ1 of the start equilibrium [deg] (link 2 hanging: θ2 = −θ1 for the pendubot; the acrobot's
+    puts the arm's centre of mass under joint 1, see :mod:`flexarm.model.equilibria`)."""
     theta1_end_deg: float = 30.0
     """P1: θ1 of the end equilibrium [deg]."""
     n_before: int = 7500
@@ -242,12 +243,17 @@ class TrackConfig:
 
     @property
     def unused_fields(self) -> tuple[str, ...]:
-        """Fields that do not set this run (a board controller brings its own weights): refused when set,
-        and left out of the config.toml a run writes."""
-        return () if self.controller in CONTROLLERS else ("Q", "R", "Q_T", "mpc")
+        """Fields that do not set this run: the MPC's settings for TV-LQR, TV-LQR's weights for the MPC
+        (it has its own in ``mpc``), both for a board controller (it brings its own weights). Refused
+        when set, and left out of the config.toml a run writes."""
+        return {"tvlqr": ("mpc",), "mpc": ("Q", "R", "Q_T")}.get(self.controller, ("Q", "R", "Q_T", "mpc"))
 
     @property
     def unused_reason(self) -> str:
+        if self.controller == "tvlqr":
+            return "the MPC's settings; 'track tvlqr' does not read them"
+        if self.controller == "mpc":
+            return "TV-LQR's weights; the MPC reads its own (mpc.Q, mpc.R, mpc.Q_T)"
         return f"for TV-LQR or the MPC; the board controller {self.controller!r} brings its own weights"
 
     def _check_board_controller(self):

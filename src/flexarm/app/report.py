@@ -155,7 +155,7 @@ def _tables(data: dict, key: str, known) -> dict:
 
 def _apply(cfg, table: dict, section: str, *fixed: str):
     """``config.apply``, refusing a change of the ``fixed`` fields, which name what the table is for."""
-    new = config.apply(cfg, table, section)
+    new = config.apply(cfg, table, section, strict=False)
     for name in fixed:
         if getattr(new, name) != getattr(cfg, name):
             raise ConfigError(f"[{section}] {name} = {getattr(new, name)!r} is not this entry's own "

@@ -95,9 +95,10 @@ class RobustnessConfig:
             v = getattr(self, name)
             if int(v) != v or v < 1:
                 raise ValueError(f"{name} must be a positive integer, got {v!r}")
-        if len(self.eps) != 4 or min(self.eps) <= 0:
-            raise ValueError(f"eps must be 4 positive tolerances, got {self.eps!r}")
-        for name in ("model_scale", "friction_offset", "torque_lag", "push_width", "push_amplitude"):
+        if len(self.eps) != 4 or not all(0 < e < math.inf for e in self.eps):
+            raise ValueError(f"eps must be 4 finite positive tolerances, got {self.eps!r}")
+        for name in ("model_scale", "friction_offset", "torque_lag", "push_width", "push_amplitude",
+                     "region_theta1", "region_theta2"):
             lo_hi = getattr(self, name)  # a swept range: two finite numbers, the low one first
             if len(lo_hi) != 2 or not all(math.isfinite(v) for v in lo_hi) or not lo_hi[0] < lo_hi[1]:
                 raise ValueError(f"{name} must be a range low,high of two finite numbers, low < high, got {lo_hi!r}")

@@ -33,8 +33,8 @@ class _PlainLogFormatter(LogFormatterSciNotation):
         return re.sub(r"\^\{(-?\d+)\}", lambda e: e.group(1).translate(self._SUPERSCRIPTS), body)
 
 
-def _fixed_margins(fig: Figure, rows: int = 1, left: float = 0.85, right: float = 0.15, top: float = 0.45,
-                   bottom: float = 0.5, gap: float = 0.12) -> None:
+def _fixed_margins(fig: Figure, rows: int = 1, left: float = 0.95, right: float = 0.15, top: float = 0.45,
+                   bottom: float = 0.5, gap: float = 0.2) -> None:
     """Margins and the gap between stacked panels fixed in inches. These figures' labels have a known
     size, and a layout engine would measure every text of a figure on each save: half its drawing time."""
     w, h = fig.get_size_inches()
@@ -365,7 +365,7 @@ def board_timeseries(time, xs, taus, torque_limit: float, resetting=None, title:
     """
     fig, axes = _rows(3, title)
     wrapped = (xs[:, :2] + np.pi) % (2 * np.pi) - np.pi  # readable even when the arm spins
-    panels = ((wrapped, ("q₁", "q₂"), "angle, wrapped [rad]", (-np.pi, 0.0, np.pi)),
+    panels = ((wrapped, ("q₁", "q₂"), "q, wrapped [rad]", (-np.pi, 0.0, np.pi)),
               (xs[:, 2:], ("q̇₁", "q̇₂"), "velocity [rad/s]", (0.0,)),
               (taus, ("τ₁", "τ₂"), "torque [N m]", (-torque_limit, 0.0, torque_limit)))
     for ax, (ys, names, label, lines) in zip(axes, panels):
