@@ -12,7 +12,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from flexarm.control.mpc import MPCOptions
+from flexarm.control.mpc import MPCOptions, refuse_riccati_bounds
 from flexarm.model.params import ArmParams
 from flexarm.ocp.newton import NewtonOptions
 from flexarm.sim.goal import DEFAULT_TOLERANCE
@@ -231,6 +231,8 @@ class TrackConfig:
         ArmParams().with_overrides(list(self.mismatch))  # names, numbers, none twice: refused here, before any run
         if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
             raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
+        if self.controller == "mpc":
+            refuse_riccati_bounds(self.mpc)  # here, before a plan is solved for it
         if self.torque_limit is not None and not self.torque_limit > 0:
             raise ValueError(f"torque_limit must be > 0 (or none for no limit), got {self.torque_limit!r}")
         if len(self.goal_tolerance) != 4 or not min(self.goal_tolerance) > 0:

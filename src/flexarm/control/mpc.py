@@ -90,6 +90,15 @@ class MPCOptions:
             raise ValueError(f"MPCOptions.Q and Q_T are diagonals of 4 numbers, got {self.Q!r}, {self.Q_T!r}")
 
 
+def refuse_riccati_bounds(options: MPCOptions) -> None:
+    """The Riccati MPC has no constraints: a bound given to it is refused (ValueError), not ignored."""
+    if options.solver == "riccati":
+        bounds = [n for n in ("u_max", "velocity_max") if getattr(options, n) is not None]
+        if bounds:
+            raise ValueError(f"{', '.join(bounds)} bound{'s' if len(bounds) == 1 else ''} the QP solvers (active-set, "
+                             "osqp, cvxpy); the Riccati MPC would ignore it")
+
+
 class _MPC(Tracker):
     """Shared set-up: weights, the terminal weights P_e for every window end, the window bounds."""
 
@@ -214,10 +223,7 @@ class LQMPC(_MPC):
     solver = "riccati"
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
-        bounds = [n for n in ("u_max", "velocity_max") if getattr(options, n) is not None]
-        if bounds:  # the Riccati MPC has no constraints: a bound given to it is refused, not ignored
-            raise ValueError(f"{', '.join(bounds)} bound{'s' if len(bounds) == 1 else ''} the QP solvers (active-set, "
-                             "osqp, cvxpy); the Riccati MPC would ignore it")
+        refuse_riccati_bounds(options)
         super().__init__(model, xs_ref, us_ref, options)
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K

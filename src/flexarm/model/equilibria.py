@@ -94,9 +94,9 @@ def equilibrium(params: ArmParams | TwoLinkArm, theta1: float, k: int = 0) -> Eq
     else:
         s = -p.d / p.e * np.sin(theta1)
         if abs(s) > 1.0:
-            raise ValueError(f"the acrobot has no equilibrium with θ1 = {theta1:.6g} rad: its motor on joint 2 "
-                             f"cannot put the centre of mass under or over joint 1 (needs |sin θ1| ≤ e/d = "
-                             f"{p.e / p.d:.4g})")
+            raise ValueError(f"the acrobot has no equilibrium with θ1 = {theta1:.6g} rad ({np.rad2deg(theta1):.6g}°): "
+                             "its motor on joint 2 cannot put the centre of mass under or over joint 1 (needs "
+                             f"|sin θ1| ≤ e/d = {p.e / p.d:.4g})")
         link2 = k * np.pi + (-1) ** (int(k) % 2) * np.arcsin(s)
         u = np.array([p.e * s])
     x = np.array([theta1, link2 - theta1, 0.0, 0.0])
