@@ -239,6 +239,8 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track tvlqr --set solution={d}/p1/solution.npz --out {d}/p1 --force", "holds this command's input"),
     ("track tvlqr --problem p1 --set plant_integrator=", "plant_integrator is empty"),
     ("plan p1 --set dt=0.001 --set dt=0.002", "dt is given twice"),
+    ("benchmark --list --controller foo", "--list prints the board controllers and runs nothing; --controller"),
+    ("benchmark performance-v2 --list", "runs nothing; BOARD"),
 ]
 
 

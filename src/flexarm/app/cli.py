@@ -471,6 +471,10 @@ def _grid(text: str) -> tuple[int, int, int]:
     return n, r, k
 
 
+BENCHMARK_DEFAULTS = {"controller": "tvlqr-baseline", "preset": "dp-c1.1", "out": "benchmark"}
+"""The defaults of ``benchmark``'s options (``--list`` refuses any other value: it would be ignored)."""
+
+
 def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
@@ -482,6 +486,11 @@ def cmd_benchmark(args) -> int:
     from flexarm.benchmark.robustness_v2 import steps
 
     if args.list:
+        given = [f"--{k}" for k, v in BENCHMARK_DEFAULTS.items() if getattr(args, k) != v] + [
+            f"--{k}" for k in ("grid", "seed", "strict", "compare", "force") if getattr(args, k) not in (None, False)]
+        if args.board is not None or given:
+            raise ConfigError(f"--list prints the board controllers and runs nothing; "
+                              f"{', '.join((['BOARD'] if args.board is not None else []) + given)} would be ignored")
         for name, text in CONTROLLERS.items():
             print(f"{name}: {text}")
         return 0
@@ -840,8 +849,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("benchmark", help="a controller on a RealAIGym board (robustness-v2, performance-v2, global): "
                                          "row.json")
     p.add_argument("board", nargs="?", help="robustness-v2, performance-v2 or global")
-    p.add_argument("--controller", default="tvlqr-baseline", help="a board controller (--list)")
-    p.add_argument("--preset", default="dp-c1.1", help="the benchmark plant (see 'flexarm presets')")
+    p.add_argument("--controller", default=BENCHMARK_DEFAULTS["controller"], help="a board controller (--list)")
+    p.add_argument("--preset", default=BENCHMARK_DEFAULTS["preset"], help="the benchmark plant (see 'flexarm presets')")
     p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PUSH",
                    help="robustness-v2's grid (default the suite's 21,10,50; its reduced one: 7,3,10)")
     p.add_argument("--seed", type=int, help="robustness-v2: seed of the noise and of the pulse profiles (default 0)")
@@ -849,7 +858,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)")
     p.add_argument("--compare", action="store_true", help="print the published leaderboard rows beside")
     p.add_argument("--list", action="store_true", help="list the board controllers")
-    p.add_argument("--out", default="benchmark", metavar="DIR", help="output directory (default benchmark)")
+    p.add_argument("--out", default=BENCHMARK_DEFAULTS["out"], metavar="DIR", help="output directory (default benchmark)")
     p.add_argument("--force", action="store_true", help="replace a directory that already has files")
     p.set_defaults(func=cmd_benchmark)
 
