@@ -695,19 +695,14 @@ def _check_save(save: str, force: bool, fps: int, realtime: float) -> None:
     that is not positive (or above a GIF's 50), a playback speed that is not finite and positive."""
     import tempfile
 
-    if fps is None or fps < 1:
-        raise ValueError(f"--fps must be a positive number of frames per second, got {fps!r}")
-    if not 0 < realtime < np.inf:
-        raise ValueError(f"--realtime must be a finite playback speed > 0, got {realtime!r}")
-    if Path(save).suffix.lower() == ".gif" and fps > 50:
-        raise ValueError(f"a GIF shows at most 50 frames per second (its delays are whole centiseconds), got --fps {fps}")
+    from flexarm.viz.animation import check_export
+
     path = Path(save)
     if path.is_dir():
         raise ValueError(f"--save {save!r} is a directory; name a .gif or .mp4 file")
     if path.exists() and not force:
         raise ValueError(f"--save {save!r} exists; pass --force to replace it")
-    if path.suffix.lower() not in (".gif", ".mp4"):
-        raise ValueError(f"--save must end in .gif or .mp4, got {save!r}")
+    check_export(path, fps, realtime, flag="--")
     existing = next(p for p in [path.parent, *path.parent.parents] if p.exists())  # the rest is made
     if not existing.is_dir():
         raise ValueError(f"cannot write --save {save!r}: {str(existing)!r} is not a directory")

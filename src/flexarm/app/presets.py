@@ -248,15 +248,11 @@ class TrackConfig:
         """Fields that do not set this run: the MPC's settings for TV-LQR, TV-LQR's weights for the MPC
         (it has its own in ``mpc``), both for a board controller (it brings its own weights). Refused
         when set, and left out of the config.toml a run writes."""
-        return {"tvlqr": ("mpc",), "mpc": ("Q", "R", "Q_T")}.get(self.controller, ("Q", "R", "Q_T", "mpc"))
+        return UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)[0]
 
     @property
     def unused_reason(self) -> str:
-        if self.controller == "tvlqr":
-            return "the MPC's settings; 'track tvlqr' does not read them"
-        if self.controller == "mpc":
-            return "TV-LQR's weights; the MPC reads its own (mpc.Q, mpc.R, mpc.Q_T)"
-        return f"for TV-LQR or the MPC; the board controller {self.controller!r} brings its own weights"
+        return UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)[1].format(controller=self.controller)
 
     def _check_board_controller(self):
         from flexarm.benchmark.controllers import CONTROLLERS as BOARD
@@ -277,6 +273,12 @@ class TrackConfig:
             raise ValueError(f"{', '.join(own)} {'is' if len(own) == 1 else 'are'} {self.unused_reason}")
 
 
+UNREAD_BY = {"tvlqr": (("mpc",), "the MPC's settings; 'track tvlqr' does not read them"),
+             "mpc": (("Q", "R", "Q_T"), "TV-LQR's weights; the MPC reads its own (mpc.Q, mpc.R, mpc.Q_T)")}
+"""TrackConfig's fields each tracker does not read, and why (:attr:`TrackConfig.unused_fields`)."""
+UNREAD_BY_BOARD = (("Q", "R", "Q_T", "mpc"),
+                   "for TV-LQR or the MPC; the board controller {controller!r} brings its own weights")
+"""The same for a board controller."""
 CONTROLLERS = ("tvlqr", "mpc")
 """The report's trackers of a plan; ``track`` also runs the board controllers."""
 

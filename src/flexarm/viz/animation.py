@@ -315,6 +315,22 @@ def frame_plan(time, fps: float, realtime: float, gif: bool) -> tuple[np.ndarray
     return samples, durations
 
 
+def check_export(path, fps, realtime, flag: str = "") -> None:
+    """Refuse (ValueError) an export :func:`export` cannot write: a path not ending in .gif or .mp4, a
+    frame rate that is not a positive number (above 50 for a GIF, whose delays are whole centiseconds),
+    a playback speed that is not finite and positive. ``flag``: how the caller names the settings
+    ('--' for the command line's --fps, --realtime)."""
+    if Path(path).suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"{flag}save must end in .gif or .mp4, got {str(path)!r}")
+    if fps is None or not fps > 0:
+        raise ValueError(f"{flag}fps must be a positive number of frames per second, got {fps!r}")
+    if not 0 < realtime < np.inf:
+        raise ValueError(f"{flag}realtime must be a finite playback speed > 0, got {realtime!r}")
+    if Path(path).suffix.lower() == ".gif" and fps > 50:
+        raise ValueError(f"a GIF shows at most 50 frames per second (its delays are whole centiseconds), "
+                         f"got {flag}fps {fps}")
+
+
 def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, realtime: float = 1.0,
            size=(480, 360), progress=None) -> Path:
     """Write the scene to a GIF (Pillow) or MP4 (imageio-ffmpeg), with no display needed.
@@ -326,13 +342,8 @@ def export(trace: Trace, params: ArmParams, path: str | Path, fps: int = 20, rea
     from flexarm._io import atomic_path
 
     path = Path(path)
+    check_export(path, fps, realtime)
     suffix = path.suffix.lower()
-    if suffix not in (".gif", ".mp4"):
-        raise ValueError(f"export path must end in .gif or .mp4, got {str(path)!r}")
-    if not (fps > 0 and realtime > 0):
-        raise ValueError(f"fps and realtime must be > 0, got fps = {fps!r}, realtime = {realtime!r}")
-    if suffix == ".gif" and fps > 50:
-        raise ValueError(f"a GIF shows at most 50 frames per second (its delays are whole centiseconds), got fps = {fps}")
     samples, durations = frame_plan(trace.time, fps, realtime, gif=suffix == ".gif")
     scene = Scene(trace, params, size, buttons=False)
     frames = []
