@@ -3,7 +3,15 @@ import pytest
 import numpy as np
 
 from flexarm import ArmParams, TwoLinkArm
+from flexarm.app.pipeline import solve_plan
+from flexarm.app.presets import P2
 from flexarm.ocp.newton import _direction, trial_cost
+
+
+@pytest.fixture(scope="session")
+def p2_plan():
+    """P2, the report's swing-up: (problem, solution), solved once per session (each worker's); read only."""
+    return solve_plan(P2)
 
 
 @pytest.fixture

@@ -211,7 +211,7 @@ def test_the_example_scores_a_users_controller():
 
     from flexarm.benchmark import score
 
-    path = Path(__file__).resolve().parents[1] / "examples" / "own_controller.py"
+    path = Path(__file__).resolve().parents[2] / "examples" / "own_controller.py"
     spec = importlib.util.spec_from_file_location("own_controller", path)
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)

@@ -78,8 +78,8 @@ def test_infeasible_bounds_are_reported():
 
 
 @pytest.fixture(scope="module")
-def p2():
-    problem, sol = solve_plan(P2)
+def p2(p2_plan):
+    problem, sol = p2_plan
     return problem.model, sol
 
 

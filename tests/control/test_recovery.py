@@ -32,6 +32,7 @@ def test_after_a_surprise_the_planned_recovery_is_up_sooner_and_holds_the_top(ru
     assert np.abs(planned.us).max() <= 6.0
 
 
+@pytest.mark.slow  # the 60 s board through the NMPC called per sample
 def test_the_global_board_of_the_planned_recovery():
     from flexarm.benchmark.controllers import build
 

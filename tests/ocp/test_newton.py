@@ -27,8 +27,8 @@ def p1():
 
 
 @pytest.fixture(scope="module")
-def p2():
-    return solve_plan(P2)
+def p2(p2_plan):
+    return p2_plan
 
 
 @pytest.fixture(scope="module")

@@ -87,12 +87,13 @@ def test_kinematics_hanging_and_upright(arm):
     assert np.allclose(tip, [0, 2.0])
 
 
+@pytest.mark.slow  # sympy regenerates every expression: half a minute
 def test_generated_derivatives_are_up_to_date():
     """Regenerating from the symbolic model reproduces the committed file exactly."""
     import importlib.util
     from pathlib import Path
 
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     spec = importlib.util.spec_from_file_location("gen", root / "tools" / "generate_derivatives.py")
     gen = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(gen)

@@ -13,12 +13,12 @@ from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, de
                                 push_profiles, score, success_curves, _plant_of)
 from flexarm.sim.loop import simulate
 
-BASELINE = Path(__file__).parent / "data" / "robustness_quick.json"
+BASELINE = Path(__file__).parents[1] / "data" / "robustness_quick.json"
 
 
 @pytest.fixture(scope="module")
-def p2():
-    problem, sol = solve_plan(P2)
+def p2(p2_plan):
+    problem, sol = p2_plan
     return problem.model, sol
 
 

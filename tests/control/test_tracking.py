@@ -17,8 +17,8 @@ UPRIGHT = np.array([np.pi, 0.0, 0.0, 0.0])
 
 
 @pytest.fixture(scope="module")
-def p2():
-    problem, sol = solve_plan(P2)
+def p2(p2_plan):
+    problem, sol = p2_plan
     assert sol.success
     return problem.model, sol
 

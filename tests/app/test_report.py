@@ -28,6 +28,8 @@ from flexarm.app.report import BOUNDED_RUN, job_config, may_miss, run_all, track
 from flexarm.ocp.solution import Solution
 from flexarm.sim.trace import Trace
 
+pytestmark = pytest.mark.slow  # the whole main job runs once for the module (two minutes)
+
 GIVEN = """
 [plans.p1.newton]
 tol = 1e-6
@@ -245,7 +247,7 @@ def test_the_animation_plays_in_real_time(results):
 
 
 def test_robustness_figures_have_units_and_colour_keys():
-    curves = json.loads((Path(__file__).parent / "data" / "robustness_quick.json").read_text())["curves"]
+    curves = json.loads((Path(__file__).parents[1] / "data" / "robustness_quick.json").read_text())["curves"]
     pushes = plotting.robustness_curves(curves, "pushes")
     ax = pushes.axes[0]
     assert not ax.lines  # outcomes per profile, not a line through 0 and 1
