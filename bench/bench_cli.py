@@ -20,7 +20,7 @@ TARGETS = {"plan": 1.5, "help": 0.5}
 """Seconds aimed at for the whole warm `flexarm plan p1` (issue #14) and for `flexarm --help`."""
 
 
-FIRST_KERNEL = ("import numpy as np; from flexarm.model.arm import TwoLinkArm; from flexarm.model.params import "
+FIRST_KERNEL = ("import numpy as np; from flexarm.model.arm import TwoLinkArm; from flexarm.physics.params import "
                 "ArmParams; TwoLinkArm(ArmParams()).jacobians(np.zeros(4), np.zeros(1))")
 """The least a plan does before it solves: start numba and load one kernel from flexarm's cache."""
 

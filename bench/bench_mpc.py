@@ -11,8 +11,10 @@ import time
 
 import numpy as np
 
-from flexarm.app.pipeline import run_track, solve_plan
-from flexarm.app.presets import P2, P3
+from flexarm.app.pipeline import run_track
+from flexarm.ocp.plans import solve_plan
+from flexarm.app.presets import P3
+from flexarm.ocp.plans import P2
 from flexarm.control import MPCOptions, make_mpc
 from flexarm.control.mpc import qp_work, window_qp
 from flexarm.control.qp import solve_least_distance

@@ -34,8 +34,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 from baseline_numpy import NumpyArm, newton as numpy_newton  # noqa: E402
 
 from flexarm import _kernels as K  # noqa: E402
-from flexarm.app.pipeline import build_problem, solve_plan  # noqa: E402
-from flexarm.app.presets import P1  # noqa: E402
+from flexarm.ocp.plans import build_problem, solve_plan# noqa: E402
+from flexarm.ocp.plans import P1# noqa: E402
 from flexarm.ocp.lq import solve_lq  # noqa: E402
 from flexarm.ocp.newton import _Damping, _direction, _Workspace, solve_newton, trial_cost  # noqa: E402
 
@@ -309,7 +309,7 @@ def kernel_times(problem, sol, repeats=30):
 def compile_times():
     """Seconds to import flexarm and solve a tiny P1 in a fresh process: once with an empty numba cache
     (compiles everything), once more reusing it."""
-    code = ("import time; t=time.perf_counter(); import dataclasses; from flexarm.app.presets import P1; from flexarm.app.pipeline import solve_plan; "
+    code = ("import time; t=time.perf_counter(); import dataclasses; from flexarm.ocp.plans import P1, solve_plan; "
             "solve_plan(dataclasses.replace(P1, T=300, n_before=100, n_transition=100)); print(time.perf_counter()-t)")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)

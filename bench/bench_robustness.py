@@ -9,8 +9,10 @@ import time
 import numpy as np
 
 from flexarm.control import LQMPC
-from flexarm.app.presets import P2, P3, P4
-from flexarm.app.pipeline import build_controller, solve_plan
+from flexarm.app.presets import P3, P4
+from flexarm.ocp.plans import P2
+from flexarm.app.pipeline import build_controller
+from flexarm.ocp.plans import solve_plan
 from flexarm.sim.loop import NO_ESTIMATOR, run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 

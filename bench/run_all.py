@@ -20,8 +20,9 @@ import bench_cli  # noqa: E402
 import bench_mpc  # noqa: E402
 import bench_newton  # noqa: E402
 
-from flexarm.app.pipeline import campaign_controllers, solve_plan  # noqa: E402
-from flexarm.app.presets import P2  # noqa: E402
+from flexarm.app.pipeline import campaign_controllers
+from flexarm.ocp.plans import solve_plan# noqa: E402
+from flexarm.ocp.plans import P2# noqa: E402
 from flexarm.robustness.campaign import RobustnessConfig, run_campaign  # noqa: E402
 
 

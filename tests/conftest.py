@@ -3,8 +3,8 @@ import pytest
 import numpy as np
 
 from flexarm import ArmParams, TwoLinkArm
-from flexarm.app.pipeline import solve_plan
-from flexarm.app.presets import P2
+from flexarm.ocp.plans import solve_plan
+from flexarm.ocp.plans import P2
 from flexarm.ocp.newton import _direction, trial_cost
 
 

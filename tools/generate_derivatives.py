@@ -1,4 +1,4 @@
-"""Generate ``src/flexarm/model/_generated.py``: the arm's dynamics, forward and inverse, and the exact
+"""Generate ``src/flexarm/physics/_generated.py``: the arm's dynamics, forward and inverse, and the exact
 derivatives of its accelerations, all from one symbolic model.
 
 Run from the repository root with ``python tools/generate_derivatives.py``; the output is committed and
@@ -20,12 +20,12 @@ from pathlib import Path
 
 import sympy as sp
 
-OUT = Path(__file__).resolve().parents[1] / "src" / "flexarm" / "model" / "_generated.py"
+OUT = Path(__file__).resolve().parents[1] / "src" / "flexarm" / "physics" / "_generated.py"
 
 X = sp.symbols("x1 x2 x3 x4", real=True)
 U, TAU1, TAU2, QDD1, QDD2 = sp.symbols("u tau1 tau2 qdd1 qdd2", real=True)
 P = sp.symbols("a b c d e f1 f2 h cf1 cf2 act1 act2", real=True)
-"""The kernels' parameter vector p, in this order (flexarm.model.params.JointParams.vector)."""
+"""The kernels' parameter vector p, in this order (flexarm.physics.params.JointParams.vector)."""
 
 
 def model():
@@ -71,7 +71,7 @@ def emit(name, doc, inputs, outputs, returns: bool):
     subs, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("w"))
     args = ", ".join(str(s) for s in inputs) + ", p" + ("" if returns else ", out")
     lines = [
-        "@njit(cache=True, error_model=\"numpy\", fastmath={\"contract\"})",
+        "@njit(cache=True, error_model=\"numpy\")",  # no FMA contraction: see _kernels/layout.FAST
         f"def {name}({args}):",
         f'    """{doc}"""',
         _unpack(outputs),

@@ -13,7 +13,7 @@ Run from the repository root: ``python tools/global_recovery_bound.py`` (about 1
 """
 import numpy as np
 
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.benchmark import performance
 from flexarm.benchmark.boards import board_row
 from flexarm.benchmark.controllers import build

@@ -24,14 +24,14 @@ _LAZY = {"DiscreteModel": "flexarm.model.discretize", "Integrator": "flexarm.mod
          "discretize": "flexarm.model.discretize", "euler": "flexarm.model.discretize",
          "rk4": "flexarm.model.discretize", "Equilibrium": "flexarm.model.equilibria",
          "equilibrium": "flexarm.model.equilibria", "equilibrium_family": "flexarm.model.equilibria",
-         "TwoLinkArm": "flexarm.model.arm", "ArmParams": "flexarm.model.params"}
+         "TwoLinkArm": "flexarm.model.arm", "ArmParams": "flexarm.physics.params"}
 """Public name -> the module it is imported from on first use."""
 
 if TYPE_CHECKING:
     from flexarm.model.arm import TwoLinkArm
     from flexarm.model.discretize import DiscreteModel, Integrator, discretize, euler, rk4
     from flexarm.model.equilibria import Equilibrium, equilibrium, equilibrium_family
-    from flexarm.model.params import ArmParams
+    from flexarm.physics.params import ArmParams
 
 
 def __getattr__(name: str):

@@ -4,6 +4,8 @@ import json
 import numpy as np
 import pytest
 
+from golden import P1_COST
+
 from flexarm.app.cli import main
 
 
@@ -28,7 +30,7 @@ def test_plan_track_score_chain(tmp_path, capsys):
     plan, track = tmp_path / "p1", tmp_path / "tvlqr"
     assert main(["plan", "p1", "--out", str(plan), "--set", "newton.tol=1e-6"]) == 0
     s = json.loads((plan / "summary.json").read_text())
-    assert s["converged"] and s["problem"] == "p1" and s["cost"] == pytest.approx(2245.5772, rel=1e-6)
+    assert s["converged"] and s["problem"] == "p1" and s["cost"] == pytest.approx(P1_COST, rel=1e-6)
     assert {"iterations", "final_state", "wall_time_s", "status"} <= set(s)
     assert (plan / "figures" / "p1_armijo_00.png").exists() and "tol = 1e-06" in (plan / "config.toml").read_text()
     assert main(["track", "tvlqr", "--solution", str(plan / "solution.npz"), "--delta", "0.3,-0.4,0,0",

@@ -61,11 +61,12 @@ def test_plot_draws_a_runs_figures_again_without_solving_or_running(tmp_path, ca
     for p in (plan / "figures").iterdir():
         p.unlink()
     from flexarm.app import pipeline
+    from flexarm.ocp import plans
 
     def never(*args, **kwargs):
         raise AssertionError("plot re-ran a solve or a run")
 
-    monkeypatch.setattr(pipeline, "solve_plan", never)
+    monkeypatch.setattr(plans, "solve_plan", never)
     monkeypatch.setattr(pipeline, "run_track", never)
     capsys.readouterr()
     assert main(["plot", str(plan)]) == 0
@@ -151,5 +152,5 @@ def test_the_kernel_cache_key_covers_what_kernels_reach_and_not_the_command_line
         "__init__.py", "kernels.py", "consts.py", "sub/__init__.py", "sub/helper.py", "more.py", "other.py", "vec.py"}
     real = {p.relative_to(Path(flexarm.__file__).parent).as_posix() for p in kernel_sources(
         Path(flexarm.__file__).parent)}
-    assert {"_kernels/riccati.py", "model/_generated.py", "ocp/newton.py", "sim/loop.py"} <= real
+    assert {"_kernels/riccati.py", "physics/_generated.py", "ocp/newton.py", "sim/loop.py"} <= real
     assert not real & {"viz/plotting.py", "app/cli.py", "app/artifacts.py"}

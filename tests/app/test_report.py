@@ -23,7 +23,8 @@ from flexarm.app.cli import main
 from flexarm.errors import ConfigError
 from flexarm.sim.goal import RunStatus
 from flexarm.sim.metrics import tracking_metrics
-from flexarm.app.pipeline import run_track, solve_plan
+from flexarm.app.pipeline import run_track
+from flexarm.ocp.plans import solve_plan
 from flexarm.app.report import BOUNDED_RUN, job_config, may_miss, run_all, tracking_runs
 from flexarm.ocp.solution import Solution
 from flexarm.sim.trace import Trace

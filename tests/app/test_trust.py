@@ -13,7 +13,7 @@ from flexarm.app.cli import main
 from flexarm.control import TVLQR, MPCOptions, OSQPMPC
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, RunStatus, run_status, within
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.app.pipeline import run_robustness
 from flexarm.robustness.campaign import QUICK
 from flexarm.sim.loop import simulate

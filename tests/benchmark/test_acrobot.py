@@ -3,8 +3,10 @@ and held by TV-LQR, through the same commands as the pendubot's."""
 import numpy as np
 import pytest
 
-from flexarm.app.pipeline import nominal_plan, solve_plan
-from flexarm.app.presets import PLANTS
+from golden import ACROBOT_SWINGUP_COST
+
+from flexarm.ocp.plans import nominal_plan, solve_plan
+from flexarm.presets import PLANTS
 from flexarm.benchmark.boards import run_performance_v2
 from flexarm.benchmark.controllers import build
 from flexarm.benchmark.robustness_v2 import steps
@@ -31,7 +33,7 @@ def test_the_acrobot_reference_starts_hanging_and_pumps_at_the_slowest_mode():
 def test_the_resonant_swing_up_converges_to_upright_within_the_limit(plan):
     problem, sol = plan
     assert sol.success and [s["hessian"] for s in sol.info["stages"]] == ["regularized", "exact"]
-    assert sol.cost == pytest.approx(4440.798372, rel=1e-6)
+    assert sol.cost == pytest.approx(ACROBOT_SWINGUP_COST, rel=1e-6)
     assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-3)
     assert np.abs(sol.us).max() <= 6.0
     rolled = problem.model.rollout(sol.xs[0], sol.us[:-1])  # the plan is a trajectory of the model

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from flexarm.app.cli import main
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.benchmark import make_controller
 from flexarm.benchmark import performance
 from flexarm.benchmark.boards import robustness_runs, run_performance_v2, run_robustness_v2

@@ -6,6 +6,8 @@ import json
 import numpy as np
 import pytest
 
+from golden import BOARD_ROWS
+
 from flexarm.benchmark import designs, score, tuning
 from flexarm.benchmark.boards import board_row
 from flexarm.benchmark.controllers import ExternalController, build
@@ -27,7 +29,7 @@ def test_each_design_swings_up_and_holds_the_nominal_pendubot(controller):
 def test_the_plan_that_weighs_its_torque_rate_tops_performance_v2():
     row = score("performance-v2", build("tvlqr-rate", "dp-c1.1", steps(10.0, 0.002)))
     smooth = score("performance-v2", build("tvlqr-smooth", "dp-c1.1", steps(10.0, 0.002)))
-    assert row["score"] == pytest.approx(0.700346, abs=2e-6) and row["score"] >= 0.70  # the issue's target
+    assert row["score"] == pytest.approx(BOARD_ROWS["performance-v2", "tvlqr-rate", "dp-c1.1"][0], abs=1e-9) and row["score"] >= 0.70  # the issue's target
     assert row["criteria"]["tau_smoothness"] < 0.95 * smooth["criteria"]["tau_smoothness"]
 
 
@@ -107,6 +109,7 @@ def test_a_search_trial_proposes_a_design_and_scores_it():
     assert tuning.evaluate(bad, "dp-c1.1")["robustness"] == 0.0
 
 
+@pytest.mark.slow  # starts a local Dask cluster
 def test_a_search_on_a_dask_cluster_scores_each_proposed_design_as_here():
     """Trials proposed in batches and scored on Dask workers: each trial's score is the design's own
     (evaluated here again), and trial 0 is the base design."""

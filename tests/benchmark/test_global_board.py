@@ -3,7 +3,7 @@ uptime and swing-up count on hand-made runs, and whole runs with controllers who
 import numpy as np
 import pytest
 
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.benchmark.global_policy import (GlobalPolicy, ResetPID, gravity_torque, n_swingups, reset_schedule,
                                              run_global, uptime)
 from flexarm.errors import SolverError

@@ -4,7 +4,7 @@ delay is the true one, and a smaller error than the measurement's under velocity
 import numpy as np
 import pytest
 
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.control.estimator import estimate
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize

@@ -4,7 +4,7 @@ never raises the window's cost."""
 import numpy as np
 import pytest
 
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.benchmark import designs
 from flexarm.benchmark.controllers import build
 from flexarm.benchmark.global_policy import GlobalPolicy, run_global

@@ -6,8 +6,6 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flexarm.app.pipeline import solve_plan
-from flexarm.app.presets import P2
 from flexarm.control import MPCOptions, make_mpc
 from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
 from flexarm.errors import SolverError

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from flexarm.app.pipeline import run_board_track
-from flexarm.app.presets import PLANTS, TrackConfig
+from flexarm.app.presets import TrackConfig
+from flexarm.presets import PLANTS
 from flexarm.benchmark import performance, score
 
 ARM = PLANTS["dp-c1.1"].params
@@ -23,6 +24,7 @@ def runs():
             for name in ("nmpc-global", "nmpc-recover")}
 
 
+@pytest.mark.slow  # the NMPC called per sample through four surprises
 def test_after_a_surprise_the_planned_recovery_is_up_sooner_and_holds_the_top(runs):
     plain, planned = runs["nmpc-global"], runs["nmpc-recover"]
     assert plain.ok and planned.ok  # both end upright at rest (in some turn)

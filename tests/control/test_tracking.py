@@ -7,8 +7,10 @@ import pytest
 from flexarm.control import TVLQR, CvxpyMPC, LQMPC, MPCOptions, OSQPMPC
 from flexarm.sim.goal import RunStatus, wrapped_error
 from flexarm.sim.metrics import tracking_metrics
-from flexarm.app.presets import P1, P2, P3, P3_LARGE, P4
-from flexarm.app.pipeline import build_controller, run_track, solve_plan
+from flexarm.app.presets import P3, P3_LARGE, P4
+from flexarm.ocp.plans import P1
+from flexarm.app.pipeline import build_controller, run_track
+from flexarm.ocp.plans import solve_plan
 from flexarm.sim.loop import simulate
 from flexarm.sim.plant import Plant
 from flexarm.sim.trace import Trace

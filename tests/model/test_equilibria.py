@@ -43,7 +43,7 @@ def test_named_upright():
 def test_acrobot_equilibria_are_rest_points_with_the_mass_centre_over_joint_1(theta1, k):
     """With the motor on joint 2, joint 1 is free: a rest point puts the whole arm's centre of mass on
     the vertical through joint 1, and the held torque is on joint 2."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.model.arm import TwoLinkArm
 
     arm = TwoLinkArm(PLANTS["dp-acrobot-c1.1"].params)

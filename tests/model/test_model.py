@@ -97,4 +97,4 @@ def test_generated_derivatives_are_up_to_date():
     spec = importlib.util.spec_from_file_location("gen", root / "tools" / "generate_derivatives.py")
     gen = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(gen)
-    assert gen.main() == (root / "src" / "flexarm" / "model" / "_generated.py").read_text()
+    assert gen.main() == (root / "src" / "flexarm" / "physics" / "_generated.py").read_text()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from flexarm import ArmParams, TwoLinkArm, ConfigError
-from flexarm.model.params import JointParams
+from flexarm.physics.params import JointParams
 from conftest import random_params
 
 

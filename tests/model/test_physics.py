@@ -6,7 +6,7 @@ import numpy as np
 
 from flexarm import TwoLinkArm
 from flexarm import _kernels as K
-from flexarm.model._generated import accel, accel_torques, inverse_dynamics, partial_inverse_dynamics
+from flexarm.physics._generated import accel, accel_torques, inverse_dynamics, partial_inverse_dynamics
 from flexarm.sim.plant import _plant_step
 from conftest import random_params
 

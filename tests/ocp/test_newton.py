@@ -4,6 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from golden import P1_COST, P2_COST
+
 from flexarm import ArmParams, TwoLinkArm
 from flexarm.ocp.cost import TrackingCost
 from flexarm.model.discretize import euler
@@ -13,8 +15,8 @@ from flexarm.ocp.linesearch import ArmijoOptions
 from flexarm.ocp.lq import NotConvexError, solve_lq
 from flexarm.ocp.newton import (NewtonOptions, _Damping, _direction, feasible_guess, solve_continuation, solve_newton,
                             trial_cost)
-from flexarm.app.presets import P1, P2
-from flexarm.app.pipeline import build_problem, continuation_horizons, solve_plan
+from flexarm.ocp.plans import P1, P2
+from flexarm.ocp.plans import build_problem, continuation_horizons, solve_plan
 from flexarm.ocp.problem import OCProblem
 from flexarm.ocp.reference import Reference
 from flexarm.ocp.solution import Solution, Status
@@ -59,7 +61,7 @@ def test_p1_converges_to_the_pinned_optimum(p1):
     problem, sol = p1
     assert sol.status is Status.CONVERGED and sol.success
     assert sol.nit <= 30
-    assert sol.cost == pytest.approx(2245.5772, rel=1e-6)
+    assert sol.cost == pytest.approx(P1_COST, rel=1e-6)
     # Ends near the target equilibrium (30°, −30°, 0, 0).
     assert np.allclose(sol.xs[-1], [np.deg2rad(30), -np.deg2rad(30), 0, 0], atol=5e-3)
 
@@ -96,7 +98,7 @@ def test_exact_hessian_converges_faster_near_the_optimum(p1):
         opts = NewtonOptions(tol=1e-12, hessian=hessian, armijo=ArmijoOptions(c=1e-4), keep_iterates=False)
         sol = solve_newton(problem, opts, guess=guess)
         assert sol.success
-        assert sol.cost == pytest.approx(2245.5771658, rel=1e-9)
+        assert sol.cost == pytest.approx(P1_COST, rel=1e-9)
         counts[hessian] = len(sol.history)
     assert counts["exact"] < counts["regularized"]
 
@@ -108,7 +110,7 @@ def test_p2_swing_up_ends_upright(p2):
     assert abs(x[0] - np.pi) < 0.01 and abs(x[1]) < 0.01
     assert abs(x[2]) < 0.05 and abs(x[3]) < 0.05
     assert np.allclose(x, [np.pi, 0, 0, 0], atol=1e-8)
-    assert sol.cost == pytest.approx(1.4945162558e7, rel=1e-6)
+    assert sol.cost == pytest.approx(P2_COST, rel=1e-6)
     assert problem.reference.transition == (7500, 8480)  # n = 981 samples
 
 
@@ -186,7 +188,7 @@ def test_p2_exact_hessian_reaches_the_regularized_optimum(p2, p2_exact):
     _, reg = p2
     problem, sol = p2_exact
     assert sol.success, sol.message
-    assert sol.cost == pytest.approx(1.4945162558e7, rel=1e-6)
+    assert sol.cost == pytest.approx(P2_COST, rel=1e-6)
     assert sol.cost == pytest.approx(reg.cost, rel=1e-9)
     assert np.allclose(sol.xs[-1], [np.pi, 0, 0, 0], atol=1e-8)
     assert np.abs(sol.us - reg.us).max() < 1e-5 * np.abs(reg.us).max()

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from flexarm import ArmParams
-from flexarm.app.pipeline import build_problem
-from flexarm.app.presets import P1
+from flexarm.ocp.plans import build_problem
+from flexarm.ocp.plans import P1
 from flexarm.ocp.newton import NewtonOptions, _direction, solve_newton
 from flexarm.ocp.problem import OCProblem
 from test_newton import short_swing_up

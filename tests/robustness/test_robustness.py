@@ -6,9 +6,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from flexarm.app.presets import P2, P3, P4
+from flexarm.app.presets import P3, P4
 
-from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness, solve_plan
+from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness
 from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, derived_vector,
                                 push_profiles, score, success_curves, _plant_of)
 from flexarm.sim.loop import simulate
@@ -23,7 +23,7 @@ def p2(p2_plan):
 
 
 def test_derived_vector_is_the_models_and_scales_the_benchmarks_parameters():
-    from flexarm.model.params import ArmParams
+    from flexarm.physics.params import ArmParams
 
     p = ArmParams()
     assert np.allclose(derived_vector(p), p.vector(), rtol=1e-14)
@@ -104,6 +104,7 @@ def test_quick_suite_matches_the_stored_scorecard(p2):
     assert res["scores"]["tvlqr"]["overall"] > res["scores"]["mpc-report"]["overall"]
 
 
+@pytest.mark.slow  # starts a local Dask cluster
 def test_dask_cluster_gives_the_same_results_seed_for_seed(p2):
     distributed = pytest.importorskip("distributed", reason="needs Dask distributed (flexarm[dask])")
     model, sol = p2

@@ -5,10 +5,13 @@ import numpy as np
 import pytest
 
 from flexarm.ocp.lq import solve_lq
-from flexarm.sim.metrics import benchmark_criteria
-from flexarm.model.params import ArmParams
-from flexarm.app.presets import P1, P2, P3, PLANTS, with_preset
-from flexarm.app.pipeline import run_track, solve_plan
+from flexarm.benchmark.performance import benchmark_criteria
+from flexarm.physics.params import ArmParams
+from flexarm.app.presets import P3
+from flexarm.ocp.plans import P1, P2, with_preset
+from flexarm.presets import PLANTS
+from flexarm.app.pipeline import run_track
+from flexarm.ocp.plans import solve_plan
 from flexarm.sim.trace import Trace
 
 

@@ -12,7 +12,7 @@ import pygame
 import pytest
 
 from flexarm.viz.animation import COLORS, Player, Scene, export, handle_event, missing_display, run_window
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 from flexarm.sim.trace import Trace
 
 

@@ -5,8 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from flexarm.app.pipeline import solve_plan
-from flexarm.app.presets import P1
+from golden import P1_COST
+
+from flexarm.ocp.plans import solve_plan
+from flexarm.ocp.plans import P1
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,7 @@ def both():
 def test_a_plan_without_figures_is_the_same_solve(both):
     plain, drawn = both
     assert plain.success and drawn.success
-    assert plain.cost == pytest.approx(2245.5772, rel=1e-6)
+    assert plain.cost == pytest.approx(P1_COST, rel=1e-6)
     assert plain.cost == drawn.cost and plain.nit == drawn.nit and len(plain.history) == len(drawn.history)
     assert np.array_equal(plain.costs, drawn.costs) and np.array_equal(plain.steps, drawn.steps)
     assert np.array_equal(plain.xs, drawn.xs) and np.array_equal(plain.us, drawn.us)

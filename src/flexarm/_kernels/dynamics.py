@@ -1,6 +1,6 @@
 """Kernels at one state: ẋ = f(x, u, w), the one Euler and the one RK4 step, and their derivatives.
 
-The accelerations come from the generated model (flexarm.model._generated); everything here is the
+The accelerations come from the generated model (flexarm.physics._generated); everything here is the
 chain rule around them. u [N m] is the input on the actuated joint (p[10], p[11] say which); w =
 (w1, w2) [N m], where a kernel takes it, are external torques on the joints (pushes), none in the
 model the optimizer uses.
@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from flexarm._kernels.layout import EULER, FAST, NX, NZ
-from flexarm.model._generated import accel, accel_hess, accel_jac, accel_torques
+from flexarm.physics._generated import accel, accel_hess, accel_jac, accel_torques
 
 
 @njit(**FAST)

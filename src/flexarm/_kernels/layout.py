@@ -12,9 +12,11 @@ RK4 = 1
 NX = 4
 NU = 1
 NZ = NX + NU  # derivatives are taken with respect to z = (x, u)
-# For the hot kernels: FMA contraction (no reassociation, so no accuracy lost) and numpy's error model
-# (no zero-division branches); the Riccati sweep runs ~13 % faster.
-FAST = {"cache": True, "fastmath": {"contract"}, "error_model": "numpy"}
+# For the hot kernels: numpy's error model (no zero-division branches). No fast-math flag, not even FMA
+# contraction (it ran the Riccati sweep ~13 % faster): with it, a kernel loaded from numba's cache
+# computed other last bits than the same kernel compiled in the process, so a board row depended on
+# whether the cache was warm (the global board's by up to 1e-3; tests/golden.py pins them now).
+FAST = {"cache": True, "error_model": "numpy"}
 
 
 @njit(cache=True)

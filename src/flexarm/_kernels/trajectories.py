@@ -6,7 +6,7 @@ from numba import njit
 
 from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
 from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
-from flexarm.model._generated import accel_jac, accel_jac_smooth
+from flexarm.physics._generated import accel_jac, accel_jac_smooth
 
 
 @njit(cache=True)

@@ -19,7 +19,8 @@ import numpy as np
 from flexarm import __version__
 from flexarm.app import config
 from flexarm._io import save_figure, write_csv, write_json, write_toml
-from flexarm.sim.metrics import benchmark_criteria, tracking_metrics
+from flexarm.benchmark.performance import benchmark_criteria
+from flexarm.sim.metrics import tracking_metrics
 from flexarm.ocp.solution import Solution
 
 

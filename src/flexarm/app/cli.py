@@ -69,7 +69,7 @@ def cmd_equilibria(args) -> int:
     holding torque, stability, controllability and the eigenvalues of the linearization. Writes nothing;
     returns 0."""
     from flexarm.model.equilibria import equilibrium_family
-    from flexarm.model.params import ArmParams
+    from flexarm.physics.params import ArmParams
 
     params = ArmParams.load(args.config) if args.config else ArmParams()
     params = params.with_overrides(args.param)
@@ -141,7 +141,7 @@ def _plan_config(args):
     """The PlanConfig of ``plan``: the problem's defaults, moved onto --preset, then --config, --param,
     --set and the flags of ``PLAN_FLAGS``, in that order."""
     from flexarm.app import config
-    from flexarm.app.presets import PROBLEMS, with_preset
+    from flexarm.ocp.plans import PROBLEMS, with_preset
 
     base = PROBLEMS[args.problem]
     if args.preset:
@@ -166,7 +166,7 @@ def cmd_plan(args) -> int:
     printing one line per iteration, and write solution.npz, solution.csv, summary.json, config.toml and
     (unless --no-figures) figures/ under --out. Returns 0 when it converged, else 1."""
     from flexarm.app import artifacts
-    from flexarm.app.pipeline import solve_plan
+    from flexarm.ocp.plans import solve_plan
 
     cfg = _plan_config(args)
     clock = args.clock
@@ -196,7 +196,7 @@ def _reference(cfg, clock):
     its problem solved here (timed on ``clock``)."""
     from flexarm.model.discretize import discretize
     from flexarm.model.arm import TwoLinkArm
-    from flexarm.model.params import ArmParams
+    from flexarm.physics.params import ArmParams
     from flexarm.ocp.solution import Solution
 
     if cfg.solution:
@@ -219,7 +219,7 @@ def _reference(cfg, clock):
 def _solve_nominal(problem: str, preset: str | None, params):
     """Solve a canonical plan (on a preset plant, on ``params`` when given) for a controller to track:
     (plan config, nominal model, solution)."""
-    from flexarm.app.pipeline import nominal_plan, solve_plan
+    from flexarm.ocp.plans import nominal_plan, solve_plan
 
     cfg = nominal_plan(problem, preset, params)
     print(f"solving {problem} on the nominal model ...", flush=True)
@@ -235,7 +235,7 @@ def _with_params(cfg, assignments):
     if not assignments:
         return cfg
     from flexarm.app import config
-    from flexarm.app.pipeline import nominal_plan
+    from flexarm.ocp.plans import nominal_plan
 
     base = cfg.params if cfg.params is not None else nominal_plan(cfg.problem, cfg.preset, None).params
     return config.apply(cfg, {"arm": {**base.to_dict(), **config.parse_assignments(assignments)}}, "arm")
@@ -383,7 +383,7 @@ def cmd_score(args) -> int:
 def cmd_presets(args) -> int:
     """``flexarm presets``: print each plant preset's description, parameters, integrator, step,
     horizon and torque limit. Returns 0."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
 
     for name, pr in PLANTS.items():
         p = pr.params
@@ -479,7 +479,7 @@ def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace, robustness_board
     from flexarm.benchmark.controllers import CONTROLLERS, build
     from flexarm.benchmark.published import published_rows
@@ -565,7 +565,7 @@ def cmd_tune(args) -> int:
     holdout rows and figures/search.png."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.benchmark import tuning
 
     if args.trials < 1:
@@ -622,7 +622,7 @@ def cmd_animate(args) -> int:
     controller's own swing-up) in a window, or write it to a GIF or MP4 with --save. Returns 0, or 1 when
     the run made here missed its goal (it is shown all the same); no usable display is a ValueError
     (exit code 2) that suggests --save."""
-    from flexarm.model.params import ArmParams
+    from flexarm.physics.params import ArmParams
     from flexarm.app.presets import TRACKS
     from flexarm.app.pipeline import run_board_track, run_track
     from flexarm.sim.trace import Trace
@@ -645,7 +645,8 @@ def cmd_animate(args) -> int:
         p = trace.info.get("plant", {}).get("params")
         params = ArmParams(**p) if p else ArmParams()
     elif controller not in TRACKS:  # a board controller: its own swing-up
-        from flexarm.app.presets import PLANTS, track_preset
+        from flexarm.app.presets import track_preset
+        from flexarm.presets import PLANTS
 
         if args.problem != "swingup" or args.param:
             raise ValueError(f"the board controller {controller!r} plans its own swing-up on a preset's arm: "
@@ -656,7 +657,7 @@ def cmd_animate(args) -> int:
         with clock.part("to plan and run"):
             trace, params = run_board_track(cfg), PLANTS[cfg.preset].params
     else:
-        from flexarm.app.pipeline import nominal_plan
+        from flexarm.ocp.plans import nominal_plan
 
         params = nominal_plan(args.problem, args.preset, None).params.with_overrides(args.param)
         with clock.part("to plan"):

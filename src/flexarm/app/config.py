@@ -12,7 +12,7 @@ import typing
 from pathlib import Path
 
 from flexarm.errors import ConfigError
-from flexarm.model.params import ArmParams, read_toml
+from flexarm.physics.params import ArmParams, read_toml
 
 
 def _coerce(name: str, value, annotation, current):

@@ -1,10 +1,11 @@
-"""The canonical problems P1..P5 of docs/problems.md and the plant presets: the only place their
-numbers are written.
+"""The commands' settings of P3..P5 of docs/problems.md (tracking, the robustness campaign's trackers) and
+of the open-loop simulation: the only place their numbers are written (P1 and P2 are
+:mod:`flexarm.ocp.plans`', the plants :mod:`flexarm.presets`').
 
 Every number is a default of a frozen config dataclass, or of the solver options nested in it
-(:class:`~flexarm.ocp.newton.NewtonOptions`, :class:`~flexarm.control.MPCOptions`): the dataclasses
-are the configuration's schema. ``dataclasses.replace`` (or :mod:`flexarm.app.config`'s TOML and
-``--set`` overrides) changes any of them; :mod:`flexarm.app.pipeline` turns them into results.
+(:class:`~flexarm.control.MPCOptions`): the dataclasses are the configuration's schema.
+``dataclasses.replace`` (or :mod:`flexarm.app.config`'s TOML and ``--set`` overrides) changes any of
+them; :mod:`flexarm.app.pipeline` turns them into results.
 """
 from __future__ import annotations
 
@@ -13,118 +14,10 @@ import math
 from dataclasses import dataclass, field
 
 from flexarm.control.mpc import MPCOptions, refuse_riccati_bounds
-from flexarm.model.params import ArmParams
-from flexarm.ocp.newton import NewtonOptions
+from flexarm.ocp.plans import PROBLEM_NAMES
+from flexarm.physics.params import ArmParams
+from flexarm.presets import PLANTS, TRACKING_WEIGHTS, diag
 from flexarm.sim.goal import DEFAULT_TOLERANCE
-
-
-PROBLEM_NAMES = ("p1", "swingup")
-
-
-def _diag(*v):
-    return tuple(float(x) for x in v)
-
-
-@dataclass(frozen=True)
-class PlanConfig:
-    """A trajectory-generation problem: P1 ('p1') or P2 ('swingup'), with every number of docs/problems.md.
-
-    Weights are given by their diagonals. ``tails`` are P2's continuation stages (samples after the
-    transition); the full horizon is always the last stage.
-    """
-
-    problem: str = "p1"
-    """'p1' (the transition between two equilibria) or 'swingup'."""
-    params: ArmParams = field(default_factory=ArmParams)
-    """The arm planned for."""
-    dt: float = 1e-3
-    """Step of the discretization [s]."""
-    integrator: str = "euler"
-    """'euler' or 'rk4'."""
-    T: int = 20000
-    """Horizon [samples], at most ``MAX_SAMPLES``."""
-    # P1
-    theta1_start_deg: float = -20.0
-    """P1: θ1 of the start equilibrium [deg] (link 2 hanging: θ2 = −θ1 for the pendubot; the acrobot's
-    puts the arm's centre of mass under joint 1, see :mod:`flexarm.model.equilibria`)."""
-    theta1_end_deg: float = 30.0
-    """P1: θ1 of the end equilibrium [deg]."""
-    n_before: int = 7500
-    """P1: samples held at the start before the transition."""
-    n_transition: int = 5000
-    """P1: samples of the transition (the rest of T holds the end)."""
-    shape: str = "cubic"
-    """P1: the transition's shape, 'cubic', 'quintic' or 'step'."""
-    # P2
-    n_rest: int = 7500
-    """P2: samples at rest before the transition."""
-    n_range: tuple[int, int] = (100, 10000)
-    """P2: the range searched for the transition's length [samples]."""
-    tails: tuple[int, ...] = (400, 800, 1600, 3200, 6400)
-    """P2: continuation stages [samples after the transition]."""
-    u_max: float | None = None
-    """Torque bound inside the optimizer [N m], or None."""
-    velocity_max: float | None = None
-    """Soft bound on |θ̇1|, |θ̇2| inside the optimizer [rad/s] (penalty ``velocity_penalty``), or None."""
-    velocity_penalty: float = 1e6
-    """ρ of the soft velocity bound's penalty ½ρ max(0, |θ̇| − velocity_max)²."""
-    # cost
-    Q: tuple[float, ...] = _diag(1000, 1000, 10, 10)
-    """Diagonal of the state weight."""
-    R: float = 1.0
-    """The input weight."""
-    Q_T: tuple[float, ...] | None = None
-    """Diagonal of the final state's weight (None: Q)."""
-    newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(armijo_curve_points=15))
-    """The solver's settings: tolerance, Hessian, Armijo line search, initial rollout."""
-
-    @property
-    def unused_fields(self) -> tuple[str, ...]:
-        """Fields this plan does not read: the other problem's, P2's for the acrobot's swing-up (its
-        reference is the resonant one, solved in one go), and velocity_penalty without velocity_max.
-        Refused when set, and left out of the config.toml a plan writes."""
-        if self.problem == "p1":
-            unused = P2_FIELDS
-        else:
-            unused = P1_FIELDS + (P2_FIELDS if self.params.actuated == 2 else ())
-        return unused + (("velocity_penalty",) if self.velocity_max is None else ())
-
-    @property
-    def unused_reason(self) -> str:
-        return (f"not read by this plan (P1 reads {', '.join(P1_FIELDS)}; the pendubot's P2 {', '.join(P2_FIELDS)}; "
-                "velocity_penalty needs velocity_max)")
-
-    def __post_init__(self):
-        if self.problem not in PROBLEM_NAMES:
-            raise ValueError(f"unknown problem {self.problem!r}; expected one of {list(PROBLEM_NAMES)}")
-        if len(self.Q) != 4 or (self.Q_T is not None and len(self.Q_T) != 4):
-            raise ValueError(f"Q and Q_T are diagonals of 4 numbers, got Q = {self.Q!r}, Q_T = {self.Q_T!r}")
-        if int(self.T) != self.T or self.T < 2:
-            raise ValueError(f"T must be an integer number of samples >= 2, got {self.T!r}")
-        if self.T > MAX_SAMPLES:
-            raise ValueError(f"T = {self.T} samples would need about {self.T * BYTES_PER_SAMPLE / 1e9:.0f} GB of "
-                             f"memory; at most {MAX_SAMPLES} samples are accepted")
-        for name in ("u_max", "velocity_max"):
-            v = getattr(self, name)
-            if v is not None and not v > 0:
-                raise ValueError(f"{name} must be > 0 (or none for no bound), got {v!r}")
-        if not self.dt > 0:
-            raise ValueError(f"dt must be > 0 seconds, got {self.dt!r}")
-
-
-P1_FIELDS = ("theta1_start_deg", "theta1_end_deg", "n_before", "n_transition", "shape")
-"""The settings of PlanConfig that only P1 reads."""
-P2_FIELDS = ("n_rest", "n_range", "tails")
-"""The settings of PlanConfig that only the pendubot's P2 reads."""
-MAX_SAMPLES = 5_000_000
-"""The longest horizon accepted: a solve keeps about ``BYTES_PER_SAMPLE`` bytes per sample."""
-BYTES_PER_SAMPLE = 2500
-"""Memory of a Newton solve per sample [bytes]: states, inputs, gains, linearization, workspaces."""
-
-P1 = PlanConfig(problem="p1")
-P2 = PlanConfig(problem="swingup", Q=_diag(1e5, 1e5, 0.01, 0.01), R=100.0,
-                newton=NewtonOptions(initial_rollout="closed_loop", armijo_curve_points=15))
-PROBLEMS = {"p1": P1, "swingup": P2}
 
 
 @dataclass(frozen=True)
@@ -186,9 +79,9 @@ class TrackConfig:
     """The nominal arm the plan is solved on (None: the problem's or preset's)."""
     delta: tuple[float, ...] = (0.3, -0.4, 0.0, 0.0)
     """Initial perturbation added to the trajectory's first state [rad, rad, rad/s, rad/s]."""
-    Q: tuple[float, ...] = _diag(1e4, 1e4, 100, 100)
+    Q: tuple[float, ...] = TRACKING_WEIGHTS[0]
     """TV-LQR: diagonal of the state weight."""
-    R: float = 1.0
+    R: float = TRACKING_WEIGHTS[1]
     """TV-LQR: the input weight."""
     Q_T: tuple[float, ...] | None = None
     """TV-LQR: diagonal of the final weight (None: Q)."""
@@ -285,9 +178,9 @@ CONTROLLERS = ("tvlqr", "mpc")
 P3 = TrackConfig(controller="tvlqr")
 P3_LARGE = TrackConfig(controller="tvlqr", delta=(0.5, -0.6, 0.2, 0.2))
 P4 = TrackConfig(controller="mpc", delta=(0.1, -0.1, 0.0, 0.0),
-                 mpc=MPCOptions(horizon=5, Q=_diag(1e4, 1e4, 100, 100), R=1e-3))
-P4_SECOND = dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, Q=_diag(1e5, 1e5, 0.1, 0.1),
-                                                            Q_T=_diag(1e6, 1e6, 1.0, 1.0)))
+                 mpc=MPCOptions(horizon=5, Q=diag(1e4, 1e4, 100, 100), R=1e-3))
+P4_SECOND = dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, Q=diag(1e5, 1e5, 0.1, 0.1),
+                                                            Q_T=diag(1e6, 1e6, 1.0, 1.0)))
 TRACKS = {"tvlqr": P3, "mpc": P4}
 
 
@@ -311,68 +204,3 @@ CAMPAIGN = {
 """The robustness campaign's controllers: P3's TV-LQR, P4's MPC with the TV-LQR terminal cost, with the
 report's Q_T, and constrained to ``OSQP_BOUND_FACTOR`` max |u*| (by the compiled active-set QP, and by
 OSQP as its cross-check)."""
-
-
-@dataclass(frozen=True)
-class PlantPreset:
-    """A plant selectable by name (``--preset``): its parameters and how it is simulated and limited."""
-
-    description: str
-    """What the plant is, in words (``flexarm presets`` prints it)."""
-    params: ArmParams
-    """Its arm."""
-    dt: float
-    """Step [s]."""
-    integrator: str
-    """'euler' or 'rk4'."""
-    T: int
-    """Horizon [samples]."""
-    torque_limit: float | None
-    """Torque limit of the actuated joint [N m]: the optimizer's bound and the plant's saturation."""
-    n_rest: int
-    """Swing-up: samples at rest before the transition."""
-    tails: tuple[int, ...]
-    """Swing-up: continuation stages [samples after the transition]."""
-    swingup_weights: tuple | None = None
-    """Swing-up: (Q, R, Q_T) diagonals replacing P2's, or None to keep them."""
-
-    @property
-    def duration(self) -> float:
-        """Length of the horizon [s]: (T − 1) dt."""
-        return (self.T - 1) * self.dt
-
-
-PLANTS = {
-    "report": PlantPreset("the report's set 3 with I2 = I1 (docs/problems.md); Euler at 1 ms over 20 s, no limit",
-                          ArmParams(), 1e-3, "euler", 20000, None, 7500, (400, 800, 1600, 3200, 6400)),
-    "dp-c1.1": PlantPreset(
-        "the pendubot of the double-pendulum benchmark suite, design C.1, model 1.1 (inertias given about the "
-        "joints, converted); RK4 at 2 ms over 10 s, 6 N m on joint 1",
-        ArmParams.from_joint_inertias(0.031887199591513114, 0.05086984812807257, m1=0.5234602302310271,
-                                      m2=0.6255677234174437, l1=0.2, l2=0.3, r1=0.2, r2=0.25569305436052964,
-                                      f1=0.0, f2=0.0, g=9.81, gr=6.0),
-        0.002, "rk4", 5001, 6.0, 500, (200, 400, 800, 1600)),
-}
-PLANTS["dp-acrobot-c1.1"] = PlantPreset(
-    "the acrobot of the double-pendulum benchmark suite: the same arm (design C.1, model 1.1) with the motor "
-    "on joint 2, 6 N m; RK4 at 2 ms; its swing-up is planned over 3 s from the resonance of the hanging arm "
-    "(LQR holds the top after it)",
-    dataclasses.replace(PLANTS["dp-c1.1"].params, actuated=2), 0.002, "rk4", 1500, 6.0, 0, (),
-    swingup_weights=(_diag(1, 1, 0.01, 0.01), 1.0, _diag(1e4, 1e4, 1e3, 1e3)))
-
-
-def with_preset(cfg: PlanConfig, name: str) -> PlanConfig:
-    """A PlanConfig moved onto the plant preset ``name``: its parameters, step, integrator, horizon and
-    torque limit; P1's constant/transition/constant split and P2's rest and stages follow the horizon, and
-    the swing-up takes the preset's own weights where it has them."""
-    if name not in PLANTS:
-        raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PLANTS)} (see 'flexarm presets')")
-    pr = PLANTS[name]
-    T = pr.T
-    cfg = dataclasses.replace(cfg, params=pr.params, dt=pr.dt, integrator=pr.integrator, T=T,
-                              n_before=int(round(0.375 * T)), n_transition=int(round(0.25 * T)),
-                              n_rest=pr.n_rest, tails=pr.tails, u_max=pr.torque_limit)
-    if cfg.problem == "swingup" and pr.swingup_weights is not None:
-        Q, R, Q_T = pr.swingup_weights
-        cfg = dataclasses.replace(cfg, Q=Q, R=R, Q_T=Q_T)
-    return cfg

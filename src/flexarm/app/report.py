@@ -27,10 +27,12 @@ from flexarm.model.discretize import discretize
 from flexarm.model.equilibria import equilibrium_family
 from flexarm.errors import ConfigError
 from flexarm.model.arm import TwoLinkArm
-from flexarm.model.params import ArmParams, read_toml
-from flexarm.app.pipeline import bounded, run_robustness, run_track, solve_plan
-from flexarm.app.presets import (OSQP_BOUND_FACTOR, P1, P2, P3, P3_LARGE, P4, P4_SECOND, PLANTS, PlanConfig,
-                                 SimulateConfig, TrackConfig, with_preset)
+from flexarm.physics.params import ArmParams, read_toml
+from flexarm.app.pipeline import bounded, run_robustness, run_track
+from flexarm.ocp.plans import solve_plan
+from flexarm.app.presets import OSQP_BOUND_FACTOR, P3, P3_LARGE, P4, P4_SECOND, SimulateConfig, TrackConfig
+from flexarm.ocp.plans import P1, P2, PlanConfig, with_preset
+from flexarm.presets import PLANTS
 from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.robustness.campaign import RobustnessConfig, success_curves

@@ -11,7 +11,7 @@ from flexarm.benchmark import global_policy, performance
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
                                              pulse_profile, scores, steps)
 from flexarm.model.discretize import Integrator
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
 from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
 from flexarm.sim.plant import Plant, PlantArrays
@@ -186,7 +186,7 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
     (the suite's full one if None). ``controller``: a flexarm board controller, or any object with
     ``reset()`` and ``tau = controller(t, x)`` (see :func:`flexarm.benchmark.controllers.make_controller`)."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
 
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
@@ -219,7 +219,7 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
 
 def board_trace(res: dict, name: str, preset, seconds: float | None = None) -> Trace:
     """A performance or global board's run (``res`` of :func:`board_row`) on the plant preset ``preset`` (a
-    :class:`~flexarm.app.presets.PlantPreset`), or its first ``seconds``, as a Trace for the animation and ``flexarm score`` (``--trace``): the goal, upright at
+    :class:`~flexarm.presets.PlantPreset`), or its first ``seconds``, as a Trace for the animation and ``flexarm score`` (``--trace``): the goal, upright at
     rest, is its reference, and its status is the one success test's against it (a run that ends spinning
     has missed); the torques are those applied (on the global board, the reset PID's while it drives)."""
     from flexarm.benchmark.controllers import GOAL

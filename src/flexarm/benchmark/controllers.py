@@ -133,8 +133,9 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     """The board controller ``name`` on plant ``preset`` over ``n_steps`` control steps. The baseline tracks
     ``plan`` = (problem, solution) of the preset's swing-up, or else that plan solved here on the preset's arm;
     the designs of :mod:`flexarm.benchmark.designs` plan their own."""
-    from flexarm.app.pipeline import nominal_plan, solve_plan
-    from flexarm.app.presets import P3, PLANTS
+    from flexarm.ocp.plans import nominal_plan, solve_plan
+    from flexarm.presets import TRACKING_WEIGHTS
+    from flexarm.presets import PLANTS
     from flexarm.benchmark import designs
 
     if name not in CONTROLLERS:
@@ -144,7 +145,8 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     problem, sol = plan if plan is not None else solve_plan(nominal_plan("swingup", preset))
     if not sol.success:
         raise ValueError(f"the swing-up plan on {preset!r} did not converge ({sol.message})")
-    return schedule(problem.model, sol.xs, sol.us, P3.Q, P3.R, n_steps, PLANTS[preset].torque_limit, name, Q_T=P3.Q)
+    Q, R = TRACKING_WEIGHTS  # P3's
+    return schedule(problem.model, sol.xs, sol.us, Q, R, n_steps, PLANTS[preset].torque_limit, name, Q_T=Q)
 
 
 class CalledController(Tracker):
@@ -167,7 +169,7 @@ class CalledController(Tracker):
 def board_tracker(name: str, preset: str, n_steps: int) -> Tracker:
     """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, as a Tracker (its own plan
     then the goal, or the goal alone for one called per sample), for :func:`flexarm.sim.loop.simulate`."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.model.arm import TwoLinkArm
     from flexarm.model.discretize import discretize
 
@@ -193,7 +195,7 @@ class ExternalController:
 
 def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
     """The board controller ``name`` for plant ``preset``, callable as ``tau = c(t, x)`` by any harness."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
 
     if preset not in PLANTS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PLANTS)}")

@@ -94,7 +94,7 @@ def plan(design: MarginDesign, preset: str):
     Newton from the hanging arm's resonance. Raises ValueError if it does not converge. Kept for the next
     call with the same design (the controllers built on it only read it): the boards' builds, the NMPC's
     warm start and the hand-over all plan it once."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.model.arm import TwoLinkArm
     from flexarm.model.discretize import discretize
     from flexarm.ocp.cost import TrackingCost
@@ -125,7 +125,7 @@ def plan(design: MarginDesign, preset: str):
 
 def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
     """The design's board controller over ``n_steps`` steps (its plan solved here unless ``planned``)."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.benchmark.controllers import schedule
 
     problem, sol = planned if planned is not None else plan(design, preset)
@@ -167,7 +167,7 @@ NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
     """The NMPC board controller (called per sample: it is no gain schedule), warm-started along ``start``
     (the board controller of ``design.start``, built here if None)."""
-    from flexarm.app.presets import PLANTS
+    from flexarm.presets import PLANTS
     from flexarm.control.nmpc import SwingUpNMPC
     from flexarm.control.recovery import RecoveryNMPC
 

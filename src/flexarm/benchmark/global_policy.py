@@ -39,7 +39,7 @@ from flexarm.benchmark.performance import tip_up
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.model.discretize import Integrator
 from flexarm.errors import SolverError
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 from flexarm.sim.plant import _plant_step
 
 CRITERIA = ("uptime", "n_swingups")

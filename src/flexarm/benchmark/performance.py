@@ -70,3 +70,42 @@ def score(c: dict, t_final: float) -> float:
     used = [k for k, w in WEIGHTS.items() if w != 0.0]
     penalty = sum(np.tanh(np.pi * WEIGHTS[k] * c[k] / NORMS[k]) for k in used) / len(used)
     return float(1.0 - penalty)
+
+
+# The names a trace's summary gives the performance board's criteria (this module's).
+CRITERIA_NAMES = {"swingup_time": "swingup_time", "max_tau": "max_torque", "energy": "energy",
+                  "integ_tau": "integrated_torque", "tau_cost": "torque_cost", "tau_smoothness": "torque_smoothness",
+                  "velocity_cost": "velocity_cost"}
+
+
+def benchmark_criteria(trace, l1: float, l2: float, actuated: int = 1) -> dict:
+    """The criteria and score of the double_pendulum suite's performance v2 board
+    (this module's definitions) for a run, under this module's names:
+    swing-up time, max |τ| (``max_torque``), energy, integrated torque, torque cost, smoothness and velocity
+    cost, ``success`` and ``score``. On the same run they equal the board's row (tested). One difference
+    kept on purpose: a run that never swings up, or that diverged (its criteria are then taken up to its
+    last finite state), has an infinite swing-up time, where the board writes its last sample's time;
+    both score 0.
+
+    Parameters
+    ----------
+    trace : Trace
+    l1, l2 : float
+        Link lengths [m] of the plant the run was on.
+    actuated : int
+        The joint the trace's torque drives (1: the pendubot, 2: the acrobot).
+    """
+    finite = np.all(np.isfinite(trace.xs), axis=1) & np.isfinite(trace.us[:len(trace.time), 0])
+    n = len(trace.time) if finite.all() else int(np.argmin(finite))
+    if n < 2:
+        return {**{v: (np.inf if v == "swingup_time" else 0.0) for v in CRITERIA_NAMES.values()},
+                "success": False, "score": 0.0}
+    taus = np.zeros((n, 2))
+    taus[:, actuated - 1] = trace.us[:n, 0]
+    board = criteria(trace.time[:n], trace.xs[:n], taus, l1, l2)
+    c = {name: board[key] for key, name in CRITERIA_NAMES.items()}
+    c["success"] = trace.stopped_at < 0 and n == len(trace.time) and board["swingup_time"] < trace.time[-1]
+    c["score"] = score(board, float(trace.time[-1])) if c["success"] else 0.0
+    if not c["success"]:
+        c["swingup_time"] = np.inf
+    return c

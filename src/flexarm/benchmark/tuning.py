@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from flexarm.app.presets import PLANTS
+from flexarm.presets import PLANTS
 from flexarm.benchmark import designs
 from flexarm.benchmark.boards import T_FINAL, board_row
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps

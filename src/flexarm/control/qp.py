@@ -33,9 +33,10 @@ GUESS_ROUNDS = 5
 """Rounds of guessing (see the module's doc) before the exact method: on the swing-up's windows of
 50 stages, the p99 solve time falls from ~180 µs with none to ~90 µs with five; more rounds start to
 cycle (a bound added, dropped, added again) and cost more than they save."""
-DOT = {"cache": True, "fastmath": {"reassoc", "contract"}, "error_model": "numpy"}
+DOT = {"cache": True, "fastmath": {"reassoc"}, "error_model": "numpy"}
 """For the inner products: reassociation lets them run in SIMD lanes (no BLAS: its threads, started for
-a product of 50 numbers, stall under load); no other fast-math flag, the bounds may be infinite."""
+a product of 50 numbers, stall under load); no other fast-math flag: the bounds may be infinite, and FMA
+contraction made cached and freshly compiled kernels differ (see _kernels/layout.FAST)."""
 TOL = 1e-10
 """A bound counts as violated beyond this, in M w's units (N m for the MPC's input rows)."""
 DEPENDENT = 1e-12

@@ -18,8 +18,8 @@ import numpy as np
 
 from flexarm import _kernels as K
 from flexarm._validate import as_input, as_state
-from flexarm.model._generated import lagrange_terms
-from flexarm.model.params import ArmParams
+from flexarm.physics._generated import lagrange_terms
+from flexarm.physics.params import ArmParams
 
 
 class TwoLinkArm:

@@ -14,11 +14,11 @@ from typing import Protocol
 import numpy as np
 
 from flexarm import _kernels as K
-from flexarm._kernels.layout import EULER, RK4  # not K's: K may still be importing (it imports the model)
+from flexarm._kernels.layout import EULER, RK4
 from flexarm._validate import as_input, as_inputs, as_state, as_states
 from flexarm.errors import ShapeError
 from flexarm.model.arm import TwoLinkArm
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 
 
 class Integrator(str, Enum):

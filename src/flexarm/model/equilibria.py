@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from flexarm.model.arm import TwoLinkArm
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 
 NAMED = {  # (θ1, absolute angle of link 2), "down" meaning hanging
     "down-down": (0.0, 0.0),

@@ -9,10 +9,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from flexarm.model._generated import partial_inverse_dynamics
+from flexarm.physics._generated import partial_inverse_dynamics
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.equilibria import Equilibrium, equilibrium
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 
 
 def cubic(tau) -> np.ndarray:

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexarm.sim.goal import final_success, first_within, wrapped_error
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 from flexarm.sim.loop import NO_ESTIMATOR, run_batch, run_batch_qp, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
@@ -117,7 +117,7 @@ QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5,
 def derived_vector(params: ArmParams, factor: dict[str, float] | None = None,
                    offset: dict[str, float] | None = None) -> np.ndarray:
     """The kernels' parameter vector (12,) of ``params`` in the benchmark's parameterization
-    (:class:`~flexarm.model.params.JointParams`), with some of its parameters scaled by ``factor`` or
+    (:class:`~flexarm.physics.params.JointParams`), with some of its parameters scaled by ``factor`` or
     shifted by ``offset``, keyed as in MODEL_PARAMS: 'I1', 'I2' are the benchmark's names of J1, J2."""
     joint = params.joint_params()
     v = dataclasses.asdict(joint)

@@ -26,7 +26,7 @@ from numba import njit
 
 from flexarm import _kernels as _k
 from flexarm.model.discretize import Integrator
-from flexarm.model.params import ArmParams
+from flexarm.physics.params import ArmParams
 
 
 @dataclass(frozen=True)

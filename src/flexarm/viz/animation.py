@@ -17,7 +17,7 @@ import numpy as np
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
 
 from flexarm.model.arm import TwoLinkArm  # noqa: E402
-from flexarm.model.params import ArmParams  # noqa: E402
+from flexarm.physics.params import ArmParams  # noqa: E402
 from flexarm.sim.trace import Trace  # noqa: E402
 
 COLORS = {"bg": (250, 250, 250), "grid": (225, 225, 225), "ref": (150, 150, 150), "link1": (31, 119, 180),

@@ -15,7 +15,7 @@ from math import atan, cos, sin
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def accel(x1, x2, x3, x4, u, p):
     """Angular accelerations (θ̈1, θ̈2) with the input u on the actuated joint, for an arm without Coulomb friction (cf1 = cf2 = 0; accel_torques has it)."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
@@ -34,7 +34,7 @@ def accel(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def accel_jac(x1, x2, x3, x4, u, p):
     """Jacobian of the accelerations w.r.t. (x, u), 2×5 flattened."""
     a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11]
@@ -81,7 +81,7 @@ def accel_jac(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def accel_jac_smooth(x1, x2, x3, x4, u, p):
     """accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans)."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
@@ -127,7 +127,7 @@ def accel_jac_smooth(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def accel_hess(x1, x2, x3, x4, u, p, out):
     """Hessians of the accelerations w.r.t. (x, u), 2×5×5 flattened."""
     a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11]
@@ -250,7 +250,7 @@ def accel_hess(x1, x2, x3, x4, u, p, out):
     out[49] = 0
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def accel_torques(x1, x2, x3, x4, tau1, tau2, p):
     """Angular accelerations (θ̈1, θ̈2) with the torques tau1, tau2 on joints 1, 2."""
     a, b, c, d, e, f1, f2, h, cf1, cf2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
@@ -269,7 +269,7 @@ def accel_torques(x1, x2, x3, x4, tau1, tau2, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def inverse_dynamics(x1, x2, x3, x4, qdd1, qdd2, p):
     """Torques (τ1, τ2) giving the accelerations (qdd1, qdd2): M θ̈ + C + F θ̇ + G."""
     a, b, c, d, e, f1, f2, h, cf1, cf2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
@@ -283,7 +283,7 @@ def inverse_dynamics(x1, x2, x3, x4, qdd1, qdd2, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def lagrange_terms(x1, x2, x3, x4, p):
     """M (m11, m12, m22), C (2), F (2), G (2): the terms of the Euler-Lagrange equation."""
     a, b, c, d, e, f1, f2, h, cf1, cf2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]
@@ -303,7 +303,7 @@ def lagrange_terms(x1, x2, x3, x4, p):
     )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy")
 def partial_inverse_dynamics(x1, x2, x3, x4, qdd1, tau2, p):
     """(θ̈2, τ1) given θ̈1 = qdd1 and the joint-2 torque tau2: row 2 solved for θ̈2, then row 1."""
     a, b, c, d, e, f1, f2, h, cf1, cf2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9]

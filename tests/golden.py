@@ -1,0 +1,179 @@
+"""The numbers a change of shape must keep: the P1/P2 optimal costs and the board rows
+(`flexarm benchmark BOARD --controller C --preset P`, default grid and seed), as main gave them when the
+redesign of issue 21 began, once its kernels computed the same bits whether compiled in the process or
+loaded from numba's cache (FMA contraction off; before, a row could differ between two runs: the global
+board's of a planned design by up to 1e-3, performance v2's by up to 5e-7). One module, so that a test
+pins a number by name and a number is changed in one place."""
+
+P1_COST = 2245.5771658
+"""P1's optimal cost (rel 1e-9)."""
+P2_COST = 1.4945162558e7
+"""P2's optimal cost, the report's swing-up (rel 1e-6: the figure kept to 11 digits)."""
+ACROBOT_SWINGUP_COST = 4440.798372
+"""The benchmark acrobot's swing-up plan (rel 1e-6)."""
+
+BOARD_ROWS = {
+    ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539525066326207, {
+        'swingup_time': 1.738,
+        'energy': 12.533871694077668,
+        'max_tau': 6.0,
+        'integ_tau': 2.594380339332571,
+        'tau_cost': 9.570198234567803,
+        'tau_smoothness': 0.06175932698112214,
+        'velocity_cost': 56.29808718880621,
+    }),
+    ('robustness-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.6641269841269841, {
+        'model': 0.6238095238095238,
+        'velocity_noise': 0.19047619047619047,
+        'torque_noise': 1.0,
+        'torque_response': 0.9523809523809523,
+        'delay': 0.23809523809523808,
+        'perturbations': 0.98,
+    }),
+    ('global', 'tvlqr-baseline', 'dp-c1.1'): (0.1640333333333972, {'uptime': 9.842000000003832, 'n_swingups': 57}),
+    ('performance-v2', 'tvlqr-margin', 'dp-c1.1'): (0.6897297562205956, {
+        'swingup_time': 1.12,
+        'energy': 7.747050886697733,
+        'max_tau': 3.0,
+        'integ_tau': 1.350512095862214,
+        'tau_cost': 2.554815788406604,
+        'tau_smoothness': 0.0062930413258543505,
+        'velocity_cost': 56.41876660045528,
+    }),
+    ('robustness-v2', 'tvlqr-margin', 'dp-c1.1'): (0.7523809523809524, {
+        'model': 0.7047619047619048,
+        'velocity_noise': 0.5238095238095238,
+        'torque_noise': 1.0,
+        'torque_response': 1.0,
+        'delay': 0.2857142857142857,
+        'perturbations': 1.0,
+    }),
+    ('global', 'tvlqr-margin', 'dp-c1.1'): (0.1744333333333963, {'uptime': 10.466000000003778, 'n_swingups': 57}),
+    ('performance-v2', 'tvlqr-robust', 'dp-c1.1'): (0.6752766712871179, {
+        'swingup_time': 1.1480000000000001,
+        'energy': 7.809376100318628,
+        'max_tau': 3.188400974946896,
+        'integ_tau': 1.5193481992119013,
+        'tau_cost': 2.8421870127420297,
+        'tau_smoothness': 0.00886660835682091,
+        'velocity_cost': 49.034300569079456,
+    }),
+    ('robustness-v2', 'tvlqr-robust', 'dp-c1.1'): (0.9504761904761905, {
+        'model': 0.7904761904761904,
+        'velocity_noise': 0.9523809523809523,
+        'torque_noise': 1.0,
+        'torque_response': 1.0,
+        'delay': 1.0,
+        'perturbations': 0.96,
+    }),
+    ('global', 'tvlqr-robust', 'dp-c1.1'): (0.17410000000006282, {'uptime': 10.44600000000377, 'n_swingups': 57}),
+    ('performance-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.6969306592446101, {
+        'swingup_time': 1.198,
+        'energy': 7.681872094177121,
+        'max_tau': 2.874245702298422,
+        'integ_tau': 1.373183683449783,
+        'tau_cost': 2.4694796075522656,
+        'tau_smoothness': 0.00564695999013207,
+        'velocity_cost': 54.30301967540387,
+    }),
+    ('robustness-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.8601587301587301, {
+        'model': 0.7047619047619048,
+        'velocity_noise': 0.9523809523809523,
+        'torque_noise': 1.0,
+        'torque_response': 1.0,
+        'delay': 0.5238095238095238,
+        'perturbations': 0.98,
+    }),
+    ('global', 'tvlqr-smooth', 'dp-c1.1'): (0.17370000000006264, {'uptime': 10.422000000003758, 'n_swingups': 57}),
+    ('performance-v2', 'tvlqr-rate', 'dp-c1.1'): (0.7003460429463493, {
+        'swingup_time': 1.264,
+        'energy': 7.687936219008903,
+        'max_tau': 2.9528332083359516,
+        'integ_tau': 1.4783568624230277,
+        'tau_cost': 2.671504929567697,
+        'tau_smoothness': 0.005208770574690225,
+        'velocity_cost': 48.18426771214619,
+    }),
+    ('robustness-v2', 'tvlqr-rate', 'dp-c1.1'): (0.8504761904761904, {
+        'model': 0.7619047619047619,
+        'velocity_noise': 0.9047619047619048,
+        'torque_noise': 1.0,
+        'torque_response': 1.0,
+        'delay': 0.47619047619047616,
+        'perturbations': 0.96,
+    }),
+    ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17220000000006283, {'uptime': 10.33200000000377, 'n_swingups': 57}),
+    ('performance-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5426607183998959, {
+        'swingup_time': 1.478,
+        'energy': 12.450221223519284,
+        'max_tau': 3.121507467388558,
+        'integ_tau': 1.4358463359374067,
+        'tau_cost': 2.2475308854346983,
+        'tau_smoothness': 0.00935215959119698,
+        'velocity_cost': 165.1489979423253,
+    }),
+    ('robustness-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5749206349206349, {
+        'model': 0.46190476190476193,
+        'velocity_noise': 0.047619047619047616,
+        'torque_noise': 1.0,
+        'torque_response': 0.7619047619047619,
+        'delay': 0.23809523809523808,
+        'perturbations': 0.94,
+    }),
+    ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06036666666667981, {
+        'uptime': 3.6220000000007886,
+        'n_swingups': 52,
+    }),
+    ('performance-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.5213103725495463, {
+        'swingup_time': 1.498,
+        'energy': 12.144007805838392,
+        'max_tau': 2.743578961990554,
+        'integ_tau': 1.373890061179943,
+        'tau_cost': 2.0082267405392766,
+        'tau_smoothness': 0.01448605404593681,
+        'velocity_cost': 169.13504121792488,
+    }),
+    ('robustness-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.7868253968253969, {
+        'model': 0.6857142857142857,
+        'velocity_noise': 0.2857142857142857,
+        'torque_noise': 1.0,
+        'torque_response': 1.0,
+        'delay': 0.8095238095238095,
+        'perturbations': 0.94,
+    }),
+    ('global', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.05363333333333939, {
+        'uptime': 3.2180000000003632,
+        'n_swingups': 47,
+    }),
+    ('performance-v2', 'nmpc-global', 'dp-c1.1'): (0.35475667772148467, {
+        'swingup_time': 0.524,
+        'energy': 17.030982187467078,
+        'max_tau': 6.0,
+        'integ_tau': 2.0115896294742894,
+        'tau_cost': 9.55624629599416,
+        'tau_smoothness': 0.05081233848028828,
+        'velocity_cost': 89.33051979597852,
+    }),
+    ('global', 'nmpc-global', 'dp-c1.1'): (0.754266666667012, {'uptime': 45.25600000002072, 'n_swingups': 15}),
+    ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.35475667772148467, {
+        'swingup_time': 0.524,
+        'energy': 17.030982187467078,
+        'max_tau': 6.0,
+        'integ_tau': 2.0115896294742894,
+        'tau_cost': 9.55624629599416,
+        'tau_smoothness': 0.05081233848028828,
+        'velocity_cost': 89.33051979597852,
+    }),
+    ('global', 'nmpc-recover', 'dp-c1.1'): (0.8518000000004048, {'uptime': 51.10800000002429, 'n_swingups': 16}),
+    ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752766712871179, {
+        'swingup_time': 1.1480000000000001,
+        'energy': 7.8093761003186275,
+        'max_tau': 3.1884009749469087,
+        'integ_tau': 1.519348199211925,
+        'tau_cost': 2.8421870127420306,
+        'tau_smoothness': 0.0088666083568209,
+        'velocity_cost': 49.0343005690795,
+    }),
+    ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7436000000003454, {'uptime': 44.616000000020726, 'n_swingups': 15}),
+}
+"""(board, controller, preset) -> (score, criteria), to 1e-9."""
