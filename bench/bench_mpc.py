@@ -47,7 +47,7 @@ def mpc_steps(model, sol, N, solvers=("riccati", "active-set", "osqp", "cvxpy"))
         ctrl = make_mpc(model, sol.xs, sol.us, opts)
         samples = SAMPLES if solver != "cvxpy" else SAMPLES[:60]
         step_times(ctrl, sol, samples[:3], states[:3])  # set-up, first solves, compilation
-        ctrl.reset() if hasattr(ctrl, "reset") else None
+        ctrl.reset()
         times, us = step_times(ctrl, sol, samples, states)
         out[solver] = (statistics.median(times), float(np.percentile(times, 99)), us)
     return out
@@ -56,7 +56,7 @@ def mpc_steps(model, sol, N, solvers=("riccati", "active-set", "osqp", "cvxpy"))
 def window_qps(model, sol, N):
     """The window QPs (M, lo, hi) along SAMPLES whose unconstrained optimum breaks a bound."""
     ctrl = make_mpc(model, sol.xs, sol.us, MPCOptions(horizon=N, solver="active-set", u_max=1.2 * np.max(np.abs(sol.us))))
-    As, Bs, Q, R, P_end, N, u_max, v_max, _, _ = ctrl.qp_law()
+    As, Bs, Q, R, P_end, N, u_max, v_max, _, _ = ctrl.law().args
     ws = qp_work(N)
     qps = []
     for t, y in zip(SAMPLES, _states(sol)):

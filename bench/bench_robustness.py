@@ -13,17 +13,12 @@ from flexarm.app.presets import P3, P4
 from flexarm.ocp.plans import P2
 from flexarm.app.pipeline import build_controller
 from flexarm.ocp.plans import solve_plan
-from flexarm.sim.loop import NO_ESTIMATOR, run_batch, simulate
+from flexarm.sim.loop import run_law_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 
-def batched(K, sol, plants, X0, goal, eps):
-    a = PlantArrays.stack(plants)
-    R = len(plants)
-    final, div, reach = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(sol.xs, sol.us, K, np.inf, *NO_ESTIMATOR, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
-              a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, div, reach)
-    return final
+def batched(law, plants, X0, goal, eps):
+    return run_law_batch(law, X0, PlantArrays.stack(plants), goal, eps)[0]
 
 
 def main(R=1000, mpc_sample=20):
@@ -33,10 +28,10 @@ def main(R=1000, mpc_sample=20):
     X0 = np.repeat(sol.xs[:1], R, axis=0)
     goal, eps = sol.xs[-1].copy(), np.array([0.35, 0.35, 1.0, 1.0])
     lqr = build_controller(P3, model, sol.xs, sol.us)
-    batched(lqr.gains, sol, plants[:4], X0[:4], goal, eps)  # load the compiled kernels
+    batched(lqr.law(), plants[:4], X0[:4], goal, eps)  # load the compiled kernels
     simulate(lqr, X0[0], plants[0])
     t = time.perf_counter()
-    fast = batched(lqr.gains, sol, plants, X0, goal, eps)
+    fast = batched(lqr.law(), plants, X0, goal, eps)
     t_batch = time.perf_counter() - t
     t = time.perf_counter()
     slow = np.array([simulate(lqr, X0[i], plants[i]).xs[-1] for i in range(R)])
@@ -46,9 +41,8 @@ def main(R=1000, mpc_sample=20):
     print(f"  batched kernel   {t_batch:8.3f} s   ({t_batch / R * 1e3:.3f} ms per run)")
     print(f"  one by one       {t_single:8.3f} s   ({t_single / R * 1e3:.3f} ms per run)   ratio {t_single / t_batch:.1f}×")
     mpc = LQMPC(model, sol.xs, sol.us, P4.mpc)
-    K = mpc.gain_schedule()
     t = time.perf_counter()
-    batched(K, sol, plants, X0, goal, eps)
+    batched(mpc.law(), plants, X0, goal, eps)
     t_batch = time.perf_counter() - t
     t = time.perf_counter()
     for i in range(mpc_sample):

@@ -6,6 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flexarm.control.law import Controller
+
 from flexarm import TwoLinkArm, discretize
 from flexarm._io import write_json
 from flexarm.app.artifacts import output_dir
@@ -71,23 +73,17 @@ def test_constrained_mpc_sends_exactly_the_bound(pendubot_reference):
     assert np.max(np.abs(trace.us)) == 0.35  # the bound was active, and met exactly
 
 
-class _FailsAt:
+class _FailsAt(Controller):
     """A controller whose solver fails at sample ``k``."""
 
-    name, solver, command_limit = "failing", "test", None
+    name, solver = "failing", "test"
 
     def __init__(self, inner, k):
         self.inner, self.k = inner, k
-        self.model, self.dt, self.xs_ref, self.us_ref = inner.model, inner.dt, inner.xs_ref, inner.us_ref
+        self.model, self.dt = inner.model, inner.dt
 
-    def reset(self):
-        pass
-
-    def gain_schedule(self):
-        return None
-
-    def describe(self):
-        return {"controller": self.name}
+    def reference(self):
+        return self.inner.reference()
 
     def control(self, t, y):
         if t == self.k:

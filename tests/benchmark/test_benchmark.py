@@ -189,11 +189,10 @@ class Wrapped:
 
 def test_a_controller_from_outside_gets_the_same_row_as_the_batched_kernel(baseline):
     from flexarm.benchmark.boards import board_row
-    from flexarm.benchmark.controllers import ExternalController
 
     board = RobustnessV2(n_var=3, repetitions=1, n_perturbations=2)
     batched, res_b = board_row("robustness-v2", baseline, "dp-c1.1", board)
-    outside = Wrapped(ExternalController(baseline))
+    outside = Wrapped(baseline)
     sampled, res_s = board_row("robustness-v2", outside, "dp-c1.1", board)
     assert outside.calls > 0 and sampled["controller"] == "Wrapped"
     assert [r["success"] for r in res_s["rows"]] == [r["success"] for r in res_b["rows"]]

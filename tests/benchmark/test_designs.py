@@ -10,7 +10,7 @@ from golden import BOARD_ROWS
 
 from flexarm.benchmark import designs, score, tuning
 from flexarm.benchmark.boards import board_row
-from flexarm.benchmark.controllers import ExternalController, build
+from flexarm.benchmark.controllers import build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
 
@@ -54,10 +54,10 @@ class Wrapped:
 
 def test_the_estimator_runs_the_same_in_the_kernel_and_sample_by_sample():
     ctrl = build("tvlqr-robust", "dp-c1.1", steps(10.0, 0.002))
-    assert ctrl.estimator is not None and ctrl.pred == 10
+    assert ctrl.law().estimator.pred == 10 and ctrl.law().estimator.alpha < 1
     board = RobustnessV2(n_var=3, repetitions=2, n_perturbations=2)
     batched, rb = board_row("robustness-v2", ctrl, "dp-c1.1", board)
-    sampled, rs = board_row("robustness-v2", Wrapped(ExternalController(ctrl)), "dp-c1.1", board)
+    sampled, rs = board_row("robustness-v2", Wrapped(ctrl), "dp-c1.1", board)
     assert [r["success"] for r in rs["rows"]] == [r["success"] for r in rb["rows"]]
     assert sampled["criteria"] == batched["criteria"]
 

@@ -9,7 +9,7 @@ import pytest
 from flexarm.control import MPCOptions, make_mpc
 from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
 from flexarm.errors import SolverError
-from flexarm.sim.loop import run_batch_qp, simulate
+from flexarm.sim.loop import run_law_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 
 
@@ -110,10 +110,7 @@ def test_active_set_mpc_holds_the_swing_up_and_its_batched_kernel_equals_its_per
     assert trace.ok and bound * 0.99 < np.max(np.abs(trace.us)) <= bound * (1 + 1e-12)
     a = PlantArrays.stack([plant, plant])
     X0 = np.array([x0, x0 + [0.05, 0.0, 0.0, 0.0]])
-    final, stopped, reached = np.empty((2, 4)), np.empty(2, np.int64), np.empty(2, np.bool_)
-    run_batch_qp(sol.xs, ctrl.us_ref, *ctrl.qp_law(), X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag,
-                 a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed,
-                 sol.xs[-1], np.array([0.35, 0.35, 1.0, 1.0]), final, stopped, reached)
+    final, stopped, reached = run_law_batch(ctrl.law(), X0, a, sol.xs[-1], np.array([0.35, 0.35, 1.0, 1.0]))
     assert stopped[0] == -1 and np.allclose(final[0], trace.xs[-1], rtol=0, atol=1e-10)
 
 

@@ -4,6 +4,8 @@ import dataclasses
 import numpy as np
 import pytest
 
+from flexarm.control.law import Controller
+
 from flexarm.control import TVLQR, CvxpyMPC, LQMPC, MPCOptions, OSQPMPC
 from flexarm.sim.goal import RunStatus, wrapped_error
 from flexarm.sim.metrics import tracking_metrics
@@ -144,26 +146,17 @@ def test_real_time_iteration_holds_a_large_perturbation(p2):
     assert trace.ok and np.max(np.abs(trace.xs[-1] - UPRIGHT)) < 1e-2
 
 
-class _PerSample:
-    """A TV-LQR seen through the generic per-sample loop (no compiled fast path)."""
-
-    command_limit = None
+class _PerSample(Controller):
+    """A TV-LQR seen through the generic per-sample loop (it declares no compiled law)."""
 
     def __init__(self, lqr):
         self.lqr, self.name, self.dt, self.model = lqr, "tvlqr-loop", lqr.dt, lqr.model
-        self.xs_ref, self.us_ref = lqr.xs_ref, lqr.us_ref
 
     def control(self, t, y):
         return self.lqr.control(t, y)
 
-    def reset(self):
-        pass
-
-    def gain_schedule(self):
-        return None
-
-    def describe(self):
-        return {}
+    def reference(self):
+        return self.lqr.reference()
 
 
 def test_compiled_and_per_sample_loops_agree_on_a_noisy_delayed_saturated_plant(p2):
@@ -252,7 +245,7 @@ def test_bad_plant_settings_are_named():
 
 
 def test_lq_mpc_runs_as_its_gain_schedule_in_the_compiled_loop(p2):
-    """LQ-MPC declares its gain schedule, so simulate() runs it compiled: the same run as per sample."""
+    """LQ-MPC declares its gain law, so simulate() runs it compiled: the same run as per sample."""
     model, sol = p2
     mpc = build_controller(P4, model, sol.xs, sol.us)
     fast = simulate(mpc, sol.xs[0] + np.array(P4.delta))

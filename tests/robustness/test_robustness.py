@@ -10,8 +10,10 @@ from flexarm.app.presets import P3, P4
 
 from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness
 from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, derived_vector,
-                                push_profiles, score, success_curves, _plant_of)
-from flexarm.sim.loop import simulate
+                                push_profiles, score, success_curves)
+from flexarm.control.law import Controller
+from flexarm.sim.loop import run_batch
+from flexarm.sim.plant import PlantArrays
 
 BASELINE = Path(__file__).parents[1] / "data" / "robustness_quick.json"
 
@@ -45,28 +47,43 @@ def test_push_profiles_follow_the_benchmark():
         assert all(0.05 <= w <= 0.1 and 0.5 <= abs(a) <= 5.0 for _, _, w, a in prof)
 
 
-def test_batched_runs_equal_single_runs_through_the_simulator(p2):
-    """Every kind of disturbance: the batch kernel and simulate() give the same final states."""
+class _Called(Controller):
+    """A TV-LQR with no declared law: the runner calls it sample by sample."""
+
+    def __init__(self, lqr):
+        self.lqr, self.name, self.dt = lqr, "tvlqr-called", lqr.dt
+
+    def control(self, k, y):
+        return self.lqr.control(k, y)
+
+    def reference(self):
+        return self.lqr.reference()
+
+
+def test_batched_runs_equal_runs_called_sample_by_sample(p2):
+    """Every kind of disturbance: the campaign's compiled batch and the runner's per-sample loop give the
+    same final states and successes."""
     model, sol = p2
     cfg = dataclasses.replace(QUICK, n_values=3, seeds=2, n_pushes=2, region_n=2)
     res = run_robustness(dataclasses.replace(cfg, controllers=("tvlqr",), any_time=False), model, sol.xs, sol.us)
     runs = build_runs(cfg, model.params, model.dt, model.integrator.value, sol.xs[0].copy(), 19.999)
     lqr = build_controller(P3, model, sol.xs, sol.us)
-    goal = sol.xs[-1]
-    for i in range(0, len(runs.criterion), 3):
-        tr = simulate(lqr, runs.x0[i], _plant_of(runs, i), cfg.eps)
-        d = tr.xs[-1] - goal
+    goal, every = sol.xs[-1], slice(None, None, 3)
+    arrays = PlantArrays.stack(runs.plants, p=np.array(runs.p)).select(every)
+    final, stopped, _, _ = run_batch(_Called(lqr), np.array(runs.x0)[every], arrays, goal, cfg.eps)
+    rows = res["runs"][every]
+    for f, s, row in zip(final, stopped, rows):
+        d = f - goal
         d[:2] = (d[:2] + np.pi) % (2 * np.pi) - np.pi
-        expected = tr.stopped_at < 0 and bool(np.all(np.abs(d) < np.array(cfg.eps)))
-        assert tr.ok == expected
-        assert res["runs"][i]["success"] == expected, (runs.criterion[i], runs.value[i])
-        if tr.stopped_at < 0:
-            assert res["runs"][i]["final_error"] == pytest.approx(np.linalg.norm(d), rel=1e-9, abs=1e-12)
+        expected = s < 0 and bool(np.all(np.abs(d) < np.array(cfg.eps)))
+        assert row["success"] == expected, (row["criterion"], row["value"])
+        if s < 0:
+            assert row["final_error"] == pytest.approx(np.linalg.norm(d), rel=1e-9, abs=1e-12)
 
 
 def test_mpc_gain_schedule_is_the_per_sample_mpc(p2):
     model, sol = p2
-    K = campaign_controllers(("mpc-report",), model, sol.xs, sol.us)["mpc-report"]().gain_schedule()
+    K = campaign_controllers(("mpc-report",), model, sol.xs, sol.us)["mpc-report"]().law().gains
     mpc = build_controller(dataclasses.replace(P4, mpc=dataclasses.replace(P4.mpc, terminal="Q_T")), model, sol.xs, sol.us)
     rng = np.random.default_rng(2)
     for t in (0, 7700, 8300, 16000):

@@ -418,7 +418,7 @@ def cmd_robustness(args) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     from flexarm.app.presets import CAMPAIGN
 
-    per_sample = [n for n in cfg.controllers if CAMPAIGN[n].mpc.solver in ("osqp", "cvxpy")]
+    per_sample = [n for n in cfg.controllers if not CAMPAIGN[n].compiled]
     if args.workers is not None and (args.scheduler or not per_sample):
         where = ("--scheduler runs them on its cluster" if args.scheduler else
                  f"{', '.join(cfg.controllers)} run in the batched kernels, on every core")
@@ -512,7 +512,7 @@ def cmd_benchmark(args) -> int:
         with clock.part("to plan and build the controller"):
             controller = build(args.controller, args.preset, steps(T_FINAL[args.board], preset.dt))
         built = time.perf_counter() - t0
-        if args.board == "robustness-v2" and controller.__class__.__name__ != "GainScheduleController":
+        if args.board == "robustness-v2" and controller.law() is None:
             print(f"{args.controller} is called once per sample ({board.name}: every run of 5000 samples in "
                   "Python); this takes long, minutes per hundred runs", flush=True)
         with clock.part("for the board"):

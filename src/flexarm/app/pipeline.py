@@ -9,6 +9,8 @@ import functools
 import numpy as np
 
 from flexarm.app.presets import CAMPAIGN, OSQP_BOUND_FACTOR, TrackConfig
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.discretize import discretize
 from flexarm.presets import PLANTS
 
 
@@ -45,15 +47,16 @@ def run_board_track(cfg: TrackConfig):
     unless it sets one) from rest hanging + delta, for the performance board's 10 s. Returns the Trace;
     its reference is the controller's plan, then the goal."""
     from flexarm.benchmark.boards import T_FINAL
-    from flexarm.benchmark.controllers import board_tracker
+    from flexarm.benchmark.controllers import board_controller
     from flexarm.benchmark.robustness_v2 import steps
     from flexarm.sim.loop import simulate
 
     pr = PLANTS[cfg.preset]
-    tracker = board_tracker(cfg.controller, cfg.preset, steps(T_FINAL["performance-v2"], pr.dt))
+    controller, reference = board_controller(cfg.controller, cfg.preset, steps(T_FINAL["performance-v2"], pr.dt))
     if cfg.torque_limit is None:
         cfg = dataclasses.replace(cfg, torque_limit=pr.torque_limit)
-    return simulate(tracker, np.asarray(cfg.delta, float), true_plant(cfg, tracker.model), cfg.goal_tolerance)
+    model = discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator)  # the preset's, which the controller is built on
+    return simulate(controller, np.asarray(cfg.delta, float), true_plant(cfg, model), cfg.goal_tolerance, reference)
 
 
 def bounded(cfg: TrackConfig, us_ref) -> TrackConfig:

@@ -137,6 +137,11 @@ class TrackConfig:
 
 
     @property
+    def compiled(self) -> bool:
+        """Whether this run's tracker declares a compiled law (TV-LQR, an MPC whose options say so)."""
+        return self.controller == "tvlqr" or self.mpc.compiled
+
+    @property
     def unused_fields(self) -> tuple[str, ...]:
         """Fields that do not set this run: the MPC's settings for TV-LQR, TV-LQR's weights for the MPC
         (it has its own in ``mpc``), both for a board controller (it brings its own weights). Refused

@@ -8,12 +8,13 @@ import time
 import numpy as np
 
 from flexarm.benchmark import global_policy, performance
+from flexarm.control.law import as_controller
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
                                              pulse_profile, scores, steps)
 from flexarm.model.discretize import Integrator
 from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
-from flexarm.sim.loop import estimator_args, run_batch, run_sampled, simulate
+from flexarm.sim.loop import run_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays
 from flexarm.sim.trace import Trace
 
@@ -83,65 +84,40 @@ def robustness_runs(board: RobustnessV2, params: ArmParams, torque_limit: float,
     return criterion, label, value, arrays
 
 
-def _schedule(controller):
-    """The gain schedule of a flexarm board controller (run batched, compiled), or None for any other."""
-    gains = getattr(controller, "gain_schedule", None)
-    return gains() if callable(gains) else None
-
-
-def _sampled(controller, dt: float):
-    """``control(k, y)`` of any board controller: the suite's call ``tau = controller(t, x)`` at t = k dt."""
-    from flexarm.benchmark.controllers import ExternalController
-
-    c = ExternalController(controller) if _schedule(controller) is not None else controller
-    return c, (lambda k, y: float(c(k * dt, y)))
-
-
 def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque_limit: float, dt: float,
                       method: int) -> dict:
-    """The board's row for ``controller``: criteria, overall score, and the runs (criterion, parameter,
-    value, success). A flexarm gain schedule (built over ``steps(t_final, dt)`` steps) runs every run in one
-    batched kernel call; any other controller (``reset()``, ``tau = controller(t, x)``) is called once per
-    sample of each run, reset before each."""
+    """The board's row for ``controller`` (the protocol of :mod:`flexarm.control.law`): criteria, overall
+    score, and the runs (criterion, parameter, value, success). A declared law (a flexarm gain schedule,
+    built over ``steps(t_final, dt)`` steps) runs every run in one batched kernel call; a controller with
+    none is called once per sample of each run, reset before each."""
     criterion, label, value, a = robustness_runs(board, params, torque_limit, dt, method)
     R, N = len(criterion), steps(board.t_final, dt)
-    final, stopped = np.empty((R, 4)), np.empty(R, np.int64)
     eps = np.asarray(board.eps, float)
     started = time.perf_counter()
-    K = _schedule(controller)
-    if K is not None:
-        limit = np.inf if controller.command_limit is None else float(controller.command_limit)
-        run_batch(controller.xs_ref, controller.us_ref, K, limit, *estimator_args(controller), np.zeros((R, 4)), a.p, a.sig_meas, a.sig_proc,
-                  a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps,
-                  a.max_speed, GOAL, eps, final, stopped, np.empty(R, np.bool_))
-    else:
-        c, control = _sampled(controller, dt)
-        xs, us, zeros = np.empty((N + 1, 4)), np.empty((N, 1)), np.zeros((N, 1))
-        times = []
-        for r in range(R):
-            c.reset()
-            t_r, stopped[r], _ = run_sampled(control, np.inf, zeros, np.zeros(4), a.run_args(r), xs, us)
-            last = N if stopped[r] < 0 else stopped[r] - 1  # the last state simulated
-            times.append(t_r[:last + 1])
-            final[r] = xs[last]
+    final, stopped, _, times = run_batch(controller, np.zeros((R, 4)), a, GOAL, eps, reference=goal_reference(N))
     wall = time.perf_counter() - started
-    if K is not None:  # the law's own cost, as a harness calls it, along its reference
-        times = [call_times(controller, dt, controller.xs_ref)]
+    law = controller.law()
+    if law is not None:  # the law's own cost, as a harness calls it, along its reference
+        times = call_times(controller, dt, law.xs_ref)
     success = final_success(final, stopped, GOAL, eps)
     return {"scores": scores(board, criterion, value, success), "runs": R, "kernel_time_s": wall,
-            "call_times": np.concatenate(times),
+            "call_times": times,
             "rows": [{"criterion": c, "parameter": l, "value": float(v), "success": bool(s)}
                      for c, l, v, s in zip(criterion, label, value, success)]}
 
 
+def goal_reference(n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The boards' goal, upright at rest with no torque, as a reference of ``n_steps`` steps."""
+    return np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1))
+
+
 def call_times(controller, dt: float, xs) -> np.ndarray:
     """The time [s] of each call ``tau = c(t, x)`` as another harness makes them, along the states xs."""
-    c, _ = _sampled(controller, dt)
-    c.reset()
+    controller.reset()
     out = np.empty(len(xs) - 1)
     for k in range(len(xs) - 1):
         t0 = time.perf_counter()
-        c(k * dt, xs[k])
+        controller(k * dt, xs[k])
         out[k] = time.perf_counter() - t0
     return out
 
@@ -157,26 +133,19 @@ def step_time(times, dt: float) -> dict:
 
 def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: float, integrator: str) -> dict:
     """The board's row: the swing-up from rest on the nominal plant, its seven criteria and score, and the
-    run (time, xs, taus; and for a flexarm controller its Trace)."""
+    run (time, xs, taus and its Trace)."""
     plant = Plant(params=params, dt=dt, integrator=integrator, torque_limit=torque_limit)
-    out = {}
-    if _schedule(controller) is not None:
-        trace = simulate(controller, np.zeros(4), plant, tolerance=(0.35, 0.35, 1.0, 1.0))
-        time_, xs, us, out["trace"] = trace.time, trace.xs, trace.us[:, 0], trace
-        out["call_times"] = call_times(controller, dt, xs)
-    else:
-        N = steps(T_FINAL["performance-v2"], dt)
-        c, control = _sampled(controller, dt)
-        c.reset()
-        xs, u = np.empty((N + 1, 4)), np.empty((N, 1))
-        out["call_times"], _, _ = run_sampled(control, np.inf, np.zeros((N, 1)), np.zeros(4),
-                                              plant.arrays().run_args(0), xs, u)
-        time_, us = np.arange(N + 1) * dt, np.append(u[:, 0], u[-1, 0])
+    reference = controller.reference()
+    trace = simulate(controller, np.zeros(4), plant, tolerance=DEFAULT_TOLERANCE,
+                     reference=reference if reference is not None else goal_reference(steps(T_FINAL["performance-v2"], dt)))
+    time_, xs, us = trace.time, trace.xs, trace.us[:, 0]
+    # a compiled law's time is amortized over the run: replay its states as a harness calls it
+    times = call_times(controller, dt, xs) if trace.info["solve_time"] == "amortized" else trace.solve_time
     taus = np.zeros((len(time_), 2))
     taus[:, params.actuated - 1] = us
     c = performance.criteria(time_, xs, taus, params.l1, params.l2)
     return {"criteria": c, "score": performance.score(c, float(time_[-1])), "time": time_, "xs": xs, "taus": taus,
-            **out}
+            "trace": trace, "call_times": times}
 
 
 def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | None = None) -> tuple[dict, dict]:
@@ -184,12 +153,13 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     its grid, seed, runs and kernel time; for the global board its seed, status and the controller's call times) of
     ``controller`` on the board ``name`` for the plant preset ``preset_name``, and the board's whole result
     (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
-    (the suite's full one if None). ``controller``: a flexarm board controller, or any object with
+    (the suite's full one if None). ``controller``: a controller of flexarm's protocol, or any object with
     ``reset()`` and ``tau = controller(t, x)`` (see :func:`flexarm.benchmark.controllers.make_controller`)."""
     from flexarm.presets import PLANTS
 
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
+    controller = as_controller(controller, dt)
     method = Integrator(preset.integrator).code
     t0 = time.perf_counter()
     if name == "robustness-v2":
@@ -204,15 +174,14 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
         res = run_performance_v2(controller, params, torque_limit, dt, preset.integrator)
         criteria, score, extra = res["criteria"], res["score"], {"step_time_us": step_time(res["call_times"], dt)}
     elif name == "global":
-        c, _ = _sampled(controller, dt)
         policy = global_policy.GlobalPolicy()
-        res = global_policy.run_global(policy, c, params, dt, preset.integrator)
+        res = global_policy.run_global(policy, controller, params, dt, preset.integrator)
         criteria, score = res["criteria"], res["score"]
         extra = {"seed": policy.seed, "status": res["status"], "message": res["message"],
                  "step_time_us": step_time(res["call_times"], dt)}
     else:
         raise ValueError(f"board {name!r} is not available; expected one of {list(BOARDS)}")
-    row = {"board": name, "controller": getattr(controller, "name", type(controller).__name__), "preset": preset_name,
+    row = {"board": name, "controller": controller.name, "preset": preset_name,
            "criteria": criteria, "score": score, "wall_time_s": time.perf_counter() - t0, **extra}
     return row, res
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexarm.control.estimator import estimate
+from flexarm.control.law import NO_ESTIMATOR, Estimator, GainLaw
 from flexarm.control.tracker import Tracker
 
 CONTROLLERS = {
@@ -59,13 +60,13 @@ class GainScheduleController(Tracker):
 
     def __post_init__(self):
         self.dt, self._method = self.model.dt, self.model.integrator.code
-        self.estimator = None
+        self.estimator = NO_ESTIMATOR
         if self.alpha < 1.0 or self.pred > 0:
-            self.estimator = (self.model.params.joint_params().vector(), float(self.alpha), int(self.pred))
+            self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred))
         self.reset()
 
-    def gain_schedule(self) -> np.ndarray:
-        return self.gains
+    def law(self) -> GainLaw:
+        return GainLaw(self.xs_ref, self.us_ref, self.gains, self.limit, self.estimator)
 
     def reset(self) -> None:
         self._cmd, self._xhat, self._z = np.zeros(len(self.gains) + 1), np.zeros(4), np.zeros(4)
@@ -75,8 +76,8 @@ class GainScheduleController(Tracker):
         y = np.asarray(y, float)
         if t >= len(self._cmd):  # a run longer than the schedule: the top's LQR goes on, and so does the log
             self._cmd = np.concatenate([self._cmd, np.zeros(max(t + 1, len(self._cmd)))])
-        if self.estimator is not None:
-            p, alpha, pred = self.estimator
+        if self.estimator is not NO_ESTIMATOR:
+            p, alpha, pred = self.estimator.args
             estimate(y, t, self._cmd, self._xhat, p, self.dt, self._method, alpha, pred, self._z)
             y = self._z
         k = min(t, len(self.gains) - 1)
@@ -117,7 +118,7 @@ def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str,
     Q, R = np.diag(np.asarray(Q, float)), float(R)
     Q_top, R_top = (Q, R) if top is None else (np.diag(np.asarray(top[0], float)), float(top[1]))
     K_top, P_top = stationary_lqr(model, GOAL, Q_top, R_top)
-    K = TVLQR(model, xs, us, Q, R, P_top if Q_T is None else np.diag(np.asarray(Q_T, float))).gain_schedule()
+    K = TVLQR(model, xs, us, Q, R, P_top if Q_T is None else np.diag(np.asarray(Q_T, float))).gains
     extra = n_steps + 1 - len(xs)
     if extra > 0:  # after the plan: hold the boards' goal, upright at rest, with the stationary LQR
         K = np.concatenate([K, np.repeat(K_top[None], extra + 1, 0)])
@@ -149,48 +150,14 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     return schedule(problem.model, sol.xs, sol.us, Q, R, n_steps, PLANTS[preset].torque_limit, name, Q_T=Q)
 
 
-class CalledController(Tracker):
-    """A board controller that is called sample by sample (the NMPC, the hand-over) as a Tracker of the
-    goal, upright at rest, over ``n_steps``: what flexarm's simulator runs (``flexarm track NAME``)."""
-
-    solver = "per-sample"
-
-    def __init__(self, controller, model, n_steps: int):
-        super().__init__(model, np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1)))
-        self.controller, self.name = controller, controller.name
-
-    def reset(self) -> None:
-        self.controller.reset()
-
-    def control(self, t: int, y) -> float:
-        return float(self.controller(t * self.dt, y))
-
-
-def board_tracker(name: str, preset: str, n_steps: int) -> Tracker:
-    """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, as a Tracker (its own plan
-    then the goal, or the goal alone for one called per sample), for :func:`flexarm.sim.loop.simulate`."""
-    from flexarm.presets import PLANTS
-    from flexarm.model.arm import TwoLinkArm
-    from flexarm.model.discretize import discretize
-
+def board_controller(name: str, preset: str, n_steps: int):
+    """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, with the reference a run of it
+    is judged against: its own (its plan, then the goal) or, for one called per sample, the goal."""
     c = build(name, preset, n_steps)
-    if isinstance(c, Tracker):
-        return c
-    pr = PLANTS[preset]
-    return CalledController(c, discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator), n_steps)
-
-
-class ExternalController:
-    """A board controller as another harness calls it: ``reset()``, then ``c(t, x)`` once per sample."""
-
-    def __init__(self, controller: GainScheduleController):
-        self.controller = controller
-
-    def reset(self) -> None:
-        self.controller.reset()
-
-    def __call__(self, t: float, x) -> float:
-        return self.controller.control(int(round(t / self.controller.dt)), x)
+    reference = c.reference()
+    if reference is None:
+        reference = (np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1)))
+    return c, reference
 
 
 def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
@@ -202,6 +169,5 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
     from flexarm.benchmark.robustness_v2 import steps
 
     # one step more than a board's run: a harness may ask for the torque at t_final itself
-    c = build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
-    return ExternalController(c) if isinstance(c, GainScheduleController) else c
+    return build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
 

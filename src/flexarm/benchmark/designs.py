@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from flexarm.control.law import Controller
 from flexarm.sim.goal import wrapped_error
 
 
@@ -176,11 +177,13 @@ def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
                        design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
 
 
-class HandOver:
+class HandOver(Controller):
     """A TV-LQR design along its plan, handing over to the NMPC for the rest of the run once the arm is
     farther from the plan than ``threshold`` [rad] on either joint's angle (wrapped): the TV-LQR's
     robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Called
     as the boards call a controller; the TV-LQR's estimate (its own angles, as measured) is what is checked."""
+
+    solver = "per-sample"
 
     def __init__(self, tvlqr, nmpc, threshold: float, name: str):
         self.tvlqr, self.nmpc, self.threshold, self.name = tvlqr, nmpc, float(threshold), name
@@ -192,8 +195,7 @@ class HandOver:
         self.nmpc.reset()
         self.handed_over_at = None
 
-    def __call__(self, t: float, x) -> float:
-        k = int(round(t / self.dt))
+    def control(self, k: int, x) -> float:
         if self.handed_over_at is None:
             ref = self.tvlqr.xs_ref[min(k, len(self.tvlqr.xs_ref) - 1)]
             if np.abs(wrapped_error(x, ref)[:2]).max() <= self.threshold:

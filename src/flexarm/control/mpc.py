@@ -29,6 +29,7 @@ from flexarm import _kernels as _k
 from flexarm.ocp.cost import as_weight
 from flexarm.errors import SolverError
 from flexarm.ocp.lq import solve_lq
+from flexarm.control.law import GainLaw, QPLaw
 from flexarm.control.tracker import Tracker
 from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
 
@@ -70,6 +71,11 @@ class MPCOptions:
     shortcut: bool = True
     """OSQP: skip the QP when its unconstrained optimum (the Riccati input) already meets every bound,
     which is then exactly the QP's solution; False always calls the solver (as the benchmark does)."""
+
+    @property
+    def compiled(self) -> bool:
+        """Whether the MPC these options build declares a compiled law (it runs in the batched kernels)."""
+        return MPC_CLASSES[self.solver].compiled and not self.relinearize
 
     def __post_init__(self):
         if int(self.horizon) != self.horizon or self.horizon < 1:
@@ -221,6 +227,8 @@ class LQMPC(_MPC):
 
     name = "mpc"
     solver = "riccati"
+    compiled = True
+    """Its law runs in the compiled loops (but for ``relinearize``)."""
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
         refuse_riccati_bounds(options)
@@ -230,14 +238,14 @@ class LQMPC(_MPC):
             self._p = model.params.vector()
             self._method = model.integrator.code
 
-    def gain_schedule(self) -> np.ndarray | None:
-        """(T-1, 1, 4): this MPC as the equivalent time-varying gains (simulators run them compiled).
-        None for ``relinearize=True``, whose law depends on the state."""
+    def law(self) -> GainLaw | None:
+        """This MPC as its equivalent time-varying gains (T-1, 1, 4) (runners run them compiled). None for
+        ``relinearize=True``, whose law depends on the state."""
         if self.options.relinearize:
             return None
         out = np.empty((self.T - 1, 1, 4))
         mpc_gain_schedule(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, out)
-        return out
+        return GainLaw(self.xs_ref, self.us_ref, out, self.limit)
 
     def control(self, t: int, y) -> float:
         """The torque [N m] at sample t from the measured state y (4,): ū_t + the first input of the
@@ -310,6 +318,7 @@ class OSQPMPC(_MPC):
 
     name = "mpc"
     solver = "osqp"
+    compiled = False
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="osqp")):
         super().__init__(model, xs_ref, us_ref, options)
@@ -577,10 +586,11 @@ class QPMPC(_MPC):
     :class:`OSQPMPC`, solved in compiled code by the dual active-set method of
     :mod:`flexarm.control.qp`, warm-started from the previous sample's active bounds: exact to
     round-off, one compiled call per sample, and run inside the batched campaign kernel through
-    :meth:`qp_law`. Parameters as :class:`LQMPC`'s."""
+    :meth:`law`. Parameters as :class:`LQMPC`'s."""
 
     name = "mpc"
     solver = "active-set"
+    compiled = True
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="active-set")):
         super().__init__(model, xs_ref, us_ref, options)
@@ -591,12 +601,12 @@ class QPMPC(_MPC):
         free_response_gains(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, vel, self._Gam, self._Psi)
         self.reset()
 
-    def qp_law(self) -> tuple:
-        """What the compiled loops need of this law: (As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi)."""
+    def law(self) -> QPLaw:
+        """What the compiled loops need of this law."""
         o = self.options
-        return (self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N,
-                np.inf if o.u_max is None else float(o.u_max), np.inf if o.velocity_max is None else float(o.velocity_max),
-                self._Gam, self._Psi)
+        return QPLaw(self.xs_ref, self.us_ref, self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N,
+                     np.inf if o.u_max is None else float(o.u_max),
+                     np.inf if o.velocity_max is None else float(o.velocity_max), self._Gam, self._Psi)
 
     def control(self, t: int, y) -> float:
         """The torque [N m] at sample t from the measured state y (4,), clipped to ±u_max.
@@ -607,7 +617,7 @@ class QPMPC(_MPC):
             If the window's QP is infeasible (only velocity bounds can make it so) or the solver stops
             at its cap on iterations.
         """
-        As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi = self._law
+        As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi = self._law.args
         u = qp_mpc_step(As, Bs, Q, R, P_end, self.xs_ref, self.us_ref, t, N, np.asarray(y, float), u_max, v_max,
                         Gam, Psi, self.work)
         if not np.isfinite(u):
@@ -618,7 +628,7 @@ class QPMPC(_MPC):
     def reset(self) -> None:
         """Forget the warm start."""
         self.work = qp_work(self.N)
-        self._law = self.qp_law()
+        self._law = self.law()
 
 
 class CvxpyMPC(_MPC):
@@ -630,6 +640,7 @@ class CvxpyMPC(_MPC):
 
     name = "mpc"
     solver = "cvxpy"
+    compiled = False
 
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions(solver="cvxpy")):
         super().__init__(model, xs_ref, us_ref, options)
@@ -698,5 +709,8 @@ class CvxpyMPC(_MPC):
 def make_mpc(model, xs_ref, us_ref, options: MPCOptions):
     """The MPC of ``options.solver`` ('riccati': LQMPC, 'active-set': QPMPC, 'osqp': OSQPMPC, 'cvxpy':
     CvxpyMPC) on the nominal ``model`` along xs_ref (T, 4), us_ref (T or T-1, 1)."""
-    cls = {"riccati": LQMPC, "active-set": QPMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}[options.solver]
-    return cls(model, xs_ref, us_ref, options)
+    return MPC_CLASSES[options.solver](model, xs_ref, us_ref, options)
+
+
+MPC_CLASSES = {"riccati": LQMPC, "active-set": QPMPC, "osqp": OSQPMPC, "cvxpy": CvxpyMPC}
+"""The MPC of each solver (:data:`SOLVERS`)."""

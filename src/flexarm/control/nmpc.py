@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from flexarm import _kernels as _k
+from flexarm.control.law import Controller
 
 STEPS = np.array([1.0, 0.5, 0.25])
 """The feed-forward step lengths tried each sample, beside the previous policy as it is."""
@@ -98,9 +99,9 @@ def _shift(xs, us, K, K_top, ref, xw, uw, Kw):
     Kw[N - 1] = K_top
 
 
-class SwingUpNMPC:
-    """Real-time-iteration NMPC towards the nearest upright equilibrium, called as the boards call a
-    controller: ``reset()``, then ``tau = c(t, x)`` once per sample. Warm-started from ``plan`` = (xs, us,
+class SwingUpNMPC(Controller):
+    """Real-time-iteration NMPC towards the nearest upright equilibrium, called once per sample (it
+    declares no compiled law). Warm-started from ``plan`` = (xs, us,
     K), a swing-up and its TV-LQR gains, so that from rest it starts along that plan (from anywhere else,
     from holding the top).
 
@@ -110,6 +111,8 @@ class SwingUpNMPC:
     K_top : (1, 4) the LQR gain at the top (the window's tail policy);  horizon : window [samples]
     Q, QT : (4,) stage and final weights (diagonals);  R : torque weight;  u_max : torque bound [N m]
     """
+
+    solver = "per-sample"
 
     def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float, name: str = "nmpc"):
         self.model, self.dt, self.N, self.name = model, model.dt, int(horizon), name
@@ -163,6 +166,3 @@ class SwingUpNMPC:
                        self.u_max, STEPS, xs, us, K, *rest)
         _shift(xs, us, K, self.K_top[0], ref, self.xw, self.uw, self.Kw)
         return float(us[0, 0])
-
-    def __call__(self, t: float, x) -> float:
-        return self.control(int(round(t / self.dt)), x)

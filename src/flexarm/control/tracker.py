@@ -1,16 +1,17 @@
-"""The controller protocol: what every tracking controller offers a simulator or another harness.
+"""What every tracking controller holds: the trajectory it tracks and its nominal model.
 
-A controller holds the trajectory it tracks and its nominal model; at sample t it gets the measured
-state y_t (never the true plant's settings) and returns the torque ``control(t, y)``. One whose law is
-a fixed gain schedule says so through :meth:`Tracker.gain_schedule`, and simulators then run it as a
-compiled loop.
+A tracker speaks the controller protocol of :mod:`flexarm.control.law`: at sample t it gets the measured
+state y_t (never the true plant's settings) and returns the torque ``control(t, y)``; one whose law a
+runner may compile declares it through ``law()``.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from flexarm.control.law import Controller
 
-class Tracker:
+
+class Tracker(Controller):
     """What every tracking controller holds: the trajectory (x̄ (T, 4), ū (T, 1)), the nominal model
     and its linearization along the trajectory, As (T-1, 4, 4), Bs (T-1, 4, 1).
 
@@ -30,9 +31,6 @@ class Tracker:
     """
 
     name = "tracker"
-    solver = ""
-    command_limit: float | None = None
-    """A bound on the controller's own command [N m] (None: none), applied before the plant's actuator."""
 
     def __init__(self, model, xs_ref, us_ref):
         xs_ref = np.ascontiguousarray(xs_ref, dtype=float)
@@ -54,18 +52,6 @@ class Tracker:
         """Length of the tracked trajectory [samples]."""
         return self.xs_ref.shape[0]
 
-    def reset(self) -> None:
-        """Forget any state kept between samples (a new run starts)."""
-
-    def gain_schedule(self) -> np.ndarray | None:
-        """The gains K_t (T-1, 1, 4) when the law is u_t = ū_t + K_t (y_t − x̄_t) whatever the state, so
-        that a simulator may run it as one compiled loop; None (here) when it is not."""
-        return None
-
-    def control(self, t: int, y) -> float:
-        """The torque [N m] at sample t from the measured state y (4,)."""
-        raise NotImplementedError
-
-    def describe(self) -> dict:
-        """The controller's name and solver (subclasses add their settings), as plain data for a Trace."""
-        return {"controller": self.name, "solver": self.solver}
+    def reference(self) -> tuple[np.ndarray, np.ndarray]:
+        """(x̄ (T, 4), ū (T, 1)): the trajectory tracked."""
+        return self.xs_ref, self.us_ref

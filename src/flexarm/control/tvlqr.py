@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flexarm.control.law import GainLaw
 from flexarm.control.tracker import Tracker
 from flexarm.ocp.cost import as_weight
 from flexarm.ocp.lq import solve_lq
@@ -39,9 +40,9 @@ class TVLQR(Tracker):
         self.gains = lq.K      # (T-1, 1, 4)
         self.P = lq.P          # (T, 4, 4) cost-to-go, also MPC's terminal cost
 
-    def gain_schedule(self) -> np.ndarray:
-        """The gains K_t (T-1, 1, 4): TV-LQR is a fixed gain schedule."""
-        return self.gains
+    def law(self) -> GainLaw:
+        """TV-LQR is a fixed gain schedule."""
+        return GainLaw(self.xs_ref, self.us_ref, self.gains, self.limit)
 
     def control(self, t: int, y) -> float:
         """ū_t + K_t (y − x̄_t) [N m] at sample t from the measured state y (4,)."""

@@ -36,9 +36,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexarm.sim.goal import final_success, first_within, wrapped_error
+from flexarm.sim.goal import final_success, wrapped_error
 from flexarm.physics.params import ArmParams
-from flexarm.sim.loop import NO_ESTIMATOR, run_batch, run_batch_qp, simulate
+from flexarm.sim.loop import run_batch, run_law_batch
 from flexarm.sim.plant import Plant, PlantArrays
 
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_lag", "delay", "pushes")
@@ -208,39 +208,15 @@ def build_runs(cfg: RobustnessConfig, params: ArmParams, dt: float, integrator: 
 
 # ---- running a campaign -----------------------------------------------------------------------------
 
-def _batch_chunk(job):
-    """Run one chunk of gain-schedule runs; a plain function so processes and Dask workers can call it."""
-    xs_ref, us_ref, K, limit, X0, a, goal, eps = job
-    R = X0.shape[0]
-    final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch(xs_ref, us_ref, K, limit, *NO_ESTIMATOR, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay,
-              a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged, reached)
-    return final, diverged, reached
-
-
-def _qp_chunk(job):
-    """Run one chunk of the constrained MPC's runs in its batched kernel."""
-    xs_ref, us_ref, law, X0, a, goal, eps = job
-    R = X0.shape[0]
-    final, diverged, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
-    run_batch_qp(xs_ref, us_ref, *law, X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay,
-                 a.mdelay, a.pushes, a.seed, a.dt, a.method, a.substeps, a.max_speed, goal, eps, final, diverged,
-                 reached)
-    return final, diverged, reached
-
-
-def _per_sample_chunk(job):
-    """Run the runs of a controller whose law has no compiled form (OSQP's MPC) one by one; ``make``
-    builds it, here or in a worker process. A run whose solver
-    fails stops there and counts as failed."""
-    make, starts, plants, goal, eps = job
-    ctrl = make()
-    out = []
-    for x0, plant in zip(starts, plants):
-        tr = simulate(ctrl, x0, plant, tuple(eps))
-        last = len(tr.xs) - 1 if tr.stopped_at < 0 else tr.stopped_at - 1
-        out.append((tr.xs[last], tr.stopped_at, first_within(tr.xs, goal, eps, 1, last + 1) >= 0))
-    return out
+def _chunk(job):
+    """Run one chunk of a controller's runs; a plain function so processes and Dask workers can call it.
+    ``job``'s first item is the controller's compiled law, or for a controller with none the picklable
+    function that builds it (here, or in a worker process): it is then called sample by sample, and a
+    run whose solver fails stops there and counts as failed."""
+    law_or_make, X0, a, goal, eps = job
+    if callable(law_or_make):
+        return run_batch(law_or_make(), X0, a, goal, eps)[:3]
+    return run_law_batch(law_or_make, X0, a, goal, eps)
 
 
 PROGRESS_EVERY = 5.0
@@ -306,9 +282,9 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
     """Run every controller of ``cfg`` on the campaign's runs. Returns {'runs': rows, 'scores': ...}.
 
     ``controllers`` maps each name of ``cfg.controllers`` to a picklable function of no arguments that
-    builds the controller on the nominal ``model`` along (xs_ref, us_ref). One whose law is a gain
-    schedule runs in the batched kernel; any other runs sample by sample, in worker processes (or on
-    the Dask cluster of ``scheduler``).
+    builds the controller on the nominal ``model`` along (xs_ref, us_ref). One that declares a compiled
+    law runs in the batched kernel; any other runs sample by sample, in worker processes (or on the Dask
+    cluster of ``scheduler``).
     """
     missing = sorted(set(cfg.controllers) - set(controllers))
     if missing:
@@ -335,26 +311,11 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
                 more = len(cfg.controllers) - k - 1
                 progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {now - started:.0f} s elapsed, "
                          f"about {left:.0f} s left for {name}" + (f", then {more} more controller(s)" if more else ""))
-        ctrl = controllers[name]()
-        K = ctrl.gain_schedule()
-        limit = np.inf if ctrl.command_limit is None else float(ctrl.command_limit)
-        qp_law = getattr(ctrl, "qp_law", None)
-        if K is None and qp_law is None:
-            jobs = [(controllers[name], X0[c], [_plant_of(runs, i) for i in range(R)[c]], goal, eps) for c in chunks]
-            flat = [r for part in exe.map(_per_sample_chunk, jobs, threaded=False, progress=tick) for r in part]
-            final = np.array([f for f, _, _ in flat])
-            stopped = np.array([d for _, d, _ in flat])
-            reached = np.array([h for _, _, h in flat])
-        else:
-            if K is None:
-                jobs = [(xs_ref, us_ref, qp_law(), X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
-                parts = exe.map(_qp_chunk, jobs, threaded=True, progress=tick)
-            else:
-                jobs = [(xs_ref, us_ref, K, limit, X0[c], _slice_arrays(arrays, c), goal, eps) for c in chunks]
-                parts = exe.map(_batch_chunk, jobs, threaded=True, progress=tick)
-            final = np.concatenate([p[0] for p in parts])
-            stopped = np.concatenate([p[1] for p in parts])
-            reached = np.concatenate([p[2] for p in parts])
+        law = controllers[name]().law()
+        jobs = [(controllers[name] if law is None else law, X0[c], arrays.select(c), goal, eps) for c in chunks]
+        # a compiled law's chunks run one after the other here: its kernel already uses every core
+        parts = exe.map(_chunk, jobs, threaded=law is not None, progress=tick)
+        final, stopped, reached = (np.concatenate([p[k] for p in parts]) for k in range(3))
         success = reached if cfg.any_time else final_success(final, stopped, goal, eps)
         err = np.linalg.norm(wrapped_error(final, goal), axis=1)
         for i in range(R):
@@ -364,36 +325,6 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
         scores[name] = score(cfg, [r for r in rows if r["controller"] == name])
     exe.close()
     return {"runs": rows, "scores": scores}
-
-
-def _plant_of(runs: Runs, i: int) -> Plant:
-    """Run i's Plant for the one-by-one path (its parameters rebuilt from the swept vector)."""
-    pl = runs.plants[i]
-    return pl if np.array_equal(runs.p[i], pl.params.vector()) else _VectorPlant(pl, runs.p[i])
-
-
-@dataclass(frozen=True)
-class _VectorPlant:
-    """A Plant whose kernel parameter vector is given directly (a model sweep may leave ArmParams'
-    validity, e.g. a negative friction). Has what ``simulate`` asks of a plant."""
-
-    plant: Plant
-    p: np.ndarray
-
-    @property
-    def dt(self) -> float:
-        return self.plant.dt
-
-    def arrays(self) -> PlantArrays:
-        return PlantArrays.stack([self.plant], p=np.asarray(self.p, float)[None])
-
-    def to_dict(self) -> dict:
-        return {**self.plant.to_dict(), "vector": np.asarray(self.p).tolist()}
-
-
-def _slice_arrays(a: PlantArrays, c: slice) -> PlantArrays:
-    return dataclasses.replace(a, **{f: getattr(a, f)[c] for f in ("p", "sig_meas", "sig_proc", "sig_tau", "lag",
-                                                                      "torque_limit", "delay", "mdelay", "pushes", "seed")})
 
 
 def score(cfg: RobustnessConfig, rows: list[dict]) -> dict:

@@ -1,6 +1,9 @@
-"""Closed loops: one controller run on a true plant (:func:`simulate`), and many runs of one gain
-schedule (:func:`run_batch`) or of the constrained MPC's law (:func:`run_batch_qp`) at once in a compiled
-kernel. The plant's step is :mod:`flexarm.sim.plant`'s.
+"""The one runner: any controller on a true plant, one run with its Trace (:func:`simulate`) or a batch of
+runs (:func:`run_batch`), dispatched on the law the controller declares (:mod:`flexarm.control.law`): a
+:class:`~flexarm.control.law.GainLaw` runs in one compiled kernel (a batch's runs sharing the threads),
+a :class:`~flexarm.control.law.QPLaw` too in a batch (a single run calls it per sample, so that each
+call is timed), and a controller with no law is called once per sample. The plant's step is
+:mod:`flexarm.sim.plant`'s.
 """
 from __future__ import annotations
 
@@ -10,15 +13,12 @@ import numpy as np
 from numba import njit, prange
 
 from flexarm.control.estimator import estimate
+from flexarm.control.law import GainLaw, QPLaw
 from flexarm.control.mpc import qp_mpc_step, qp_work
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, first_within, run_status
-from flexarm.sim.plant import Plant, advance, measure
+from flexarm.sim.plant import Plant, PlantArrays, advance, measure
 from flexarm.sim.trace import Trace
-
-
-NO_ESTIMATOR = (np.zeros(12), 1.0, 0)
-"""The estimator arguments (p_nom, alpha, pred) of a law that acts on the measurement itself."""
 
 
 @njit(cache=True)
@@ -77,7 +77,7 @@ def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas
 
 
 @njit(cache=True, parallel=True)
-def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+def _batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
               delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
@@ -87,7 +87,7 @@ def run_batch(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas,
     ----------
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
     cmd_limit : the controller's own bound on its command [N m] (inf: none)
-    p_nom, alpha, pred : the law's estimator (``NO_ESTIMATOR``: none): nominal parameters, velocity filter gain,
+    p_nom, alpha, pred : the law's estimator (its ``args``): nominal parameters, velocity filter gain,
         assumed measurement delay [samples]
     X0 : (R, 4) start of each run
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
@@ -133,12 +133,12 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, 
 
 
 @njit(cache=True, parallel=True)
-def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
+def _batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
                  torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final,
                  diverged_at, reached):
-    """:func:`run_batch` for the constrained MPC's law, (As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi) of
-    :meth:`flexarm.control.mpc.QPMPC.qp_law`, in place of the gain schedule: the same runs, the same
-    outputs (a run whose QP failed counts as stopped there)."""
+    """:func:`_batch_gains` for the constrained MPC's law (a :class:`~flexarm.control.law.QPLaw`'s ``args``) in
+    place of the gain schedule: the same runs, the same outputs (a run whose QP failed counts as stopped
+    there)."""
     R_, T = X0.shape[0], xs_ref.shape[0]
     for r in prange(R_):
         xs = np.empty((T, 4))
@@ -147,12 +147,6 @@ def run_batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi,
                       sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
                       substeps, max_speed, xs, us)
         _record(r, xs, bad, goal, eps, final, diverged_at, reached)
-
-
-def estimator_args(controller) -> tuple:
-    """(p_nom, alpha, pred) of a gain-schedule controller's estimator (``NO_ESTIMATOR`` if it has none)."""
-    est = getattr(controller, "estimator", None)
-    return NO_ESTIMATOR if est is None else est
 
 
 # ---- single runs ----------------------------------------------------------------------------------
@@ -168,36 +162,40 @@ def _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, stopped, tole
         "missed": "ended outside the goal's tolerance",
         "diverged": f"diverged at t = {stopped * plant.dt:.4g} s"}[status.value]
     return Trace(time=np.arange(T) * plant.dt, xs=xs, us=us_full, xs_ref=xs_ref, us_ref=us_ref,
-                 solve_time=solve_time, controller=controller.name, solver=getattr(controller, "solver", ""),
+                 solve_time=solve_time, controller=controller.name, solver=controller.solver,
                  status=status, stopped_at=int(stopped), message=message, info=info)
 
 
-def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLERANCE) -> Trace:
-    """Run ``controller`` along its own reference from x0 (4,) on ``plant``; returns the Trace.
+def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLERANCE, reference=None) -> Trace:
+    """Run ``controller`` along ``reference`` (its own by default) from x0 (4,) on ``plant``; returns the Trace.
 
     With no plant given, the true plant is the controller's own model (parameters, step, integrator)
-    and nothing else. The run's status is the one success test of :mod:`flexarm.sim.goal`: its final state
-    within ``tolerance`` (4,) of the reference's last state. A controller whose solver fails
-    (:class:`~flexarm.errors.SolverError`) ends the run there with status ``solver_failed``.
+    and nothing else. The run lasts the reference (xs (T, 4), us (T, 1)); its status is the one success
+    test of :mod:`flexarm.sim.goal`: its final state within ``tolerance`` (4,) of the reference's last
+    state. A controller whose solver fails (:class:`~flexarm.errors.SolverError`) ends the run there with
+    status ``solver_failed``.
 
-    Controllers whose law is a fixed gain schedule (``controller.gain_schedule()`` is not None: TV-LQR,
-    and unconstrained LQ-MPC) run as one compiled kernel; their solve time per step is then the
-    kernel's time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once
-    per sample through ``controller.control(t, y)`` and timed one by one.
+    A controller that declares a :class:`~flexarm.control.law.GainLaw` (TV-LQR, the unconstrained LQ-MPC,
+    a board's gain schedule) runs as one compiled kernel; its solve time per step is then the kernel's
+    time divided by the steps (``info['solve_time'] == 'amortized'``). Others are called once per sample
+    through ``controller.control(k, y)`` and timed one by one.
 
     Raises
     ------
     ValueError
         If the plant's dt differs from the controller's, x0 is not a finite (4,), ``tolerance`` is
-        not 4 positive numbers (|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s]), or a delay of the plant
-        lasts the whole run.
+        not 4 positive numbers (|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s]), the controller tracks no
+        reference and none is given, or a delay of the plant lasts the whole run.
     """
     if plant is None:
         model = controller.model
         plant = Plant(params=model.params, dt=model.dt, integrator=model.integrator.value)
     if abs(plant.dt - controller.dt) > 1e-15:
         raise ValueError(f"plant.dt = {plant.dt} differs from the controller's dt = {controller.dt}")
-    xs_ref, us_ref = controller.xs_ref, controller.us_ref
+    reference = reference if reference is not None else controller.reference()
+    if reference is None:
+        raise ValueError(f"{controller.name} tracks no reference of its own: give the run one")
+    xs_ref, us_ref = reference
     T = xs_ref.shape[0]
     x0 = np.asarray(x0, dtype=float)
     if x0.shape != (4,) or not np.all(np.isfinite(x0)):
@@ -213,20 +211,61 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     args = arrays.run_args(0)
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
-    gains = controller.gain_schedule()
-    limit = np.inf if controller.command_limit is None else float(controller.command_limit)
-    if gains is not None:
+    law = controller.law()
+    if isinstance(law, GainLaw):
+        gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, *law.estimator.args)
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
-        est = estimator_args(controller)
-        _run_gains(xs_ref[:2], us_ref[:2], gains[:1], limit, *est, x0, *args, xs[:2].copy(), us[:1].copy())
+        _run_gains(law.xs_ref[:2], law.us_ref[:2], law.gains[:1], law.limit, *law.estimator.args, x0, *args,
+                   xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
-        bad = _run_gains(xs_ref, us_ref, gains, limit, *est, x0, *args, xs, us)
+        bad = _run_gains(*gain_args, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})
-    solve_time, bad, failure = run_sampled(controller.control, limit, us_ref, x0, args, xs, us)
+    solve_time, bad, failure = run_sampled(controller.control, controller.limit, us_ref, x0, args, xs, us)
     return _finish(controller, plant, xs_ref, us_ref, xs, us, solve_time, bad, tolerance,
                    {"solve_time": "per step"}, failure)
+
+
+# ---- batches --------------------------------------------------------------------------------------
+
+def run_law_batch(law: GainLaw | QPLaw, X0, a: PlantArrays, goal, eps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """R runs of a compiled law from X0 (R, 4) on the plants ``a`` (R runs of PlantArrays), in one kernel
+    call over the threads: each run's final state (R, 4), first diverged or stopped sample (R,; -1: none)
+    and whether a sample after t = 0 was within eps of goal (R,)."""
+    R = X0.shape[0]
+    final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
+    plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
+              a.dt, a.method, a.substeps, a.max_speed, np.asarray(goal, float), np.asarray(eps, float))
+    if isinstance(law, GainLaw):
+        _batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
+    else:
+        _batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
+    return final, stopped, reached
+
+
+def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tuple:
+    """R runs of ``controller`` from X0 (R, 4) on the plants ``a``: (final (R, 4), stopped (R,), reached (R,),
+    the per-sample calls' times [s]) as :func:`run_law_batch` gives them. A declared law runs compiled (no
+    call times: an empty array); a controller with no law is reset and called sample by sample in each run
+    along ``reference`` (its own by default: the runs last it)."""
+    law = controller.law()
+    if law is not None:
+        return (*run_law_batch(law, X0, a, goal, eps), np.empty(0))
+    reference = reference if reference is not None else controller.reference()
+    if reference is None:
+        raise ValueError(f"{controller.name} tracks no reference of its own: give the runs one")
+    us_ref = reference[1]
+    R, T = X0.shape[0], us_ref.shape[0]
+    final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
+    xs, us, times = np.empty((T, 4)), np.empty((T - 1, 1)), []
+    for r in range(R):
+        controller.reset()
+        t_r, bad, _ = run_sampled(controller.control, controller.limit, us_ref, X0[r], a.run_args(r), xs, us)
+        _record(r, xs, bad, np.asarray(goal, float), np.asarray(eps, float), final, stopped, reached)
+        last = T - 1 if bad < 0 else bad - 1  # the last state simulated
+        times.append(t_r[:last + 1])
+    return final, stopped, reached, np.concatenate(times)
 
 
 def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple[np.ndarray, int, str]:

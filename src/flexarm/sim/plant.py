@@ -19,6 +19,8 @@ run is the same whether simulated alone, in a batch, on another thread or on ano
 """
 from __future__ import annotations
 
+import dataclasses
+
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -145,6 +147,11 @@ class PlantArrays:
                    mdelay=np.array([pl.measurement_delay for pl in plants], np.int64),
                    pushes=pushes, seed=np.array([pl.seed for pl in plants], np.uint64),
                    dt=first.dt, method=first.method, substeps=first.substeps, max_speed=first.max_speed)
+
+    def select(self, runs) -> "PlantArrays":
+        """The runs ``runs`` (a slice or an index array) of this batch."""
+        return dataclasses.replace(self, **{f: getattr(self, f)[runs] for f in (
+            "p", "sig_meas", "sig_proc", "sig_tau", "lag", "torque_limit", "delay", "mdelay", "pushes", "seed")})
 
     def run_args(self, r: int) -> tuple:
         """Run r's plant as the single-run loops take it: its fields (p … seed), then dt, method,

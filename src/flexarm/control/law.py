@@ -1,0 +1,161 @@
+"""The controller protocol, one for every controller flexarm runs, and the laws a controller declares.
+
+    controller.reset()                  before a run
+    controller.control(k, y) -> tau     at sample k, from the measured state y (4,): the torque [N m]
+    controller(t, x) -> tau             the same for a harness that counts time, k = round(t / dt)
+    controller.law() -> Law | None      what a runner may compile: a :class:`GainLaw` or a :class:`QPLaw`
+                                        (typed, with their estimator and limits), or None: called per sample
+
+A runner dispatches on the declared law, never on a class or a probed attribute. A controller of
+another convention (``reset()``, ``tau = c(t, x)``) is converted once, at the edge, by
+:func:`as_controller`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Estimator:
+    """The state a law acts on (:func:`flexarm.control.estimator.estimate`): the measurement's velocities
+    blended with the nominal model's prediction by ``alpha``, and the measurement carried ``pred`` samples
+    forward. The neutral setting (alpha 1, pred 0) is the measurement itself."""
+
+    p_nom: np.ndarray = field(default_factory=lambda: np.zeros(12))
+    """The nominal model's parameter vector (12,)."""
+    alpha: float = 1.0
+    """The velocity filter's gain in (0, 1] (1: the measured velocity as it is)."""
+    pred: int = 0
+    """The measurement delay compensated [samples] (0: none)."""
+
+    @property
+    def args(self) -> tuple:
+        """(p_nom, alpha, pred), as the compiled kernels take them."""
+        return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred))
+
+
+NO_ESTIMATOR = Estimator()
+"""A law that acts on the measurement itself."""
+
+
+@dataclass(frozen=True)
+class GainLaw:
+    """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±limit), x̂_t the ``estimator``'s state: TV-LQR, the unconstrained
+    MPC as its equivalent gains, a board's gain schedule."""
+
+    xs_ref: np.ndarray
+    """(T, 4) the states tracked."""
+    us_ref: np.ndarray
+    """(T, 1) the inputs tracked."""
+    gains: np.ndarray
+    """(T-1, 1, 4) the gains K_t."""
+    limit: float = math.inf
+    """The bound on the controller's own command [N m] (inf: none)."""
+    estimator: Estimator = NO_ESTIMATOR
+
+
+@dataclass(frozen=True)
+class QPLaw:
+    """The constrained MPC of :func:`flexarm.control.mpc.qp_mpc_step` along (xs_ref, us_ref): the window's
+    linearization, weights, terminal costs, bounds and free-response gains; its command clipped to
+    ±u_max."""
+
+    xs_ref: np.ndarray
+    us_ref: np.ndarray
+    As: np.ndarray
+    Bs: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
+    P_end: np.ndarray
+    N: int
+    u_max: float
+    v_max: float
+    Gam: np.ndarray
+    Psi: np.ndarray
+
+    @property
+    def args(self) -> tuple:
+        """(As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi), as the compiled kernels take them."""
+        return (self.As, self.Bs, self.Q, self.R, self.P_end, self.N, self.u_max, self.v_max, self.Gam, self.Psi)
+
+
+Law = GainLaw | QPLaw
+
+
+class Controller:
+    """The protocol's base: a controller with a name, a control period ``dt`` and no compiled law.
+    Subclasses implement :meth:`control` and, when their law is one a runner may compile, :meth:`law`."""
+
+    name = "controller"
+    solver = ""
+    dt: float
+    command_limit: float | None = None
+    """A bound on the controller's own command [N m] (None: none), applied before the plant's actuator."""
+
+    @property
+    def limit(self) -> float:
+        """``command_limit`` as the compiled laws take it (inf: none)."""
+        return math.inf if self.command_limit is None else float(self.command_limit)
+
+    def reset(self) -> None:
+        """Forget any state kept between samples (a new run starts)."""
+
+    def control(self, k: int, y) -> float:
+        """The torque [N m] at sample k from the measured state y (4,)."""
+        raise NotImplementedError
+
+    def __call__(self, t: float, x) -> float:
+        """:meth:`control` for a harness that counts time: sample k = round(t / dt)."""
+        return self.control(int(round(t / self.dt)), x)
+
+    def law(self) -> Law | None:
+        """The law a runner may compile, or None (here): called per sample."""
+        return None
+
+    def reference(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(xs (T, 4), us (T, 1)) the controller tracks, or None: a runner then needs one given."""
+        return None
+
+    def describe(self) -> dict:
+        """The controller's name and solver (subclasses add their settings), as plain data for a Trace."""
+        return {"controller": self.name, "solver": self.solver}
+
+
+class CalledController(Controller):
+    """A controller of the convention ``reset()``, ``tau = c(t, x)`` in the protocol: sample k is asked
+    at t = k dt."""
+
+    solver = "per-sample"
+
+    def __init__(self, c, dt: float):
+        self.c, self.dt = c, float(dt)
+        self.name = getattr(c, "name", type(c).__name__)  # a display name only: nothing dispatches on it
+
+    def reset(self) -> None:
+        self.c.reset()
+
+    def control(self, k: int, y) -> float:
+        return float(self.c(k * self.dt, y))
+
+    def __call__(self, t: float, x) -> float:
+        return float(self.c(t, x))
+
+
+def as_controller(c, dt: float) -> Controller:
+    """``c`` in the protocol: a :class:`Controller` as it is, anything else with ``reset()`` and
+    ``tau = c(t, x)`` wrapped once (:class:`CalledController`).
+
+    Raises
+    ------
+    ValueError
+        If ``c`` is neither.
+    """
+    if isinstance(c, Controller):
+        return c
+    if callable(c) and callable(getattr(c, "reset", None)):
+        return CalledController(c, dt)
+    raise ValueError(f"{type(c).__name__} is no controller: expected flexarm's protocol (reset, control(k, y), "
+                     "law) or reset() with tau = c(t, x)")
