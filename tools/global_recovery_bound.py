@@ -16,7 +16,7 @@ import numpy as np
 from flexarm.presets import PLANTS
 from flexarm.benchmark import performance
 from flexarm.benchmark.boards import board_row
-from flexarm.benchmark.controllers import build
+from flexarm.control.designs import build
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize

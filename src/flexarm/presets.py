@@ -7,6 +7,7 @@ of the command's settings (:mod:`flexarm.app.presets`), the board designs' their
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from flexarm.physics.params import ArmParams
@@ -17,6 +18,11 @@ def diag(*v) -> tuple[float, ...]:
     return tuple(float(x) for x in v)
 
 
+UPRIGHT = (math.pi, 0.0, 0.0, 0.0)
+"""The boards' goal: upright at rest (θ1 = π from hanging, θ2 = 0, no speed)."""
+TOLERANCE = (0.35, 0.35, 1.0, 1.0)
+"""|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s] of a final error that reaches the goal: the double-pendulum suite's ε,
+the one success test's default (:mod:`flexarm.sim.goal`)."""
 TRACKING_WEIGHTS = (diag(1e4, 1e4, 100, 100), 1.0)
 """P3's TV-LQR weights (diagonal of Q, R); the baseline board controller tracks with them too."""
 

@@ -8,7 +8,7 @@ from golden import ACROBOT_SWINGUP_COST
 from flexarm.ocp.plans import nominal_plan, solve_plan
 from flexarm.presets import PLANTS
 from flexarm.benchmark.boards import run_performance_v2
-from flexarm.benchmark.controllers import build
+from flexarm.control.designs import build
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.ocp.reference import resonant_swing_up, swing_up
 

@@ -10,7 +10,7 @@ from flexarm.presets import PLANTS
 from flexarm.benchmark import make_controller
 from flexarm.benchmark import performance
 from flexarm.benchmark.boards import robustness_runs, run_performance_v2, run_robustness_v2
-from flexarm.benchmark.controllers import build
+from flexarm.control.designs import build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, model_values, pulse_profile, relative_values, scores, steps
 from flexarm.sim.plant import Plant
 from flexarm.sim.loop import simulate

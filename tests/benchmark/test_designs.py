@@ -8,9 +8,10 @@ import pytest
 
 from golden import BOARD_ROWS
 
-from flexarm.benchmark import designs, score, tuning
+from flexarm.benchmark import score, tuning
+from flexarm.control import designs
 from flexarm.benchmark.boards import board_row
-from flexarm.benchmark.controllers import build
+from flexarm.control.designs import build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from flexarm.presets import PLANTS
-from flexarm.benchmark import designs
-from flexarm.benchmark.controllers import build
+from flexarm.control import designs
+from flexarm.control.designs import build
 from flexarm.benchmark.global_policy import GlobalPolicy, run_global
 from flexarm.control.nmpc import STEPS, nmpc_iteration
 

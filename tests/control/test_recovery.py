@@ -36,7 +36,7 @@ def test_after_a_surprise_the_planned_recovery_is_up_sooner_and_holds_the_top(ru
 
 @pytest.mark.slow  # the 60 s board through the NMPC called per sample
 def test_the_global_board_of_the_planned_recovery():
-    from flexarm.benchmark.controllers import build
+    from flexarm.control.designs import build
 
     row = score("global", build("nmpc-recover", "dp-c1.1", 30001))
     assert row["score"] == pytest.approx(0.8518, abs=2e-3) and row["score"] >= 0.85  # VIMPPI: 0.799

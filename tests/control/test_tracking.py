@@ -7,7 +7,8 @@ import pytest
 from flexarm.control.law import Controller
 
 from flexarm.control import TVLQR, CvxpyMPC, LQMPC, MPCOptions, OSQPMPC
-from flexarm.sim.goal import RunStatus, wrapped_error
+from flexarm.model.angles import wrapped_error
+from flexarm.sim.goal import RunStatus
 from flexarm.sim.metrics import tracking_metrics
 from flexarm.app.presets import P3, P3_LARGE, P4
 from flexarm.ocp.plans import P1

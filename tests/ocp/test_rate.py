@@ -3,7 +3,7 @@ same quadratic model, a stationary point of the penalized cost at its end, and n
 import numpy as np
 import pytest
 
-from flexarm.benchmark import designs
+from flexarm.control import designs
 from flexarm.ocp import rate
 
 RATE = designs.DESIGNS["tvlqr-rate"]

@@ -481,7 +481,7 @@ def cmd_benchmark(args) -> int:
     from flexarm.app import artifacts
     from flexarm.presets import PLANTS
     from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace, robustness_board
-    from flexarm.benchmark.controllers import CONTROLLERS, build
+    from flexarm.control.designs import CONTROLLERS, build
     from flexarm.benchmark.published import published_rows
     from flexarm.benchmark.robustness_v2 import steps
 

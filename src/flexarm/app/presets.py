@@ -153,7 +153,7 @@ class TrackConfig:
         return UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)[1].format(controller=self.controller)
 
     def _check_board_controller(self):
-        from flexarm.benchmark.controllers import CONTROLLERS as BOARD
+        from flexarm.control.designs import CONTROLLERS as BOARD
 
         if self.controller not in BOARD:
             raise ValueError(f"controller must be one of {list(CONTROLLERS)} or a board controller "

@@ -409,7 +409,7 @@ def run_boards(out: Path, plan) -> dict:
     """The rows of the TV-LQR baseline on the benchmark pendubot's three boards (robustness v2 on the full
     grid, performance v2, global), tracking ``plan`` = (problem, solution), the preset's swing-up; each row
     is written to ``out/<board>/row.json``."""
-    from flexarm.benchmark.controllers import build
+    from flexarm.control.designs import build
 
     return {b: _board_row(b, lambda n: build("tvlqr-baseline", "dp-c1.1", n, plan=plan), out / b) for b in BOARDS}
 
@@ -429,7 +429,7 @@ def run_gallery(out: Path) -> dict:
     """controller -> board -> row of each :data:`GALLERY` entry on the benchmark pendubot; each row is
     written to ``out/<controller>/<board>/row.json`` (a design's plan is solved once for all its rows), and
     the first seconds of :data:`GLOBAL_GIF`'s global board to ``out/global.gif``."""
-    from flexarm.benchmark.controllers import build
+    from flexarm.control.designs import build
 
     kept = {}
     rows = {name: {b: _board_row(b, lambda n, name=name: build(name, "dp-c1.1", n), out / name / b,
@@ -764,7 +764,7 @@ class _Page:
         return parts + self.gallery_section()
 
     def gallery_section(self) -> list[str]:
-        from flexarm.benchmark.controllers import CONTROLLERS
+        from flexarm.control.designs import CONTROLLERS
         from flexarm.benchmark.published import PUBLISHED
 
         boards = BOARDS

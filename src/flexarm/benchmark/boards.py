@@ -9,6 +9,7 @@ import numpy as np
 
 from flexarm.benchmark import global_policy, performance
 from flexarm.control.law import as_controller
+from flexarm.control.designs import GOAL
 from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
                                              pulse_profile, scores, steps)
 from flexarm.model.discretize import Integrator
@@ -20,8 +21,6 @@ from flexarm.sim.trace import Trace
 
 BOARDS = ("robustness-v2", "performance-v2", "global")
 """The boards ``flexarm benchmark`` runs."""
-GOAL = np.array([np.pi, 0.0, 0.0, 0.0])
-"""Upright at rest, the boards' goal."""
 T_FINAL = {"robustness-v2": 10.0, "performance-v2": 10.0, "global": global_policy.GlobalPolicy.t_final}
 """The length of each board's run [s]."""
 
@@ -191,8 +190,6 @@ def board_trace(res: dict, name: str, preset, seconds: float | None = None) -> T
     :class:`~flexarm.presets.PlantPreset`), or its first ``seconds``, as a Trace for the animation and ``flexarm score`` (``--trace``): the goal, upright at
     rest, is its reference, and its status is the one success test's against it (a run that ends spinning
     has missed); the torques are those applied (on the global board, the reset PID's while it drives)."""
-    from flexarm.benchmark.controllers import GOAL
-
     if "trace" in res and seconds is None:
         return res["trace"]
     n = len(res["time"]) if seconds is None else int(np.searchsorted(res["time"], seconds)) + 1

@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexarm.presets import TOLERANCE
+
 CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations")
 MODEL_PARAMETERS = ("Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2")
 TORQUE_NOISE_REPETITIONS = 10
@@ -53,7 +55,7 @@ class RobustnessV2:
     n_var: int = 21
     repetitions: int = 10
     n_perturbations: int = 50
-    eps: tuple[float, ...] = (0.35, 0.35, 1.0, 1.0)
+    eps: tuple[float, ...] = TOLERANCE
     t_final: float = 10.0
     dt: float = 0.002
     strict: bool = False

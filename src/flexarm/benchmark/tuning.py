@@ -1,4 +1,4 @@
-"""Design by campaign: the free numbers of a :class:`~flexarm.benchmark.designs.MarginDesign` searched on
+"""Design by campaign: the free numbers of a :class:`~flexarm.control.designs.MarginDesign` searched on
 flexarm's boards, which run in about a second where the suite's harness takes hours.
 
 Each trial plans the design's swing-up, builds its controller and scores it on the tuning board
@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from flexarm.presets import PLANTS
-from flexarm.benchmark import designs
+from flexarm.control import designs
 from flexarm.benchmark.boards import T_FINAL, board_row
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
@@ -51,7 +51,7 @@ def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 | No
     """The design's robustness v2 score on ``board`` (None: not run, nan) and its performance v2 score (a
     plan that does not converge scores 0 on both)."""
     try:
-        ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
+        ctrl = designs.build_margin(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
     except ValueError as exc:
         return {"robustness": 0.0, "performance": 0.0, "error": str(exc)}
     perf, _ = board_row("performance-v2", ctrl, preset)
@@ -132,7 +132,7 @@ HOLDOUT_SEEDS = (0, 2)
 
 def holdout(design: designs.MarginDesign, preset: str = "dp-c1.1", seeds=HOLDOUT_SEEDS) -> list[dict]:
     """The design's full-grid robustness v2 rows on ``seeds`` (none of them the tuning seed)."""
-    ctrl = designs.build(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
+    ctrl = designs.build_margin(design, preset, steps(T_FINAL["robustness-v2"], PLANTS[preset].dt))
     return [board_row("robustness-v2", ctrl, preset, RobustnessV2(seed=s))[0] for s in seeds]
 
 

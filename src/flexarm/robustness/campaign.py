@@ -36,8 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexarm.sim.goal import final_success, wrapped_error
+from flexarm.model.angles import wrapped_error
+from flexarm.sim.goal import final_success
 from flexarm.physics.params import ArmParams
+from flexarm.presets import TOLERANCE
 from flexarm.sim.loop import run_batch, run_law_batch
 from flexarm.sim.plant import Plant, PlantArrays
 
@@ -64,7 +66,7 @@ class RobustnessConfig:
     n_values: int = 21
     seeds: int = 10
     n_pushes: int = 50
-    eps: tuple[float, ...] = (0.35, 0.35, 1.0, 1.0)
+    eps: tuple[float, ...] = TOLERANCE
     any_time: bool = False
     model_scale: tuple[float, ...] = (0.75, 1.25)
     friction_offset: tuple[float, ...] = (-0.1, 0.1)

@@ -14,8 +14,8 @@ from enum import Enum
 import numpy as np
 from numba import njit
 
-DEFAULT_TOLERANCE = (0.35, 0.35, 1.0, 1.0)
-"""|θ1|, |θ2| [rad], |θ̇1|, |θ̇2| [rad/s] of the final error that count as reaching the goal."""
+from flexarm.model.angles import wrap
+from flexarm.presets import TOLERANCE as DEFAULT_TOLERANCE
 
 
 class RunStatus(str, Enum):
@@ -40,7 +40,7 @@ def within(x, goal, eps) -> bool:
     for i in range(4):
         d = x[i] - goal[i]
         if i < 2:
-            d = (d + np.pi) % (2.0 * np.pi) - np.pi
+            d = wrap(d)
         if not abs(d) < eps[i]:  # also False for NaN
             return False
     return True
@@ -53,13 +53,6 @@ def first_within(xs, goal, eps, start, stop) -> int:
         if within(xs[t], goal, eps):
             return t
     return -1
-
-
-def wrapped_error(xs, goal) -> np.ndarray:
-    """xs − goal with the angle differences wrapped into [−π, π); xs (..., 4)."""
-    d = np.asarray(xs, dtype=float) - goal
-    d[..., :2] = (d[..., :2] + np.pi) % (2 * np.pi) - np.pi
-    return d
 
 
 def run_status(xs, goal, eps=DEFAULT_TOLERANCE, stopped_at: int = -1, any_time: bool = False,

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexarm.sim.goal import wrapped_error
+from flexarm.model.angles import wrapped_error
 from flexarm.sim.trace import Trace
 
 

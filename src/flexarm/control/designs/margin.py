@@ -11,12 +11,19 @@ Every number is a field: :mod:`flexarm.benchmark.tuning` searches them on the bo
 from __future__ import annotations
 
 import functools
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from flexarm.control.law import Controller
-from flexarm.sim.goal import wrapped_error
+from flexarm.control.designs.schedule import schedule
+from flexarm.model.arm import TwoLinkArm
+from flexarm.model.discretize import discretize
+from flexarm.ocp.cost import TrackingCost
+from flexarm.ocp.newton import NewtonOptions, solve_regularized_then_exact
+from flexarm.ocp.problem import OCProblem
+from flexarm.ocp.rate import refine_rate
+from flexarm.ocp.reference import resonant_swing_up
+from flexarm.presets import PLANTS
 
 
 @dataclass(frozen=True)
@@ -95,13 +102,6 @@ def plan(design: MarginDesign, preset: str):
     Newton from the hanging arm's resonance. Raises ValueError if it does not converge. Kept for the next
     call with the same design (the controllers built on it only read it): the boards' builds, the NMPC's
     warm start and the hand-over all plan it once."""
-    from flexarm.presets import PLANTS
-    from flexarm.model.arm import TwoLinkArm
-    from flexarm.model.discretize import discretize
-    from flexarm.ocp.cost import TrackingCost
-    from flexarm.ocp.newton import NewtonOptions, solve_regularized_then_exact
-    from flexarm.ocp.problem import OCProblem
-    from flexarm.ocp.reference import resonant_swing_up
 
     pr = PLANTS[preset]
     T = int(round(design.horizon / pr.dt)) + 1
@@ -113,9 +113,6 @@ def plan(design: MarginDesign, preset: str):
     if not sol.success:
         raise ValueError(f"the {design.name} plan on {preset!r} did not converge ({sol.message})")
     if design.rate > 0:  # the same plan with the torque rate weighed as well (K, σ: those of the plan without)
-        from dataclasses import replace
-
-        from flexarm.ocp.rate import refine_rate
 
         xs, us, J, _, status = refine_rate(problem, sol.xs, sol.us, design.rate)
         if status == "max_iterations":
@@ -126,109 +123,9 @@ def plan(design: MarginDesign, preset: str):
 
 def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
     """The design's board controller over ``n_steps`` steps (its plan solved here unless ``planned``)."""
-    from flexarm.presets import PLANTS
-    from flexarm.benchmark.controllers import schedule
 
     problem, sol = planned if planned is not None else plan(design, preset)
     return schedule(problem.model, sol.xs, sol.us, design.Q_track, design.R_track, n_steps,
                     PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred,
                     top=None if design.Q_top is None and design.R_top is None else
                     (design.Q_top or design.Q_track, design.R_track if design.R_top is None else design.R_top))
-
-
-@dataclass(frozen=True)
-class NMPCDesign:
-    """Real-time-iteration NMPC towards the nearest upright (:class:`flexarm.control.nmpc.SwingUpNMPC`),
-    warm-started along the plan and gains of the board design ``start``: it swings up again from
-    wherever a reset leaves the arm. Its weights were chosen on the global board (seed 333) from a
-    handful of runs and are reported on seeds 1 and 2 as well."""
-
-    name: str = "nmpc-global"
-    start: str = "tvlqr-robust"
-    """The design whose plan and TV-LQR warm-start the first windows."""
-    horizon: int = 300
-    """The window [samples]: 0.6 s at 2 ms."""
-    Q: tuple[float, ...] = (30.0, 30.0, 0.14, 0.14)
-    R: float = 1.0
-    Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
-    recovery: bool = False
-    """Plan and track a recovery after a surprise (:class:`flexarm.control.recovery.RecoveryNMPC`, its defaults)."""
-
-    def describe(self) -> dict:
-        return asdict(self)
-
-
-NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
-                # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
-                # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
-                # 333, 1, 2; seeds 4 and 5 took no part
-                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True)}
-
-
-def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
-    """The NMPC board controller (called per sample: it is no gain schedule), warm-started along ``start``
-    (the board controller of ``design.start``, built here if None)."""
-    from flexarm.presets import PLANTS
-    from flexarm.control.nmpc import SwingUpNMPC
-    from flexarm.control.recovery import RecoveryNMPC
-
-    start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
-    return (RecoveryNMPC if design.recovery else SwingUpNMPC)(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
-                       design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
-
-
-class HandOver(Controller):
-    """A TV-LQR design along its plan, handing over to the NMPC for the rest of the run once the arm is
-    farther from the plan than ``threshold`` [rad] on either joint's angle (wrapped): the TV-LQR's
-    robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Called
-    as the boards call a controller; the TV-LQR's estimate (its own angles, as measured) is what is checked."""
-
-    solver = "per-sample"
-
-    def __init__(self, tvlqr, nmpc, threshold: float, name: str):
-        self.tvlqr, self.nmpc, self.threshold, self.name = tvlqr, nmpc, float(threshold), name
-        self.dt = tvlqr.dt
-        self.reset()
-
-    def reset(self) -> None:
-        self.tvlqr.reset()
-        self.nmpc.reset()
-        self.handed_over_at = None
-
-    def control(self, k: int, x) -> float:
-        if self.handed_over_at is None:
-            ref = self.tvlqr.xs_ref[min(k, len(self.tvlqr.xs_ref) - 1)]
-            if np.abs(wrapped_error(x, ref)[:2]).max() <= self.threshold:
-                return self.tvlqr.control(k, x)
-            self.handed_over_at = k
-            self.nmpc.start_along_plan(k)
-        return self.nmpc.control(k, x)
-
-
-@dataclass(frozen=True)
-class HandOverDesign:
-    name: str = "tvlqr-nmpc"
-    tvlqr: str = "tvlqr-robust"
-    nmpc: str = "nmpc-global"
-    threshold: float = 0.6
-    """The angle error from the plan [rad] at which the NMPC takes over."""
-
-
-HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
-
-
-def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
-    tvlqr = build(DESIGNS[design.tvlqr], preset, n_steps)
-    return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
-                    design.name)
-
-
-NAMED = {**DESIGNS, **NMPC_DESIGNS, **HANDOVER_DESIGNS}
-"""Every design by name, of whichever kind."""
-_BUILDERS = {MarginDesign: build, NMPCDesign: build_nmpc, HandOverDesign: build_handover}
-
-
-def build_named(name: str, preset: str, n_steps: int):
-    """The board controller of the design ``name`` (see :data:`NAMED`) over ``n_steps`` steps."""
-    design = NAMED[name]
-    return _BUILDERS[type(design)](design, preset, n_steps)

@@ -1,0 +1,99 @@
+"""The NMPC board controllers: real-time-iteration NMPC towards the nearest upright, warm-started along a
+margin design's plan (optionally planning and tracking a recovery after a surprise), and the hand-over
+from a margin design's TV-LQR to the NMPC once the arm has left the plan."""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from flexarm.control.designs.margin import DESIGNS, build
+from flexarm.control.law import Controller
+from flexarm.control.nmpc import SwingUpNMPC
+from flexarm.control.recovery import RecoveryNMPC
+from flexarm.model.angles import wrapped_error
+from flexarm.presets import PLANTS
+
+
+@dataclass(frozen=True)
+class NMPCDesign:
+    """Real-time-iteration NMPC towards the nearest upright (:class:`flexarm.control.nmpc.SwingUpNMPC`),
+    warm-started along the plan and gains of the board design ``start``: it swings up again from
+    wherever a reset leaves the arm. Its weights were chosen on the global board (seed 333) from a
+    handful of runs and are reported on seeds 1 and 2 as well."""
+
+    name: str = "nmpc-global"
+    start: str = "tvlqr-robust"
+    """The design whose plan and TV-LQR warm-start the first windows."""
+    horizon: int = 300
+    """The window [samples]: 0.6 s at 2 ms."""
+    Q: tuple[float, ...] = (30.0, 30.0, 0.14, 0.14)
+    R: float = 1.0
+    Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
+    recovery: bool = False
+    """Plan and track a recovery after a surprise (:class:`flexarm.control.recovery.RecoveryNMPC`, its defaults)."""
+
+    def describe(self) -> dict:
+        return asdict(self)
+
+
+NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
+                # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
+                # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
+                # 333, 1, 2; seeds 4 and 5 took no part
+                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True)}
+
+
+def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
+    """The NMPC board controller (called per sample: it is no gain schedule), warm-started along ``start``
+    (the board controller of ``design.start``, built here if None)."""
+
+    start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
+    return (RecoveryNMPC if design.recovery else SwingUpNMPC)(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
+                       design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
+
+
+class HandOver(Controller):
+    """A TV-LQR design along its plan, handing over to the NMPC for the rest of the run once the arm is
+    farther from the plan than ``threshold`` [rad] on either joint's angle (wrapped): the TV-LQR's
+    robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Called
+    as the boards call a controller; the TV-LQR's estimate (its own angles, as measured) is what is checked."""
+
+    solver = "per-sample"
+
+    def __init__(self, tvlqr, nmpc, threshold: float, name: str):
+        self.tvlqr, self.nmpc, self.threshold, self.name = tvlqr, nmpc, float(threshold), name
+        self.dt = tvlqr.dt
+        self.reset()
+
+    def reset(self) -> None:
+        self.tvlqr.reset()
+        self.nmpc.reset()
+        self.handed_over_at = None
+
+    def control(self, k: int, x) -> float:
+        if self.handed_over_at is None:
+            ref = self.tvlqr.xs_ref[min(k, len(self.tvlqr.xs_ref) - 1)]
+            if np.abs(wrapped_error(x, ref)[:2]).max() <= self.threshold:
+                return self.tvlqr.control(k, x)
+            self.handed_over_at = k
+            self.nmpc.start_along_plan(k)
+        return self.nmpc.control(k, x)
+
+
+@dataclass(frozen=True)
+class HandOverDesign:
+    name: str = "tvlqr-nmpc"
+    tvlqr: str = "tvlqr-robust"
+    nmpc: str = "nmpc-global"
+    threshold: float = 0.6
+    """The angle error from the plan [rad] at which the NMPC takes over."""
+
+
+HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
+
+
+def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
+    tvlqr = build(DESIGNS[design.tvlqr], preset, n_steps)
+    return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
+                    design.name)
