@@ -48,9 +48,9 @@ def test_presets_and_quick_robustness(tmp_path, capsys):
     assert main(["presets"]) == 0
     assert "dp-c1.1" in capsys.readouterr().out
     out = tmp_path / "rob"
-    assert main(["robustness", "--quick", "--controller", "tvlqr", "--criteria", "delay,torque_lag", "--out", str(out)]) == 0
+    assert main(["robustness", "--quick", "--controller", "tvlqr", "--criteria", "delay,torque_response", "--out", str(out)]) == 0
     scores = json.loads((out / "scores.json").read_text())
-    assert set(scores["tvlqr"]) == {"delay", "torque_lag", "overall"}
+    assert set(scores["tvlqr"]) == {"delay", "torque_response", "overall"}
     assert (out / "runs.csv").read_text().startswith("controller,criterion,parameter,value,seed,success")
     assert (out / "figures" / "scorecard.png").exists()
 
@@ -68,3 +68,18 @@ def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, argv, message):
     assert main(argv + ["--out", str(tmp_path / "x")] if argv[0] not in ("score",) else argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("flexarm: error:") and message in err and err.count("\n") == 1
+
+
+def test_a_robustness_config_with_the_old_names_is_refused_naming_the_new(tmp_path, capsys):
+    """The campaign took the suite's vocabulary: a config.toml an older flexarm wrote (torque_lag, pushes,
+    n_pushes, seeds, ...) gets one line naming the setting's new name, and nothing is written."""
+    old = tmp_path / "old.toml"
+    for setting, new in (("n_pushes = 6", "n_perturbations"), ("seeds = 3", "repetitions"),
+                         ("torque_lag = [0.1, 2.0]", "torque_response")):
+        old.write_text(f"[robustness]\n{setting}\n")
+        assert main(["robustness", "--quick", "--config", str(old), "--out", str(tmp_path / "r")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"is now called '{new}'" in err, err
+        assert not (tmp_path / "r").exists()
+    assert main(["robustness", "--quick", "--criteria", "pushes", "--out", str(tmp_path / "r")]) == 2
+    assert "pushes is now perturbations" in capsys.readouterr().err

@@ -249,7 +249,7 @@ def test_the_animation_plays_in_real_time(results):
 
 def test_robustness_figures_have_units_and_colour_keys():
     curves = json.loads((Path(__file__).parents[1] / "data" / "robustness_quick.json").read_text())["curves"]
-    pushes = plotting.robustness_curves(curves, "pushes")
+    pushes = plotting.robustness_curves(curves, "perturbations")
     ax = pushes.axes[0]
     assert not ax.lines  # outcomes per profile, not a line through 0 and 1
     assert [t.get_text() for t in pushes.legends[0].get_texts()] == ["reached the goal", "missed"]

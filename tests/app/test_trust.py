@@ -223,7 +223,8 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan swingup --set theta1_end_deg=45", "theta1_end_deg is not read by this plan"),
     ("plan p1 --set velocity_penalty=1", "velocity_penalty is not read by this plan"),
     ("plan p1 --config {d}/booleanT.toml", "T = True is not a valid value"),
-    ("robustness --quick --set push_gap=-1", "push_gap must be a finite number >= 0"),
+    ("robustness --quick --set perturbation_gap=-1", "perturbation_gap must be a finite number >= 0"),
+    ("robustness --quick --set push_gap=1", "'push_gap' is now called 'perturbation_gap'"),
     ("robustness --quick --set model_scale=1.5,0.5", "model_scale must be a range low,high"),
     ("robustness --quick --set delay_max=nan", "delay_max must be a finite number >= 0, got nan"),
     ("robustness --quick --set region_theta1=1,-1", "region_theta1 must be a range low,high"),
@@ -352,7 +353,7 @@ def test_the_campaign_reports_progress_with_the_time_left(pendubot_reference):
     import dataclasses
 
     lines = []
-    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("delay", "torque_lag"), chunk=2)
+    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("delay", "torque_response"), chunk=2)
     run_robustness(cfg, model, xs, us, progress=lines.append)
     assert lines and "left" in lines[-1] and lines[-1].startswith("tvlqr: ")
 

@@ -9,9 +9,10 @@ from flexarm.app.cli import main
 from flexarm.presets import PLANTS
 from flexarm.benchmark import make_controller
 from flexarm.benchmark import performance
-from flexarm.benchmark.boards import robustness_runs, run_performance_v2, run_robustness_v2
+from flexarm.benchmark.boards import run_performance_v2, run_robustness_v2
 from flexarm.control.designs import build
-from flexarm.benchmark.robustness_v2 import RobustnessV2, model_values, pulse_profile, relative_values, scores, steps
+from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
+from flexarm.sim.sweep import build_runs
 from flexarm.sim.plant import Plant
 from flexarm.sim.loop import simulate
 
@@ -26,65 +27,39 @@ def test_the_run_has_the_suites_number_of_steps():
     assert steps(1.0, 0.1) == 11  # ... takes one more step
 
 
-def test_model_sweeps_are_the_suites():
-    v = model_values({"m1r1": 0.1, "I1": 0.03, "m2r2": 0.16, "m2": 0.6, "I2": 0.05}, 7)
-    assert np.allclose(v["m2"], np.linspace(0.75, 1.25, 7) * 0.6)
-    assert np.allclose(v["Ir"], np.linspace(0, 1e-4, 7)) and np.allclose(v["cf2"], np.linspace(-0.2, 0.2, 7))
-    assert np.allclose(v["b1"], np.linspace(-0.1, 0.1, 7))
-    assert np.all(relative_values(0.0, 5) == 0.0)
-    with pytest.raises(ValueError, match="odd"):
-        RobustnessV2(n_var=20)
-
-
-def test_pulse_profiles_are_drawn_as_the_suite_draws_them():
-    rng = np.random.default_rng(0)
-    for _ in range(200):
-        prof = pulse_profile(rng, 10.0)
-        centres = np.sort([c for _, c, _, _ in prof])
-        assert len(prof) == 6 and [j for j, *_ in prof].count(1.0) == 3
-        assert np.all(np.diff(centres) >= 1.0) and centres[0] >= 1.0 and centres[-1] <= 9.0
-        assert all(0.05 <= w <= 0.1 and 0.5 <= abs(a) <= 5.0 for _, _, w, a in prof)
-
-
-@pytest.fixture(scope="module")
-def runs():
-    board = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10)
-    return board, robustness_runs(board, PENDUBOT.params, 6.0, PENDUBOT.dt, 1)
-
-
 def test_the_board_keeps_the_suites_quirks(runs):
-    board, (criterion, label, value, a) = runs
+    board, r = runs
+    criterion, a = r.criterion, r.plants
     pert = criterion == "perturbations"
     assert np.all(a.pushes[pert][:, :, 0] != 2.0)  # the suite's B multiplies the joint-2 pulses away
-    strict = robustness_runs(RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, strict=True),
-                             PENDUBOT.params, 6.0, PENDUBOT.dt, 1)[3]
+    strict = build_runs(RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, strict=True).sweep(),
+                        PENDUBOT.params, PENDUBOT.dt, PENDUBOT.integrator, 6.0, np.zeros(4), 10.0).plants
     assert np.sum(strict.pushes[:, :, 0] == 2.0) == 30  # flexarm's variant pushes both joints
     assert np.sum(criterion == "torque_noise") == 7 * 10  # always 10 repetitions, whatever the grid
     assert np.sum(criterion == "velocity_noise") == 7 * 3
     delays = a.mdelay[criterion == "delay"]
     assert delays.tolist() == [int(d / 0.002) for d in np.linspace(0, 0.04, 7)]
     assert delays[1] == 3  # 0.00666… / 0.002 = 3.33: truncated
+    assert len(set(a.seed.tolist())) == len(criterion)  # a seed per run
+    with pytest.raises(ValueError, match="odd"):
+        RobustnessV2(n_var=20)
+
+
+@pytest.fixture(scope="module")
+def runs():
+    board = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10)
+    return board, build_runs(board.sweep(), PENDUBOT.params, PENDUBOT.dt, PENDUBOT.integrator, 6.0, np.zeros(4),
+                             board.t_final)
 
 
 def test_the_m2_sweep_holds_r2(runs):
-    _, (criterion, label, value, a) = runs
+    _, r = runs
     j = PENDUBOT.params.joint_params()
-    i = np.flatnonzero((criterion == "model") & (label == "m2"))[0]  # m2 = 0.75 × nominal
-    b = a.p[i][1]  # b = l1 m2 r2 moves with m2
-    assert b == pytest.approx(0.75 * j.b, rel=1e-12)
-    i = np.flatnonzero((criterion == "model") & (label == "Ir"))[-1]  # Ir = 1e-4 through gr = 6
-    assert a.p[i][7] == pytest.approx(6 * 7 * 1e-4) and a.p[i][0] - j.a == pytest.approx(37e-4)
-
-
-def test_scores_on_hand_made_runs():
-    board = RobustnessV2(n_var=3, repetitions=2, n_perturbations=2)
-    criterion = ["model"] * 4 + ["velocity_noise"] * 6 + ["torque_response"] * 3 + ["perturbations"] * 2
-    value = [0, 1, 2, 3] + [0, 0, 1, 1, 2, 2] + [0, 1, 2] + [0, 1]
-    success = [1, 1, 0, 1] + [1, 1, 1, 0, 0, 0] + [1, 0, 0] + [1, 1]
-    s = scores(board, criterion, value, np.array(success, bool))
-    assert s["model"] == 0.75 and s["torque_response"] == pytest.approx(1 / 3) and s["perturbations"] == 1.0
-    assert s["velocity_noise"] == pytest.approx(1 / 3)  # a level at exactly 0.5 does not count
-    assert s["overall"] == pytest.approx(np.mean([0.75, 1 / 3, 1 / 3, 1.0]))
+    i = np.flatnonzero((r.criterion == "model") & (r.label == "m2"))[0]  # m2 = 0.75 × nominal
+    b = r.plants.p[i][1]  # b = l1 m2 r2 moves with m2
+    assert b == pytest.approx(0.75 * j.b, rel=1e-12) and r.value[i] == pytest.approx(0.75 * j.m2)
+    i = np.flatnonzero((r.criterion == "model") & (r.label == "Ir"))[-1]  # Ir = 1e-4 through gr = 6
+    assert r.plants.p[i][7] == pytest.approx(6 * 7 * 1e-4) and r.plants.p[i][0] - j.a == pytest.approx(37e-4)
 
 
 # ---- performance v2 ------------------------------------------------------------------------------
@@ -134,7 +109,7 @@ def test_robustness_v2_reproduces_the_suites_reduced_grid(baseline):
     """DP's harness on this controller, grid 7 / 3 / 10: model 41 of 70, torque response 0.857, delay
     0.286, torque noise 1.0; velocity noise 0.143 and perturbations 1.0 from other random draws."""
     board = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10)
-    res = run_robustness_v2(board, baseline, PENDUBOT.params, 6.0, PENDUBOT.dt, 1)
+    res = run_robustness_v2(board, baseline, PENDUBOT.params, 6.0, PENDUBOT.dt, PENDUBOT.integrator)
     s = res["scores"]
     model = [r for r in res["rows"] if r["criterion"] == "model"]
     assert sum(r["success"] for r in model) == 41 and len(model) == 70

@@ -9,11 +9,10 @@ import pytest
 from flexarm.app.presets import P3, P4
 
 from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness
-from flexarm.robustness.campaign import (QUICK, RobustnessConfig, build_runs, derived_vector,
-                                push_profiles, score, success_curves)
+from flexarm.robustness.campaign import QUICK, RobustnessConfig, success_curves
+from flexarm.sim.sweep import build_runs
 from flexarm.control.law import Controller
 from flexarm.sim.loop import run_batch
-from flexarm.sim.plant import PlantArrays
 
 BASELINE = Path(__file__).parents[1] / "data" / "robustness_quick.json"
 
@@ -22,29 +21,6 @@ BASELINE = Path(__file__).parents[1] / "data" / "robustness_quick.json"
 def p2(p2_plan):
     problem, sol = p2_plan
     return problem.model, sol
-
-
-def test_derived_vector_is_the_models_and_scales_the_benchmarks_parameters():
-    from flexarm.physics.params import ArmParams
-
-    p = ArmParams()
-    assert np.allclose(derived_vector(p), p.vector(), rtol=1e-14)
-    v = derived_vector(p, {"m2": 1.2})  # m2 enters a (m2 l1²) and d (m2 l1) in this parameterization
-    assert v[0] - p.a == pytest.approx(0.2 * p.m2 * p.l1**2) and v[3] - p.d == pytest.approx(0.2 * p.g * p.m2 * p.l1)
-    assert v[1] == p.b and v[2] == p.c and v[4] == p.e
-    v = derived_vector(p, {"m1r1": 0.5})
-    assert v[3] == pytest.approx(p.g * (0.5 * p.m1 * p.r1 + p.m2 * p.l1)) and v[0] == p.a
-    assert derived_vector(p, offset={"f1": -0.05})[5] == pytest.approx(0.05)
-
-
-def test_push_profiles_follow_the_benchmark():
-    cfg = RobustnessConfig()
-    for prof in push_profiles(20, 20.0, cfg, np.random.default_rng(3)):
-        assert len(prof) == 6
-        for joint in (1.0, 2.0):
-            centres = sorted(c for j, c, w, a in prof if j == joint)
-            assert len(centres) == 3 and np.all(np.diff(centres) >= 1.0)
-        assert all(0.05 <= w <= 0.1 and 0.5 <= abs(a) <= 5.0 for _, _, w, a in prof)
 
 
 class _Called(Controller):
@@ -64,13 +40,12 @@ def test_batched_runs_equal_runs_called_sample_by_sample(p2):
     """Every kind of disturbance: the campaign's compiled batch and the runner's per-sample loop give the
     same final states and successes."""
     model, sol = p2
-    cfg = dataclasses.replace(QUICK, n_values=3, seeds=2, n_pushes=2, region_n=2)
+    cfg = dataclasses.replace(QUICK, n_values=3, repetitions=2, n_perturbations=2, region_n=2)
     res = run_robustness(dataclasses.replace(cfg, controllers=("tvlqr",), any_time=False), model, sol.xs, sol.us)
-    runs = build_runs(cfg, model.params, model.dt, model.integrator.value, sol.xs[0].copy(), 19.999)
+    runs = build_runs(cfg.sweep(), model.params, model.dt, model.integrator.value, None, sol.xs[0].copy(), 19.999)
     lqr = build_controller(P3, model, sol.xs, sol.us)
     goal, every = sol.xs[-1], slice(None, None, 3)
-    arrays = PlantArrays.stack(runs.plants, p=np.array(runs.p)).select(every)
-    final, stopped, _, _ = run_batch(_Called(lqr), np.array(runs.x0)[every], arrays, goal, cfg.eps)
+    final, stopped, _, _ = run_batch(_Called(lqr), runs.x0[every], runs.plants.select(every), goal, cfg.eps)
     rows = res["runs"][every]
     for f, s, row in zip(final, stopped, rows):
         d = f - goal
@@ -89,19 +64,6 @@ def test_mpc_gain_schedule_is_the_per_sample_mpc(p2):
     for t in (0, 7700, 8300, 16000):
         y = sol.xs[t] + rng.normal(0, 0.1, 4)
         assert mpc.control(t, y) == pytest.approx(sol.us[t, 0] + K[t, 0] @ (y - sol.xs[t]), rel=1e-12, abs=1e-9)
-
-
-def test_scores_follow_the_benchmarks_rules():
-    cfg = RobustnessConfig(criteria=("model", "velocity_noise", "region"))
-    rows = ([{"criterion": "model", "value": v, "success": s} for v, s in ((1.0, True), (1.1, False))]
-            + [{"criterion": "velocity_noise", "value": 0.1, "success": s} for s in (True, True, False)]
-            + [{"criterion": "velocity_noise", "value": 0.2, "success": s} for s in (True, False)]
-            + [{"criterion": "region", "value": 0, "success": s} for s in (True, False, False, False)])
-    sc = score(cfg, rows)
-    assert sc["model"] == 0.5
-    assert sc["velocity_noise"] == 0.5  # 2/3 of seeds at 0.1 counts, 1/2 at 0.2 does not
-    assert sc["region"] == 0.25
-    assert sc["overall"] == pytest.approx(0.5)  # region stays beside the overall score
 
 
 def test_quick_suite_matches_the_stored_scorecard(p2):
@@ -125,8 +87,8 @@ def test_quick_suite_matches_the_stored_scorecard(p2):
 def test_dask_cluster_gives_the_same_results_seed_for_seed(p2):
     distributed = pytest.importorskip("distributed", reason="needs Dask distributed (flexarm[dask])")
     model, sol = p2
-    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("velocity_noise", "pushes"), n_values=3,
-                              seeds=2, n_pushes=3, chunk=4)
+    cfg = dataclasses.replace(QUICK, controllers=("tvlqr",), criteria=("velocity_noise", "perturbations"),
+                              n_values=3, repetitions=2, n_perturbations=3, chunk=4)
     local = run_robustness(cfg, model, sol.xs, sol.us)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as lc, \
             distributed.Client(lc) as client:
@@ -141,5 +103,7 @@ def test_bad_campaign_settings_are_named():
         RobustnessConfig(controllers=("pid",))
     with pytest.raises(ValueError, match="unknown criteria"):
         RobustnessConfig(criteria=("wind",))
-    with pytest.raises(ValueError, match="seeds"):
-        RobustnessConfig(seeds=0)
+    with pytest.raises(ValueError, match="repetitions"):
+        RobustnessConfig(repetitions=0)
+    with pytest.raises(ValueError, match="torque_lag is now torque_response"):
+        RobustnessConfig(criteria=("torque_lag",))

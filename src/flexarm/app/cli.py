@@ -812,14 +812,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("presets", help="list the plant presets")
     p.set_defaults(func=cmd_presets)
 
-    p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, lag, delay, pushes, region")
+    p = sub.add_parser("robustness", help="robustness campaign: mismatch, noise, torque response, delay, perturbations, region")
     p.add_argument("--problem", choices=("p1", "swingup"), help="the plan tracked (default swingup)")
     p.add_argument("--controller", choices=("tvlqr", "mpc", "mpc-report", "mpc-qp", "mpc-osqp", "all"),
                    help="mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; "
                         "mpc-qp: constrained, |u| ≤ 1.2 max|u*| (compiled active-set QP); mpc-osqp: the same "
                         "MPC by OSQP, its cross-check (slow); all: every one but mpc-osqp")
-    p.add_argument("--criteria", help="comma-separated: model,velocity_noise,torque_noise,torque_lag,delay,"
-                                      "pushes,region")
+    p.add_argument("--criteria", help="comma-separated: model,velocity_noise,torque_noise,torque_response,delay,"
+                                      "perturbations,region")
     p.add_argument("--quick", action="store_true", help="the reduced fixed-seed campaign the tests run")
     p.add_argument("--preset", help="plant preset (see 'flexarm presets')")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="run on a Dask distributed cluster")

@@ -102,6 +102,9 @@ def apply(config, values: dict, section: str = "", strict: bool = True):
             changes["params"] = _arm(base, value)
             continue
         where = f" in [{section}]" if section else ""
+        renamed = getattr(type(config), "renamed", {}).get(key)  # a config's own table of its old names
+        if renamed and key not in names:
+            raise ConfigError(f"{key!r}{where} is now called {renamed!r}; rename it")
         if key not in names or key == "params":
             raise ConfigError(f"unknown setting {key!r}{where}; expected one of {sorted(names - {'params'})}")
         current = getattr(config, key)

@@ -486,15 +486,15 @@ def _plan_caption(fig: str, plan: str, cfg: PlanConfig, sol) -> str:
 
 _SWEPT = {"model": "each model parameter scaled (or, for the frictions, shifted) away from the controller's",
           "velocity_noise": "Gaussian noise on the measured velocities", "torque_noise": "Gaussian noise on the torque",
-          "torque_lag": "a first-order lag of the torque", "delay": "a delay of the measurement"}
+          "torque_response": "a first-order response of the torque", "delay": "a delay of the measurement"}
 
 
 def _robustness_caption(criterion: str, rcfg: RobustnessConfig) -> str:
     """The caption of the robustness figure of ``criterion``."""
-    if criterion == "pushes":
-        return (f"The outcome of each of the {rcfg.n_pushes} random push profiles (three torque pulses per joint) "
+    if criterion == "perturbations":
+        return (f"The outcome of each of the {rcfg.n_perturbations} random perturbation profiles (three torque pulses per joint) "
                 "for each controller: green reached the goal, red missed it; the fraction is beside the name.")
-    per = f" (the fraction of {rcfg.seeds} seeds)" if criterion.endswith("noise") else ""
+    per = f" (the fraction of {rcfg.repetitions} seeds)" if criterion.endswith("noise") else ""
     return (f"Whether each controller reaches the goal{per} under {_SWEPT[criterion]}, over the "
             f"{rcfg.n_values} values of the sweep.")
 
@@ -797,8 +797,8 @@ class _Page:
         rows = [[c] + [scores[n].get(c) for n in scores] for c in next(iter(scores.values()))]
         return ["<h2>Beyond the report — robustness of the controllers on the swing-up</h2>",
                 "<p>The criteria of the double-pendulum benchmark suite's robustness benchmark, with the "
-                f"controllers built on the nominal model: {r.n_values} values per sweep, {r.seeds} seeds per noise "
-                f"level, {r.n_pushes} push profiles, a {r.region_n} × {r.region_n} grid of starts; a run succeeds "
+                f"controllers built on the nominal model: {r.n_values} values per sweep, {r.repetitions} seeds per noise "
+                f"level, {r.n_perturbations} perturbation profiles, a {r.region_n} × {r.region_n} grid of starts; a run succeeds "
                 f"when its final state is within {_vec(r.eps)} of upright (angles wrapped). tvlqr: TV-LQR "
                 f"(Q = {_diag(lqr.Q)}, R = {_num(lqr.R)}); mpc: N = {mpc.mpc.horizon}, Q = {_diag(mpc.mpc.Q)}, "
                 f"R = {_num(mpc.mpc.R)}, the TV-LQR terminal cost; mpc-report: the same with the report's terminal "

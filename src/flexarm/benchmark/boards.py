@@ -2,7 +2,6 @@
 swing-up of performance v2, and the leaderboard row each gives."""
 from __future__ import annotations
 
-import dataclasses
 import time
 
 import numpy as np
@@ -10,13 +9,13 @@ import numpy as np
 from flexarm.benchmark import global_policy, performance
 from flexarm.control.law import as_controller
 from flexarm.control.designs import GOAL
-from flexarm.benchmark.robustness_v2 import (CRITERIA, TORQUE_NOISE_REPETITIONS, RobustnessV2, model_values,
-                                             pulse_profile, scores, steps)
-from flexarm.model.discretize import Integrator
+from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
 from flexarm.sim.loop import run_batch, simulate
-from flexarm.sim.plant import Plant, PlantArrays
+from flexarm.sim.plant import Plant
+from flexarm.sim.sweep import CRITERIA, build_runs
+from flexarm.sim.sweep import score as score_runs
 from flexarm.sim.trace import Trace
 
 BOARDS = ("robustness-v2", "performance-v2", "global")
@@ -24,84 +23,26 @@ BOARDS = ("robustness-v2", "performance-v2", "global")
 T_FINAL = {"robustness-v2": 10.0, "performance-v2": 10.0, "global": global_policy.GlobalPolicy.t_final}
 """The length of each board's run [s]."""
 
-_SWEPT = {"Ir": "Ir", "m1r1": "m1r1", "I1": "J1", "b1": "f1", "cf1": "cf1", "m2r2": "m2r2", "m2": "m2",
-          "I2": "J2", "b2": "f2", "cf2": "cf2"}
-"""The suite's name of each swept model parameter -> the JointParams field it sets."""
-
-
-def robustness_runs(board: RobustnessV2, params: ArmParams, torque_limit: float, dt: float, method: int) -> tuple:
-    """Every run of the board: (criterion (R,), swept parameter (R,), value (R,), PlantArrays)."""
-    rng = np.random.default_rng(board.seed)
-    joint = params.joint_params()
-    nominal = {"m1r1": joint.m1r1, "I1": joint.J1, "m2r2": joint.m2r2, "m2": joint.m2, "I2": joint.J2}
-    r2 = joint.m2r2 / joint.m2
-    rows, vectors, sig_meas, sig_tau, lag, mdelay, pushes = [], [], [], [], [], [], []
-
-    def add(criterion, label, value, vector=None, meas=0.0, tau=0.0, k=1.0, delay=0, pulses=()):
-        rows.append((criterion, label, float(value)))
-        vectors.append(joint.vector() if vector is None else vector)
-        sig_meas.append((0.0, 0.0, meas, meas))
-        sig_tau.append(tau)
-        lag.append(k)
-        mdelay.append(delay)
-        pushes.append(pulses)
-
-    for name, values in model_values(nominal, board.n_var).items():
-        for v in values:
-            change = {_SWEPT[name]: v}
-            if name == "m2":  # the suite holds r2: m2 r2 moves with m2
-                change["m2r2"] = v * r2
-            add("model", name, v, dataclasses.replace(joint, **change).vector())
-    for s in np.linspace(0.0, 0.5, board.n_var):
-        for _ in range(board.repetitions):
-            add("velocity_noise", "", s, meas=float(s))
-    for s in np.linspace(0.0, 1.1, board.n_var):
-        for _ in range(TORQUE_NOISE_REPETITIONS):
-            add("torque_noise", "", s, tau=float(s))
-    for k in np.linspace(0.1, 2.0, board.n_var):
-        add("torque_response", "", k, k=float(k))
-    for d in np.linspace(0.0, 0.04, board.n_var):
-        add("delay", "", d, delay=int(d / dt))  # the suite's int(delay / dt): truncation, not rounding
-    passive = 2.0 if params.actuated == 1 else 1.0
-    for i in range(board.n_perturbations):
-        profile = pulse_profile(rng, board.t_final)
-        if not board.strict:  # the suite's plant multiplies every torque by B: the passive joint's go
-            profile = [pl for pl in profile if pl[0] != passive]
-        add("perturbations", "", i, pulses=tuple(profile))
-    R = len(rows)
-    P = max(len(pl) for pl in pushes) or 1
-    push = np.zeros((R, P, 4))
-    for i, pl in enumerate(pushes):
-        if pl:
-            push[i, : len(pl)] = pl
-    arrays = PlantArrays(p=np.ascontiguousarray(vectors, float), sig_meas=np.array(sig_meas), sig_proc=np.zeros((R, 4)),
-                         sig_tau=np.array(sig_tau), lag=np.array(lag), torque_limit=np.full(R, float(torque_limit)),
-                         delay=np.zeros(R, np.int64), mdelay=np.array(mdelay, np.int64), pushes=push,
-                         seed=rng.integers(1, 2**62, size=R).astype(np.uint64), dt=dt, method=method, substeps=1,
-                         max_speed=Plant.max_speed)
-    criterion, label, value = (np.array(c) for c in zip(*rows))
-    return criterion, label, value, arrays
-
-
 def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque_limit: float, dt: float,
-                      method: int) -> dict:
+                      integrator: str) -> dict:
     """The board's row for ``controller`` (the protocol of :mod:`flexarm.control.law`): criteria, overall
     score, and the runs (criterion, parameter, value, success). A declared law (a flexarm gain schedule,
     built over ``steps(t_final, dt)`` steps) runs every run in one batched kernel call; a controller with
     none is called once per sample of each run, reset before each."""
-    criterion, label, value, a = robustness_runs(board, params, torque_limit, dt, method)
+    runs = build_runs(board.sweep(), params, dt, integrator, torque_limit, np.zeros(4), board.t_final)
+    criterion, label, value = runs.criterion, runs.label, runs.value
     R, N = len(criterion), steps(board.t_final, dt)
     eps = np.asarray(board.eps, float)
     started = time.perf_counter()
-    final, stopped, _, times = run_batch(controller, np.zeros((R, 4)), a, GOAL, eps, reference=goal_reference(N))
+    final, stopped, _, times = run_batch(controller, runs.x0, runs.plants, GOAL, eps, reference=goal_reference(N))
     wall = time.perf_counter() - started
     law = controller.law()
     if law is not None:  # the law's own cost, as a harness calls it, along its reference
         times = call_times(controller, dt, law.xs_ref)
     success = final_success(final, stopped, GOAL, eps)
-    return {"scores": scores(board, criterion, value, success), "runs": R, "kernel_time_s": wall,
+    return {"scores": score_runs(criterion, value, success), "runs": R, "kernel_time_s": wall,
             "call_times": times,
-            "rows": [{"criterion": c, "parameter": l, "value": float(v), "success": bool(s)}
+            "rows": [{"criterion": str(c), "parameter": str(l), "value": float(v), "success": bool(s)}
                      for c, l, v, s in zip(criterion, label, value, success)]}
 
 
@@ -159,11 +100,10 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
     controller = as_controller(controller, dt)
-    method = Integrator(preset.integrator).code
     t0 = time.perf_counter()
     if name == "robustness-v2":
         board = board or RobustnessV2()
-        res = run_robustness_v2(board, controller, params, torque_limit, dt, method)
+        res = run_robustness_v2(board, controller, params, torque_limit, dt, preset.integrator)
         extra = {"grid": {"n_var": board.n_var, "repetitions": board.repetitions,
                           "n_perturbations": board.n_perturbations}, "seed": board.seed, "runs": res["runs"],
                  "kernel_time_s": res["kernel_time_s"], "variant": board.name,

@@ -37,12 +37,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from flexarm.presets import TOLERANCE
+from flexarm.sim.sweep import Sweep
 
-CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations")
-MODEL_PARAMETERS = ("Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2")
 TORQUE_NOISE_REPETITIONS = 10
 """The suite always runs 10 repetitions per torque-noise level, whatever its grid says."""
 
@@ -76,6 +73,13 @@ class RobustnessV2:
     def name(self) -> str:
         return "robustness-v2-strict" if self.strict else "robustness-v2"
 
+    def sweep(self) -> Sweep:
+        """The suite's preset of the one sweep: its grid and seed, and the suite's choices (absolute
+        values, r2 held, delays truncated, pulses in a chain, 10 torque-noise runs a level, a seed per run;
+        the passive joint's pulses dropped unless ``strict``)."""
+        return Sweep(n_values=self.n_var, repetitions=self.repetitions, n_perturbations=self.n_perturbations,
+                     torque_noise_repetitions=TORQUE_NOISE_REPETITIONS, passive_pulses=self.strict, seed=self.seed)
+
 
 def steps(t_final: float, dt: float) -> int:
     """The number of steps the suite's simulator takes: it steps while its accumulated time t < t_final."""
@@ -84,53 +88,3 @@ def steps(t_final: float, dt: float) -> int:
         t += dt
         n += 1
     return n
-
-
-def relative_values(nominal: float, n: int) -> np.ndarray:
-    """The suite's sweep around a nominal value: linspace(0.75, 1.25, n) × nominal (0 … 1.25 × from 0)."""
-    if nominal == 0:
-        return np.linspace(0.0, 1.25, n) * nominal
-    return np.linspace(0.75, 1.25, n) * nominal
-
-
-def model_values(nominal: dict, n: int) -> dict[str, np.ndarray]:
-    """Each model parameter's swept values; ``nominal`` holds m1r1, I1, m2r2, m2, I2 (I about the joints)."""
-    return {"Ir": np.linspace(0.0, 1e-4, n), "m1r1": relative_values(nominal["m1r1"], n),
-            "I1": relative_values(nominal["I1"], n), "b1": np.linspace(-0.1, 0.1, n),
-            "cf1": np.linspace(-0.2, 0.2, n), "m2r2": relative_values(nominal["m2r2"], n),
-            "m2": relative_values(nominal["m2"], n), "I2": relative_values(nominal["I2"], n),
-            "b2": np.linspace(-0.1, 0.1, n), "cf2": np.linspace(-0.2, 0.2, n)}
-
-
-def pulse_profile(rng, t_final: float, n_per_joint: int = 3, min_gap: float = 1.0,
-                  width: tuple[float, float] = (0.05, 0.1), amplitude: tuple[float, float] = (0.5, 5.0)):
-    """One profile as the suite draws it: 2·n_per_joint centres in a chain at least ``min_gap`` apart with
-    a uniform share of the slack before each, shuffled and split between the joints; widths uniform in
-    ``width``; amplitudes of random sign with |a| uniform in ``amplitude``. Returns (joint, centre [s],
-    width [s], amplitude [N m]) tuples, joints 1 and 2."""
-    n = 2 * n_per_joint
-    slack = (t_final - (n + 1) * min_gap) / n
-    centres = np.cumsum(min_gap + rng.random(n) * slack)
-    rng.shuffle(centres)
-    widths = width[0] + rng.random(n) * (width[1] - width[0])
-    spread = amplitude[1] - amplitude[0]
-    amps = rng.uniform(-spread, spread, n)
-    amps += amplitude[0] * np.sign(amps)
-    return [(1.0 + (i >= n_per_joint), float(centres[i]), float(widths[i]), float(amps[i])) for i in range(n)]
-
-
-def scores(board: RobustnessV2, criterion, value, success) -> dict:
-    """Each criterion's score and ``overall`` from the runs' criterion names, swept values and successes."""
-    criterion, value, success = np.asarray(criterion), np.asarray(value, float), np.asarray(success, bool)
-    out = {}
-    for c in CRITERIA:
-        mine = criterion == c
-        if not mine.any():
-            continue
-        if c in ("velocity_noise", "torque_noise"):
-            levels = np.unique(value[mine])
-            out[c] = float(np.mean([success[mine & (value == v)].mean() > 0.5 for v in levels]))
-        else:
-            out[c] = float(success[mine].mean())
-    out["overall"] = float(np.mean([out[c] for c in CRITERIA if c in out]))
-    return out

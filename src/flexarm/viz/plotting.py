@@ -239,10 +239,10 @@ def compare_controllers(traces: dict, title: str = "Controllers on one perturbat
 SWEEP_AXES = {
     "model:m1r1": "m₁ r₁ [× nominal]", "model:I1": "J₁ about the joint [× nominal]",
     "model:m2r2": "m₂ r₂ [× nominal]", "model:m2": "m₂ [× nominal]",
-    "model:I2": "J₂ about the joint [× nominal]", "model:f1": "f₁ − nominal [N m s/rad]",
-    "model:f2": "f₂ − nominal [N m s/rad]", "velocity_noise": "velocity measurement noise σ [rad/s]",
-    "torque_noise": "torque noise σ [N m]", "torque_lag": "torque lag gain κ (1: no lag) [–]",
-    "delay": "measurement delay [s]", "pushes": "push profile (drawn at random, in no order)"}
+    "model:I2": "J₂ about the joint [× nominal]", "model:b1": "b₁ − nominal [N m s/rad]",
+    "model:b2": "b₂ − nominal [N m s/rad]", "velocity_noise": "velocity measurement noise σ [rad/s]",
+    "torque_noise": "torque noise σ [N m]", "torque_response": "torque response gain k (1: immediate) [–]",
+    "delay": "measurement delay [s]", "perturbations": "perturbation profile (drawn at random, in no order)"}
 """The x-axis of each criterion of the robustness campaign, with its unit."""
 
 OUTCOME_COLORS = {"reached the goal": "#1a9850", "missed": "#d73027"}
@@ -258,7 +258,7 @@ def robustness_curves(curves: dict, criterion: str) -> Figure:
     The noise criteria draw, per controller, the fraction of seeds that reach the goal at each noise
     level (a level counts when it is above one half). The others have one run per value: each run is
     a cell, green when it reached the goal and red when it missed, a row per controller, so that no
-    outcome hides behind another controller's; the pushes' cells are their random profiles, in no order.
+    outcome hides behind another controller's; the perturbations' cells are their random profiles, in no order.
     """
     keys = sorted({k for c in curves.values() for k in c if k.split(":")[0] == criterion})
     names = [n for n, c in curves.items() if any(k in c for k in keys)]
@@ -276,7 +276,7 @@ def robustness_curves(curves: dict, criterion: str) -> Figure:
             ax.set_ylabel("fraction of seeds\nreaching the goal")
             ax.grid(alpha=0.3)
         else:
-            _outcome_cells(ax, {n: curves[n][key] for n in names if key in curves[n]}, ordered=criterion != "pushes")
+            _outcome_cells(ax, {n: curves[n][key] for n in names if key in curves[n]}, ordered=criterion != "perturbations")
         ax.set_xlabel(SWEEP_AXES.get(key, key))
     if seeded:
         fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8,
