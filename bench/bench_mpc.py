@@ -16,8 +16,8 @@ from flexarm.ocp.plans import solve_plan
 from flexarm.app.presets import P3
 from flexarm.ocp.plans import P2
 from flexarm.control import MPCOptions, make_mpc
-from flexarm.control.mpc import qp_work, window_qp
-from flexarm.control.qp import solve_least_distance
+from flexarm._kernels.mpc import qp_work, window_qp
+from flexarm._kernels.qp import solve_least_distance
 
 SAMPLES = range(7000, 9000)  # consecutive: warm starts as in closed loop
 

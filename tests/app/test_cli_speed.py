@@ -152,5 +152,5 @@ def test_the_kernel_cache_key_covers_what_kernels_reach_and_not_the_command_line
         "__init__.py", "kernels.py", "consts.py", "sub/__init__.py", "sub/helper.py", "more.py", "other.py", "vec.py"}
     real = {p.relative_to(Path(flexarm.__file__).parent).as_posix() for p in kernel_sources(
         Path(flexarm.__file__).parent)}
-    assert {"_kernels/riccati.py", "physics/_generated.py", "ocp/newton.py", "sim/loop.py"} <= real
-    assert not real & {"viz/plotting.py", "app/cli.py", "app/artifacts.py"}
+    assert {"_kernels/riccati.py", "_kernels/loop.py", "physics/_generated.py", "ocp/rate.py"} <= real
+    assert not real & {"viz/plotting.py", "app/cli.py", "app/artifacts.py", "sim/loop.py", "control/mpc.py"}

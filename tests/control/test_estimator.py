@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from flexarm.presets import PLANTS
-from flexarm.control.estimator import estimate
+from flexarm._kernels.estimator import estimate
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize
 

@@ -8,7 +8,8 @@ from flexarm.presets import PLANTS
 from flexarm.control import designs
 from flexarm.control.designs import build
 from flexarm.benchmark.global_policy import GlobalPolicy, run_global
-from flexarm.control.nmpc import STEPS, nmpc_iteration
+from flexarm._kernels.nmpc import nmpc_iteration
+from flexarm.control.nmpc import STEPS
 
 PENDUBOT = PLANTS["dp-c1.1"]
 UP = np.array([np.pi, 0.0, 0.0, 0.0])

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from flexarm.control import MPCOptions, make_mpc
-from flexarm.control.qp import INFEASIBLE, SOLVED, solve_least_distance
+from flexarm._kernels.qp import INFEASIBLE, SOLVED, solve_least_distance
 from flexarm.errors import SolverError
 from flexarm.sim.loop import run_law_batch, simulate
 from flexarm.sim.plant import Plant, PlantArrays

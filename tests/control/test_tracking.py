@@ -77,7 +77,7 @@ def test_three_mpc_solvers_agree_without_active_constraints(p2):
 
 def test_condensed_window_predicts_the_pre_stabilized_inputs_and_velocities():
     """g + G v and vg + V v equal a direct simulation of Δx_{s+1} = A Δx + B (K Δx + v)."""
-    from flexarm.control.mpc import condense_window
+    from flexarm._kernels.mpc import condense_window
 
     rng = np.random.default_rng(4)
     n = 6

@@ -7,7 +7,7 @@ import numpy as np
 from flexarm import TwoLinkArm
 from flexarm import _kernels as K
 from flexarm.physics._generated import accel, accel_torques, inverse_dynamics, partial_inverse_dynamics
-from flexarm.sim.plant import _plant_step
+from flexarm._kernels.plant import plant_step
 from conftest import random_params
 
 
@@ -81,7 +81,7 @@ def test_the_plant_takes_the_models_step_with_and_without_a_push():
         for method in (K.EULER, K.RK4):
             for push in ((0.0, 0.0), (0.3 * tau2, tau2)):
                 y = x.copy()
-                _plant_step(y, u, *push, p, 1e-3, method, 3)
+                plant_step(y, u, *push, p, 1e-3, method, 3)
                 z = x
                 for _ in range(3):
                     free = push[1] == 0.0 and K.coulomb_free(p)  # the model's own step, else every term

@@ -7,8 +7,11 @@ The public wrappers in ``model/arm.py`` and ``model/discretize.py`` validate inp
 
 Modules: ``layout`` (sizes, codes, compile flags), ``dynamics`` (one state: f, the Euler and RK4 steps
 and their derivatives), ``trajectories`` (over a horizon: rollouts, linearization, closed loop),
-``riccati`` (the LQ sweeps), ``cost`` (tracking cost, gradients, linear cost). Every public name is
-re-exported here: callers use ``from flexarm import _kernels as _k; _k.<name>``.
+``riccati`` (the LQ sweeps), ``cost`` (tracking cost, gradients, linear cost): their public names are
+re-exported here (``from flexarm import _kernels as _k; _k.<name>``). The compiled control laws and the
+closed loop are imported by module: ``estimator``, ``qp`` (the active-set QP), ``mpc`` (the MPCs' laws),
+``nmpc`` and ``recovery`` (the NMPC's iteration and recovery step), ``plant`` (the true plant's step),
+``goal`` (the success test's core) and ``loop`` (one run or a batch of a gain or QP law).
 """
 from flexarm._kernels.cost import linear_cost, tracking_cost, tracking_gradients
 from flexarm._kernels.dynamics import (cont_f, cont_hess, cont_jac, coulomb_free, euler_jac, f_scalar, step,

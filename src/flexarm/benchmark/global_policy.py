@@ -40,7 +40,7 @@ from flexarm.benchmark.robustness_v2 import steps
 from flexarm.model.discretize import Integrator
 from flexarm.errors import SolverError
 from flexarm.physics.params import ArmParams
-from flexarm.sim.plant import _plant_step
+from flexarm._kernels.plant import plant_step
 
 CRITERIA = ("uptime", "n_swingups")
 
@@ -171,7 +171,7 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
         xs[n + 1] = x
         w = [tau[0], tau[1]]
         u, w[act] = w[act], 0.0
-        _plant_step(xs[n + 1], u, w[0], w[1], p, dt, method, 1)
+        plant_step(xs[n + 1], u, w[0], w[1], p, dt, method, 1)
         if not np.all(np.isfinite(xs[n + 1])):  # however fast it spins, the suite simulates on; a reset may catch it
             status, message, end = "diverged", f"diverged at t = {t_all[n + 1]:.3f} s", n + 1
             break

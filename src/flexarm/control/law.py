@@ -20,7 +20,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class Estimator:
-    """The state a law acts on (:func:`flexarm.control.estimator.estimate`): the measurement's velocities
+    """The state a law acts on (:func:`flexarm._kernels.estimator.estimate`): the measurement's velocities
     blended with the nominal model's prediction by ``alpha``, and the measurement carried ``pred`` samples
     forward. The neutral setting (alpha 1, pred 0) is the measurement itself."""
 
@@ -59,7 +59,7 @@ class GainLaw:
 
 @dataclass(frozen=True)
 class QPLaw:
-    """The constrained MPC of :func:`flexarm.control.mpc.qp_mpc_step` along (xs_ref, us_ref): the window's
+    """The constrained MPC of :func:`flexarm._kernels.mpc.qp_mpc_step` along (xs_ref, us_ref): the window's
     linearization, weights, terminal costs, bounds and free-response gains; its command clipped to
     ±u_max."""
 

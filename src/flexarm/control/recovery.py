@@ -23,35 +23,17 @@ converge (undamped, 5 of 15 plans ended catchable, damped 14 of 15).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from flexarm import _kernels as _k
-from flexarm.control.nmpc import SwingUpNMPC, _rollout_cost, box_lq_step
+from flexarm._kernels.nmpc import _rollout_cost
+from flexarm._kernels.recovery import recovery_step
+from flexarm.control.nmpc import SwingUpNMPC
 
 STEPS = 0.5 ** np.arange(8)
 """The step lengths a recovery step tries, the first that lowers the cost taken."""
 SOLVE_STEPS, TRACK_STEPS = 1, 1
 """Gauss-Newton steps of the recovery plan a call while it is solved, and while it is tracked (with the
 tracking and the re-rolled plan, each call stays within the 2 ms sample)."""
-
-
-@njit(cache=True)
-def recovery_step(y, xw, uw, cost, ref, Q, R, QT, p, dt, method, u_max, mu, steps, K, A, B, q, r, sig, P, pv,
-                  xt, ut, lo, hi):
-    """One box-constrained Gauss-Newton step, damped by mu on R, of the plan (xw (N+1, 4), uw (N, 1)) from y,
-    whose cost is ``cost``: the first of ``steps`` that lowers it replaces xw, uw (and K, the plan's gains).
-    Returns the new cost (``cost`` if no step lowered it, or the LQ step was not convex)."""
-    Kt = np.empty_like(K)
-    if box_lq_step(xw, uw, ref, Q, R, QT, mu, p, dt, method, u_max, Kt, A, B, q, r, sig, P, pv, lo, hi) >= 0:
-        return cost
-    K[:] = Kt
-    for a in steps:
-        c = _rollout_cost(y, xw, uw, sig, Kt, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
-        if c < cost:
-            xw[:] = xt
-            uw[:, 0] = ut[:, 0]
-            return c
-    return cost
 
 
 class _Plan:

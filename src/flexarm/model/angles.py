@@ -1,14 +1,9 @@
-"""Angles on the circle: the one place a difference of joint angles is wrapped into [−π, π)."""
+"""Angles on the circle: a difference of joint angles wrapped into [−π, π), for arrays of states. The
+compiled loops wrap one difference at a time with :func:`flexarm._kernels.goal.wrap`, the same formula
+(tests/model/test_angles.py holds the two together)."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
-
-
-@njit(cache=True)
-def wrap(d: float) -> float:
-    """An angle difference [rad] wrapped into [−π, π)."""
-    return (d + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def wrapped_error(xs, goal) -> np.ndarray:

@@ -12,9 +12,8 @@ from __future__ import annotations
 from enum import Enum
 
 import numpy as np
-from numba import njit
 
-from flexarm.model.angles import wrap
+from flexarm._kernels.goal import first_within, within
 from flexarm.presets import TOLERANCE as DEFAULT_TOLERANCE
 
 
@@ -32,27 +31,6 @@ class RunStatus(str, Enum):
     """Its state blew up (non-finite, or a speed beyond the plant's ``max_speed``)."""
     SOLVER_FAILED = "solver_failed"
     """The controller's solver failed; the run stopped there."""
-
-
-@njit(cache=True)
-def within(x, goal, eps) -> bool:
-    """True when the state x (4,) is strictly within eps (4,) of goal (4,), angle differences wrapped."""
-    for i in range(4):
-        d = x[i] - goal[i]
-        if i < 2:
-            d = wrap(d)
-        if not abs(d) < eps[i]:  # also False for NaN
-            return False
-    return True
-
-
-@njit(cache=True)
-def first_within(xs, goal, eps, start, stop) -> int:
-    """The first sample t in [start, stop) with xs[t] within eps of goal, or -1."""
-    for t in range(start, stop):
-        if within(xs[t], goal, eps):
-            return t
-    return -1
 
 
 def run_status(xs, goal, eps=DEFAULT_TOLERANCE, stopped_at: int = -1, any_time: bool = False,

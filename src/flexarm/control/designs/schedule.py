@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexarm.control.estimator import estimate
+from flexarm._kernels.estimator import estimate
 from flexarm.control.law import NO_ESTIMATOR, Estimator, GainLaw
 from flexarm.control.tracker import Tracker
 from flexarm.control.tvlqr import TVLQR
@@ -22,7 +22,7 @@ GOAL = np.array(UPRIGHT)
 class GainScheduleController(Tracker):
     """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then
     the goal (ū = 0) with the stationary LQR gain. x̂_t is the measurement itself, or with ``alpha`` < 1 or
-    ``pred`` > 0 the estimate of :mod:`flexarm.control.estimator` on the nominal model. Built by
+    ``pred`` > 0 the estimate of :mod:`flexarm._kernels.estimator` on the nominal model. Built by
     :func:`build`."""
 
     model: object

@@ -1,0 +1,139 @@
+"""The batched closed loop, compiled: one run or many (threads sharing the runs) of a gain law or of the
+constrained MPC's law on the true plant of :mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches
+to them on the law a controller declares.
+"""
+import numpy as np
+from numba import njit, prange
+
+from flexarm._kernels.estimator import estimate
+from flexarm._kernels.goal import first_within
+from flexarm._kernels.mpc import qp_mpc_step, qp_work
+from flexarm._kernels.plant import advance, measure
+
+
+@njit(cache=True)
+def _stop(xs, us, k):
+    """End a run at sample k: xs[k] is its last state; the states after it and the inputs from k on are NaN."""
+    xs[k + 1:] = np.nan
+    us[k:] = np.nan
+
+
+@njit(cache=True)
+def _apply(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
+           substeps, max_speed, rng, tau_prev):
+    """Command v, clipped to ±limit, at sample t and the plant advanced to t + 1; returns the first
+    diverged sample (the run then ends there) or -1."""
+    cmd[t] = min(max(v, -limit), limit)
+    if advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
+               max_speed, rng, tau_prev):
+        _stop(xs, us, t + 1)
+        return t + 1
+    return -1
+
+
+@njit(cache=True)
+def _record(r, xs, bad, goal, eps, final, diverged_at, reached):
+    """Run r's outputs of a batch: its first diverged (or stopped) sample, last state, and whether a
+    sample after t = 0 was within eps of goal."""
+    diverged_at[r] = bad
+    last = xs.shape[0] - 1 if bad < 0 else bad - 1
+    final[r] = xs[last]
+    reached[r] = first_within(xs, goal, eps, 1, last + 1) >= 0
+
+
+@njit(cache=True)
+def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+               delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of u = clip(ū + K (x̂ − x̄), ±cmd_limit), x̂ the estimate of
+    :func:`flexarm.control.estimator.estimate` (the measurement y itself when alpha = 1, pred = 0) on the
+    nominal parameters p_nom; fills xs (T, 4), us (T-1, 1). Returns the first diverged sample or -1."""
+    N = us.shape[0]
+    rng = np.array([seed], dtype=np.uint64)
+    cmd = np.empty(N)
+    y, xhat, z = np.empty(4), np.empty(4), np.empty(4)
+    tau_prev = np.zeros(1)
+    xs[0] = x0
+    for t in range(N):
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        estimate(y, t, cmd, xhat, p_nom, dt, method, alpha, pred, z)
+        v = us_ref[t, 0]
+        for j in range(4):
+            v += K[t, 0, j] * (z[j] - xs_ref[t, j])
+        bad = _apply(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+                     dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return bad
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def _batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+              delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
+    """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
+    (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
+    one success test of :mod:`flexarm.sim.goal`).
+
+    Parameters
+    ----------
+    xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
+    cmd_limit : the controller's own bound on its command [N m] (inf: none)
+    p_nom, alpha, pred : the law's estimator (its ``args``): nominal parameters, velocity filter gain,
+        assumed measurement delay [samples]
+    X0 : (R, 4) start of each run
+    p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
+        :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
+    dt, method, substeps, max_speed : shared by the runs (PlantArrays' scalars)
+    goal : (4,) goal state;  eps : (4,) its tolerance
+    final : (R, 4), diverged_at : (R,) int, reached : (R,) bool: the outputs, written in place
+    """
+    R, T = X0.shape[0], xs_ref.shape[0]
+    for r in prange(R):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+                         delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
+        _record(r, xs, bad, goal, eps, final, diverged_at, reached)
+
+
+@njit(cache=True)
+def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, p, sig_meas, sig_proc, sig_tau, lag,
+            torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
+    """One closed-loop run of the constrained MPC (:func:`flexarm._kernels.mpc.qp_mpc_step`, warm-started
+    from sample to sample) on the measurement; fills xs (T, 4), us (T-1, 1). Returns the first diverged
+    sample, or the sample after one whose QP failed (the run stops there, as a failed solver does in
+    :func:`run_sampled`), or -1."""
+    T = us.shape[0]
+    rng = np.array([seed], dtype=np.uint64)
+    cmd = np.empty(T)
+    y = np.empty(4)
+    tau_prev = np.zeros(1)
+    ws = qp_work(N)
+    xs[0] = x0
+    for t in range(T):
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, Gam, Psi, ws)
+        if not np.isfinite(v):  # the QP failed: the state at t stands, nothing after it is simulated
+            _stop(xs, us, t)
+            return t + 1
+        bad = _apply(v, u_max, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+                     dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return bad
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def _batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
+                 torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final,
+                 diverged_at, reached):
+    """:func:`_batch_gains` for the constrained MPC's law (a :class:`~flexarm.control.law.QPLaw`'s ``args``) in
+    place of the gain schedule: the same runs, the same outputs (a run whose QP failed counts as stopped
+    there)."""
+    R_, T = X0.shape[0], xs_ref.shape[0]
+    for r in prange(R_):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0[r], p[r], sig_meas[r], sig_proc[r],
+                      sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
+                      substeps, max_speed, xs, us)
+        _record(r, xs, bad, goal, eps, final, diverged_at, reached)

@@ -1,0 +1,88 @@
+"""The NMPC's compiled real-time iteration (:class:`flexarm.control.nmpc.SwingUpNMPC` calls it): the closed-loop
+rollout and its cost, the box-constrained Riccati step along the window, the line search and the shift.
+"""
+import numpy as np
+from numba import njit
+
+from flexarm import _kernels as _k
+
+
+@njit(cache=True)
+def _rollout_cost(y, xw, uw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
+    """Closed-loop rollout from y under u_s = clip(uw_s + α σ_s + K_s (x_s − xw_s)) into xs, us; its cost."""
+    N = uw.shape[0]
+    xs[0] = y
+    cost = 0.0
+    for s in range(N):
+        v = uw[s, 0] + alpha * sig[s, 0]
+        for j in range(4):
+            v += K[s, 0, j] * (xs[s, j] - xw[s, j])
+        v = min(max(v, -u_max), u_max)
+        us[s, 0] = v
+        for i in range(4):
+            e = xs[s, i] - ref[i]
+            cost += 0.5 * Q[i] * e * e
+        cost += 0.5 * R * v * v
+        a1, a2, a3, a4 = _k.step_scalar(xs[s, 0], xs[s, 1], xs[s, 2], xs[s, 3], v, p, dt, method)
+        xs[s + 1, 0], xs[s + 1, 1], xs[s + 1, 2], xs[s + 1, 3] = a1, a2, a3, a4
+    for i in range(4):
+        e = xs[N, i] - ref[i]
+        cost += 0.5 * QT[i] * e * e
+    if not np.isfinite(cost):
+        return np.inf
+    return cost
+
+
+@njit(cache=True)
+def box_lq_step(xs, us, ref, Q, R, QT, mu, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi):
+    """The box-constrained Riccati step along the window (xs (N+1, 4), us (N, 1)) towards ref, for the cost
+    of diagonals Q, QT and weight R (its curvature damped by mu): gains into K, feed-forward into sig.
+    Returns lq_backward's first non-convex stage, or −1."""
+    N = us.shape[0]
+    _k.linearize_into(xs, us, p, dt, method, A, B)  # the step's exact Jacobians (an O(dt²) stand-in lost
+    # a fifth of the global board's uptime at the speeds a reset leaves)
+    for s in range(N):
+        for i in range(4):
+            q[s, i] = Q[i] * (xs[s, i] - ref[i])
+        r[s, 0] = R * us[s, 0]
+        lo[s, 0], hi[s, 0] = -u_max - us[s, 0], u_max - us[s, 0]
+    Qm, Rm, QTm = np.zeros((1, 4, 4)), np.full((1, 1, 1), R + mu), np.zeros((4, 4))
+    qT = np.empty(4)
+    for i in range(4):
+        Qm[0, i, i], QTm[i, i], qT[i] = Q[i], QT[i], QT[i] * (xs[N, i] - ref[i])
+    return _k.lq_backward(A, B, Qm, Rm, np.zeros((1, 1, 4)), q, r, np.zeros((1, 4)), QTm, qT, K, sig, P, pv, lo, hi)
+
+
+@njit(cache=True)
+def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, A, B, q, r, sig, P, pv,
+                   xt, ut, lo, hi, zero):
+    """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
+    Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
+    are work arrays of the window's sizes (zero: (N, 1) zeros)."""
+    best = _rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+    bad = box_lq_step(xs, us, ref, Q, R, QT, 0.0, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi)
+    if bad >= 0:  # not convex here: keep the previous policy along the rollout
+        K[:] = Kw
+        return best
+    # the step lengths, around the rollout just made (α = 0 would reproduce it: its cost is ``best``)
+    xw[:] = xs
+    uw[:, 0] = us[:, 0]
+    for a in steps:
+        c = _rollout_cost(y, xw, uw, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
+        if c < best:
+            best = c
+            xs[:] = xt
+            us[:, 0] = ut[:, 0]
+    return best
+
+
+@njit(cache=True)
+def _shift(xs, us, K, K_top, ref, xw, uw, Kw):
+    """The next sample's window: the new one moved on by one sample, its last stage holding the top."""
+    N = us.shape[0]
+    xw[:N] = xs[1:]
+    xw[N] = ref
+    uw[:N - 1] = us[1:]
+    uw[N - 1] = 0.0
+    Kw[:N - 1] = K[1:]
+    Kw[N - 1] = K_top
