@@ -177,3 +177,25 @@ BOARD_ROWS = {
     ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7436000000003454, {'uptime': 44.616000000020726, 'n_swingups': 15}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
+
+
+QUICK_CAMPAIGN = {
+    'tvlqr': (
+        {'model': 0.8857142857142857, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 0.8, 'delay': 1.0, 'perturbations': 0.5, 'region': 1.0, 'overall': 0.8642857142857143},
+        '1111111111001111111111100111111111111111111111111111111111111111111110111110110011111111111111111111'
+        '111111'
+        , 1.320417376854039),
+    'mpc': (
+        {'model': 0.7714285714285715, 'velocity_noise': 0.6, 'torque_noise': 1.0, 'torque_response': 0.8, 'delay': 0.2, 'perturbations': 0.3333333333333333, 'region': 1.0, 'overall': 0.6174603174603176},
+        '1111111111001001111100100111111111111111111101000011111111111111111110100000110001111111111111111111'
+        '111111'
+        , 1.3275211562303455),
+    'mpc-report': (
+        {'model': 0.2, 'velocity_noise': 0.2, 'torque_noise': 0.2, 'torque_response': 0.0, 'delay': 0.2, 'perturbations': 0.0, 'region': 0.04, 'overall': 0.13333333333333333},
+        '0010000100001000010000100001000010011100000000000011100000000000000000100000000000000000000001000000'
+        '000000'
+        , 211.91297688498724),
+}
+"""`flexarm robustness --quick`'s campaign (robustness.campaign.QUICK on P2): each controller's scores, its runs'
+successes in order (1: reached the goal) and the sum of the finite final errors, as it gave them before
+the one sweep (exactly: the runs are deterministic)."""

@@ -29,7 +29,7 @@ from flexarm.app.report import BOUNDED_RUN, job_config, may_miss, run_all, track
 from flexarm.ocp.solution import Solution
 from flexarm.sim.trace import Trace
 
-pytestmark = pytest.mark.slow  # the whole main job runs once for the module (two minutes)
+SLOW = pytest.mark.slow  # the tests of the main job's results: it runs once for the module (two minutes)
 
 GIVEN = """
 [plans.p1.newton]
@@ -84,6 +84,7 @@ def row_of(page: str, first: str) -> list[str]:
     return row
 
 
+@SLOW
 def test_every_stage_writes_its_data(results):
     for rel in ("p1/solution.npz", "p1/solution.csv", "swingup/solution.npz", "swingup/summary.json",
                 "track/swingup_lqr_small/trace.npz", "track/swingup_mpc_osqp_bounded/trace.csv",
@@ -100,6 +101,7 @@ def test_every_stage_writes_its_data(results):
     assert not list(results.parent.glob(".results.*"))  # the staging directory became results/
 
 
+@SLOW
 def test_report_embeds_decodable_figures_and_the_animation(results, page):
     assert "http://" not in page and "https://" not in page  # self-contained
     images = re.findall(r'src="data:image/(png|gif);base64,([^"]+)"', page)
@@ -111,6 +113,7 @@ def test_report_embeds_decodable_figures_and_the_animation(results, page):
     assert "[versions]" in page and "swing-up" in page
 
 
+@SLOW
 def test_statuses_come_from_the_one_success_test(summary, page):
     # The report once showed "ok" for the swing-up runs of the report's Q_T, 2.98 and 3.10 rad off.
     for name, t in summary["tracking"].items():
@@ -124,6 +127,7 @@ def test_statuses_come_from_the_one_success_test(summary, page):
     assert summary["missed"] == ["swingup_mpc_set1_report", "swingup_mpc_set2_report"]
 
 
+@SLOW
 def test_the_job_succeeds_only_when_what_must_succeed_did(job):
     assert job.code == 0
     assert "tracking: 2 of 13 runs missed their goal" in job.printed
@@ -133,6 +137,7 @@ def test_the_job_succeeds_only_when_what_must_succeed_did(job):
     assert allowed == ["swingup_mpc_set1_report", "swingup_mpc_set2_report"]
 
 
+@SLOW
 def test_the_config_file_is_honoured(results, summary, page):
     written = tomllib.loads((results / "config.toml").read_text())
     assert set(written) == {"arm", "plans", "tracking", "versions"}
@@ -147,6 +152,7 @@ def test_the_config_file_is_honoured(results, summary, page):
     assert row_of(page, "p1_lqr_large")[1] == "(0.5, -0.6, 0.2, 0.2)"
 
 
+@SLOW
 def test_the_written_config_reproduces_the_run(job, results, summary):
     again = job_config(results / "config.toml")
     given = job_config(job.given)
@@ -196,11 +202,13 @@ def test_all_with_a_bad_config_is_one_line_and_exit_2(tmp_path, capsys):
     assert err.startswith("flexarm: error:") and "unknown table(s) ['track']" in err and err.count("\n") == 1
 
 
+@SLOW
 def test_the_parameter_table_has_units(page):
     units = {r[0]: r[2] for r in table_rows(page) if len(r) == 4 and r[0] in ("m1", "l1", "I1", "g", "f1", "a", "d")}
     assert units == {"m1": "kg", "l1": "m", "I1": "kg m²", "g": "m/s²", "f1": "N m s/rad", "a": "kg m²", "d": "N m"}
 
 
+@SLOW
 def test_figures_have_captions_that_say_what_they_show(page):
     captions = [html.unescape(c) for c in re.findall(r"<figcaption>(.*?)</figcaption>", page, flags=re.S)]
     assert len(captions) == len(re.findall(r"<figure>", page))
@@ -208,6 +216,7 @@ def test_figures_have_captions_that_say_what_they_show(page):
         assert len(c.split()) >= 8 and not re.fullmatch(r"[a-z0-9 \-]+", c), c
 
 
+@SLOW
 def test_benchmark_scores_only_on_swing_up_rows(page, summary):
     for name, t in summary["tracking"].items():
         score = row_of(page, name)[-1]
@@ -217,6 +226,7 @@ def test_benchmark_scores_only_on_swing_up_rows(page, summary):
             assert float(score) == pytest.approx(t["criteria"]["score"], abs=6e-3), name
 
 
+@SLOW
 def test_iteration_counts_match_the_plots(results, page):
     for name in ("p1", "swingup"):
         sol = Solution.load(results / name / "solution.npz")
@@ -226,6 +236,7 @@ def test_iteration_counts_match_the_plots(results, page):
         assert f"each of the {len(sol.history)} iterations" in page
 
 
+@SLOW
 def test_numbers_are_rounded_for_reading(page):
     cells = re.findall(r'<td class="n">([^<]*)</td>', page)
     assert len(cells) > 100
@@ -237,6 +248,7 @@ def test_numbers_are_rounded_for_reading(page):
     assert row_of(page, "swingup_mpc_set1_report")[3] == "2.98"
 
 
+@SLOW
 def test_the_animation_plays_in_real_time(results):
     trace = Trace.load(results / "track" / "swingup_lqr_small" / "trace.npz")
     with Image.open(results / "animation.gif") as im:
@@ -279,6 +291,7 @@ def _browser_flags(tmp_path):
             f"--user-data-dir={tmp_path / 'profile'}"]
 
 
+@SLOW
 def test_report_renders_in_a_headless_browser(results, tmp_path):
     browser = _browser()
     shot = tmp_path / "page.png"
@@ -300,6 +313,7 @@ document.title = JSON.stringify({page: document.documentElement.scrollWidth - wi
 </script></body>"""
 
 
+@SLOW
 def test_tables_are_readable_600_px_wide(page, tmp_path):
     browser = _browser()
     probe = tmp_path / "probe.html"
@@ -313,11 +327,13 @@ def test_tables_are_readable_600_px_wide(page, tmp_path):
     assert found["lines"] and set(found["lines"]) == {1}  # δ and the other kept-together cells on one line
 
 
+@SLOW
 def test_a_previous_result_is_not_overwritten(results, capsys):
     assert main(["all", "--out", str(results)]) == 2
     assert "--force" in capsys.readouterr().err
 
 
+@SLOW
 def test_the_boards_rows_are_in_the_report(results, page, summary):
     """The main job runs the suite's boards for the TV-LQR baseline: the full robustness v2 grid gives the
     suite's own 131 of 210 model runs, and both rows are on the page with the published ones."""
@@ -327,6 +343,7 @@ def test_the_boards_rows_are_in_the_report(results, page, summary):
     assert "RealAIGym boards" in page and "AR-EAPO 0.913" in page
 
 
+@SLOW
 def test_the_controller_gallery_is_in_the_report(results, page, summary):
     """The board designs' rows, beside the published ones: tvlqr-robust tops robustness v2 and beats DP's
     TV-LQR on performance v2 too, tvlqr-rate tops performance v2; the NMPC swings up again on the global board."""

@@ -253,3 +253,12 @@ def test_lq_mpc_runs_as_its_gain_schedule_in_the_compiled_loop(p2):
     slow = simulate(_PerSample(mpc), sol.xs[0] + np.array(P4.delta))
     assert fast.info["solve_time"] == "amortized" and slow.info["solve_time"] == "per step"
     np.testing.assert_allclose(fast.xs, slow.xs, rtol=0, atol=1e-9)
+
+
+def test_a_reference_longer_than_the_declared_law_is_refused(p2):
+    """A compiled law runs along its own reference: a run longer than it would read past its gains."""
+    model, sol = p2
+    lqr = TVLQR(model, sol.xs[:50], sol.us[:49], np.eye(4), 1.0, np.eye(4))
+    longer = (np.repeat(sol.xs[:1], 500, 0), np.zeros((500, 1)))
+    with pytest.raises(ValueError, match="covers 50 samples, fewer than the run's 500"):
+        simulate(lqr, sol.xs[0], reference=longer)

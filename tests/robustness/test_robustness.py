@@ -11,6 +11,7 @@ from flexarm.app.presets import P3, P4
 from flexarm.app.pipeline import build_controller, campaign_controllers, run_robustness
 from flexarm.robustness.campaign import QUICK, RobustnessConfig, success_curves
 from flexarm.sim.sweep import build_runs
+from golden import QUICK_CAMPAIGN
 from flexarm.control.law import Controller
 from flexarm.sim.loop import run_batch
 
@@ -66,15 +67,18 @@ def test_mpc_gain_schedule_is_the_per_sample_mpc(p2):
         assert mpc.control(t, y) == pytest.approx(sol.us[t, 0] + K[t, 0] @ (y - sol.xs[t]), rel=1e-12, abs=1e-9)
 
 
-def test_quick_suite_matches_the_stored_scorecard(p2):
-    """The reduced fixed-seed campaign of `flexarm robustness --quick`: a change that breaks robustness
-    changes these numbers. Runs are deterministic; the tolerance allows one run in five to flip."""
+def test_quick_suite_is_todays_to_the_run(p2):
+    """The reduced fixed-seed campaign of `flexarm robustness --quick`, exactly as tests/golden.py pins it:
+    every run's success, the sum of the final errors, every score; and the figures' curves as stored."""
     model, sol = p2
     res = run_robustness(QUICK, model, sol.xs, sol.us)
+    for name, (scores, successes, final_errors) in QUICK_CAMPAIGN.items():
+        mine = [r for r in res["runs"] if r["controller"] == name]
+        assert "".join("1" if r["success"] else "0" for r in mine) == successes, name
+        assert sum(r["final_error"] for r in mine if r["final_error"] != float("inf")) == pytest.approx(
+            final_errors, rel=1e-12)
+        assert res["scores"][name] == scores
     stored = json.loads(BASELINE.read_text())
-    for name, sc in stored["scores"].items():
-        for criterion, value in sc.items():
-            assert res["scores"][name][criterion] == pytest.approx(value, abs=0.21), (name, criterion)
     curves = success_curves(QUICK, res["runs"])
     for name, cs in stored["curves"].items():
         for key, c in cs.items():

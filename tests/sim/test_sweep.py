@@ -62,12 +62,13 @@ def test_spread_profiles_keep_each_joints_pulses_apart():
 
 
 def test_the_two_presets_differ_where_they_say():
-    suite, campaign = RobustnessV2(n_var=7, repetitions=3, n_perturbations=4).sweep(), QUICK.sweep()
+    suite, campaign = RobustnessV2(n_var=7, repetitions=3, n_perturbations=4).sweep(), RobustnessConfig(
+        n_values=7, repetitions=3, n_perturbations=4, region_n=2).sweep()
     s = build_runs(suite, PENDUBOT.params, 0.002, "rk4", 6.0, np.zeros(4), 10.0)
     c = build_runs(campaign, PENDUBOT.params, 0.002, "rk4", 6.0, np.zeros(4), 10.0)
-    assert s.plants.mdelay[s.criterion == "delay"][1] == 3 and c.plants.mdelay[c.criterion == "delay"][1] == 5  # 3.33, 5.0
+    assert s.plants.mdelay[s.criterion == "delay"][2] == 6 and c.plants.mdelay[c.criterion == "delay"][2] == 7  # 6.67
     noise = c.criterion == "velocity_noise"  # the campaign's levels share their seeds, the suite's do not
-    assert len(set(c.seed[noise].tolist())) == QUICK.repetitions
+    assert len(set(c.seed[noise].tolist())) == 3
     assert len(set(s.seed[s.criterion == "velocity_noise"].tolist())) == np.sum(s.criterion == "velocity_noise")
     assert np.any(c.plants.pushes[c.criterion == "perturbations"][:, :, 0] == 2.0)  # both joints pushed
     assert "region" in c.criterion and "region" not in s.criterion
@@ -82,3 +83,12 @@ def test_scores_on_hand_made_runs():
     assert s["velocity_noise"] == pytest.approx(1 / 3)  # a level at exactly 0.5 does not count
     assert s["region"] == 0.25  # beside the overall score, not in it
     assert s["overall"] == pytest.approx(np.mean([0.75, 1 / 3, 1 / 3, 1.0]))
+
+
+def test_a_named_setting_outside_its_choices_is_refused():
+    with pytest.raises(ValueError, match="noise_seeds must be one of"):
+        Sweep(noise_seeds="per_level")
+    with pytest.raises(ValueError, match="unknown criteria"):
+        Sweep(criteria=("pushes",))
+    with pytest.raises(ValueError, match="unknown model parameters"):
+        Sweep(model_parameters=("f1",))

@@ -847,7 +847,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("board", nargs="?", help="robustness-v2, performance-v2 or global")
     p.add_argument("--controller", default=BENCHMARK_DEFAULTS["controller"], help="a board controller (--list)")
     p.add_argument("--preset", default=BENCHMARK_DEFAULTS["preset"], help="the benchmark plant (see 'flexarm presets')")
-    p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PUSH",
+    p.add_argument("--grid", type=_grid, metavar="N_VAR,REPS,N_PERTURBATIONS",
                    help="robustness-v2's grid (default the suite's 21,10,50; its reduced one: 7,3,10)")
     p.add_argument("--seed", type=int, help="robustness-v2: seed of the noise and of the pulse profiles (default 0)")
     p.add_argument("--strict", action="store_true",

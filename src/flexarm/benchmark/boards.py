@@ -8,7 +8,7 @@ import numpy as np
 
 from flexarm.benchmark import global_policy, performance
 from flexarm.control.law import as_controller
-from flexarm.control.designs import GOAL
+from flexarm.control.designs import GOAL, goal_reference
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
@@ -44,11 +44,6 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
             "call_times": times,
             "rows": [{"criterion": str(c), "parameter": str(l), "value": float(v), "success": bool(s)}
                      for c, l, v, s in zip(criterion, label, value, success)]}
-
-
-def goal_reference(n_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """The boards' goal, upright at rest with no torque, as a reference of ``n_steps`` steps."""
-    return np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1))
 
 
 def call_times(controller, dt: float, xs) -> np.ndarray:

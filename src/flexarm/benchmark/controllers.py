@@ -6,10 +6,9 @@ run of it is judged against.
 """
 from __future__ import annotations
 
-import numpy as np
 
 from flexarm.benchmark.robustness_v2 import steps
-from flexarm.control.designs import GOAL, build
+from flexarm.control.designs import build, goal_reference
 from flexarm.presets import PLANTS
 
 
@@ -18,9 +17,7 @@ def board_controller(name: str, preset: str, n_steps: int):
     is judged against: its own (its plan, then the goal) or, for one called per sample, the goal."""
     c = build(name, preset, n_steps)
     reference = c.reference()
-    if reference is None:
-        reference = (np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1)))
-    return c, reference
+    return c, goal_reference(n_steps) if reference is None else reference
 
 
 def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):

@@ -161,6 +161,7 @@ class LQMPC(_MPC):
     def __init__(self, model, xs_ref, us_ref, options: MPCOptions = MPCOptions()):
         refuse_riccati_bounds(options)
         super().__init__(model, xs_ref, us_ref, options)
+        self._law = None
         if options.relinearize:
             self._tvlqr_K = solve_lq(self.As, self.Bs, self.Q, self.R, self.Q_T).K
             self._p = model.params.vector()
@@ -171,9 +172,11 @@ class LQMPC(_MPC):
         ``relinearize=True``, whose law depends on the state."""
         if self.options.relinearize:
             return None
-        out = np.empty((self.T - 1, 1, 4))
-        mpc_gain_schedule(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, out)
-        return GainLaw(self.xs_ref, self.us_ref, out, self.limit)
+        if self._law is None:  # its gains take a sweep per sample: computed once
+            out = np.empty((self.T - 1, 1, 4))
+            mpc_gain_schedule(self.As, self.Bs, self._Qs, self._Rs, self.P_end, self.N, out)
+            self._law = GainLaw(self.xs_ref, self.us_ref, out, self.limit)
+        return self._law
 
     def control(self, t: int, y) -> float:
         """The torque [N m] at sample t from the measured state y (4,): ū_t + the first input of the

@@ -12,6 +12,7 @@ import numpy as np
 
 from flexarm._kernels.nmpc import _shift, nmpc_iteration
 from flexarm.control.law import Controller
+from flexarm.presets import UPRIGHT
 
 STEPS = np.array([1.0, 0.5, 0.25])
 """The feed-forward step lengths tried each sample, beside the previous policy as it is."""
@@ -53,7 +54,7 @@ class SwingUpNMPC(Controller):
         T = len(self.plan_K)
         stages, samples = np.arange(k, k + n), np.arange(k, k + n + 1)
         xs = self.plan_xs[np.minimum(samples, T)].copy()
-        xs[samples >= T] = (np.pi, 0.0, 0.0, 0.0)
+        xs[samples >= T] = UPRIGHT
         inside = stages < T
         us = np.where(inside[:, None], self.plan_us[np.minimum(stages, T - 1)], 0.0)
         K = np.where(inside[:, None, None], self.plan_K[np.minimum(stages, T - 1)], self.K_top)

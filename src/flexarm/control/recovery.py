@@ -28,6 +28,7 @@ from flexarm import _kernels as _k
 from flexarm._kernels.nmpc import _rollout_cost
 from flexarm._kernels.recovery import recovery_step
 from flexarm.control.nmpc import SwingUpNMPC
+from flexarm.presets import UPRIGHT
 
 STEPS = 0.5 ** np.arange(8)
 """The step lengths a recovery step tries, the first that lowers the cost taken."""
@@ -78,8 +79,8 @@ class RecoveryNMPC(SwingUpNMPC):
         tiny = _Plan(2)
         tiny.uw[:] = 0.0
         self._predict(np.zeros(4), 0.0, 1)
-        self._cost_to(np.zeros(4), tiny.uw, np.array([np.pi, 0.0, 0.0, 0.0]), tiny.xw)
-        recovery_step(np.zeros(4), tiny.xw, tiny.uw, np.inf, np.array([np.pi, 0.0, 0.0, 0.0]), self.Qr, self.Rr,
+        self._cost_to(np.zeros(4), tiny.uw, np.array(UPRIGHT), tiny.xw)
+        recovery_step(np.zeros(4), tiny.xw, tiny.uw, np.inf, np.array(UPRIGHT), self.Qr, self.Rr,
                       self.QTr, self.p, self.dt, self.method, self.u_max, 1.0, STEPS, tiny.K, *tiny.view(0)[3])
 
     def reset(self) -> None:

@@ -6,8 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 
+def wrap_angles(a):
+    """Angles (or their differences) [rad], any shape, wrapped into [−π, π)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
 def wrapped_error(xs, goal) -> np.ndarray:
     """xs − goal with the angle differences wrapped into [−π, π); xs (..., 4)."""
     d = np.asarray(xs, dtype=float) - goal
-    d[..., :2] = (d[..., :2] + np.pi) % (2 * np.pi) - np.pi
+    d[..., :2] = wrap_angles(d[..., :2])
     return d

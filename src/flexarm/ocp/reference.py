@@ -11,6 +11,7 @@ from numba import njit
 
 from flexarm.physics._generated import partial_inverse_dynamics
 from flexarm.model.arm import TwoLinkArm
+from flexarm._kernels.goal import wrap
 from flexarm.model.equilibria import Equilibrium, equilibrium
 from flexarm.physics.params import ArmParams
 
@@ -120,7 +121,7 @@ def _search_transition(p, dt, n_min, n_max):
         us = np.empty(n + 1)
         _swingup_segment(theta1, p, dt, xs, us)
         end = xs[n, 1]
-        err = abs((end + np.pi) % (2 * np.pi) - np.pi)
+        err = abs(wrap(end))
         if err < best_err:
             best_n, best_err, best_end = n, err, end
     return best_n, best_end

@@ -36,13 +36,14 @@ from typing import ClassVar
 import numpy as np
 
 from flexarm.model.angles import wrapped_error
+from flexarm.physics.params import ArmParams
 from flexarm.presets import TOLERANCE
 from flexarm.sim.goal import final_success
 from flexarm.sim.loop import run_batch, run_law_batch
 from flexarm.sim.sweep import CRITERIA, Sweep, build_runs
 from flexarm.sim.sweep import score as sweep_score
 
-MODEL_PARAMETERS = ("m1r1", "I1", "m2r2", "m2", "I2", "b1", "b2")
+CAMPAIGN_MODEL_PARAMETERS = ("m1r1", "I1", "m2r2", "m2", "I2", "b1", "b2")
 """The model parameters the campaign sweeps (the suite's names)."""
 CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-qp")
 """The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
@@ -50,10 +51,12 @@ CROSS_CHECKS = ("mpc-osqp",)
 """Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
 check ``mpc-qp`` against (the same law; its default campaign took 481 s when last timed, ``mpc-qp``'s
 12–21 s)."""
-RENAMED = {"torque_lag": "torque_response", "pushes": "perturbations", "n_pushes": "n_perturbations",
-           "seeds": "repetitions", "friction_offset": "viscous_friction", "push_width": "perturbation_width",
-           "push_amplitude": "perturbation_amplitude", "push_gap": "perturbation_gap", "f1": "b1", "f2": "b2"}
-"""The campaign's settings and criteria by their names before the sweep took the suite's vocabulary."""
+RENAMED_SETTINGS = {"torque_lag": "torque_response", "n_pushes": "n_perturbations", "seeds": "repetitions",
+                    "friction_offset": "viscous_friction", "push_width": "perturbation_width",
+                    "push_amplitude": "perturbation_amplitude", "push_gap": "perturbation_gap"}
+"""The campaign's settings by their names before the sweep took the suite's vocabulary."""
+RENAMED_CRITERIA = {"torque_lag": "torque_response", "pushes": "perturbations"}
+"""The same for its criteria (its model parameters f1, f2 are now b1, b2)."""
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ class RobustnessConfig:
 
     problem: str = "swingup"
     preset: str | None = None
-    params: object = None
+    params: ArmParams | None = None
     """The nominal arm the plan is solved on (None: the problem's or the preset's)."""
     controllers: tuple[str, ...] = CONTROLLERS
     criteria: tuple[str, ...] = CRITERIA + ("region",)
@@ -90,7 +93,7 @@ class RobustnessConfig:
     seed: int = 0
     chunk: int = 64
     """Runs per task when the campaign is split over processes or a Dask cluster."""
-    renamed: ClassVar[dict[str, str]] = RENAMED
+    renamed: ClassVar[dict[str, str]] = RENAMED_SETTINGS
     """Settings by their old names -> their names now (a config file's old name is refused naming the new)."""
 
     def __post_init__(self):
@@ -99,7 +102,7 @@ class RobustnessConfig:
             raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}")
         bad = sorted(set(self.criteria) - set(CRITERIA) - {"region"})
         if bad:
-            renamed = [f"{b} is now {RENAMED[b]}" for b in bad if b in RENAMED]
+            renamed = [f"{b} is now {RENAMED_CRITERIA[b]}" for b in bad if b in RENAMED_CRITERIA]
             raise ValueError(f"unknown criteria {bad}" + (f" ({'; '.join(renamed)})" if renamed else "")
                              + f"; expected some of {list(CRITERIA) + ['region']}")
         for name in ("n_values", "repetitions", "n_perturbations", "region_n", "chunk"):
@@ -126,7 +129,7 @@ class RobustnessConfig:
         differ (values relative to the nominal, m2 r2 held, delays rounded, pulses spread over the run and
         applied on both joints, the noise's seeds shared by the levels)."""
         shared = {f.name for f in fields(Sweep)} & {f.name for f in fields(self)}
-        return Sweep(**{k: getattr(self, k) for k in shared}, model_parameters=MODEL_PARAMETERS,
+        return Sweep(**{k: getattr(self, k) for k in shared}, model_parameters=CAMPAIGN_MODEL_PARAMETERS,
                      model_values="relative", m2_holds_r2=False, delay_samples="round", perturbation_draw="spread",
                      passive_pulses=True, noise_seeds="per-level")
 
@@ -137,13 +140,13 @@ QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5,
 
 def _chunk(job):
     """Run one chunk of a controller's runs; a plain function so processes and Dask workers can call it.
-    ``job``'s first item is the controller's compiled law, or for a controller with none the picklable
-    function that builds it (here, or in a worker process): it is then called sample by sample, and a
-    run whose solver fails stops there and counts as failed."""
-    law_or_make, X0, a, goal, eps = job
-    if callable(law_or_make):
-        return run_batch(law_or_make(), X0, a, goal, eps)[:3]
-    return run_law_batch(law_or_make, X0, a, goal, eps)
+    ``job`` = (kind, what, X0, plants, goal, eps): kind 'law', what the controller's compiled law; or kind
+    'make', what the picklable function that builds a controller with none (here, or in a worker process):
+    it is then called sample by sample, and a run whose solver fails stops there and counts as failed."""
+    kind, what, X0, a, goal, eps = job
+    if kind == "make":
+        return run_batch(what(), X0, a, goal, eps)[:3]
+    return run_law_batch(what, X0, a, goal, eps)
 
 
 PROGRESS_EVERY = 5.0
@@ -239,7 +242,8 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
                 progress(f"{name}: {done}/{total} chunks of {cfg.chunk} runs; {now - started:.0f} s elapsed, "
                          f"about {left:.0f} s left for {name}" + (f", then {more} more controller(s)" if more else ""))
         law = controllers[name]().law()
-        jobs = [(controllers[name] if law is None else law, X0[c], arrays.select(c), goal, eps) for c in chunks]
+        what = ("make", controllers[name]) if law is None else ("law", law)
+        jobs = [(*what, X0[c], arrays.select(c), goal, eps) for c in chunks]
         # a compiled law's chunks run one after the other here: its kernel already uses every core
         parts = exe.map(_chunk, jobs, threaded=law is not None, progress=tick)
         final, stopped, reached = (np.concatenate([p[k] for p in parts]) for k in range(3))

@@ -83,6 +83,8 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     law = controller.law()
+    if law is not None and len(law.xs_ref) < T:
+        raise ValueError(f"{controller.name}'s law covers {len(law.xs_ref)} samples, fewer than the run's {T}")
     if isinstance(law, GainLaw):
         gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, *law.estimator.args)
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
@@ -119,9 +121,13 @@ def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tupl
     """R runs of ``controller`` from X0 (R, 4) on the plants ``a``: (final (R, 4), stopped (R,), reached (R,),
     the per-sample calls' times [s]) as :func:`run_law_batch` gives them. A declared law runs compiled (no
     call times: an empty array); a controller with no law is reset and called sample by sample in each run
-    along ``reference`` (its own by default: the runs last it)."""
+    along ``reference`` (its own by default: the runs last it). A declared law runs along its own reference:
+    a given one must not be longer."""
     law = controller.law()
     if law is not None:
+        if reference is not None and len(reference[0]) > len(law.xs_ref):
+            raise ValueError(f"{controller.name}'s law covers {len(law.xs_ref)} samples, fewer than the runs' "
+                             f"{len(reference[0])}")
         return (*run_law_batch(law, X0, a, goal, eps), np.empty(0))
     reference = reference if reference is not None else controller.reference()
     if reference is None:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass
 from typing import Literal
 
@@ -95,6 +96,18 @@ class Sweep:
     noise_seeds: Literal["per-run", "per-level"] = "per-run"
     """The noise's seeds: one per run, drawn after the profiles (the suite's preset), or ``repetitions``
     seeds drawn first and shared by every level (the campaign's)."""
+
+    def __post_init__(self):
+        for name in ("model_values", "delay_samples", "perturbation_draw", "noise_seeds"):
+            allowed = typing.get_args(typing.get_type_hints(Sweep)[name])
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"Sweep.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
+        unknown = sorted(set(self.criteria) - set(CRITERIA) - {"region"})
+        if unknown:
+            raise ValueError(f"unknown criteria {unknown}; expected some of {list(CRITERIA) + ['region']}")
+        unknown = sorted(set(self.model_parameters) - set(MODEL_PARAMETERS))
+        if unknown:
+            raise ValueError(f"unknown model parameters {unknown}; expected some of {list(MODEL_PARAMETERS)}")
 
 
 @dataclass

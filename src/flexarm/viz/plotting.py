@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import LogFormatterSciNotation, MaxNLocator
 
+from flexarm.model.angles import wrap_angles
 from flexarm.ocp.solution import Solution
 
 LABELS = ("θ₁ [rad]", "θ₂ [rad]", "θ̇₁ [rad/s]", "θ̇₂ [rad/s]", "u [N m]")
@@ -364,7 +365,7 @@ def board_timeseries(time, xs, taus, torque_limit: float, resetting=None, title:
     torque_limit : the actuated joint's limit [N m];  resetting : (N,) bool, optional
     """
     fig, axes = _rows(3, title)
-    wrapped = (xs[:, :2] + np.pi) % (2 * np.pi) - np.pi  # readable even when the arm spins
+    wrapped = wrap_angles(xs[:, :2])  # readable even when the arm spins
     panels = ((wrapped, ("q₁", "q₂"), "q, wrapped [rad]", (-np.pi, 0.0, np.pi)),
               (xs[:, 2:], ("q̇₁", "q̇₂"), "velocity [rad/s]", (0.0,)),
               (taus, ("τ₁", "τ₂"), "torque [N m]", (-torque_limit, 0.0, torque_limit)))

@@ -7,7 +7,7 @@ from flexarm.control.designs.margin import DESIGNS, MarginDesign, plan
 from flexarm.control.designs.margin import build as build_margin
 from flexarm.control.designs.nmpc import (HANDOVER_DESIGNS, NMPC_DESIGNS, HandOverDesign, NMPCDesign, build_handover,
                                           build_nmpc)
-from flexarm.control.designs.schedule import GOAL, GainScheduleController, schedule
+from flexarm.control.designs.schedule import GOAL, GainScheduleController, goal_reference, schedule
 from flexarm.ocp.plans import nominal_plan, solve_plan
 from flexarm.presets import PLANTS, TRACKING_WEIGHTS
 
@@ -62,4 +62,4 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
 
 __all__ = ["CONTROLLERS", "DESIGNS", "GOAL", "HANDOVER_DESIGNS", "NAMED", "NMPC_DESIGNS", "GainScheduleController",
            "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_handover", "build_margin", "build_named",
-           "build_nmpc", "plan", "schedule"]
+           "build_nmpc", "goal_reference", "plan", "schedule"]

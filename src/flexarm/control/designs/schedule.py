@@ -18,6 +18,11 @@ GOAL = np.array(UPRIGHT)
 """The boards' goal: upright at rest."""
 
 
+def goal_reference(n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """The boards' goal, upright at rest with no torque, as a reference of ``n_steps`` steps."""
+    return np.repeat(GOAL[None], n_steps + 1, 0), np.zeros((n_steps + 1, 1))
+
+
 @dataclass
 class GainScheduleController(Tracker):
     """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then
