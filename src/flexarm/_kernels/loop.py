@@ -12,27 +12,27 @@ from flexarm._kernels.plant import advance, measure
 
 
 @njit(cache=True)
-def _stop(xs, us, k):
+def stop_run(xs, us, k):
     """End a run at sample k: xs[k] is its last state; the states after it and the inputs from k on are NaN."""
     xs[k + 1:] = np.nan
     us[k:] = np.nan
 
 
 @njit(cache=True)
-def _apply(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
+def apply_command(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method,
            substeps, max_speed, rng, tau_prev):
     """Command v, clipped to ±limit, at sample t and the plant advanced to t + 1; returns the first
     diverged sample (the run then ends there) or -1."""
     cmd[t] = min(max(v, -limit), limit)
     if advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, sig_proc, p, dt, method, substeps,
                max_speed, rng, tau_prev):
-        _stop(xs, us, t + 1)
+        stop_run(xs, us, t + 1)
         return t + 1
     return -1
 
 
 @njit(cache=True)
-def _record(r, xs, bad, goal, eps, final, diverged_at, reached):
+def record_run(r, xs, bad, goal, eps, final, diverged_at, reached):
     """Run r's outputs of a batch: its first diverged (or stopped) sample, last state, and whether a
     sample after t = 0 was within eps of goal."""
     diverged_at[r] = bad
@@ -42,7 +42,7 @@ def _record(r, xs, bad, goal, eps, final, diverged_at, reached):
 
 
 @njit(cache=True)
-def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+def run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
                delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of u = clip(ū + K (x̂ − x̄), ±cmd_limit), x̂ the estimate of
     :func:`flexarm.control.estimator.estimate` (the measurement y itself when alpha = 1, pred = 0) on the
@@ -59,7 +59,7 @@ def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas
         v = us_ref[t, 0]
         for j in range(4):
             v += K[t, 0, j] * (z[j] - xs_ref[t, j])
-        bad = _apply(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+        bad = apply_command(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
                      dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
             return bad
@@ -67,7 +67,7 @@ def _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas
 
 
 @njit(cache=True, parallel=True)
-def _batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+def batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
               delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
@@ -90,13 +90,13 @@ def _batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_me
     for r in prange(R):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+        bad = run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
-        _record(r, xs, bad, goal, eps, final, diverged_at, reached)
+        record_run(r, xs, bad, goal, eps, final, diverged_at, reached)
 
 
 @njit(cache=True)
-def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, p, sig_meas, sig_proc, sig_tau, lag,
+def run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, p, sig_meas, sig_proc, sig_tau, lag,
             torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of the constrained MPC (:func:`flexarm._kernels.mpc.qp_mpc_step`, warm-started
     from sample to sample) on the measurement; fills xs (T, 4), us (T-1, 1). Returns the first diverged
@@ -113,9 +113,9 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, 
         measure(xs, t, mdelay, sig_meas, rng, y)
         v = qp_mpc_step(As, Bs, Q, R, P_end, xs_ref, us_ref, t, N, y, u_max, v_max, Gam, Psi, ws)
         if not np.isfinite(v):  # the QP failed: the state at t stands, nothing after it is simulated
-            _stop(xs, us, t)
+            stop_run(xs, us, t)
             return t + 1
-        bad = _apply(v, u_max, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
+        bad = apply_command(v, u_max, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
                      dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
             return bad
@@ -123,17 +123,17 @@ def _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, x0, 
 
 
 @njit(cache=True, parallel=True)
-def _batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
+def batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0, p, sig_meas, sig_proc, sig_tau, lag,
                  torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final,
                  diverged_at, reached):
-    """:func:`_batch_gains` for the constrained MPC's law (a :class:`~flexarm.control.law.QPLaw`'s ``args``) in
+    """:func:`batch_gains` for the constrained MPC's law (a :class:`~flexarm.control.law.QPLaw`'s ``args``) in
     place of the gain schedule: the same runs, the same outputs (a run whose QP failed counts as stopped
     there)."""
     R_, T = X0.shape[0], xs_ref.shape[0]
     for r in prange(R_):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = _run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0[r], p[r], sig_meas[r], sig_proc[r],
+        bad = run_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0[r], p[r], sig_meas[r], sig_proc[r],
                       sig_tau[r], lag[r], torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method,
                       substeps, max_speed, xs, us)
-        _record(r, xs, bad, goal, eps, final, diverged_at, reached)
+        record_run(r, xs, bad, goal, eps, final, diverged_at, reached)

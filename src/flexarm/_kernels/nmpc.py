@@ -8,7 +8,7 @@ from flexarm import _kernels as _k
 
 
 @njit(cache=True)
-def _rollout_cost(y, xw, uw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
+def rollout_cost(y, xw, uw, sig, K, alpha, ref, Q, R, QT, p, dt, method, u_max, xs, us):
     """Closed-loop rollout from y under u_s = clip(uw_s + α σ_s + K_s (x_s − xw_s)) into xs, us; its cost."""
     N = uw.shape[0]
     xs[0] = y
@@ -59,7 +59,7 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
     """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
     Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
     are work arrays of the window's sizes (zero: (N, 1) zeros)."""
-    best = _rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
+    best = rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
     bad = box_lq_step(xs, us, ref, Q, R, QT, 0.0, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi)
     if bad >= 0:  # not convex here: keep the previous policy along the rollout
         K[:] = Kw
@@ -68,7 +68,7 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
     xw[:] = xs
     uw[:, 0] = us[:, 0]
     for a in steps:
-        c = _rollout_cost(y, xw, uw, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
+        c = rollout_cost(y, xw, uw, sig, K, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
         if c < best:
             best = c
             xs[:] = xt
@@ -77,7 +77,7 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
 
 
 @njit(cache=True)
-def _shift(xs, us, K, K_top, ref, xw, uw, Kw):
+def shift_window(xs, us, K, K_top, ref, xw, uw, Kw):
     """The next sample's window: the new one moved on by one sample, its last stage holding the top."""
     N = us.shape[0]
     xw[:N] = xs[1:]

@@ -2,7 +2,7 @@
 import numpy as np
 from numba import njit
 
-from flexarm._kernels.nmpc import _rollout_cost, box_lq_step
+from flexarm._kernels.nmpc import rollout_cost, box_lq_step
 
 
 @njit(cache=True)
@@ -16,7 +16,7 @@ def recovery_step(y, xw, uw, cost, ref, Q, R, QT, p, dt, method, u_max, mu, step
         return cost
     K[:] = Kt
     for a in steps:
-        c = _rollout_cost(y, xw, uw, sig, Kt, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
+        c = rollout_cost(y, xw, uw, sig, Kt, a, ref, Q, R, QT, p, dt, method, u_max, xt, ut)
         if c < cost:
             xw[:] = xt
             uw[:, 0] = ut[:, 0]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexarm._kernels.nmpc import _shift, nmpc_iteration
+from flexarm._kernels.nmpc import shift_window, nmpc_iteration
 from flexarm.control.law import Controller
 from flexarm.presets import UPRIGHT
 
@@ -83,5 +83,5 @@ class SwingUpNMPC(Controller):
         xs, us, K, *rest = self._work
         nmpc_iteration(y, self.xw, self.uw, self.Kw, ref, self.Q, self.R, self.QT, self.p, self.dt, self.method,
                        self.u_max, STEPS, xs, us, K, *rest)
-        _shift(xs, us, K, self.K_top[0], ref, self.xw, self.uw, self.Kw)
+        shift_window(xs, us, K, self.K_top[0], ref, self.xw, self.uw, self.Kw)
         return float(us[0, 0])

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from flexarm import _kernels as _k
-from flexarm._kernels.nmpc import _rollout_cost
+from flexarm._kernels.nmpc import rollout_cost
 from flexarm._kernels.recovery import recovery_step
 from flexarm.control.nmpc import SwingUpNMPC
 from flexarm.presets import UPRIGHT
@@ -95,7 +95,7 @@ class RecoveryNMPC(SwingUpNMPC):
     def _cost_to(self, x0, us, ref, xs) -> float:
         """The recovery cost of the inputs us (n, 1) from x0, open loop; its states into xs (n+1, 4)."""
         n = us.shape[0]
-        return _rollout_cost(x0, np.zeros((n + 1, 4)), us, np.zeros((n, 1)), np.zeros((n, 1, 4)), 0.0, ref, self.Qr,
+        return rollout_cost(x0, np.zeros((n + 1, 4)), us, np.zeros((n, 1)), np.zeros((n, 1, 4)), 0.0, ref, self.Qr,
                              self.Rr, self.QTr, self.p, self.dt, self.method, self.u_max, xs, np.empty((n, 1)))
 
     def _start(self, k: int, y) -> None:

@@ -11,12 +11,12 @@ import time as _time
 
 import numpy as np
 
+from flexarm._kernels.loop import apply_command, batch_gains, batch_qp, record_run, run_gains, stop_run
+from flexarm._kernels.plant import measure
 from flexarm.control.law import GainLaw, QPLaw
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, run_status
 from flexarm.sim.plant import Plant, PlantArrays
-from flexarm._kernels.loop import _apply, _batch_gains, _batch_qp, _record, _run_gains, _stop
-from flexarm._kernels.plant import measure
 from flexarm.sim.trace import Trace
 
 
@@ -88,10 +88,10 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     if isinstance(law, GainLaw):
         gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, *law.estimator.args)
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
-        _run_gains(law.xs_ref[:2], law.us_ref[:2], law.gains[:1], law.limit, *law.estimator.args, x0, *args,
+        run_gains(law.xs_ref[:2], law.us_ref[:2], law.gains[:1], law.limit, *law.estimator.args, x0, *args,
                    xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
-        bad = _run_gains(*gain_args, x0, *args, xs, us)
+        bad = run_gains(*gain_args, x0, *args, xs, us)
         per_step = (_time.perf_counter() - t0) / (T - 1)
         return _finish(controller, plant, xs_ref, us_ref, xs, us, np.full(T - 1, per_step), bad, tolerance,
                        {"solve_time": "amortized"})
@@ -111,9 +111,9 @@ def run_law_batch(law: GainLaw | QPLaw, X0, a: PlantArrays, goal, eps) -> tuple[
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
               a.dt, a.method, a.substeps, a.max_speed, np.asarray(goal, float), np.asarray(eps, float))
     if isinstance(law, GainLaw):
-        _batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
+        batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
     else:
-        _batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
+        batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
     return final, stopped, reached
 
 
@@ -139,7 +139,7 @@ def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tupl
     for r in range(R):
         controller.reset()
         t_r, bad, _ = run_sampled(controller.control, controller.limit, us_ref, X0[r], a.run_args(r), xs, us)
-        _record(r, xs, bad, np.asarray(goal, float), np.asarray(eps, float), final, stopped, reached)
+        record_run(r, xs, bad, np.asarray(goal, float), np.asarray(eps, float), final, stopped, reached)
         last = T - 1 if bad < 0 else bad - 1  # the last state simulated
         times.append(t_r[:last + 1])
     return final, stopped, reached, np.concatenate(times)
@@ -162,10 +162,10 @@ def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple
         try:
             v = control(t, y.copy())
         except SolverError as exc:  # the state at t stands; nothing after it was simulated
-            _stop(xs, us, t)
+            stop_run(xs, us, t)
             return solve_time, t + 1, str(exc)
         solve_time[t] = _time.perf_counter() - t0
-        bad = _apply(float(v), limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
+        bad = apply_command(float(v), limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
                      sig_proc, p, dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
             return solve_time, bad, ""
