@@ -73,3 +73,14 @@ PLANTS["dp-acrobot-c1.1"] = PlantPreset(
     "(LQR holds the top after it)",
     dataclasses.replace(PLANTS["dp-c1.1"].params, actuated=2), 0.002, "rk4", 1500, 6.0, 0, (),
     swingup_weights=(diag(1, 1, 0.01, 0.01), 1.0, diag(1e4, 1e4, 1e3, 1e3)))
+
+
+BENCHMARK_PLANTS = tuple(k for k, v in PLANTS.items() if v.torque_limit is not None)
+"""The presets a board runs on and a board controller is built for: the benchmark's plants (those with a
+torque limit)."""
+
+
+def check_benchmark_plant(name: str, why: str = "") -> None:
+    """Refuse a preset that is no benchmark plant: ValueError naming it and the ones there are."""
+    if name not in BENCHMARK_PLANTS:
+        raise ValueError(f"preset {name!r} is not a benchmark plant{why}; expected one of {sorted(BENCHMARK_PLANTS)}")

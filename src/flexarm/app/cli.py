@@ -479,7 +479,7 @@ def cmd_benchmark(args) -> int:
     """Run a board controller on a RealAIGym board; write row.json (and the runs, a figure)."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
-    from flexarm.presets import PLANTS
+    from flexarm.presets import PLANTS, check_benchmark_plant
     from flexarm.benchmark.boards import BOARDS, T_FINAL, board_row, board_trace, robustness_board
     from flexarm.control.designs import CONTROLLERS, build
     from flexarm.benchmark.published import published_rows
@@ -500,9 +500,7 @@ def cmd_benchmark(args) -> int:
         raise ConfigError(f"board {args.board!r} is not available; expected one of {list(BOARDS)}")
     if args.controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller {args.controller!r}; expected one of {sorted(CONTROLLERS)}")
-    if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
-        boardable = sorted(k for k, v in PLANTS.items() if v.torque_limit is not None)
-        raise ConfigError(f"preset {args.preset!r} is not a benchmark plant; expected one of {boardable}")
+    check_benchmark_plant(args.preset)
     board = robustness_board(args.board, args.grid, args.seed, args.strict)
     preset = PLANTS[args.preset]
     clock = args.clock
@@ -565,7 +563,7 @@ def cmd_tune(args) -> int:
     holdout rows and figures/search.png."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
-    from flexarm.presets import PLANTS
+    from flexarm.presets import check_benchmark_plant
     from flexarm.benchmark import tuning
 
     if args.trials < 1:
@@ -579,8 +577,7 @@ def cmd_tune(args) -> int:
                           "the trials run one by one")
     if args.objective not in tuning.OBJECTIVES:
         raise ConfigError(f"--objective must be one of {list(tuning.OBJECTIVES)}, got {args.objective!r}")
-    if args.preset not in PLANTS or PLANTS[args.preset].torque_limit is None:
-        raise ConfigError(f"preset {args.preset!r} is not a benchmark plant")
+    check_benchmark_plant(args.preset)
     clock = args.clock
     with _output_dir(args) as out:
         t0 = time.perf_counter()

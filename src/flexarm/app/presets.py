@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from flexarm.control.mpc import MPCOptions, refuse_riccati_bounds
 from flexarm.ocp.plans import PROBLEM_NAMES
 from flexarm.physics.params import ArmParams
-from flexarm.presets import PLANTS, TRACKING_WEIGHTS, diag
+from flexarm.presets import PLANTS, TRACKING_WEIGHTS, check_benchmark_plant, diag
 from flexarm.sim.goal import DEFAULT_TOLERANCE
 
 
@@ -161,10 +161,8 @@ class TrackConfig:
         if self.solution is not None or self.params is not None or self.problem != "swingup" or self.preset is None:
             raise ValueError(f"the board controller {self.controller!r} plans its own swing-up on a preset's arm: "
                              "it takes a preset, and no solution, problem or arm parameters")
-        if self.preset in PLANTS and PLANTS[self.preset].torque_limit is None:
-            boardable = sorted(k for k, v in PLANTS.items() if v.torque_limit is not None)
-            raise ValueError(f"preset {self.preset!r} is not a benchmark plant, which a board controller is built for; "
-                             f"expected one of {boardable}")
+        if self.preset in PLANTS:
+            check_benchmark_plant(self.preset, ", which a board controller is built for")
         own = [f.name for f in dataclasses.fields(self) if f.name in ("Q", "R", "Q_T", "mpc")
                and getattr(self, f.name) != (f.default if f.default is not dataclasses.MISSING else f.default_factory())]
         if own:
