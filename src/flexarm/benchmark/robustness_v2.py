@@ -42,6 +42,8 @@ from flexarm.sim.sweep import Sweep
 
 TORQUE_NOISE_REPETITIONS = 10
 """The suite always runs 10 repetitions per torque-noise level, whatever its grid says."""
+MAX_RUNS = 1_000_000
+"""The most runs a board accepts (the suite's full grid has 722; a million take hours)."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,10 @@ class RobustnessV2:
             raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
         if self.n_var % 2 == 0:
             raise ValueError(f"n_var must be odd (the suite's sweeps are centred on the nominal), got {self.n_var}")
+        runs = (10 + self.repetitions + TORQUE_NOISE_REPETITIONS + 2) * self.n_var + self.n_perturbations
+        if runs > MAX_RUNS:
+            raise ValueError(f"the grid {self.n_var},{self.repetitions},{self.n_perturbations} makes about {runs:.3g} "
+                             f"runs; at most {MAX_RUNS:.0e} are accepted")
 
     @property
     def name(self) -> str:

@@ -51,6 +51,8 @@ CROSS_CHECKS = ("mpc-osqp",)
 """Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
 check ``mpc-qp`` against (the same law; its default campaign took 481 s when last timed, ``mpc-qp``'s
 12–21 s)."""
+MAX_RUNS = 1_000_000
+"""The most runs a campaign accepts per controller (the default has 1099; a million take hours)."""
 RENAMED_SETTINGS = {"torque_lag": "torque_response", "n_pushes": "n_perturbations", "seeds": "repetitions",
                     "friction_offset": "viscous_friction", "push_width": "perturbation_width",
                     "push_amplitude": "perturbation_amplitude", "push_gap": "perturbation_gap"}
@@ -120,6 +122,16 @@ class RobustnessConfig:
             v = getattr(self, name)
             if not 0 <= v < math.inf:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.torque_limit is not None and not 0 < self.torque_limit < math.inf:
+            raise ValueError(f"torque_limit must be a finite number > 0 (or none for no limit), got {self.torque_limit!r}")
+        if int(self.seed) != self.seed or self.seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {self.seed!r}")
+        runs = (len(CAMPAIGN_MODEL_PARAMETERS) + 2 * self.repetitions + 2) * self.n_values + self.n_perturbations \
+            + self.region_n ** 2
+        if runs > MAX_RUNS:
+            raise ValueError(f"n_values {self.n_values}, repetitions {self.repetitions}, n_perturbations "
+                             f"{self.n_perturbations} and region_n {self.region_n} make about {runs:.3g} runs a "
+                             f"controller; at most {MAX_RUNS:.0e} are accepted")
         if min(self.model_scale) <= 0 or min(self.torque_response) <= 0 or min(self.perturbation_width) <= 0:
             raise ValueError("model_scale, torque_response and perturbation_width must be > 0, got "
                              f"{self.model_scale!r}, {self.torque_response!r}, {self.perturbation_width!r}")
