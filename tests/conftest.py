@@ -4,8 +4,20 @@ import numpy as np
 
 from flexarm import ArmParams, TwoLinkArm
 from flexarm.ocp.plans import solve_plan
-from flexarm.ocp.plans import P2
+from flexarm.ocp.plans import P1, P2
 from flexarm.ocp.newton import _direction, trial_cost
+
+
+@pytest.fixture(scope="session")
+def p1_plan():
+    """P1: (problem, solution), solved once per session (each worker's); read only."""
+    return solve_plan(P1)
+
+
+@pytest.fixture(scope="session")
+def p1_plan_with_figures():
+    """P1 solved keeping what its figures draw (iterates, line searches), once per session; read only."""
+    return solve_plan(P1, figures=True)
 
 
 @pytest.fixture(scope="session")

@@ -11,9 +11,7 @@ from flexarm.model.angles import wrapped_error
 from flexarm.sim.goal import RunStatus
 from flexarm.sim.metrics import tracking_metrics
 from flexarm.app.presets import P3, P3_LARGE, P4
-from flexarm.ocp.plans import P1
 from flexarm.app.pipeline import build_controller, run_track
-from flexarm.ocp.plans import solve_plan
 from flexarm.sim.loop import simulate
 from flexarm.sim.plant import Plant
 from flexarm.sim.trace import Trace
@@ -201,8 +199,8 @@ def test_noise_is_reproducible_by_seed(p2):
     assert np.array_equal(runs[0].xs, runs[1].xs) and not np.array_equal(runs[0].xs, runs[2].xs)
 
 
-def test_tracking_p1_too():
-    problem, sol = solve_plan(P1)
+def test_tracking_p1_too(p1_plan):
+    problem, sol = p1_plan
     for cfg in (P3, P4):
         trace = run_track(cfg, problem.model, sol.xs, sol.us)
         assert trace.ok and np.max(np.abs(trace.xs[-1] - sol.xs[-1])) < 1e-3

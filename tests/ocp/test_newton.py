@@ -24,8 +24,8 @@ from conftest import slope_and_derivative
 
 
 @pytest.fixture(scope="module")
-def p1():
-    return solve_plan(P1, figures=True)  # the tests below read the kept iterates and Armijo curves
+def p1(p1_plan_with_figures):
+    return p1_plan_with_figures  # the tests below read the kept iterates and Armijo curves
 
 
 @pytest.fixture(scope="module")

@@ -28,14 +28,14 @@ def test_swing_up_within_a_torque_bound_respects_it_and_ends_upright():
     assert np.max(np.abs(xs - sol.xs[1::11][: len(xs)])) < 1e-9  # still a trajectory of the model
 
 
-def test_an_inactive_bound_changes_nothing():
-    _, free = solve_plan(P1)
+def test_an_inactive_bound_changes_nothing(p1_plan):
+    _, free = p1_plan
     _, boxed = solve_plan(dataclasses.replace(P1, u_max=10 * np.max(np.abs(free.us))))
     assert np.array_equal(free.us, boxed.us) and boxed.cost == free.cost
 
 
-def test_soft_velocity_bound_inside_the_optimizer():
-    _, free = solve_plan(P1)
+def test_soft_velocity_bound_inside_the_optimizer(p1_plan):
+    _, free = p1_plan
     bound = 0.8 * np.max(np.abs(free.xs[:, 2:]))
     problem, sol = solve_plan(dataclasses.replace(P1, velocity_max=bound), figures=True)  # its iterates, below
     assert sol.success and sol.cost > free.cost

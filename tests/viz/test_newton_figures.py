@@ -12,10 +12,8 @@ from flexarm.ocp.plans import P1
 
 
 @pytest.fixture(scope="module")
-def both():
-    _, plain = solve_plan(P1)
-    _, drawn = solve_plan(P1, figures=True)
-    return plain, drawn
+def both(p1_plan, p1_plan_with_figures):
+    return p1_plan[1], p1_plan_with_figures[1]
 
 
 def test_a_plan_without_figures_is_the_same_solve(both):
