@@ -52,7 +52,7 @@ def _number(value, kind):
     return f
 
 
-def apply(config, values: dict, section: str = "", strict: bool = True):
+def apply(config, values: dict, section: str = "", strict: bool = True, path: str = ""):
     """``dataclasses.replace(config, **values)`` with every value coerced to its field's type.
 
     A field that is itself an options dataclass (``newton``, ``mpc``, ``newton.armijo``) takes a mapping
@@ -72,6 +72,8 @@ def apply(config, values: dict, section: str = "", strict: bool = True):
         Refuse every setting the resulting config does not read (its ``unused_fields``). False (a
         file's table): say so on stderr for those whose value differs from the config's, and go on, so
         that a config.toml an older flexarm wrote with every field still reads back.
+    path : str
+        The dotted prefix of a nested options table (``newton.``), so that a bad value is named as given.
 
     Returns
     -------
@@ -112,9 +114,9 @@ def apply(config, values: dict, section: str = "", strict: bool = True):
             if not isinstance(value, dict):
                 raise ConfigError(f"{key}{where} is a table of settings, not a value; set e.g. {key}.NAME=VALUE")
             inner = changes.get(key, current)
-            changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict)
+            changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict, f"{path}{key}.")
             continue
-        changes[key] = _coerce(key, value, hints.get(key), current)
+        changes[key] = _coerce(path + key, value, hints.get(key), current)  # named as the user wrote it
     try:
         new = dataclasses.replace(config, **changes)
     except ConfigError:
