@@ -1,6 +1,7 @@
 """Every numeric or boolean setting of every command that takes --set, drawn from the config dataclasses
-themselves (a field added later is covered without a new test), refuses a value of the wrong kind: one line
-naming the setting, exit 2, nothing written, before any work."""
+themselves (a field added later is covered without a new test), refuses a value of the wrong kind (junk,
+NaN or ±inf, a fraction for an integer): one line naming the setting, exit 2, nothing written, before any
+work."""
 import dataclasses
 import typing
 
@@ -37,13 +38,17 @@ def settings_of(config, prefix=""):
 
 CASES = [(argv, key, kind) for argv, config in COMMANDS.items() for key, kind in settings_of(config)]
 JUNK = st.text(alphabet="abqxyz!?#", min_size=1, max_size=6)
+NOT_FINITE = st.sampled_from(["nan", "inf", "-inf", "1e999"])
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(case=st.sampled_from(CASES), junk=JUNK, fraction=st.floats(0.01, 0.99))
-def test_a_value_of_the_wrong_kind_is_refused_by_name(case, junk, fraction, tmp_path_factory, capsys):
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(case=st.sampled_from(CASES), junk=JUNK, fraction=st.floats(0.01, 0.99), not_finite=NOT_FINITE,
+       pick=st.integers(0, 2))
+def test_a_value_of_the_wrong_kind_is_refused_by_name(case, junk, fraction, not_finite, pick, tmp_path_factory,
+                                                      capsys):
     argv, key, kind = case
-    value = f"{3 + fraction!r}" if kind == "int" else junk  # an int field also refuses a fraction
+    # junk text; for a number also NaN or ±inf (no setting means anything by them); for an int a fraction
+    value = junk if kind == "bool" else [junk, not_finite, f"{3 + fraction!r}" if kind == "int" else junk][pick]
     out = tmp_path_factory.mktemp("o") / "run"
     code = main([*argv, "--set", f"{key}={value}", "--out", str(out)])
     err = capsys.readouterr().err.strip()

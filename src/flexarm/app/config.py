@@ -7,6 +7,7 @@ field of that command's config dataclass; the solver options nested in a config 
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import typing
 from pathlib import Path
@@ -35,8 +36,15 @@ def _coerce(name: str, value, annotation, current):
         if isinstance(current, (int, float)) or "float" in text or "int" in text:
             return _number(value, type(current) if current is not None else float)
         return value
+    except _NotFinite:
+        raise ConfigError(f"{name} = {value!r} is not a finite number (none, where a setting may be none, is no "
+                          "bound)") from None
     except (TypeError, ValueError, KeyError):
         raise ConfigError(f"{name} = {value!r} is not a valid value (expected like {current!r})") from None
+
+
+class _NotFinite(ValueError):
+    """A number setting given NaN or ±inf: no setting of flexarm means anything by them."""
 
 
 def _number(value, kind):
@@ -45,6 +53,8 @@ def _number(value, kind):
     if isinstance(value, bool):  # TOML's true is no number (float(True) would make it 1)
         raise ValueError
     f = float(value)
+    if not math.isfinite(f):
+        raise _NotFinite
     if kind is int:
         if f != int(f):
             raise ValueError
