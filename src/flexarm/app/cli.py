@@ -47,7 +47,8 @@ def _common(p: argparse.ArgumentParser, out: str | None = None, sets: bool = Tru
     p.add_argument("--config", metavar="FILE",
                    help=config_help + " (a config.toml that flexarm wrote reproduces its run)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help=param_help + " (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2)")
+                   help=param_help + " (m1, m2, l1, l2, r1, r2, I1, I2, g, f1, f2, cf1, cf2, Ir, gr; "
+                                     "actuated: 1 or 2)")
     if sets:
         p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                        help="override any setting of this command's config")

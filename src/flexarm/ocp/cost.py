@@ -49,8 +49,11 @@ def as_weight(W, shape, name):
     sym = np.swapaxes(arr, -1, -2)
     if not np.allclose(arr, sym):
         raise ValueError(f"{name} must be symmetric")
-    if np.linalg.eigvalsh(arr).min() < -1e-12 * max(1.0, np.abs(arr).max()):
-        raise ValueError(f"{name} must be positive semi-definite")
+    lowest = np.linalg.eigvalsh(arr).min()
+    if lowest < -1e-12 * max(1.0, np.abs(arr).max()):
+        given = np.diag(arr).tolist() if arr.ndim == 2 and np.allclose(arr, np.diag(np.diag(arr))) else None
+        raise ValueError(f"{name} must be positive semi-definite, got "
+                         + (f"the diagonal {given}" if given is not None else f"an eigenvalue {lowest:.4g}"))
     return arr
 
 
