@@ -225,6 +225,11 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan p1 --config {d}/booleanT.toml", "T = True is not a valid value"),
     ("robustness --quick --set perturbation_gap=-1", "perturbation_gap must be a finite number >= 0"),
     ("robustness --quick --set push_gap=1", "'push_gap' is now called 'perturbation_gap'"),
+    ("robustness --quick --set torque_limit=-1", "torque_limit must be a finite number > 0"),
+    ("robustness --quick --set torque_limit=nan", "torque_limit = 'nan' is not a finite number"),
+    ("robustness --quick --set seed=-1", "seed must be an integer >= 0, got -1"),
+    ("robustness --quick --set repetitions=1e9", "repetitions 1000000000"),
+    ("benchmark robustness-v2 --grid 100001,100,1", "the grid 100001,100,1 makes about"),
     ("robustness --quick --set model_scale=1.5,0.5", "model_scale must be a range low,high"),
     ("robustness --quick --set delay_max=nan", "delay_max = 'nan' is not a finite number"),
     ("robustness --quick --set region_theta1=1,-1", "region_theta1 must be a range low,high"),
@@ -386,19 +391,3 @@ def test_a_table_whose_rows_differ_keeps_every_column(tmp_path):
 
     write_table_csv(tmp_path / "h.csv", [{"trial": 0, "value": 0.5, "r_model": 0.9}, {"trial": 1, "value": 0.0, "error": "x"}])
     assert (tmp_path / "h.csv").read_text().splitlines() == ["trial,value,r_model,error", "0,0.5,0.9,", "1,0.0,,x"]
-
-
-@pytest.mark.parametrize("argv, named", [
-    (["robustness", "--quick", "--set", "torque_limit=-1"], "torque_limit must be a finite number > 0"),
-    (["robustness", "--quick", "--set", "torque_limit=nan"], "torque_limit = 'nan' is not a finite number"),
-    (["robustness", "--quick", "--set", "seed=-1"], "seed must be an integer >= 0, got -1"),
-    (["robustness", "--quick", "--set", "repetitions=1e9"], "repetitions 1000000000"),
-    (["benchmark", "robustness-v2", "--grid", "100001,100,1"], "the grid 100001,100,1 makes about"),
-])
-def test_a_campaign_or_board_that_cannot_be_run_is_refused_before_it_starts(argv, named, tmp_path, capsys):
-    """A limit that is no limit, a negative seed, a grid of billions of runs: one line naming the value, exit 2,
-    nothing written, at once."""
-    assert main([*argv, "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and named in err, err
-    assert not (tmp_path / "o").exists()

@@ -136,10 +136,11 @@ def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tupl
     R, T = X0.shape[0], us_ref.shape[0]
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
     xs, us, times = np.empty((T, 4)), np.empty((T - 1, 1)), []
+    goal, eps = np.asarray(goal, float), np.asarray(eps, float)
     for r in range(R):
         controller.reset()
         t_r, bad, _ = run_sampled(controller.control, controller.limit, us_ref, X0[r], a.run_args(r), xs, us)
-        record_run(r, xs, bad, np.asarray(goal, float), np.asarray(eps, float), final, stopped, reached)
+        record_run(r, xs, bad, goal, eps, final, stopped, reached)
         last = T - 1 if bad < 0 else bad - 1  # the last state simulated
         times.append(t_r[:last + 1])
     return final, stopped, reached, np.concatenate(times)
