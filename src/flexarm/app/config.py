@@ -11,55 +11,77 @@ import math
 import sys
 import typing
 from pathlib import Path
+from types import UnionType
+from typing import Literal, Union, get_args, get_origin
 
 from flexarm.errors import ConfigError
 from flexarm.physics.params import ArmParams, read_toml
 
 
-def _coerce(name: str, value, annotation, current):
-    """Convert a TOML value or a command-line string to the type of field ``name`` (that of its
-    current value, or of its annotation when that is None)."""
-    text = str(annotation)
+def coerce(name: str, value, annotation):
+    """A TOML value or a command line's text as the type ``annotation`` says (``float``, ``int``,
+    ``bool``, ``str``, a ``Literal``, a tuple of them, each optionally ``| None``); ConfigError naming
+    ``name`` (as the user wrote it) and the value otherwise."""
+    kinds = get_args(annotation) if get_origin(annotation) in (Union, UnionType) else (annotation,)
+    kind = next(k for k in kinds if k is not type(None))
     if isinstance(value, str) and not value.strip():
         raise ConfigError(f"{name} is empty; give it a value (none, where a setting may be none)")
-    if isinstance(value, str) and value.lower() == "none" and "None" in text:
+    if type(None) in kinds and isinstance(value, str) and value.strip().lower() == "none":
         return None
     try:
-        if isinstance(current, bool):
-            if isinstance(value, str):
-                return {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}[value.lower()]
-            return bool(value)
-        if isinstance(current, tuple) or "tuple" in text:
-            items = value.split(",") if isinstance(value, str) else list(value)
-            kind = str if "tuple[str" in text else (type(current[0]) if current else float)
-            return tuple(_number(v, kind) for v in items)
-        if isinstance(current, (int, float)) or "float" in text or "int" in text:
-            return _number(value, type(current) if current is not None else float)
-        return value
+        return _convert(value, kind)
     except _NotFinite:
         raise ConfigError(f"{name} = {value!r} is not a finite number (none, where a setting may be none, is no "
                           "bound)") from None
+    except _Count as exc:
+        raise ConfigError(f"{name} must have {exc} comma-separated values, got {value!r}") from None
     except (TypeError, ValueError, KeyError):
-        raise ConfigError(f"{name} = {value!r} is not a valid value (expected like {current!r})") from None
+        choices = f"one of {list(get_args(kind))}" if get_origin(kind) is Literal else f"a {_NAMES.get(kind, kind)}"
+        raise ConfigError(f"{name} = {value!r} is not a valid value (expected {choices})") from None
+
+
+_NAMES = {bool: "boolean (true or false)", int: "whole number", float: "number", str: "text"}
+
+
+def _convert(value, kind):
+    if get_origin(kind) is tuple:
+        items = [v.strip() for v in value.split(",")] if isinstance(value, str) else list(value)
+        args = get_args(kind)
+        if args[-1] is not Ellipsis and len(items) != len(args):
+            raise _Count(len(args))
+        return tuple(_convert(v, args[0]) for v in items)
+    if get_origin(kind) is Literal:
+        if value not in get_args(kind):
+            raise ValueError
+        return value
+    if kind is bool:
+        if isinstance(value, str):
+            return {"true": True, "1": True, "yes": True, "false": False, "0": False, "no": False}[value.lower()]
+        if not isinstance(value, bool):
+            raise TypeError
+        return value
+    if kind is str:
+        return str(value).strip()
+    if kind in (int, float):
+        if isinstance(value, bool):  # TOML's true is no number (float(True) would make it 1)
+            raise ValueError
+        f = float(value)
+        if not math.isfinite(f):
+            raise _NotFinite
+        if kind is int:
+            if f != int(f):
+                raise ValueError
+            return int(f)
+        return f
+    return value
 
 
 class _NotFinite(ValueError):
     """A number setting given NaN or ±inf: no setting of flexarm means anything by them."""
 
 
-def _number(value, kind):
-    if kind is str:
-        return str(value).strip()
-    if isinstance(value, bool):  # TOML's true is no number (float(True) would make it 1)
-        raise ValueError
-    f = float(value)
-    if not math.isfinite(f):
-        raise _NotFinite
-    if kind is int:
-        if f != int(f):
-            raise ValueError
-        return int(f)
-    return f
+class _Count(ValueError):
+    """A fixed-length tuple given another number of values."""
 
 
 def apply(config, values: dict, section: str = "", strict: bool = True, path: str = ""):
@@ -126,7 +148,7 @@ def apply(config, values: dict, section: str = "", strict: bool = True, path: st
             inner = changes.get(key, current)
             changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict, f"{path}{key}.")
             continue
-        changes[key] = _coerce(path + key, value, hints.get(key), current)  # named as the user wrote it
+        changes[key] = coerce(path + key, value, hints[key])  # named as the user wrote it
     try:
         new = dataclasses.replace(config, **changes)
     except ConfigError:

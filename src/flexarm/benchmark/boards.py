@@ -2,10 +2,13 @@
 swing-up of performance v2, and the leaderboard row each gives."""
 from __future__ import annotations
 
+from typing import get_args
+
 import time
 
 import numpy as np
 
+from flexarm.names import Board
 from flexarm.benchmark import global_policy, performance
 from flexarm.control.law import as_controller
 from flexarm.control.designs import GOAL, goal_reference
@@ -18,7 +21,7 @@ from flexarm.sim.sweep import CRITERIA, build_runs
 from flexarm.sim.sweep import score as score_runs
 from flexarm.sim.trace import Trace
 
-BOARDS = ("robustness-v2", "performance-v2", "global")
+BOARDS = get_args(Board)
 """The boards ``flexarm benchmark`` runs."""
 T_FINAL = {"robustness-v2": 10.0, "performance-v2": 10.0, "global": global_policy.GlobalPolicy.t_final}
 """The length of each board's run [s]."""

@@ -8,11 +8,14 @@ the next. What is tuned on the tuning seed is to be reported on other seeds and 
 """
 from __future__ import annotations
 
+from typing import get_args
+
 import dataclasses
 import time
 
 import numpy as np
 
+from flexarm.names import Objective
 from flexarm.presets import PLANTS
 from flexarm.control import designs
 from flexarm.benchmark.boards import T_FINAL, board_row
@@ -20,7 +23,7 @@ from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 
 TUNING_GRID = RobustnessV2(n_var=7, repetitions=3, n_perturbations=10, seed=1)
 """The board a search scores on: the suite's reduced grid, seed 1 (the reported rows use seed 0)."""
-OBJECTIVES = ("robustness", "performance", "balanced")
+OBJECTIVES = get_args(Objective)
 """'robustness': robustness v2's overall score; 'performance': performance v2's (robustness is not run);
 'balanced': the lower of robustness / 0.93 and performance / 0.70 (the issue's targets), so neither is
 given up for the other."""

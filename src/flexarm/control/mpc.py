@@ -19,10 +19,13 @@ trajectory predicted from y_t under the previous feedback and takes one Newton s
 """
 from __future__ import annotations
 
+from typing import get_args
+
 from dataclasses import dataclass
 
 import numpy as np
 
+from flexarm.names import MPCSolver, Terminal
 from flexarm.ocp.cost import as_weight
 from flexarm.errors import SolverError
 from flexarm.ocp.lq import solve_lq
@@ -31,7 +34,7 @@ from flexarm.control.tracker import Tracker
 from flexarm._kernels.mpc import (condense_window, free_response_gains, mpc_gain_schedule, mpc_riccati_step,
                                   mpc_rti_step, qp_mpc_step, qp_work)
 
-SOLVERS = ("riccati", "active-set", "osqp", "cvxpy")
+SOLVERS = get_args(MPCSolver)
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,7 @@ class MPCOptions:
     def __post_init__(self):
         if int(self.horizon) != self.horizon or self.horizon < 1:
             raise ValueError(f"MPCOptions.horizon must be a positive integer, got {self.horizon!r}")
-        if self.terminal not in ("tvlqr", "Q_T"):
+        if self.terminal not in get_args(Terminal):
             raise ValueError(f"MPCOptions.terminal must be 'tvlqr' or 'Q_T', got {self.terminal!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"MPCOptions.solver must be one of {SOLVERS}, got {self.solver!r}")

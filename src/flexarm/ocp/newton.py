@@ -29,10 +29,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field, replace
-from typing import Callable, Literal, Sequence
+from typing import Callable, Literal, Sequence, get_args
 
 import numpy as np
 
+from flexarm.names import Hessian
 from flexarm import _kernels as _k
 from flexarm._kernels.riccati import newton_backward, newton_forward
 from flexarm._kernels.trajectories import closed_loop_cost
@@ -59,7 +60,7 @@ class NewtonOptions:
     """Stop when Σ_t ‖Δu_t‖² of an undamped step falls below this."""
     max_iter: int = 100
     """Most directions computed before giving up with status max_iterations."""
-    hessian: Literal["regularized", "exact"] = "regularized"
+    hessian: Hessian = "regularized"
     """'regularized': the cost Hessian only (the report's); 'exact': plus the dynamics' curvature, DDP's."""
     fixed_step: float | None = None
     """A constant step γ instead of Armijo."""
@@ -78,7 +79,7 @@ class NewtonOptions:
             raise ValueError(f"NewtonOptions.tol must be a finite number > 0, got {self.tol!r}")
         if int(self.max_iter) != self.max_iter or self.max_iter < 1:
             raise ValueError(f"NewtonOptions.max_iter must be a positive integer, got {self.max_iter!r}")
-        if self.hessian not in ("regularized", "exact"):
+        if self.hessian not in get_args(Hessian):
             raise ValueError(f"NewtonOptions.hessian must be 'regularized' or 'exact', got {self.hessian!r}")
         if self.initial_rollout not in ("open_loop", "closed_loop"):
             raise ValueError(f"NewtonOptions.initial_rollout must be 'open_loop' or 'closed_loop', "

@@ -5,11 +5,14 @@ controller track.
 """
 from __future__ import annotations
 
+from typing import get_args
+
 import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from flexarm.names import Problem
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize
 from flexarm.model.equilibria import equilibrium
@@ -20,7 +23,7 @@ from flexarm.ocp.reference import point_to_point, resonant_swing_up, swing_up
 from flexarm.physics.params import ArmParams
 from flexarm.presets import PLANTS, diag
 
-PROBLEM_NAMES = ("p1", "swingup")
+PROBLEM_NAMES = get_args(Problem)
 
 
 @dataclass(frozen=True)

@@ -31,10 +31,11 @@ import multiprocessing as mp
 import os
 import time
 from dataclasses import dataclass, fields
-from typing import ClassVar
+from typing import ClassVar, get_args
 
 import numpy as np
 
+from flexarm.names import CampaignController
 from flexarm.model.angles import wrapped_error
 from flexarm.physics.params import ArmParams
 from flexarm.presets import TOLERANCE
@@ -45,12 +46,13 @@ from flexarm.sim.sweep import score as sweep_score
 
 CAMPAIGN_MODEL_PARAMETERS = ("m1r1", "I1", "m2r2", "m2", "I2", "b1", "b2")
 """The model parameters the campaign sweeps (the suite's names)."""
-CONTROLLERS = ("tvlqr", "mpc", "mpc-report", "mpc-qp")
-"""The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
 CROSS_CHECKS = ("mpc-osqp",)
 """Also selectable by name, never by default: the constrained MPC solved by OSQP, one run at a time, to
 check ``mpc-qp`` against (the same law; its default campaign took 481 s when last timed, ``mpc-qp``'s
 12–21 s)."""
+CONTROLLERS = tuple(c for c in get_args(CampaignController) if c not in CROSS_CHECKS)
+"""The campaign's controllers by name; the application layer says what each is (``flexarm.app.presets``)."""
+
 MAX_RUNS = 1_000_000
 """The most runs a campaign accepts per controller (the default has 1099; a million take hours)."""
 RENAMED_SETTINGS = {"torque_lag": "torque_response", "n_pushes": "n_perturbations", "seeds": "repetitions",

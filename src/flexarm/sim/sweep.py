@@ -19,14 +19,15 @@ import dataclasses
 import math
 import typing
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 
+from flexarm.names import Criterion
 from flexarm.physics.params import ArmParams
 from flexarm.sim.plant import Plant, PlantArrays
 
-CRITERIA = ("model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations")
+CRITERIA = get_args(Criterion)
 """The six criteria of the overall score, in the suite's names."""
 MODEL_PARAMETERS = ("Ir", "m1r1", "I1", "b1", "cf1", "m2r2", "m2", "I2", "b2", "cf2")
 """The model parameters a sweep may vary, in the suite's names (I about the joint; b viscous, cf Coulomb

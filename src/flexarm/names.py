@@ -1,0 +1,24 @@
+"""The names a setting chooses among, each written once, as a ``Literal``: the code that owns a name
+(``ocp.plans``, ``control.mpc``, the boards, ...) takes its tuple from here with ``typing.get_args``, and
+the command line its choices. Nothing here is imported from elsewhere in flexarm, so that ``flexarm
+--help`` reads them without loading a kernel."""
+from __future__ import annotations
+
+from typing import Literal
+
+Problem = Literal["p1", "swingup"]
+"""The canonical plans: P1 (the transition) and P2 (the swing-up)."""
+Integrator = Literal["euler", "rk4"]
+Hessian = Literal["regularized", "exact"]
+"""Newton's method: the Hessian regularized to be positive definite, or the exact one."""
+MPCSolver = Literal["riccati", "active-set", "osqp", "cvxpy"]
+Terminal = Literal["tvlqr", "Q_T"]
+"""The MPC's terminal cost: TV-LQR's cost-to-go, or the report's Q_T."""
+CampaignController = Literal["tvlqr", "mpc", "mpc-report", "mpc-qp", "mpc-osqp"]
+"""The robustness campaign's trackers (mpc-osqp: the compiled QP's cross-check by OSQP)."""
+Board = Literal["robustness-v2", "performance-v2", "global"]
+"""The RealAIGym boards."""
+Objective = Literal["robustness", "performance", "balanced"]
+"""What ``flexarm tune`` maximizes."""
+Criterion = Literal["model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations"]
+"""The six criteria of a robustness sweep's overall score, in the suite's names."""
