@@ -26,7 +26,7 @@ def coerce(name: str, value, annotation):
     kind = next(k for k in kinds if k is not type(None))
     if isinstance(value, str) and not value.strip():
         raise ConfigError(f"{name} is empty; give it a value (none, where a setting may be none)")
-    if type(None) in kinds and isinstance(value, str) and value.strip().lower() == "none":
+    if type(None) in kinds and (value is None or isinstance(value, str) and value.strip().lower() == "none"):
         return None
     try:
         return _convert(value, kind)
