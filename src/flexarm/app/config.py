@@ -31,8 +31,7 @@ def coerce(name: str, value, annotation):
     try:
         return _convert(value, kind)
     except _NotFinite:
-        raise ConfigError(f"{name} = {value!r} is not a finite number (none, where a setting may be none, is no "
-                          "bound)") from None
+        raise ConfigError(f"{name} = {value!r} is not a finite number") from None
     except _Count as exc:
         raise ConfigError(f"{name} must have {exc} comma-separated values, got {value!r}") from None
     except (TypeError, ValueError, KeyError):
@@ -84,7 +83,7 @@ class _Count(ValueError):
     """A fixed-length tuple given another number of values."""
 
 
-def apply(config, values: dict, section: str = "", strict: bool = True, path: str = ""):
+def apply(config, values: dict, section: str = "", strict: bool = True, path: str = "", written=None):
     """``dataclasses.replace(config, **values)`` with every value coerced to its field's type.
 
     A field that is itself an options dataclass (``newton``, ``mpc``, ``newton.armijo``) takes a mapping
@@ -101,11 +100,13 @@ def apply(config, values: dict, section: str = "", strict: bool = True, path: st
     section : str
         Where the values come from (``plan``, ``plan.newton``), for the messages.
     strict : bool
-        Refuse every setting the resulting config does not read (its ``unused_fields``). False (a
+        Refuse every setting the resulting config does not read (its ``unread()``). False (a
         file's table): say so on stderr for those whose value differs from the config's, and go on, so
         that a config.toml an older flexarm wrote with every field still reads back.
     path : str
         The dotted prefix of a nested options table (``newton.``), so that a bad value is named as given.
+    written : dict, optional
+        Setting -> how the user wrote it (``mpc.horizon`` -> ``--horizon``), for the messages.
 
     Returns
     -------
@@ -157,18 +158,44 @@ def apply(config, values: dict, section: str = "", strict: bool = True, path: st
         raise ConfigError(str(exc)) from None
     # a setting the run would not read is refused, not ignored (judged on the new config: the same
     # values may choose what it reads, as --set velocity_max=5 --set velocity_penalty=10 do)
-    unused = sorted({key.partition(".")[0] for key in values} & set(getattr(new, "unused_fields", ())))
-    if unused and strict:
-        raise ConfigError(f"{', '.join(unused)} {'is' if len(unused) == 1 else 'are'} {new.unused_reason}")
-    _note_unread([k for k in unused if getattr(new, k) != getattr(config, k)], new, section)
+    if path:  # nested options read all of theirs; their config says what it reads
+        return new
+    if strict:
+        refuse_unread(unread(new), {key: (written or {}).get(key, key) for key in values})
+    else:
+        _note_unread([k for k in unread(new) if k in values and getattr(new, k) != getattr(config, k)], new, section)
     return new
+
+
+def unread(config) -> dict[str, str]:
+    """Setting -> why: the settings that ``config``'s run does not read (a config that reads them all
+    declares none)."""
+    return config.unread() if hasattr(type(config), "unread") else {}
+
+
+def refuse_unread(reasons: dict[str, str], given: dict[str, str]) -> None:
+    """The one rule for a setting a run would not read: refused, not ignored, whether a flag, ``--set`` or
+    a config file gave it. ``reasons``: setting -> why it is not read; ``given``: the settings given ->
+    as the user wrote them (dotted keys are judged by their table: ``mpc.horizon`` by ``mpc``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the settings given that are not read (those of the first reason), and why.
+    """
+    named = {key: name for key, name in given.items() if key.partition(".")[0] in reasons}
+    if named:
+        reason = reasons[next(iter(named)).partition(".")[0]]
+        names = sorted(n for k, n in named.items() if reasons[k.partition(".")[0]] == reason)
+        raise ConfigError(f"{', '.join(names)} {'is' if len(names) == 1 else 'are'} {reason}")
 
 
 def _note_unread(names, config, where: str) -> None:
     """Say on stderr that a file's settings ``names`` are not read by ``config``'s run."""
     if names:
+        names = sorted(names)
         print(f"flexarm: note: {', '.join(names)} in [{where}] {'is' if len(names) == 1 else 'are'} "
-              f"{config.unused_reason}; ignored", file=sys.stderr)
+              f"{unread(config)[names[0]]}; ignored", file=sys.stderr)
 
 
 def _arm(base: ArmParams, values: dict) -> ArmParams:
@@ -209,7 +236,7 @@ def parse_assignments(items) -> dict[str, str]:
     return out
 
 
-def load(config, path: str | Path | None, section: str, sets=(), params=(), flags=None):
+def load(config, path: str | Path | None, section: str, sets=(), params=(), flags=None, written=None):
     """The config after, in order: the file's ``[arm]`` and ``[section]`` tables, ``--param``, and then
     ``--set`` with the command's own flags, applied together (so that no check sees some of them
     without the others: ``--set dt=2 --duration 1``).
@@ -231,6 +258,8 @@ def load(config, path: str | Path | None, section: str, sets=(), params=(), flag
         ``NAME=VALUE`` overrides of the arm parameters.
     flags : dict, optional
         Setting -> value that the command's flags gave (dotted keys reach nested options).
+    written : dict, optional
+        Setting -> the flag that gave it, to name it so in a message.
 
     Raises
     ------
@@ -260,20 +289,19 @@ def load(config, path: str | Path | None, section: str, sets=(), params=(), flag
     both = sorted(set(values) & set(flags))
     if both:
         raise ConfigError(f"{', '.join(both)} given both by a flag and by --set; give it once")
-    config = apply(config, {**values, **flags})
+    config = apply(config, {**values, **flags}, written=written)
     # a file's setting that a later one made unread (velocity_penalty, then --set velocity_max=none)
-    _note_unread(sorted(k for k in set(from_file) & set(getattr(config, "unused_fields", ()))
-                        if getattr(config, k) != getattr(base, k) and k not in getattr(before, "unused_fields", ())),
-                 config, section)
+    _note_unread([k for k in set(from_file) & set(unread(config))
+                  if getattr(config, k) != getattr(base, k) and k not in unread(before)], config, section)
     return config
 
 
 def to_dict(config) -> dict:
     """Plain data for config.toml (ArmParams under ``arm``), without the fields the config says its run
-    does not read (``unused_fields``), which reading it back would refuse."""
-    out = {}
+    does not read (``unread``), which reading it back would refuse."""
+    out, skip = {}, unread(config)
     for f in dataclasses.fields(config):
-        if f.name in getattr(config, "unused_fields", ()):
+        if f.name in skip:
             continue
         v = getattr(config, f.name)
         if isinstance(v, ArmParams):

@@ -141,16 +141,12 @@ class TrackConfig:
         """Whether this run's tracker declares a compiled law (TV-LQR, an MPC whose options say so)."""
         return self.controller == "tvlqr" or self.mpc.compiled
 
-    @property
-    def unused_fields(self) -> tuple[str, ...]:
-        """Fields that do not set this run: the MPC's settings for TV-LQR, TV-LQR's weights for the MPC
-        (it has its own in ``mpc``), both for a board controller (it brings its own weights). Refused
-        when set, and left out of the config.toml a run writes."""
-        return UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)[0]
-
-    @property
-    def unused_reason(self) -> str:
-        return UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)[1].format(controller=self.controller)
+    def unread(self) -> dict[str, str]:
+        """Field -> why this run does not read it: the MPC's settings for TV-LQR, TV-LQR's weights for
+        the MPC (it has its own in ``mpc``), both for a board controller (it brings its own weights).
+        Refused when set, and left out of the config.toml a run writes."""
+        fields, reason = UNREAD_BY.get(self.controller, UNREAD_BY_BOARD)
+        return dict.fromkeys(fields, reason.format(controller=self.controller))
 
     def _check_board_controller(self):
         from flexarm.control.designs import CONTROLLERS as BOARD
@@ -163,15 +159,11 @@ class TrackConfig:
                              "it takes a preset, and no solution, problem or arm parameters")
         if self.preset in PLANTS:
             check_benchmark_plant(self.preset, ", which a board controller is built for")
-        own = [f.name for f in dataclasses.fields(self) if f.name in ("Q", "R", "Q_T", "mpc")
-               and getattr(self, f.name) != (f.default if f.default is not dataclasses.MISSING else f.default_factory())]
-        if own:
-            raise ValueError(f"{', '.join(own)} {'is' if len(own) == 1 else 'are'} {self.unused_reason}")
 
 
-UNREAD_BY = {"tvlqr": (("mpc",), "the MPC's settings; 'track tvlqr' does not read them"),
+UNREAD_BY = {"tvlqr": (("mpc",), "for the MPC, which 'track tvlqr' does not run"),
              "mpc": (("Q", "R", "Q_T"), "TV-LQR's weights; the MPC reads its own (mpc.Q, mpc.R, mpc.Q_T)")}
-"""TrackConfig's fields each tracker does not read, and why (:attr:`TrackConfig.unused_fields`)."""
+"""TrackConfig's fields each tracker does not read, and why (:meth:`TrackConfig.unread`)."""
 UNREAD_BY_BOARD = (("Q", "R", "Q_T", "mpc"),
                    "for TV-LQR or the MPC; the board controller {controller!r} brings its own weights")
 """The same for a board controller."""

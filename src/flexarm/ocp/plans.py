@@ -79,21 +79,17 @@ class PlanConfig:
     newton: NewtonOptions = field(default_factory=lambda: NewtonOptions(armijo_curve_points=15))
     """The solver's settings: tolerance, Hessian, Armijo line search, initial rollout."""
 
-    @property
-    def unused_fields(self) -> tuple[str, ...]:
-        """Fields this plan does not read: the other problem's, P2's for the acrobot's swing-up (its
-        reference is the resonant one, solved in one go), and velocity_penalty without velocity_max.
+    def unread(self) -> dict[str, str]:
+        """Field -> why this plan does not read it: the other problem's, P2's for the acrobot's swing-up
+        (its reference is the resonant one, solved in one go), and velocity_penalty without velocity_max.
         Refused when set, and left out of the config.toml a plan writes."""
         if self.problem == "p1":
             unused = P2_FIELDS
         else:
             unused = P1_FIELDS + (P2_FIELDS if self.params.actuated == 2 else ())
-        return unused + (("velocity_penalty",) if self.velocity_max is None else ())
-
-    @property
-    def unused_reason(self) -> str:
-        return (f"not read by this plan (P1 reads {', '.join(P1_FIELDS)}; the pendubot's P2 {', '.join(P2_FIELDS)}; "
-                "velocity_penalty needs velocity_max)")
+        unused += ("velocity_penalty",) if self.velocity_max is None else ()
+        return dict.fromkeys(unused, f"not read by this plan (P1 reads {', '.join(P1_FIELDS)}; the pendubot's P2 "
+                                     f"{', '.join(P2_FIELDS)}; velocity_penalty needs velocity_max)")
 
     def __post_init__(self):
         if self.problem not in PROBLEM_NAMES:
