@@ -60,8 +60,8 @@ def test_presets_and_quick_robustness(tmp_path, capsys):
     (["plan", "p1", "--set", "tolerance=1"], "unknown setting 'tolerance'"),
     (["plan", "p1", "--param", "m1=-1"], "m1 must be > 0"),
     (["plan", "swingup", "--preset", "acrobot"], "unknown preset 'acrobot'"),
-    (["track", "tvlqr", "--solution", "no/such/solution.npz"], "no solution file"),
-    (["score", "--trace", "missing.npz"], "no trace file"),
+    (["track", "tvlqr", "--solution", "no/such/solution.npz"], "--solution 'no/such/solution.npz' does not exist"),
+    (["score", "--trace", "missing.npz"], "--trace 'missing.npz' does not exist"),
     (["simulate", "--dt", "-1"], "dt"),
 ])
 def test_user_errors_are_one_line_and_exit_2(tmp_path, capsys, argv, message):

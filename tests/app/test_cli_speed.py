@@ -97,7 +97,8 @@ def test_plot_refuses_a_directory_without_results_in_one_line(tmp_path, capsys, 
         target.write_text("x")
     assert main(["plot", str(target)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "holds no solution.npz or trace.npz" in err[0]
+    named = "does not exist" if what == "missing" else "holds no solution.npz or trace.npz"
+    assert len(err) == 1 and named in err[0] and str(target) in err[0]
 
 
 def test_stopwatch_says_where_the_time_went_only_when_it_was_long():

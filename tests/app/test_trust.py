@@ -194,7 +194,7 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track tvlqr-x", "or a board controller"),
     ("track tvlqr-robust --preset report", "is not a benchmark plant"),
     ("animate --trace {d}/tr/trace.npz --fps 1000 --save {d}/a.gif", "at most 50 frames per second"),
-    ("track tvlqr-robust --mismatch m2=0.7 --mismatch m2=0.8", "parameter 'm2' is given twice"),
+    ("track tvlqr-robust --mismatch m2=0.7 --mismatch m2=0.8", "m2 is given twice (m2=0.7, m2=0.8)"),
     ("track tvlqr-robust --mismatch actuated=2", "not a parameter the true plant may mismatch"),
     ("animate --trace {d}/tr/trace.npz --delta 1,0,0,0 --save {d}/a.gif", "--delta is not read with --trace, which brings its own run"),
     ("track tvlqr-robust --problem p1", "plans its own swing-up"),

@@ -14,9 +14,10 @@ import argparse
 import dataclasses
 import math
 import typing
+from pathlib import Path
 from types import UnionType
 
-from flexarm.app.config import coerce
+from flexarm.app.config import coerce, parse_assignments
 from flexarm.errors import ConfigError
 
 MISSING = dataclasses.MISSING
@@ -24,13 +25,14 @@ MISSING = dataclasses.MISSING
 
 def arg(help: str, default=None, *, flag: str | None = None, sets: str | None = None, low: float | None = None,
         above: float | None = None, metavar: str | None = None, group: str | None = None,
-        positional: bool = False, required: bool = False):
+        positional: bool = False, required: bool = False, path: str | None = None):
     """A command's setting, for :func:`add_command`: a dataclass field with its help, its flag (default
     ``--name-with-dashes``), the config setting it sets (``sets``, dotted for nested options, read by
-    :func:`flag_settings`), its valid range (``>= low``, ``> above``), and a mutually exclusive
-    ``group``. A ``default`` of MISSING makes a required positional."""
+    :func:`flag_settings`), its valid range (``>= low``, ``> above``), a mutually exclusive ``group``,
+    and for a path whether it is read (``path="in"``: it must exist) or written (``"out"``: it must be
+    possible to make). A ``default`` of MISSING makes a required positional."""
     meta = dict(help=help, flag=flag, sets=sets, low=low, above=above, metavar=metavar, group=group,
-                positional=positional or default is MISSING, required=required)
+                positional=positional or default is MISSING, required=required, path=path)
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -100,9 +102,29 @@ def settings_of(namespace: argparse.Namespace):
         items = raw if isinstance(raw, list) else [raw]
         if any(not v.strip() for v in items):
             raise ConfigError(f"{name} is empty; give it a value or leave it out")
-        values[f.name] = tuple(v.strip() for v in raw) if isinstance(raw, list) else coerce(name, raw, hints[f.name])
+        if isinstance(raw, list):
+            try:
+                parse_assignments(raw)  # each KEY=VALUE, no key twice
+            except ConfigError as exc:
+                raise ConfigError(f"{name}: {exc}") from None
+            values[f.name] = tuple(v.strip() for v in raw)
+        else:
+            values[f.name] = coerce(name, raw, hints[f.name])
         check_range(f, values[f.name])
+        check_path(f, values[f.name])
     return cls(**values)
+
+
+def check_path(f: dataclasses.Field, value) -> None:
+    """Refuse a path that field ``f`` reads and that does not exist, or one it writes where nothing can be
+    made (below a file)."""
+    kind = f.metadata.get("path")
+    if kind == "in" and not Path(value).exists():
+        raise ConfigError(f"{flag_of(f)} {value!r} does not exist")
+    if kind == "out":
+        existing = next(p for p in [Path(value), *Path(value).parents] if p.exists())
+        if existing != Path(value) and not existing.is_dir():
+            raise ConfigError(f"cannot write {flag_of(f)} {value!r}: {str(existing)!r} is not a directory")
 
 
 def check_range(f: dataclasses.Field, value) -> None:

@@ -31,14 +31,14 @@ class _Settings:
 @dataclass(frozen=True, kw_only=True)
 class _Arm(_Settings):
     config: str | None = arg("TOML file with [arm] and this command's table (a config.toml that flexarm wrote "
-                             "reproduces its run)", metavar="FILE")
+                             "reproduces its run)", metavar="FILE", path="in")
     param: tuple[str, ...] = arg(f"override one arm parameter ({PARAMS})", (), metavar="NAME=VALUE")
 
 
 @dataclass(frozen=True, kw_only=True)
 class _Files(_Arm):
     set: tuple[str, ...] = arg("override any setting of this command's config", (), metavar="KEY=VALUE")
-    out: str = arg("output directory", metavar="DIR")
+    out: str = arg("output directory", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files (its old contents are removed)", False)
 
 
@@ -59,7 +59,7 @@ class Simulate(_Files):
     duration: float | None = arg("seconds", sets="duration")
     dt: float | None = arg("step [s]", sets="dt")
     integrator: Integrator | None = arg("the integrator", sets="integrator")
-    out: str = arg("output directory", "sim", metavar="DIR")
+    out: str = arg("output directory", "sim", metavar="DIR", path="out")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -79,7 +79,7 @@ class Plan(_Files):
                                      "velocity_penalty=…)", sets="velocity_max")
     figures: bool = arg("write the data only, no figures/ (quicker; the iterates and the line searches are then not "
                         "kept either)", True, flag="--no-figures")
-    out: str = arg("output directory", "plan", metavar="DIR")
+    out: str = arg("output directory", "plan", metavar="DIR", path="out")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -91,7 +91,7 @@ class Track(_Files):
     problem: Problem | None = arg("solve this plan first (default swingup; --param and --preset change its arm)",
                                   group="plan", sets="problem")
     solution: str | None = arg("a solution.npz written by 'flexarm plan' (it brings its own arm: no "
-                               "--param/--preset)", group="plan", metavar="FILE")
+                               "--param/--preset)", group="plan", metavar="FILE", path="in")
     delta: State | None = arg("initial perturbation δθ1,δθ2,δθ̇1,δθ̇2", sets="delta")
     solver: MPCSolver | None = arg("MPC solver", sets="mpc.solver")
     horizon: int | None = arg("MPC horizon [samples]", sets="mpc.horizon")
@@ -112,7 +112,7 @@ class Track(_Files):
     figures: bool = arg("write the data only, no figures/ (quicker)", True, flag="--no-figures")
     param: tuple[str, ...] = arg("override one parameter of the nominal arm that the plan is solved on (not with "
                                  f"--solution; the true plant: --mismatch) ({PARAMS})", (), metavar="NAME=VALUE")
-    out: str = arg("output directory", "track", metavar="DIR")
+    out: str = arg("output directory", "track", metavar="DIR", path="out")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -120,14 +120,14 @@ class Plot(_Settings):
     """draw a plan's or a tracking run's figures again from its saved results (nothing is re-run)"""
 
     dir: str = arg("a directory that 'flexarm plan' or 'flexarm track' wrote (or 'flexarm benchmark' on the "
-                   "performance or global board: its run)", MISSING, metavar="DIR")
+                   "performance or global board: its run)", MISSING, metavar="DIR", path="in")
 
 
 @dataclass(frozen=True, kw_only=True)
 class Score(_Settings):
     """the pendubot benchmark's performance criteria and score of a trace"""
 
-    trace: str = arg("a trace.npz written by 'flexarm track'", "", metavar="FILE", required=True)
+    trace: str = arg("a trace.npz written by 'flexarm track'", "", metavar="FILE", required=True, path="in")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -150,7 +150,7 @@ class Robustness(_Files):
     preset: str | None = arg("plant preset (see 'flexarm presets')", sets="preset")
     scheduler: str | None = arg("run on a Dask distributed cluster", metavar="tcp://HOST:PORT")
     workers: int | None = arg("local worker processes for mpc-osqp (run sample by sample)", low=1)
-    out: str = arg("output directory", "robustness", metavar="DIR")
+    out: str = arg("output directory", "robustness", metavar="DIR", path="out")
 
     def unread(self, config=None) -> dict[str, str]:
         if self.scheduler:
@@ -170,7 +170,7 @@ class Animate(_Settings):
     """the arm executing a tracking run: a window (UP, RESTART) or --save"""
 
     trace: str | None = arg("a trace.npz written by 'flexarm track' or 'flexarm benchmark'", group="run",
-                            metavar="FILE")
+                            metavar="FILE", path="in")
     problem: Problem = arg("plan and track it first", "swingup", group="run")
     controller: str | None = arg("tvlqr (default) or mpc (tracking the plan), or a board controller of 'flexarm "
                                  "benchmark --list' (its own swing-up)")
@@ -206,7 +206,7 @@ class Benchmark(_Settings):
     strict: bool = arg("robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)", False)
     compare: bool = arg("print the published leaderboard rows beside", False)
     list: bool = arg("list the board controllers", False)
-    out: str = arg("output directory", "benchmark", metavar="DIR")
+    out: str = arg("output directory", "benchmark", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files", False)
 
     def unread(self, config=None) -> dict[str, str]:
@@ -228,7 +228,7 @@ class Tune(_Settings):
     scheduler: str | None = arg("a Dask scheduler (tcp://host:port): the trials run on its workers, --batch at a "
                                 "time", metavar="ADDRESS")
     batch: int | None = arg("trials proposed and scored together on --scheduler (default 8)", low=1)
-    out: str = arg("output directory", "tune", metavar="DIR")
+    out: str = arg("output directory", "tune", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files", False)
 
     def unread(self, config=None) -> dict[str, str]:
@@ -240,6 +240,6 @@ class All(_Arm):
     """the main job: P1..P5 with every figure and report.html"""
 
     config: str | None = arg("TOML file with [arm], [plans.p1], [plans.swingup] and [tracking.<run>] tables (a "
-                             "config.toml that flexarm wrote reproduces its run)", metavar="FILE")
-    out: str = arg("output directory", "results", metavar="DIR")
+                             "config.toml that flexarm wrote reproduces its run)", metavar="FILE", path="in")
+    out: str = arg("output directory", "results", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files (its old contents are removed)", False)
