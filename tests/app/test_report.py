@@ -180,8 +180,8 @@ def test_the_written_config_reproduces_the_run(job, results, summary):
     ("[plans.p1]\nproblem = 'swingup'\n", "[plans.p1] problem = 'swingup' is not this entry's own"),
     ("[plans.p1.arm]\nm1 = 2.0\n", "[plans.p1] cannot set the arm"),
     ("[tracking.p1_lqr_huge]\nseed = 1\n", "unknown tracking ['p1_lqr_huge']"),
-    ("[tracking.p1_lqr_small]\npreset = 'dp-c1.1'\n", "[tracking.p1_lqr_small] cannot set preset"),
-    ("[tracking.p1_lqr_small.mpc]\nhorizon = 10\n", "TV-LQR run: mpc set the MPC only"),
+    ("[tracking.p1_lqr_small]\npreset = 'dp-c1.1'\n", "preset in [tracking.p1_lqr_small] is not read by 'flexarm all'"),
+    ("[tracking.p1_lqr_small.mpc]\nhorizon = 10\n", "mpc in [tracking.p1_lqr_small] is for the MPC, which 'track tvlqr' does not run"),
     ("[tracking.p1_mpc_set1_report.mpc]\nhorizon = 'x'\n", "horizon = 'x' is not a valid value"),
     ("[tracking.p1_mpc_set1_report]\ncontroller = 'tvlqr'\n", "controller = 'tvlqr' is not this entry's own"),
 ])

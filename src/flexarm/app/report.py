@@ -82,10 +82,9 @@ class JobConfig:
     tracking: dict[str, TrackConfig]
 
 
-_NOT_IN_ALL = ("preset", "solution", "arm")
-"""TrackConfig settings that ``all`` cannot honour: each run tracks its plan of [plans], on [arm]."""
-MPC_ONLY = ("mpc",)
-"""TrackConfig settings that only an MPC run uses (refused in a TV-LQR run's table)."""
+_NOT_IN_ALL = dict.fromkeys(("preset", "solution", "arm"), "not read by 'flexarm all': each run tracks its plan of "
+                                                              "[plans], on [arm]")
+"""TrackConfig settings that ``all`` does not read, and why."""
 
 
 def job_config(path=None, params=()) -> JobConfig:
@@ -133,13 +132,9 @@ def job_config(path=None, params=()) -> JobConfig:
     tracking = {}
     for name, base in runs.items():
         table = given.get(name, {})
-        refused = sorted(k for k in _NOT_IN_ALL if k in table)
-        if refused:
-            raise ConfigError(f"[tracking.{name}] cannot set {', '.join(refused)}: in 'flexarm all' each run "
-                              "tracks its plan of [plans], on [arm]")
-        mpc_only = sorted(k for k in MPC_ONLY if k in table)
-        if base.controller == "tvlqr" and mpc_only:
-            raise ConfigError(f"[tracking.{name}] is a TV-LQR run: {', '.join(mpc_only)} set the MPC only")
+        written = {k: f"{k} in [tracking.{name}]" for k in table}
+        config.refuse_unread(_NOT_IN_ALL, written)
+        config.refuse_unread(config.unread(base), written)
         tracking[name] = _apply(base, table, f"tracking.{name}", "problem", "controller")
     return JobConfig(arm, plans, tracking)
 
@@ -174,8 +169,8 @@ def job_toml(job: JobConfig) -> dict:
 
     return {"arm": job.arm.to_dict(),
             "plans": {k: explicit(config.to_dict(c), ("arm",)) for k, c in job.plans.items()},
-            "tracking": {k: explicit(config.to_dict(c), ("preset", "solution", "params")
-                                     + (MPC_ONLY if c.controller == "tvlqr" else ())) for k, c in job.tracking.items()},
+            "tracking": {k: explicit(config.to_dict(c), ("preset", "solution", "params"))  # to_dict skips the unread
+                         for k, c in job.tracking.items()},
             "versions": artifacts.versions()}
 
 
