@@ -72,3 +72,39 @@ def test_the_hand_over_keeps_the_plan_until_the_arm_leaves_it():
     away = UP + np.array([1.0, -1.0, 0.0, 0.0])  # 1 rad off a plan that is still hanging at t = 0
     res = hold(c, away, 2.5)
     assert c.handed_over_at == 0 and np.abs(res["xs"][-1, :2] - UP[:2]).max() < 0.05
+
+
+def test_the_compiled_law_runs_as_the_calls_sample_by_sample(nmpc):
+    """The NMPC declares its law; a batch runs it in the compiled loop, bit for bit as the same controller
+    called once per sample (a wrapper that declares no law) on plants with noise, delay, a pulse and a
+    torque response, from rest and from away from the plan."""
+    from flexarm.control.law import Controller, NMPCLaw
+    from flexarm.sim.loop import run_batch
+    from flexarm.sim.plant import Plant, PlantArrays
+
+    class Called(Controller):
+        def __init__(self, inner):
+            self.inner, self.dt, self.name = inner, inner.dt, "called"
+
+        def reset(self):
+            self.inner.reset()
+
+        def control(self, k, y):
+            return self.inner.control(k, y)
+
+    assert isinstance(nmpc.law(), NMPCLaw)
+    p = PENDUBOT.params
+    plants = [Plant(params=p, dt=PENDUBOT.dt, integrator="rk4", torque_limit=PENDUBOT.torque_limit,
+                    measurement_noise=(0.0, 0.0, 0.3, 0.3), seed=3),
+              Plant(params=p.with_overrides(["m2=0.7"]), dt=PENDUBOT.dt, integrator="rk4", delay=3),
+              Plant(params=p, dt=PENDUBOT.dt, integrator="rk4", torque_lag=0.3, pushes=((1, 0.3, 0.05, 2.0),))]
+    arrays = PlantArrays.stack(plants)
+    X0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [2.0, -1.0, 0.5, 0.0]])
+    reference = (np.tile(UP, (401, 1)), np.zeros((401, 1)))
+    eps = np.array([0.35, 0.35, 1.0, 1.0])
+    compiled = run_batch(nmpc, X0, arrays, UP, eps, reference=reference)
+    called = run_batch(Called(nmpc), X0, arrays, UP, eps, reference=reference)
+    assert compiled[3].size == 0 and called[3].size == 3 * 401 - 3  # compiled: no call was timed
+    for a, b in zip(compiled[:3], called[:3]):
+        np.testing.assert_array_equal(a, b)
+    assert np.abs(compiled[0][2] - X0[2]).max() > 0.1  # the runs went somewhere

@@ -86,3 +86,53 @@ def shift_window(xs, us, K, K_top, ref, xw, uw, Kw):
     uw[N - 1] = 0.0
     Kw[:N - 1] = K[1:]
     Kw[N - 1] = K_top
+
+
+@njit(cache=True)
+def window_from_plan(plan_xs, plan_us, plan_K, K_top, k, upright, xw, uw, Kw):
+    """The plan's window of N stages from sample k into xw, uw, Kw; past the plan's end (T = len(plan_K)
+    stages), upright at rest under the top LQR K_top (1, 4)."""
+    T, N = plan_K.shape[0], uw.shape[0]
+    for s in range(N + 1):
+        xw[s] = plan_xs[k + s] if k + s < T else upright
+    for s in range(N):
+        if k + s < T:
+            uw[s, 0], Kw[s] = plan_us[k + s, 0], plan_K[k + s]
+        else:
+            uw[s, 0], Kw[s] = 0.0, K_top
+
+
+@njit(cache=True)
+def nmpc_work(N):
+    """The work arrays of :func:`nmpc_iteration` for a window of N stages, in its order (xs .. zero)."""
+    return (np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1, 4)), np.empty((N, 4, 4)), np.empty((N, 4, 1)),
+            np.empty((N, 4)), np.empty((N, 1)), np.empty((N, 1)), np.empty((N + 1, 4, 4)), np.empty((N + 1, 4)),
+            np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1)), np.empty((N, 1)), np.zeros((N, 1)))
+
+
+@njit(cache=True)
+def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, upright, Q, R, QT, p, dt, method, u_max, steps, xw, uw,
+                 Kw, w):
+    """The NMPC's whole work at one sample from the measured y: on a run's first call (``first[0]``,
+    cleared here) the plan's window is kept only if the arm starts where the plan does (else the top's);
+    the window's angles are moved into the turn the arm is in, one real-time iteration is taken towards
+    the nearest upright at rest, and the window is shifted. Returns the torque. ``w``: :func:`nmpc_work`."""
+    if first[0]:
+        first[0] = False
+        far = 0.0
+        for i in range(4):
+            far = max(far, abs(y[i] - plan_xs[0, i]))
+        if far > 0.1:
+            window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], upright, xw, uw, Kw)
+    turn0 = 2 * np.pi * np.round((y[0] - xw[0, 0]) / (2 * np.pi))
+    turn1 = 2 * np.pi * np.round((y[1] - xw[0, 1]) / (2 * np.pi))
+    for s in range(xw.shape[0]):
+        xw[s, 0] += turn0
+        xw[s, 1] += turn1
+    ref = np.array([np.pi + 2 * np.pi * np.round((y[0] - np.pi) / (2 * np.pi)),
+                    2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
+    xs, us, K = w[0], w[1], w[2]
+    nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, w[3], w[4], w[5], w[6],
+                   w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14])
+    shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
+    return us[0, 0]

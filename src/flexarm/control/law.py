@@ -3,7 +3,8 @@
     controller.reset()                  before a run
     controller.control(k, y) -> tau     at sample k, from the measured state y (4,): the torque [N m]
     controller(t, x) -> tau             the same for a harness that counts time, k = round(t / dt)
-    controller.law() -> Law | None      what a runner may compile: a :class:`GainLaw` or a :class:`QPLaw`
+    controller.law() -> Law | None      what a runner may compile: a :class:`GainLaw`, a :class:`QPLaw`
+                                        or an :class:`NMPCLaw`
                                         (typed, with their estimator and limits), or None: called per sample
 
 A runner dispatches on the declared law, never on a class or a probed attribute. A controller of
@@ -56,6 +57,11 @@ class GainLaw:
     """The bound on the controller's own command [N m] (inf: none)."""
     estimator: Estimator = NO_ESTIMATOR
 
+    @property
+    def samples(self) -> int:
+        """The samples a run of it may last: its reference's."""
+        return len(self.xs_ref)
+
 
 @dataclass(frozen=True)
 class QPLaw:
@@ -77,12 +83,59 @@ class QPLaw:
     Psi: np.ndarray
 
     @property
+    def samples(self) -> int:
+        """The samples a run of it may last: its reference's."""
+        return len(self.xs_ref)
+
+    @property
     def args(self) -> tuple:
         """(As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi), as the compiled kernels take them."""
         return (self.As, self.Bs, self.Q, self.R, self.P_end, self.N, self.u_max, self.v_max, self.Gam, self.Psi)
 
 
-Law = GainLaw | QPLaw
+@dataclass(frozen=True)
+class NMPCLaw:
+    """The real-time-iteration NMPC of :func:`flexarm._kernels.nmpc.nmpc_control`: warm-started along a
+    plan (xs (T, 4), us (T, 1), gains (T-1, 1, 4)) and the top's LQR gain (1, 4), a window of ``horizon``
+    stages, its cost (diagonals Q, QT; weight R) and torque bound, on the nominal model (parameter vector
+    p, step dt, integrator code ``method``); its command clipped to ±limit. It needs no reference: it
+    runs as long as a run lasts."""
+
+    plan_xs: np.ndarray
+    plan_us: np.ndarray
+    plan_K: np.ndarray
+    K_top: np.ndarray
+    horizon: int
+    Q: np.ndarray
+    R: float
+    QT: np.ndarray
+    u_max: float
+    p: np.ndarray
+    dt: float
+    method: int
+    steps: np.ndarray
+    """The feed-forward step lengths its line search tries."""
+    upright: np.ndarray
+    """(4,) the upright state at rest, in the plan's turn."""
+    limit: float = math.inf
+    samples = math.inf
+    """The samples a run of it may last: any number."""
+
+    @property
+    def xs_ref(self) -> np.ndarray:
+        """The states of the plan it is warm-started along: what a replay of its calls follows."""
+        return self.plan_xs
+
+    @property
+    def args(self) -> tuple:
+        """(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p, dt, method, u_max, limit, steps, upright), as
+        the compiled loop takes them."""
+        return (self.plan_xs, self.plan_us, self.plan_K, self.K_top, int(self.horizon), self.Q, float(self.R),
+                self.QT, self.p, float(self.dt), int(self.method), float(self.u_max), float(self.limit), self.steps,
+                self.upright)
+
+
+Law = GainLaw | QPLaw | NMPCLaw
 
 
 class Controller:

@@ -83,6 +83,10 @@ class RecoveryNMPC(SwingUpNMPC):
         recovery_step(np.zeros(4), tiny.xw, tiny.uw, np.inf, np.array(UPRIGHT), self.Qr, self.Rr,
                       self.QTr, self.p, self.dt, self.method, self.u_max, 1.0, STEPS, tiny.K, *tiny.view(0)[3])
 
+    def law(self) -> None:
+        """None: the recovery's phases run per sample in Python (only the NMPC's own law is compiled)."""
+        return None
+
     def reset(self) -> None:
         super().reset()
         self.phase, self.k0 = None, 0
@@ -136,8 +140,8 @@ class RecoveryNMPC(SwingUpNMPC):
 
     def control(self, k: int, y) -> float:
         y = np.asarray(y, float)
-        if self._first:
-            self._first = False
+        if self._first[0]:
+            self._first[0] = False
             if np.abs(y - self.plan_xs[0]).max() > 0.1:
                 self.xw, self.uw, self.Kw = self._from_plan(len(self.plan_K), self.N)
         if self.phase is None and np.abs(y - self.xw[0]).max() > self.threshold:

@@ -11,9 +11,9 @@ import time as _time
 
 import numpy as np
 
-from flexarm._kernels.loop import apply_command, batch_gains, batch_qp, record_run, run_gains, stop_run
+from flexarm._kernels.loop import apply_command, batch_gains, batch_nmpc, batch_qp, record_run, run_gains, stop_run
 from flexarm._kernels.plant import measure
-from flexarm.control.law import GainLaw, QPLaw
+from flexarm.control.law import GainLaw, NMPCLaw, QPLaw
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, run_status
 from flexarm.sim.plant import Plant, PlantArrays
@@ -83,8 +83,8 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     xs, us = np.empty((T, 4)), np.empty((T - 1, 1))
     controller.reset()
     law = controller.law()
-    if law is not None and len(law.xs_ref) < T:
-        raise ValueError(f"{controller.name}'s law covers {len(law.xs_ref)} samples, fewer than the run's {T}")
+    if law is not None and law.samples < T:
+        raise ValueError(f"{controller.name}'s law covers {law.samples} samples, fewer than the run's {T}")
     if isinstance(law, GainLaw):
         gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, *law.estimator.args)
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
@@ -102,18 +102,22 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
 
 # ---- batches --------------------------------------------------------------------------------------
 
-def run_law_batch(law: GainLaw | QPLaw, X0, a: PlantArrays, goal, eps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def run_law_batch(law: GainLaw | QPLaw | NMPCLaw, X0, a: PlantArrays, goal, eps, us_ref=None) -> tuple:
     """R runs of a compiled law from X0 (R, 4) on the plants ``a`` (R runs of PlantArrays), in one kernel
     call over the threads: each run's final state (R, 4), first diverged or stopped sample (R,; -1: none)
-    and whether a sample after t = 0 was within eps of goal (R,)."""
+    and whether a sample after t = 0 was within eps of goal (R,). A gain or QP law runs along its own
+    reference; an NMPC law, which has none, along ``us_ref`` (T, 1): the runs last it, and an input
+    delay applies it until the controller's commands arrive."""
     R = X0.shape[0]
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
               a.dt, a.method, a.substeps, a.max_speed, np.asarray(goal, float), np.asarray(eps, float))
     if isinstance(law, GainLaw):
         batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
-    else:
+    elif isinstance(law, QPLaw):
         batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
+    else:
+        batch_nmpc(*law.args, np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     return final, stopped, reached
 
 
@@ -124,14 +128,16 @@ def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tupl
     along ``reference`` (its own by default: the runs last it). A declared law runs along its own reference:
     a given one must not be longer."""
     law = controller.law()
-    if law is not None:
-        if reference is not None and len(reference[0]) > len(law.xs_ref):
-            raise ValueError(f"{controller.name}'s law covers {len(law.xs_ref)} samples, fewer than the runs' "
-                             f"{len(reference[0])}")
+    if law is not None and reference is not None and len(reference[0]) > law.samples:
+        raise ValueError(f"{controller.name}'s law covers {law.samples} samples, fewer than the runs' "
+                         f"{len(reference[0])}")
+    if law is not None and not isinstance(law, NMPCLaw):
         return (*run_law_batch(law, X0, a, goal, eps), np.empty(0))
     reference = reference if reference is not None else controller.reference()
     if reference is None:
         raise ValueError(f"{controller.name} tracks no reference of its own: give the runs one")
+    if law is not None:
+        return (*run_law_batch(law, X0, a, goal, eps, reference[1]), np.empty(0))
     us_ref = reference[1]
     R, T = X0.shape[0], us_ref.shape[0]
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
