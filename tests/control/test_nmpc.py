@@ -9,7 +9,10 @@ from flexarm.control import designs
 from flexarm.control.designs import build
 from flexarm.benchmark.global_policy import GlobalPolicy, run_global
 from flexarm._kernels.nmpc import nmpc_iteration
+from flexarm.control.law import Controller, HandOverLaw, NMPCLaw
 from flexarm.control.nmpc import STEPS
+from flexarm.sim.loop import run_batch
+from flexarm.sim.plant import Plant, PlantArrays
 
 PENDUBOT = PLANTS["dp-c1.1"]
 UP = np.array([np.pi, 0.0, 0.0, 0.0])
@@ -74,37 +77,55 @@ def test_the_hand_over_keeps_the_plan_until_the_arm_leaves_it():
     assert c.handed_over_at == 0 and np.abs(res["xs"][-1, :2] - UP[:2]).max() < 0.05
 
 
-def test_the_compiled_law_runs_as_the_calls_sample_by_sample(nmpc):
-    """The NMPC declares its law; a batch runs it in the compiled loop, bit for bit as the same controller
-    called once per sample (a wrapper that declares no law) on plants with noise, delay, a pulse and a
-    torque response, from rest and from away from the plan."""
-    from flexarm.control.law import Controller, NMPCLaw
-    from flexarm.sim.loop import run_batch
-    from flexarm.sim.plant import Plant, PlantArrays
+class Called(Controller):
+    """A controller seen through the per-sample loop only (it declares no law)."""
 
-    class Called(Controller):
-        def __init__(self, inner):
-            self.inner, self.dt, self.name = inner, inner.dt, "called"
+    def __init__(self, inner):
+        self.inner, self.dt, self.name = inner, inner.dt, "called"
 
-        def reset(self):
-            self.inner.reset()
+    def reset(self):
+        self.inner.reset()
 
-        def control(self, k, y):
-            return self.inner.control(k, y)
+    def control(self, k, y):
+        return self.inner.control(k, y)
 
-    assert isinstance(nmpc.law(), NMPCLaw)
+
+def batches(controller, X0, samples=401):
+    """The batch of ``controller`` from X0 on three plants (noise; a mismatch and a delay; a torque response
+    and a pulse), compiled and called sample by sample."""
     p = PENDUBOT.params
     plants = [Plant(params=p, dt=PENDUBOT.dt, integrator="rk4", torque_limit=PENDUBOT.torque_limit,
                     measurement_noise=(0.0, 0.0, 0.3, 0.3), seed=3),
               Plant(params=p.with_overrides(["m2=0.7"]), dt=PENDUBOT.dt, integrator="rk4", delay=3),
               Plant(params=p, dt=PENDUBOT.dt, integrator="rk4", torque_lag=0.3, pushes=((1, 0.3, 0.05, 2.0),))]
     arrays = PlantArrays.stack(plants)
-    X0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [2.0, -1.0, 0.5, 0.0]])
-    reference = (np.tile(UP, (401, 1)), np.zeros((401, 1)))
+    reference = (np.tile(UP, (samples, 1)), np.zeros((samples, 1)))
     eps = np.array([0.35, 0.35, 1.0, 1.0])
-    compiled = run_batch(nmpc, X0, arrays, UP, eps, reference=reference)
-    called = run_batch(Called(nmpc), X0, arrays, UP, eps, reference=reference)
-    assert compiled[3].size == 0 and called[3].size == 3 * 401 - 3  # compiled: no call was timed
-    for a, b in zip(compiled[:3], called[:3]):
+    compiled = run_batch(controller, X0, arrays, UP, eps, reference=reference)
+    called = run_batch(Called(controller), X0, arrays, UP, eps, reference=reference)
+    assert compiled[3].size == 0 and called[3].size == 3 * samples - 3  # compiled: no call was timed
+    return compiled[:3], called[:3]
+
+
+def test_the_compiled_law_runs_as_the_calls_sample_by_sample(nmpc):
+    """The NMPC declares its law; a batch runs it in the compiled loop, bit for bit as the same controller
+    called once per sample, from rest and from away from the plan."""
+    assert isinstance(nmpc.law(), NMPCLaw)
+    X0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [2.0, -1.0, 0.5, 0.0]])
+    compiled, called = batches(nmpc, X0)
+    for a, b in zip(compiled, called):
         np.testing.assert_array_equal(a, b)
     assert np.abs(compiled[0][2] - X0[2]).max() > 0.1  # the runs went somewhere
+
+
+def test_the_hand_over_law_runs_as_the_calls_sample_by_sample():
+    """The hand-over declares the TV-LQR's and the NMPC's laws together; compiled, its runs end where the
+    calls sample by sample do (to round-off: the gain's dot product is summed in another order), on the
+    plan and handed over at once."""
+    c = build("tvlqr-nmpc", "dp-c1.1", 5001)
+    assert isinstance(c.law(), HandOverLaw)
+    X0 = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0], [1.5, -1.0, 0.0, 0.0]])
+    compiled, called = batches(c, X0, samples=1201)
+    np.testing.assert_allclose(compiled[0], called[0], atol=1e-6)
+    np.testing.assert_array_equal(compiled[1], called[1])
+    np.testing.assert_array_equal(compiled[2], called[2])

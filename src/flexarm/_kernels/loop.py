@@ -1,12 +1,12 @@
 """The batched closed loop, compiled: one run or many (threads sharing the runs) of a gain law, of the
-constrained MPC's law or of the NMPC's on the true plant of :mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches
+constrained MPC's law, of the NMPC's or of a hand-over from a gain law to the NMPC on the true plant of :mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches
 to them on the law a controller declares.
 """
 import numpy as np
 from numba import njit, prange
 
 from flexarm._kernels.estimator import estimate
-from flexarm._kernels.goal import first_within
+from flexarm._kernels.goal import first_within, wrap
 from flexarm._kernels.mpc import qp_mpc_step, qp_work
 from flexarm._kernels.nmpc import nmpc_control, nmpc_work, window_from_plan
 from flexarm._kernels.plant import advance, measure
@@ -141,7 +141,7 @@ def batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0,
 
 
 @njit(cache=True)
-def run_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
+def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
              upright, us_ref, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
              method, substeps, max_speed, xs, us):
     """One closed-loop run of the NMPC (:func:`flexarm._kernels.nmpc.nmpc_control` each sample, its window
@@ -154,13 +154,13 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom, 
     y = np.empty(4)
     tau_prev = np.zeros(1)
     xw, uw, Kw = np.empty((horizon + 1, 4)), np.empty((horizon, 1)), np.empty((horizon, 1, 4))
-    window_from_plan(plan_xs, plan_us, plan_K, K_top, 0, upright, xw, uw, Kw)
+    window_from_plan(plan_xs, plan_us, plan_K, K_top, 0, m, upright, xw, uw, Kw)
     first = np.ones(1, np.bool_)
     w = nmpc_work(horizon)
     xs[0] = x0
     for t in range(T):
         measure(xs, t, mdelay, sig_meas, rng, y)
-        v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, upright, Q, R, QT, p_nom, dt_nom, method_nom,
+        v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom, method_nom,
                          u_max, steps, xw, uw, Kw, w)
         bad = apply_command(v, limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc,
                             p, dt, method, substeps, max_speed, rng, tau_prev)
@@ -170,7 +170,7 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom, 
 
 
 @njit(cache=True, parallel=True)
-def batch_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
+def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
                upright, us_ref, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
                method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for the NMPC's law (an :class:`~flexarm.control.law.NMPCLaw`'s ``args``, its step
@@ -179,7 +179,68 @@ def batch_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom
     for r in prange(R_):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = run_nmpc(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit,
+        bad = run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit,
                        steps, upright, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r],
                        torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
+        record_run(r, xs, bad, goal, eps, final, diverged_at, reached)
+
+
+@njit(cache=True)
+def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
+                 horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, us_ref, x0, p, sig_meas,
+                 sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
+                 xs, us):
+    """One closed-loop run of a gain law (:func:`run_gains`' first arguments) along its plan that hands over
+    to the NMPC (:func:`run_nmpc`'s) for the rest of the run at the first sample whose measured angles are
+    farther than threshold [rad] from the plan's (wrapped), the NMPC's window then the plan's from there.
+    Fills xs (T, 4), us (T-1, 1); returns the first diverged sample or -1."""
+    T = us.shape[0]
+    rng = np.array([seed], dtype=np.uint64)
+    cmd = np.empty(T)
+    y, xhat, z = np.empty(4), np.empty(4), np.empty(4)
+    tau_prev = np.zeros(1)
+    xw, uw, Kw = np.empty((horizon + 1, 4)), np.empty((horizon, 1)), np.empty((horizon, 1, 4))
+    first = np.zeros(1, np.bool_)
+    w = nmpc_work(horizon)
+    handed = False
+    xs[0] = x0
+    for t in range(T):
+        measure(xs, t, mdelay, sig_meas, rng, y)
+        if not handed:
+            r = min(t, xs_ref.shape[0] - 1)
+            if max(abs(wrap(y[0] - xs_ref[r, 0])), abs(wrap(y[1] - xs_ref[r, 1]))) > threshold:
+                handed = True
+                window_from_plan(plan_xs, plan_us, plan_K, K_top, t, m, upright, xw, uw, Kw)
+        if handed:
+            v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
+                             method_nom, u_max, steps, xw, uw, Kw, w)
+            v = min(max(v, -limit), limit)
+        else:
+            estimate(y, t, cmd, xhat, p_est, dt_nom, method_nom, alpha, pred, z)
+            v = us_plan[t, 0]
+            for j in range(4):
+                v += K[t, 0, j] * (z[j] - xs_ref[t, j])
+            v = min(max(v, -cmd_limit), cmd_limit)
+        bad = apply_command(v, np.inf, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc,
+                            p, dt, method, substeps, max_speed, rng, tau_prev)
+        if bad >= 0:
+            return bad
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
+                   horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, us_ref, X0, p, sig_meas,
+                   sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
+                   goal, eps, final, diverged_at, reached):
+    """:func:`batch_gains` for a hand-over law (:func:`run_handover`'s arguments): the same runs, the same
+    outputs."""
+    R_, T = X0.shape[0], us_ref.shape[0]
+    for r in prange(R_):
+        xs = np.empty((T, 4))
+        us = np.empty((T - 1, 1))
+        bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K,
+                           K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
+                           us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+                           delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)

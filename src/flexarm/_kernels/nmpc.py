@@ -89,17 +89,35 @@ def shift_window(xs, us, K, K_top, ref, xw, uw, Kw):
 
 
 @njit(cache=True)
-def window_from_plan(plan_xs, plan_us, plan_K, K_top, k, upright, xw, uw, Kw):
-    """The plan's window of N stages from sample k into xw, uw, Kw; past the plan's end (T = len(plan_K)
-    stages), upright at rest under the top LQR K_top (1, 4)."""
+def window_from_plan(plan_xs, plan_us, plan_K, K_top, k, m, upright, xw, uw, Kw):
+    """The plan's window of N stages of m samples each from sample k into xw, uw, Kw (the plan at samples
+    k, k + m, ...); past the plan's end (T = len(plan_K) stages), upright at rest under the top LQR K_top
+    (1, 4)."""
     T, N = plan_K.shape[0], uw.shape[0]
     for s in range(N + 1):
-        xw[s] = plan_xs[k + s] if k + s < T else upright
+        xw[s] = plan_xs[k + s * m] if k + s * m < T else upright
     for s in range(N):
-        if k + s < T:
-            uw[s, 0], Kw[s] = plan_us[k + s, 0], plan_K[k + s]
+        if k + s * m < T:
+            uw[s, 0], Kw[s] = plan_us[k + s * m, 0], plan_K[k + s * m]
         else:
             uw[s, 0], Kw[s] = 0.0, K_top
+
+
+@njit(cache=True)
+def shift_fraction(xs, us, K, K_top, ref, f, xw, uw, Kw):
+    """The next sample's window when a stage lasts 1/f samples: the new window moved on by the fraction f
+    of a stage, each node interpolated linearly between its neighbours (past the last: the top at rest,
+    no torque, the top's LQR)."""
+    N = us.shape[0]
+    for s in range(N):
+        nxt_u = us[s + 1, 0] if s + 1 < N else 0.0
+        uw[s, 0] = (1.0 - f) * us[s, 0] + f * nxt_u
+        for i in range(4):
+            xw[s, i] = (1.0 - f) * xs[s, i] + f * xs[s + 1, i]
+            nxt_k = K[s + 1, 0, i] if s + 1 < N else K_top[0, i]
+            Kw[s, 0, i] = (1.0 - f) * K[s, 0, i] + f * nxt_k
+    for i in range(4):
+        xw[N, i] = (1.0 - f) * xs[N, i] + f * ref[i]
 
 
 @njit(cache=True)
@@ -111,19 +129,20 @@ def nmpc_work(N):
 
 
 @njit(cache=True)
-def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, upright, Q, R, QT, p, dt, method, u_max, steps, xw, uw,
-                 Kw, w):
-    """The NMPC's whole work at one sample from the measured y: on a run's first call (``first[0]``,
-    cleared here) the plan's window is kept only if the arm starts where the plan does (else the top's);
-    the window's angles are moved into the turn the arm is in, one real-time iteration is taken towards
-    the nearest upright at rest, and the window is shifted. Returns the torque. ``w``: :func:`nmpc_work`."""
+def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps, xw,
+                 uw, Kw, w):
+    """The NMPC's whole work at one sample from the measured y, its window's stages m samples of dt each:
+    on a run's first call (``first[0]``, cleared here) the plan's window is kept only if the arm starts
+    where the plan does (else the top's); the window's angles are moved into the turn the arm is in, one
+    real-time iteration is taken towards the nearest upright at rest, and the window is shifted by one
+    sample. Returns the torque. ``w``: :func:`nmpc_work`."""
     if first[0]:
         first[0] = False
         far = 0.0
         for i in range(4):
             far = max(far, abs(y[i] - plan_xs[0, i]))
         if far > 0.1:
-            window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], upright, xw, uw, Kw)
+            window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], m, upright, xw, uw, Kw)
     turn0 = 2 * np.pi * np.round((y[0] - xw[0, 0]) / (2 * np.pi))
     turn1 = 2 * np.pi * np.round((y[1] - xw[0, 1]) / (2 * np.pi))
     for s in range(xw.shape[0]):
@@ -132,7 +151,10 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, upright, Q, R, QT, p
     ref = np.array([np.pi + 2 * np.pi * np.round((y[0] - np.pi) / (2 * np.pi)),
                     2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
     xs, us, K = w[0], w[1], w[2]
-    nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, w[3], w[4], w[5], w[6],
-                   w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14])
-    shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
+    nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4], w[5],
+                   w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14])
+    if m == 1:
+        shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
+    else:
+        shift_fraction(xs, us, K, K_top, ref, 1.0 / m, xw, uw, Kw)
     return us[0, 0]

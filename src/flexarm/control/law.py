@@ -3,8 +3,8 @@
     controller.reset()                  before a run
     controller.control(k, y) -> tau     at sample k, from the measured state y (4,): the torque [N m]
     controller(t, x) -> tau             the same for a harness that counts time, k = round(t / dt)
-    controller.law() -> Law | None      what a runner may compile: a :class:`GainLaw`, a :class:`QPLaw`
-                                        or an :class:`NMPCLaw`
+    controller.law() -> Law | None      what a runner may compile: a :class:`GainLaw`, a :class:`QPLaw`,
+                                        an :class:`NMPCLaw` or a :class:`HandOverLaw` of the two
                                         (typed, with their estimator and limits), or None: called per sample
 
 A runner dispatches on the declared law, never on a class or a probed attribute. A controller of
@@ -96,16 +96,17 @@ class QPLaw:
 @dataclass(frozen=True)
 class NMPCLaw:
     """The real-time-iteration NMPC of :func:`flexarm._kernels.nmpc.nmpc_control`: warm-started along a
-    plan (xs (T, 4), us (T, 1), gains (T-1, 1, 4)) and the top's LQR gain (1, 4), a window of ``horizon``
-    stages, its cost (diagonals Q, QT; weight R) and torque bound, on the nominal model (parameter vector
-    p, step dt, integrator code ``method``); its command clipped to ±limit. It needs no reference: it
-    runs as long as a run lasts."""
+    plan (xs (T, 4), us (T, 1), gains (T-1, 1, 4)) and the top's LQR gain (1, 4), a window of ``stages``
+    stages of ``interval`` samples each, its cost (diagonals Q, QT; weight R) and torque bound, on the
+    nominal model (parameter vector p, sample time dt, integrator code ``method``); its command clipped
+    to ±limit. It needs no reference: it runs as long as a run lasts."""
 
     plan_xs: np.ndarray
     plan_us: np.ndarray
     plan_K: np.ndarray
     K_top: np.ndarray
-    horizon: int
+    interval: int
+    stages: int
     Q: np.ndarray
     R: float
     QT: np.ndarray
@@ -128,14 +129,35 @@ class NMPCLaw:
 
     @property
     def args(self) -> tuple:
-        """(plan_xs, plan_us, plan_K, K_top, horizon, Q, R, QT, p, dt, method, u_max, limit, steps, upright), as
-        the compiled loop takes them."""
-        return (self.plan_xs, self.plan_us, self.plan_K, self.K_top, int(self.horizon), self.Q, float(self.R),
+        """(plan_xs, plan_us, plan_K, K_top, interval, stages, Q, R, QT, p, dt, method, u_max, limit, steps,
+        upright), as the compiled loop takes them."""
+        return (self.plan_xs, self.plan_us, self.plan_K, self.K_top, int(self.interval), int(self.stages), self.Q,
+                float(self.R),
                 self.QT, self.p, float(self.dt), int(self.method), float(self.u_max), float(self.limit), self.steps,
                 self.upright)
 
 
-Law = GainLaw | QPLaw | NMPCLaw
+@dataclass(frozen=True)
+class HandOverLaw:
+    """A gain law along its plan, handing over to an NMPC law for the rest of the run at the first sample
+    whose measured angles are farther than ``threshold`` [rad] from the plan's (either joint, wrapped)."""
+
+    gain: GainLaw
+    nmpc: NMPCLaw
+    threshold: float
+
+    @property
+    def samples(self) -> int:
+        """The samples a run of it may last: the gain law's."""
+        return self.gain.samples
+
+    @property
+    def xs_ref(self) -> np.ndarray:
+        """The gain law's plan: what a replay of its calls follows."""
+        return self.gain.xs_ref
+
+
+Law = GainLaw | QPLaw | NMPCLaw | HandOverLaw
 
 
 class Controller:

@@ -31,16 +31,26 @@ class SwingUpNMPC(Controller):
     ----------
     model : the nominal DiscreteModel;  plan : (xs (T, 4), us (T, 1), K (T-1, 1, 4)) the warm start
     K_top : (1, 4) the LQR gain at the top (the window's tail policy);  horizon : window [samples]
-    Q, QT : (4,) stage and final weights (diagonals);  R : torque weight;  u_max : torque bound [N m]
+    Q, QT : (4,) stage and final weights (diagonals; per sample);  R : torque weight;  u_max : torque bound [N m]
+    interval : samples a stage of the window lasts, integrated by one step of the model's integrator (its
+    cost weighed by as many samples); the window shifts by one sample each call, its nodes interpolated
+    between its stages
     """
 
     solver = "rti"
 
-    def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float, name: str = "nmpc"):
-        self.model, self.dt, self.N, self.name = model, model.dt, int(horizon), name
+    def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float, name: str = "nmpc",
+                 interval: int = 1):
+        if int(interval) != interval or interval < 1 or horizon % interval:
+            raise ValueError(f"interval must be a whole number of samples >= 1 dividing the horizon ({horizon}), "
+                             f"got {interval!r}")
+        self.model, self.dt, self.name, self.m = model, model.dt, name, int(interval)
+        self.N = int(horizon) // self.m  # the window's stages
         self.plan_xs, self.plan_us, self.plan_K = (np.ascontiguousarray(a, float) for a in plan)
         self.K_top = np.ascontiguousarray(np.asarray(K_top, float).reshape(1, 4))
         self.Q, self.R, self.QT, self.u_max = np.asarray(Q, float), float(R), np.asarray(QT, float), float(u_max)
+        if self.m > 1:  # a stage's cost weighs all its samples
+            self.Q, self.R = self.Q * self.m, self.R * self.m
         self.p = model.params.joint_params().vector()
         self.method = model.integrator.code
         N = self.N
@@ -52,28 +62,28 @@ class SwingUpNMPC(Controller):
         self.reset()
 
     def law(self) -> NMPCLaw:
-        return NMPCLaw(self.plan_xs, self.plan_us, self.plan_K, self.K_top, self.N, self.Q, self.R, self.QT,
+        return NMPCLaw(self.plan_xs, self.plan_us, self.plan_K, self.K_top, self.m, self.N, self.Q, self.R, self.QT,
                        self.u_max, self.p, self.dt, self.method, STEPS, UPRIGHT_STATE, self.limit)
 
     def _from_plan(self, k: int, n: int):
         """The plan's window of n stages from sample k (past its end: upright at rest under the top LQR)."""
         xw, uw, Kw = np.empty((n + 1, 4)), np.empty((n, 1)), np.empty((n, 1, 4))
-        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, UPRIGHT_STATE, xw, uw, Kw)
+        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, 1, UPRIGHT_STATE, xw, uw, Kw)
         return xw, uw, Kw
 
     def start_along_plan(self, k: int) -> None:
         """Take over at sample k: the window from the plan's sample k on (a hand-over mid-run)."""
-        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, UPRIGHT_STATE, self.xw, self.uw,
-                         self.Kw)
+        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, self.m, UPRIGHT_STATE, self.xw,
+                         self.uw, self.Kw)
         self._first[0] = False
 
     def reset(self) -> None:
-        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, 0, UPRIGHT_STATE, self.xw, self.uw,
-                         self.Kw)  # the window, updated in place per sample
+        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, 0, self.m, UPRIGHT_STATE, self.xw,
+                         self.uw, self.Kw)  # the window, updated in place per sample
         self._first[0] = True
 
     def control(self, k: int, y) -> float:
         """The torque at sample k (calls once per sample, in order) from the measured state y."""
         return float(nmpc_control(np.asarray(y, float), self._first, self.plan_xs, self.plan_us, self.plan_K,
-                                  self.K_top, UPRIGHT_STATE, self.Q, self.R, self.QT, self.p, self.dt, self.method,
+                                  self.K_top, self.m, UPRIGHT_STATE, self.Q, self.R, self.QT, self.p, self.dt, self.method,
                                   self.u_max, STEPS, self.xw, self.uw, self.Kw, self._work))

@@ -69,6 +69,8 @@ class RecoveryNMPC(SwingUpNMPC):
         self.threshold, self.H, self.D, self.handover, self.mu0 = float(threshold), int(H), int(D), int(handover), mu0
         self.Qr, self.Rr, self.QTr = np.asarray(Qr, float), float(Rr), np.asarray(QTr, float)
         super().__init__(*args, **kwargs)
+        if self.m != 1:
+            raise ValueError(f"the recovery hands its plan to a window of one stage a sample, not {self.m}")
         self.plan = _Plan(self.H - self.D)
         self._guess_xs = np.empty((self.H - self.E + 1, 4))
         self._load_kernels()

@@ -1,7 +1,8 @@
 """The one runner: any controller on a true plant, one run with its Trace (:func:`simulate`) or a batch of
 runs (:func:`run_batch`), dispatched on the law the controller declares (:mod:`flexarm.control.law`): a
 :class:`~flexarm.control.law.GainLaw` runs in one compiled kernel (a batch's runs sharing the threads),
-a :class:`~flexarm.control.law.QPLaw` too in a batch (a single run calls it per sample, so that each
+a :class:`~flexarm.control.law.QPLaw`, an :class:`~flexarm.control.law.NMPCLaw` or a
+:class:`~flexarm.control.law.HandOverLaw` too in a batch (a single run calls it per sample, so that each
 call is timed), and a controller with no law is called once per sample. The plant's step is
 :mod:`flexarm.sim.plant`'s.
 """
@@ -11,9 +12,10 @@ import time as _time
 
 import numpy as np
 
-from flexarm._kernels.loop import apply_command, batch_gains, batch_nmpc, batch_qp, record_run, run_gains, stop_run
+from flexarm._kernels.loop import (apply_command, batch_gains, batch_handover, batch_nmpc, batch_qp, record_run,
+                                   run_gains, stop_run)
 from flexarm._kernels.plant import measure
-from flexarm.control.law import GainLaw, NMPCLaw, QPLaw
+from flexarm.control.law import GainLaw, HandOverLaw, NMPCLaw, QPLaw
 from flexarm.errors import SolverError
 from flexarm.sim.goal import DEFAULT_TOLERANCE, run_status
 from flexarm.sim.plant import Plant, PlantArrays
@@ -102,12 +104,12 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
 
 # ---- batches --------------------------------------------------------------------------------------
 
-def run_law_batch(law: GainLaw | QPLaw | NMPCLaw, X0, a: PlantArrays, goal, eps, us_ref=None) -> tuple:
+def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArrays, goal, eps, us_ref=None) -> tuple:
     """R runs of a compiled law from X0 (R, 4) on the plants ``a`` (R runs of PlantArrays), in one kernel
     call over the threads: each run's final state (R, 4), first diverged or stopped sample (R,; -1: none)
     and whether a sample after t = 0 was within eps of goal (R,). A gain or QP law runs along its own
-    reference; an NMPC law, which has none, along ``us_ref`` (T, 1): the runs last it, and an input
-    delay applies it until the controller's commands arrive."""
+    reference; an NMPC law, which has none, and a hand-over to one along ``us_ref`` (T, 1): the runs last
+    it, and an input delay applies it until the controller's commands arrive."""
     R = X0.shape[0]
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
@@ -116,8 +118,12 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw, X0, a: PlantArrays, goal, eps,
         batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
     elif isinstance(law, QPLaw):
         batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
-    else:
+    elif isinstance(law, NMPCLaw):
         batch_nmpc(*law.args, np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
+    else:
+        g = law.gain
+        batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, *g.estimator.args, float(law.threshold), *law.nmpc.args,
+                       np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     return final, stopped, reached
 
 
@@ -131,7 +137,7 @@ def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tupl
     if law is not None and reference is not None and len(reference[0]) > law.samples:
         raise ValueError(f"{controller.name}'s law covers {law.samples} samples, fewer than the runs' "
                          f"{len(reference[0])}")
-    if law is not None and not isinstance(law, NMPCLaw):
+    if isinstance(law, (GainLaw, QPLaw)):  # along their own reference
         return (*run_law_batch(law, X0, a, goal, eps), np.empty(0))
     reference = reference if reference is not None else controller.reference()
     if reference is None:

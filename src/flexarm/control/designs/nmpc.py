@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from flexarm.control.designs.margin import DESIGNS, build
-from flexarm.control.law import Controller
+from flexarm.control.law import Controller, GainLaw, HandOverLaw, NMPCLaw
 from flexarm.control.nmpc import SwingUpNMPC
 from flexarm.control.recovery import RecoveryNMPC
 from flexarm.model.angles import wrapped_error
@@ -32,12 +32,17 @@ class NMPCDesign:
     Q_T: tuple[float, ...] = (1e4, 1e4, 1e3, 1e3)
     recovery: bool = False
     """Plan and track a recovery after a surprise (:class:`flexarm.control.recovery.RecoveryNMPC`, its defaults)."""
+    interval: int = 1
+    """Samples a stage of the window lasts (its shooting grid); 1: a stage a sample."""
 
     def describe(self) -> dict:
         return asdict(self)
 
 
-NMPC_DESIGNS = {"nmpc-global": NMPCDesign(),
+NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 and 10 samples a stage (0.6 s) and
+                # 10 / 20 with longer windows, on the global board's seeds 11, 12, 13; the window's weights are
+                # those chosen at one stage a sample
+                "nmpc-global": NMPCDesign(interval=10),
                 # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
                 # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
                 # 333, 1, 2; seeds 4 and 5 took no part
@@ -49,22 +54,31 @@ def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
     (the board controller of ``design.start``, built here if None)."""
 
     start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
-    return (RecoveryNMPC if design.recovery else SwingUpNMPC)(start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon,
-                       design.Q, design.R, design.Q_T, PLANTS[preset].torque_limit, name=design.name)
+    return (RecoveryNMPC if design.recovery else SwingUpNMPC)(
+        start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon, design.Q, design.R,
+        design.Q_T, PLANTS[preset].torque_limit, name=design.name, interval=design.interval)
 
 
 class HandOver(Controller):
     """A TV-LQR design along its plan, handing over to the NMPC for the rest of the run once the arm is
     farther from the plan than ``threshold`` [rad] on either joint's angle (wrapped): the TV-LQR's
-    robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Called
-    as the boards call a controller; the TV-LQR's estimate (its own angles, as measured) is what is checked."""
+    robustness where the plan holds, a swing-up again wherever a reset or a push has left the arm. Its
+    measured angles are what is checked. When both declare compiled laws it declares their
+    :class:`~flexarm.control.law.HandOverLaw`, which a batch runs in the compiled loop."""
 
-    solver = "per-sample"
+    solver = "hand-over"
 
     def __init__(self, tvlqr, nmpc, threshold: float, name: str):
         self.tvlqr, self.nmpc, self.threshold, self.name = tvlqr, nmpc, float(threshold), name
         self.dt = tvlqr.dt
         self.reset()
+
+    def law(self) -> HandOverLaw | None:
+        """Both laws, when both are compiled (a gain schedule, and an NMPC with no recovery); else None."""
+        gain, nmpc = self.tvlqr.law(), self.nmpc.law()
+        if isinstance(gain, GainLaw) and isinstance(nmpc, NMPCLaw):
+            return HandOverLaw(gain, nmpc, self.threshold)
+        return None
 
     def reset(self) -> None:
         self.tvlqr.reset()
