@@ -145,21 +145,20 @@ BOARD_ROWS = {
         'uptime': 3.2180000000003632,
         'n_swingups': 47,
     }),
-    # nmpc-global changed on purpose in issue 22 (its shooting grid: 30 stages of 10 samples), and with it
-    # tvlqr-nmpc's global row; its rows at one stage a sample were 0.35475667772148467 and 0.754266666667012
-    ('performance-v2', 'nmpc-global', 'dp-c1.1'): (0.35863245254173215, {
+    # nmpc-global changed on purpose in issue 22 (its shooting grid, 30 stages of 10 samples, and its line
+    # search, the first step length that lowers the cost), and with it tvlqr-nmpc's global and robustness v2
+    # rows; at one stage a sample they were 0.35475667772148467 (performance v2), 0.754266666667012 (global)
+    ('performance-v2', 'nmpc-global', 'dp-c1.1'): (0.3586324525417328, {
         'swingup_time': 0.524,
-        'energy': 15.918552765565671,
+        'energy': 15.918552765565614,
         'max_tau': 6.0,
-        'integ_tau': 1.9656727736616788,
-        'tau_cost': 8.710152841099914,
-        'tau_smoothness': 0.06275186796443197,
-        'velocity_cost': 88.6801690250414,
+        'integ_tau': 1.9656727736616577,
+        'tau_cost': 8.710152841099882,
+        'tau_smoothness': 0.06275186796443177,
+        'velocity_cost': 88.68016902504131,
     }),
-    ('global', 'nmpc-global', 'dp-c1.1'): (0.7450333333336608, {'uptime': 44.70200000001965, 'n_swingups': 15}),
-    ('robustness-v2', 'nmpc-global', 'dp-c1.1'): (0.8682539682539683, {
-        'model': 0.8285714285714286, 'velocity_noise': 0.5714285714285714, 'torque_noise': 1.0,
-        'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 1.0}),
+    ('global', 'nmpc-global', 'dp-c1.1'): (0.7333666666669987, {'uptime': 44.00200000001992, 'n_swingups': 15}),
+    ('robustness-v2', 'nmpc-global', 'dp-c1.1'): (0.8603174603174604, {'model': 0.8285714285714286, 'velocity_noise': 0.5238095238095238, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 1.0}),
     ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.35475667772148467, {
         'swingup_time': 0.524,
         'energy': 17.030982187467078,
@@ -179,10 +178,8 @@ BOARD_ROWS = {
         'tau_smoothness': 0.0088666083568209,
         'velocity_cost': 49.0343005690795,
     }),
-    ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7346000000003275, {'uptime': 44.076000000019654, 'n_swingups': 15}),
-    ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.969047619047619, {
-        'model': 0.861904761904762, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0,
-        'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7229666666669987, {'uptime': 43.378000000019924, 'n_swingups': 15}),
+    ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

@@ -108,7 +108,8 @@ def main():
         "p = [a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2]: accel(x, u) returns (θ̈1, θ̈2) with the input\n"
         "u [N m] driving the joints by (act1, act2), without Coulomb friction (accel_torques has it);\n"
         "accel_jac returns "
-"d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_hess writes the\n"
+"d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_and_jac_smooth both\n"
+        "at once (without Coulomb friction); accel_hess writes the\n"
         "second derivatives (2×5×5, row-major) into out (50,). accel_torques(x, τ1, τ2) returns (θ̈1, θ̈2)\n"
         "under torques on both joints [N m]; inverse_dynamics(x, θ̈1, θ̈2) returns the torques (τ1, τ2) [N m]\n"
         "that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1);\n"
@@ -125,6 +126,9 @@ def main():
             emit("accel_jac", "Jacobian of the accelerations w.r.t. (x, u), 2×5 flattened.", z, jac, True),
             emit("accel_jac_smooth", "accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans).", z,
                  jac_smooth, True),
+            emit("accel_and_jac_smooth", "accel and accel_jac_smooth at once (12 values), their common terms (the "
+                 "sines and cosines) computed once: an RK4 stage's linearization needs both.", z,
+                 qdd_step + jac_smooth, True),
             emit("accel_hess", "Hessians of the accelerations w.r.t. (x, u), 2×5×5 flattened.", z, hess, False),
             emit("accel_torques", "Angular accelerations (θ̈1, θ̈2) with the torques tau1, tau2 on joints 1, 2.",
                  [*X, TAU1, TAU2], qdd_tau, True),

@@ -94,3 +94,22 @@ def test_bad_inputs_are_refused(arm):
         dm.rollout([0, 0, 0], np.zeros((5, 1)))
     with pytest.raises(ShapeError, match="len\\(us\\)"):
         dm.linearize(np.zeros((10, 4)), np.zeros((5, 1)))
+
+
+def test_the_fused_rk4_linearization_is_the_step_jacobians():
+    """The NMPC's fused RK4 linearization (one generated call a stage for the accelerations and their
+    Jacobian) gives the step Jacobians to round-off, on random arms without Coulomb friction, both
+    actuated joints, at a sample's step and at a shooting stage's ten."""
+    from flexarm._kernels.trajectories import rk4_linearize_smooth
+
+    rng = np.random.default_rng(7)
+    for _ in range(10):
+        params = random_params(rng, benchmark_terms=True).with_overrides(["cf1=0", "cf2=0"])
+        dm = rk4(TwoLinkArm(params), dt=rng.choice([2e-3, 2e-2]))
+        xs = np.c_[rng.uniform(-np.pi, np.pi, (31, 2)), rng.uniform(-8, 8, (31, 2))]
+        us = rng.uniform(-6, 6, (30, 1))
+        As, Bs = np.empty((30, 4, 4)), np.empty((30, 4, 1))
+        rk4_linearize_smooth(xs, us, params.joint_params().vector(), dm.dt, As, Bs)
+        A_ref, B_ref = dm.linearize(xs, us)
+        np.testing.assert_allclose(As, A_ref, rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(Bs, B_ref, rtol=1e-12, atol=1e-15)

@@ -142,7 +142,7 @@ def batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0,
 
 @njit(cache=True)
 def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
-             upright, us_ref, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
+             upright, first_lower, us_ref, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
              method, substeps, max_speed, xs, us):
     """One closed-loop run of the NMPC (:func:`flexarm._kernels.nmpc.nmpc_control` each sample, its window
     warm-started along the plan as a reset does) on the measurement; us_ref (T, 1): the inputs applied
@@ -161,7 +161,7 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_no
     for t in range(T):
         measure(xs, t, mdelay, sig_meas, rng, y)
         v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom, method_nom,
-                         u_max, steps, xw, uw, Kw, w)
+                         u_max, steps, first_lower, xw, uw, Kw, w)
         bad = apply_command(v, limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc,
                             p, dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
@@ -171,7 +171,7 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_no
 
 @njit(cache=True, parallel=True)
 def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
-               upright, us_ref, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
+               upright, first_lower, us_ref, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
                method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for the NMPC's law (an :class:`~flexarm.control.law.NMPCLaw`'s ``args``, its step
     lengths and upright state), each run along us_ref (T, 1): the same runs, the same outputs."""
@@ -180,15 +180,15 @@ def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
         bad = run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit,
-                       steps, upright, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r],
+                       steps, upright, first_lower, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r],
                        torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)
 
 
 @njit(cache=True)
 def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
-                 horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, us_ref, x0, p, sig_meas,
-                 sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
+                 horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, x0, p,
+                 sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                  xs, us):
     """One closed-loop run of a gain law (:func:`run_gains`' first arguments) along its plan that hands over
     to the NMPC (:func:`run_nmpc`'s) for the rest of the run at the first sample whose measured angles are
@@ -213,7 +213,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, p
                 window_from_plan(plan_xs, plan_us, plan_K, K_top, t, m, upright, xw, uw, Kw)
         if handed:
             v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
-                             method_nom, u_max, steps, xw, uw, Kw, w)
+                             method_nom, u_max, steps, first_lower, xw, uw, Kw, w)
             v = min(max(v, -limit), limit)
         else:
             estimate(y, t, cmd, xhat, p_est, dt_nom, method_nom, alpha, pred, z)
@@ -230,8 +230,8 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, p
 
 @njit(cache=True, parallel=True)
 def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
-                   horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, us_ref, X0, p, sig_meas,
-                   sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
+                   horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, X0, p,
+                   sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                    goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for a hand-over law (:func:`run_handover`'s arguments): the same runs, the same
     outputs."""
@@ -241,6 +241,6 @@ def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold,
         us = np.empty((T - 1, 1))
         bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K,
                            K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
-                           us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+                           first_lower, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                            delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)

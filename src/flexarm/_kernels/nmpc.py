@@ -5,6 +5,9 @@ import numpy as np
 from numba import njit
 
 from flexarm import _kernels as _k
+from flexarm._kernels.dynamics import coulomb_free
+from flexarm._kernels.layout import RK4
+from flexarm._kernels.trajectories import rk4_linearize_smooth
 
 
 @njit(cache=True)
@@ -39,8 +42,12 @@ def box_lq_step(xs, us, ref, Q, R, QT, mu, p, dt, method, u_max, K, A, B, q, r, 
     of diagonals Q, QT and weight R (its curvature damped by mu): gains into K, feed-forward into sig.
     Returns lq_backward's first non-convex stage, or −1."""
     N = us.shape[0]
-    _k.linearize_into(xs, us, p, dt, method, A, B)  # the step's exact Jacobians (an O(dt²) stand-in lost
-    # a fifth of the global board's uptime at the speeds a reset leaves)
+    # the step's exact Jacobians (an O(dt²) stand-in lost a fifth of the global board's uptime at the speeds
+    # a reset leaves), fused for RK4 without Coulomb friction
+    if method == RK4 and coulomb_free(p):
+        rk4_linearize_smooth(xs, us, p, dt, A, B)
+    else:
+        _k.linearize_into(xs, us, p, dt, method, A, B)
     for s in range(N):
         for i in range(4):
             q[s, i] = Q[i] * (xs[s, i] - ref[i])
@@ -55,10 +62,11 @@ def box_lq_step(xs, us, ref, Q, R, QT, mu, p, dt, method, u_max, K, A, B, q, r, 
 
 @njit(cache=True)
 def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs, us, K, A, B, q, r, sig, P, pv,
-                   xt, ut, lo, hi, zero):
+                   xt, ut, lo, hi, zero, first_lower=False):
     """One real-time iteration on the window (xw (N+1, 4), uw (N, 1), Kw (N, 1, 4)) from the measured y.
     Writes the new window into xs, us, K and returns its cost. Q, QT: diagonals (4,); R: scalar; the rest
-    are work arrays of the window's sizes (zero: (N, 1) zeros)."""
+    are work arrays of the window's sizes (zero: (N, 1) zeros). The line search keeps the best of the
+    step lengths, or with ``first_lower`` the first that lowers the cost (fewer rollouts)."""
     best = rollout_cost(y, xw, uw, zero, Kw, 0.0, ref, Q, R, QT, p, dt, method, u_max, xs, us)
     bad = box_lq_step(xs, us, ref, Q, R, QT, 0.0, p, dt, method, u_max, K, A, B, q, r, sig, P, pv, lo, hi)
     if bad >= 0:  # not convex here: keep the previous policy along the rollout
@@ -73,6 +81,8 @@ def nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt, method, u_max, steps, xs
             best = c
             xs[:] = xt
             us[:, 0] = ut[:, 0]
+            if first_lower:
+                break
     return best
 
 
@@ -129,13 +139,13 @@ def nmpc_work(N):
 
 
 @njit(cache=True)
-def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps, xw,
-                 uw, Kw, w):
+def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
+                 first_lower, xw, uw, Kw, w):
     """The NMPC's whole work at one sample from the measured y, its window's stages m samples of dt each:
     on a run's first call (``first[0]``, cleared here) the plan's window is kept only if the arm starts
     where the plan does (else the top's); the window's angles are moved into the turn the arm is in, one
     real-time iteration is taken towards the nearest upright at rest, and the window is shifted by one
-    sample. Returns the torque. ``w``: :func:`nmpc_work`."""
+    sample. Returns the torque. ``w``: :func:`nmpc_work`; ``first_lower``: :func:`nmpc_iteration`'s."""
     if first[0]:
         first[0] = False
         far = 0.0
@@ -152,7 +162,7 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT
                     2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
     xs, us, K = w[0], w[1], w[2]
     nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4], w[5],
-                   w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14])
+                   w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14], first_lower)
     if m == 1:
         shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
     else:

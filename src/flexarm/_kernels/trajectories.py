@@ -6,7 +6,7 @@ from numba import njit
 
 from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
 from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
-from flexarm.physics._generated import accel_jac, accel_jac_smooth
+from flexarm.physics._generated import accel_and_jac_smooth, accel_jac, accel_jac_smooth
 
 
 @njit(cache=True)
@@ -196,3 +196,43 @@ def _soft_penalty(v, vmax, rho):
     """ρ max(0, |v| − vmax)² (twice the soft velocity bound's cost)."""
     over = abs(v) - vmax
     return rho * over * over if over > 0.0 else 0.0
+
+
+@njit(**FAST)
+def rk4_linearize_smooth(xs, us, p, dt, As, Bs):
+    """``linearize_into`` for RK4 on an arm without Coulomb friction, fused: each RK4 stage's accelerations
+    and their Jacobian from one generated call (the sines and cosines once), the stage Jacobians carried
+    in scalars by the chain rule through y_s = x + c_s dt k_{s-1} (the position rows are the velocity
+    rows of the stage before: no products there), nothing allocated. The same A, B as ``step_jac`` to
+    round-off (tests/_kernels hold them together)."""
+    z = np.empty((4, NX, NZ))  # dk_s/dz of the four stages, reused for every t
+    for t in range(us.shape[0]):
+        u = us[t, 0]
+        x1, x2, x3, x4 = xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3]
+        y1, y2, y3, y4 = x1, x2, x3, x4
+        k1 = k2 = k3 = k4 = 0.0
+        for s in range(4):
+            c = 0.0 if s == 0 else (1.0 if s == 3 else 0.5) * dt
+            if s > 0:
+                y1, y2, y3, y4 = x1 + c * k1, x2 + c * k2, x3 + c * k3, x4 + c * k4
+            r = accel_and_jac_smooth(y1, y2, y3, y4, u, p)
+            k1, k2, k3, k4 = y3, y4, r[0], r[1]
+            for j in range(NZ):
+                # W = dy_s/dz = I + c dk_{s-1}: its rows, column j
+                w1 = (1.0 if j == 0 else 0.0) + (c * z[s - 1, 0, j] if s > 0 else 0.0)
+                w2 = (1.0 if j == 1 else 0.0) + (c * z[s - 1, 1, j] if s > 0 else 0.0)
+                w3 = (1.0 if j == 2 else 0.0) + (c * z[s - 1, 2, j] if s > 0 else 0.0)
+                w4 = (1.0 if j == 3 else 0.0) + (c * z[s - 1, 3, j] if s > 0 else 0.0)
+                z[s, 0, j] = w3
+                z[s, 1, j] = w4
+                du = 1.0 if j == NX else 0.0
+                z[s, 2, j] = r[2] * w1 + r[3] * w2 + r[4] * w3 + r[5] * w4 + r[6] * du
+                z[s, 3, j] = r[7] * w1 + r[8] * w2 + r[9] * w3 + r[10] * w4 + r[11] * du
+        h = dt / 6.0
+        for i in range(NX):
+            for j in range(NZ):
+                v = (1.0 if i == j else 0.0) + h * (z[0, i, j] + 2.0 * z[1, i, j] + 2.0 * z[2, i, j] + z[3, i, j])
+                if j < NX:
+                    As[t, i, j] = v
+                else:
+                    Bs[t, i, 0] = v

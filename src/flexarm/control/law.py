@@ -118,6 +118,8 @@ class NMPCLaw:
     """The feed-forward step lengths its line search tries."""
     upright: np.ndarray
     """(4,) the upright state at rest, in the plan's turn."""
+    first_lower: bool = False
+    """Its line search keeps the first step length that lowers the window's cost (else the best)."""
     limit: float = math.inf
     samples = math.inf
     """The samples a run of it may last: any number."""
@@ -130,11 +132,11 @@ class NMPCLaw:
     @property
     def args(self) -> tuple:
         """(plan_xs, plan_us, plan_K, K_top, interval, stages, Q, R, QT, p, dt, method, u_max, limit, steps,
-        upright), as the compiled loop takes them."""
+        upright, first_lower), as the compiled loop takes them."""
         return (self.plan_xs, self.plan_us, self.plan_K, self.K_top, int(self.interval), int(self.stages), self.Q,
                 float(self.R),
                 self.QT, self.p, float(self.dt), int(self.method), float(self.u_max), float(self.limit), self.steps,
-                self.upright)
+                self.upright, bool(self.first_lower))
 
 
 @dataclass(frozen=True)

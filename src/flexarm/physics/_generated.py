@@ -3,7 +3,8 @@
 Each function takes scalars, the state x1..x4 = (θ1, θ2, θ̇1, θ̇2) first, and
 p = [a, b, c, d, e, f1, f2, h, cf1, cf2, act1, act2]: accel(x, u) returns (θ̈1, θ̈2) with the input
 u [N m] driving the joints by (act1, act2), without Coulomb friction (accel_torques has it);
-accel_jac returns d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_hess writes the
+accel_jac returns d[θ̈1, θ̈2]/d[x1..x4, u] row-major (2×5, 10 values); accel_and_jac_smooth both
+at once (without Coulomb friction); accel_hess writes the
 second derivatives (2×5×5, row-major) into out (50,). accel_torques(x, τ1, τ2) returns (θ̈1, θ̈2)
 under torques on both joints [N m]; inverse_dynamics(x, θ̈1, θ̈2) returns the torques (τ1, τ2) [N m]
 that give those accelerations [rad/s²]; partial_inverse_dynamics(x, θ̈1, τ2) returns (θ̈2, τ1);
@@ -123,6 +124,56 @@ def accel_jac_smooth(x1, x2, x3, x4, u, p):
         w24*(-w20*w3 + w23*w6) + w5*(w14*w6 - w16*w3 - w19*w23 + 2*w21),
         w5*(-w25*w3 + w26*w6),
         w5*(-f2*w3 + w27*w6),
+        w5*(-act1*w6 + act2*w3),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def accel_and_jac_smooth(x1, x2, x3, x4, u, p):
+    """accel and accel_jac_smooth at once (12 values), their common terms (the sines and cosines) computed once: an RK4 stage's linearization needs both."""
+    a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
+    w0 = b**2
+    w1 = cos(x2)
+    w2 = b*w1
+    w3 = a + 2*w2
+    w4 = c*(a - c) + h*w3 - w0*w1**2
+    w5 = 1/w4
+    w6 = c + w2
+    w7 = x1 + x2
+    w8 = e*sin(w7)
+    w9 = x3**2
+    w10 = sin(x2)
+    w11 = b*w10
+    w12 = -act2*u + f2*x4 + w11*w9 + w8
+    w13 = c + h
+    w14 = 2*x3
+    w15 = w14 + x4
+    w16 = w11*x4
+    w17 = -act1*u + d*sin(x1) + f1*x3 - w15*w16 + w8
+    w18 = w12*w6 - w13*w17
+    w19 = -w12*w3 + w17*w6
+    w20 = cos(w7)
+    w21 = e*w20
+    w22 = d*cos(x1) + w21
+    w23 = e*w20 - w15*w2*x4
+    w24 = w2*w9 + w21
+    w25 = w11*w12
+    w26 = (2*b*h*w10 - 2*w0*w1*w10)/w4**2
+    w27 = w11*w14
+    w28 = f1 - 2*w16
+    w29 = -w11*w15 - w16
+    return (
+        w18*w5,
+        w19*w5,
+        w5*(-w13*w22 + w21*w6),
+        w18*w26 + w5*(-w13*w23 + w24*w6 - w25),
+        w5*(-w13*w28 + w27*w6),
+        w5*(f2*w6 - w13*w29),
+        w5*(act1*w13 - act2*w6),
+        w5*(-w21*w3 + w22*w6),
+        w19*w26 + w5*(-w11*w17 + w23*w6 - w24*w3 + 2*w25),
+        w5*(-w27*w3 + w28*w6),
+        w5*(-f2*w3 + w29*w6),
         w5*(-act1*w6 + act2*w3),
     )
 

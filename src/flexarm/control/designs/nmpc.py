@@ -34,6 +34,12 @@ class NMPCDesign:
     """Plan and track a recovery after a surprise (:class:`flexarm.control.recovery.RecoveryNMPC`, its defaults)."""
     interval: int = 1
     """Samples a stage of the window lasts (its shooting grid); 1: a stage a sample."""
+    line_search: str = "best"
+    """'best': the best of the step lengths 1, 0.5, 0.25; 'first': the first that lowers the window's cost."""
+
+    def __post_init__(self):
+        if self.line_search not in ("best", "first"):
+            raise ValueError(f"line_search must be 'best' or 'first', got {self.line_search!r}")
 
     def describe(self) -> dict:
         return asdict(self)
@@ -42,7 +48,9 @@ class NMPCDesign:
 NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 and 10 samples a stage (0.6 s) and
                 # 10 / 20 with longer windows, on the global board's seeds 11, 12, 13; the window's weights are
                 # those chosen at one stage a sample
-                "nmpc-global": NMPCDesign(interval=10),
+                # and its line search, the first step length that lowers the cost (mean 0.7537 against 0.7540 for
+                # the best of three, calls a quarter cheaper), on the same seeds
+                "nmpc-global": NMPCDesign(interval=10, line_search="first"),
                 # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
                 # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
                 # 333, 1, 2; seeds 4 and 5 took no part
@@ -56,7 +64,8 @@ def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
     start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
     return (RecoveryNMPC if design.recovery else SwingUpNMPC)(
         start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon, design.Q, design.R,
-        design.Q_T, PLANTS[preset].torque_limit, name=design.name, interval=design.interval)
+        design.Q_T, PLANTS[preset].torque_limit, name=design.name, interval=design.interval,
+        first_lower=design.line_search == "first")
 
 
 class HandOver(Controller):
