@@ -129,3 +129,14 @@ def test_the_hand_over_law_runs_as_the_calls_sample_by_sample():
     np.testing.assert_allclose(compiled[0], called[0], atol=1e-6)
     np.testing.assert_array_equal(compiled[1], called[1])
     np.testing.assert_array_equal(compiled[2], called[2])
+
+
+def test_an_nmpc_batch_without_a_reference_to_run_along_is_refused(nmpc):
+    from flexarm.sim.loop import run_law_batch
+
+    arrays = PlantArrays.stack([Plant(params=PENDUBOT.params, dt=PENDUBOT.dt, integrator="rk4")])
+    with pytest.raises(ValueError, match="us_ref"):
+        run_law_batch(nmpc.law(), np.zeros((1, 4)), arrays, UP, np.ones(4))
+    c = build("tvlqr-nmpc", "dp-c1.1", 101)
+    with pytest.raises(ValueError, match="102 samples"):
+        run_law_batch(c.law(), np.zeros((1, 4)), arrays, UP, np.ones(4), us_ref=np.zeros((103, 1)))

@@ -1,6 +1,6 @@
 """The batched closed loop, compiled: one run or many (threads sharing the runs) of a gain law, of the
-constrained MPC's law, of the NMPC's or of a hand-over from a gain law to the NMPC on the true plant of :mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches
-to them on the law a controller declares.
+constrained MPC's law, of the NMPC's or of a hand-over from a gain law to the NMPC, on the true plant of
+:mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches to them on the law a controller declares.
 """
 import numpy as np
 from numba import njit, prange
@@ -186,13 +186,14 @@ def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_
 
 
 @njit(cache=True)
-def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
-                 horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, x0, p,
+def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us, plan_K,
+                 K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, x0, p,
                  sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                  xs, us):
     """One closed-loop run of a gain law (:func:`run_gains`' first arguments) along its plan that hands over
     to the NMPC (:func:`run_nmpc`'s) for the rest of the run at the first sample whose measured angles are
-    farther than threshold [rad] from the plan's (wrapped), the NMPC's window then the plan's from there.
+    farther than threshold [rad] from the plan's (wrapped), the NMPC's window then the plan's from there;
+    the gain law's command is clipped to its own cmd_limit, every command to limit_all (the hand-over's).
     Fills xs (T, 4), us (T-1, 1); returns the first diverged sample or -1."""
     T = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
@@ -214,23 +215,22 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, p
         if handed:
             v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
                              method_nom, u_max, steps, first_lower, xw, uw, Kw, w)
-            v = min(max(v, -limit), limit)
         else:
             estimate(y, t, cmd, xhat, p_est, dt_nom, method_nom, alpha, pred, z)
             v = us_plan[t, 0]
             for j in range(4):
                 v += K[t, 0, j] * (z[j] - xs_ref[t, j])
             v = min(max(v, -cmd_limit), cmd_limit)
-        bad = apply_command(v, np.inf, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc,
-                            p, dt, method, substeps, max_speed, rng, tau_prev)
+        bad = apply_command(v, limit_all, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
+                            sig_proc, p, dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
             return bad
     return -1
 
 
 @njit(cache=True, parallel=True)
-def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K, K_top, m,
-                   horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, X0, p,
+def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
+                   plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, X0, p,
                    sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                    goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for a hand-over law (:func:`run_handover`'s arguments): the same runs, the same
@@ -239,8 +239,8 @@ def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold,
     for r in prange(R_):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, plan_xs, plan_us, plan_K,
-                           K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
+        bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
+                           plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
                            first_lower, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                            delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)

@@ -203,8 +203,8 @@ def rk4_linearize_smooth(xs, us, p, dt, As, Bs):
     """``linearize_into`` for RK4 on an arm without Coulomb friction, fused: each RK4 stage's accelerations
     and their Jacobian from one generated call (the sines and cosines once), the stage Jacobians carried
     in scalars by the chain rule through y_s = x + c_s dt k_{s-1} (the position rows are the velocity
-    rows of the stage before: no products there), nothing allocated. The same A, B as ``step_jac`` to
-    round-off (tests/_kernels hold them together)."""
+    rows of the stage before: no products there), one scratch array a call. The same A, B as ``step_jac`` to
+    round-off (tests/model/test_discretize.py holds them together)."""
     z = np.empty((4, NX, NZ))  # dk_s/dz of the four stages, reused for every t
     for t in range(us.shape[0]):
         u = us[t, 0]

@@ -15,6 +15,7 @@ from flexarm.control.designs import GOAL, goal_reference
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
+from flexarm.control.law import CalledController
 from flexarm.sim.loop import run_batch, simulate
 from flexarm.sim.plant import Plant
 from flexarm.sim.sweep import CRITERIA, build_runs
@@ -39,14 +40,22 @@ def run_robustness_v2(board: RobustnessV2, controller, params: ArmParams, torque
     started = time.perf_counter()
     final, stopped, _, times = run_batch(controller, runs.x0, runs.plants, GOAL, eps, reference=goal_reference(N))
     wall = time.perf_counter() - started
-    law = controller.law()
-    if law is not None:  # the law's own cost, as a harness calls it, along its reference
-        times = call_times(controller, dt, law.xs_ref)
+    if controller.law() is not None:  # compiled code has no timer: a harness's calls, on runs of the board
+        times = sampled_call_times(controller, dt, runs, N, eps)
     success = final_success(final, stopped, GOAL, eps)
     return {"scores": score_runs(criterion, value, success), "runs": R, "kernel_time_s": wall,
             "call_times": times,
             "rows": [{"criterion": str(c), "parameter": str(l), "value": float(v), "success": bool(s)}
                      for c, l, v, s in zip(criterion, label, value, success)]}
+
+
+def sampled_call_times(controller, dt: float, runs, N: int, eps) -> np.ndarray:
+    """The time [s] of each call ``tau = c(t, x)`` as another harness makes them, on the board's first run
+    of each criterion, run again sample by sample (the same runs as the batch's: what a law declared to
+    the compiled loop costs where the board takes it, a hand-over's NMPC included)."""
+    first = np.unique(runs.criterion, return_index=True)[1]
+    return run_batch(CalledController(controller, dt), runs.x0[first], runs.plants.select(first), GOAL, eps,
+                     reference=goal_reference(N))[3]
 
 
 def call_times(controller, dt: float, xs) -> np.ndarray:

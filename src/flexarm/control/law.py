@@ -147,6 +147,8 @@ class HandOverLaw:
     gain: GainLaw
     nmpc: NMPCLaw
     threshold: float
+    limit: float = math.inf
+    """The bound on every command [N m] (inf: none); the gain law's own applies before it."""
 
     @property
     def samples(self) -> int:

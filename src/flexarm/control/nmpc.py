@@ -67,7 +67,8 @@ class SwingUpNMPC(Controller):
                        self.u_max, self.p, self.dt, self.method, STEPS, UPRIGHT_STATE, self.first_lower, self.limit)
 
     def _from_plan(self, k: int, n: int):
-        """The plan's window of n stages from sample k (past its end: upright at rest under the top LQR)."""
+        """The plan's window of n one-sample stages from sample k (past its end: upright at rest under the top
+        LQR): the recovery's, whose windows are one stage a sample."""
         xw, uw, Kw = np.empty((n + 1, 4)), np.empty((n, 1)), np.empty((n, 1, 4))
         window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, 1, UPRIGHT_STATE, xw, uw, Kw)
         return xw, uw, Kw

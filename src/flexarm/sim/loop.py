@@ -110,6 +110,9 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArra
     and whether a sample after t = 0 was within eps of goal (R,). A gain or QP law runs along its own
     reference; an NMPC law, which has none, and a hand-over to one along ``us_ref`` (T, 1): the runs last
     it, and an input delay applies it until the controller's commands arrive."""
+    if isinstance(law, (NMPCLaw, HandOverLaw)) and (us_ref is None or len(us_ref) > law.samples):
+        raise ValueError("an NMPC's runs need the inputs of a reference (us_ref) no longer than its law covers "
+                         f"({law.samples} samples)")
     R = X0.shape[0]
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
@@ -122,7 +125,8 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArra
         batch_nmpc(*law.args, np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     else:
         g = law.gain
-        batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, *g.estimator.args, float(law.threshold), *law.nmpc.args,
+        batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, *g.estimator.args, float(law.threshold), float(law.limit),
+                       *law.nmpc.args,
                        np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     return final, stopped, reached
 

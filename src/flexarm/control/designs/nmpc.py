@@ -83,10 +83,13 @@ class HandOver(Controller):
         self.reset()
 
     def law(self) -> HandOverLaw | None:
-        """Both laws, when both are compiled (a gain schedule, and an NMPC with no recovery); else None."""
+        """Both laws, when both are compiled (a gain schedule, and an NMPC with no recovery) on one nominal
+        model (the compiled loop runs the TV-LQR's estimator on the NMPC's); else None."""
         gain, nmpc = self.tvlqr.law(), self.nmpc.law()
-        if isinstance(gain, GainLaw) and isinstance(nmpc, NMPCLaw):
-            return HandOverLaw(gain, nmpc, self.threshold)
+        a, b = self.tvlqr.model, self.nmpc.model
+        same_model = a.dt == b.dt and a.integrator == b.integrator
+        if isinstance(gain, GainLaw) and isinstance(nmpc, NMPCLaw) and same_model:
+            return HandOverLaw(gain, nmpc, self.threshold, self.limit)
         return None
 
     def reset(self) -> None:
