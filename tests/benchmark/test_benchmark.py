@@ -141,7 +141,9 @@ def test_the_cli_writes_the_row_the_scripts_read(tmp_path, capsys):
     assert set(row["criteria"]) == {"model", "velocity_noise", "torque_noise", "torque_response", "delay",
                                     "perturbations"}
     assert "AR-EAPO" in capsys.readouterr().out
-    assert main(["benchmark", "global", "--seed", "1", "--out", str(tmp_path / "g")]) == 2
+    assert main(["benchmark", "global", "--seed", "1", "--out", str(tmp_path / "g")]) == 0
+    assert json.loads((tmp_path / "g" / "row.json").read_text())["seed"] == 1  # the suite's resets, seed 1
+    assert main(["benchmark", "global", "--grid", "3,1,1", "--out", str(tmp_path / "p")]) == 2
     assert main(["benchmark", "performance-v2", "--grid", "3,1,1", "--out", str(tmp_path / "p")]) == 2
     assert main(["benchmark", "performance-v2", "--seed", "3", "--out", str(tmp_path / "p")]) == 2
     assert main(["benchmark", "robustness-v2", "--seed", "-1", "--out", str(tmp_path / "p")]) == 2

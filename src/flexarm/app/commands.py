@@ -392,7 +392,7 @@ def benchmark(s, clock) -> int:
     if s.controller not in CONTROLLERS:
         raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)}")
     check_benchmark_plant(s.preset)
-    board = robustness_board(s.board, s.grid, s.seed, s.strict)
+    board = robustness_board(s.board, s.grid, s.seed if s.board == "robustness-v2" else None, s.strict)
     preset = PLANTS[s.preset]
     with _output_dir(s) as out:
         t0 = time.perf_counter()
@@ -404,7 +404,7 @@ def benchmark(s, clock) -> int:
             print(f"{s.controller} is called once per sample ({board.name}: every run of 5000 samples in "
                   "Python); this takes long, minutes per hundred runs", flush=True)
         with clock.part("for the board"):
-            row, res = board_row(s.board, controller, s.preset, board)
+            row, res = board_row(s.board, controller, s.preset, board, seed=s.seed if s.board == "global" else None)
         criteria, score = row["criteria"], row["score"]
         with clock.part("to write the results"):
             if s.board == "robustness-v2":

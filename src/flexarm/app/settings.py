@@ -202,7 +202,8 @@ class Benchmark(_Settings):
     preset: str = arg("the benchmark plant (see 'flexarm presets')", "dp-c1.1")
     grid: tuple[int, int, int] | None = arg("robustness-v2's grid (default the suite's 21,10,50; its reduced one: "
                                             "7,3,10)", metavar="N_VAR,REPS,N_PERTURBATIONS")
-    seed: int | None = arg("robustness-v2: seed of the noise and of the pulse profiles (default 0)", low=0)
+    seed: int | None = arg("robustness-v2: seed of the noise and of the pulse profiles (default 0); global: the "
+                           "suite's numpy seed of the resets (default 333)", low=0)
     strict: bool = arg("robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)", False)
     compare: bool = arg("print the published leaderboard rows beside", False)
     list: bool = arg("list the board controllers", False)
@@ -213,7 +214,12 @@ class Benchmark(_Settings):
         if self.list:
             return {name: "not read by --list, which prints the board controllers and runs nothing"
                     for name in ("board", "controller", "preset", "grid", "seed", "strict", "compare", "out", "force")}
-        return {}
+        out = {}
+        if self.board not in (None, "robustness-v2"):
+            out.update(dict.fromkeys(("grid", "strict"), f"robustness-v2's, not read by {self.board}"))
+        if self.board == "performance-v2":
+            out["seed"] = "not read by performance-v2, which has no random draws"
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -95,12 +95,14 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
             "trace": trace, "call_times": times}
 
 
-def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | None = None) -> tuple[dict, dict]:
+def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | None = None,
+              seed: int | None = None) -> tuple[dict, dict]:
     """The leaderboard row (board, controller, preset, criteria, score, wall_time_s, and for robustness v2
     its grid, seed, runs and kernel time; for the global board its seed, status and the controller's call times) of
     ``controller`` on the board ``name`` for the plant preset ``preset_name``, and the board's whole result
     (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
-    (the suite's full one if None). ``controller``: a controller of flexarm's protocol, or any object with
+    (the suite's full one if None); ``seed``: the global board's numpy seed of its resets (the suite's 333 if
+    None). ``controller``: a controller of flexarm's protocol, or any object with
     ``reset()`` and ``tau = controller(t, x)`` (see :func:`flexarm.benchmark.controllers.make_controller`)."""
     from flexarm.presets import PLANTS
 
@@ -120,7 +122,7 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
         res = run_performance_v2(controller, params, torque_limit, dt, preset.integrator)
         criteria, score, extra = res["criteria"], res["score"], {"step_time_us": step_time(res["call_times"], dt)}
     elif name == "global":
-        policy = global_policy.GlobalPolicy()
+        policy = global_policy.GlobalPolicy() if seed is None else global_policy.GlobalPolicy(seed=seed)
         res = global_policy.run_global(policy, controller, params, dt, preset.integrator)
         criteria, score = res["criteria"], res["score"]
         extra = {"seed": policy.seed, "status": res["status"], "message": res["message"],
@@ -160,13 +162,14 @@ def board_trace(res: dict, name: str, preset, seconds: float | None = None) -> T
 def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed: int | None = None,
                      strict: bool = False) -> RobustnessV2 | None:
     """Robustness v2's settings for ``board`` (the suite's full grid and seed 0 by default); None for the
-    other boards, which refuse them."""
+    other boards, which refuse a grid and strict (and performance v2 a seed: it has no random draws; the
+    global board's seed is :func:`board_row`'s)."""
     if board == "robustness-v2":
         n, r, k = grid or (21, 10, 50)
         return RobustnessV2(n_var=n, repetitions=r, n_perturbations=k, strict=strict, seed=0 if seed is None else seed)
-    if grid is not None or strict or seed is not None:
-        raise ValueError(f"grid, seed and strict belong to robustness-v2, not {board} (performance-v2 has no random "
-                         "draws; the global board's are the suite's, seed 333)")
+    if grid is not None or strict or (seed is not None and board == "performance-v2"):
+        raise ValueError(f"grid and strict belong to robustness-v2, not {board}; a seed to robustness-v2 and the "
+                         "global board (performance-v2 has no random draws)")
     return None
 
 
@@ -175,8 +178,10 @@ def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int,
     """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
     (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: any object with ``reset()`` and
     ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
-    on the actuated joint), or a flexarm board controller. ``grid`` = (n_var, repetitions, n_perturbations),
-    ``seed`` and ``strict`` set robustness v2 (the suite's full grid by default)."""
+    on the actuated joint), or a flexarm board controller. ``grid`` = (n_var, repetitions, n_perturbations)
+    and ``strict`` set robustness v2 (the suite's full grid by default); ``seed`` its draws (0 by default) or
+    the global board's (the suite's 333)."""
     if board not in BOARDS:
         raise ValueError(f"board {board!r} is not available; expected one of {list(BOARDS)}")
-    return board_row(board, controller, preset, robustness_board(board, grid, seed, strict))[0]
+    spec = robustness_board(board, grid, seed, strict)
+    return board_row(board, controller, preset, spec, seed=seed if board == "global" else None)[0]
