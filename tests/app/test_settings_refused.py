@@ -5,6 +5,7 @@ work."""
 import dataclasses
 import typing
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -87,6 +88,8 @@ def bad_values(field, annotation):
         return st.sampled_from([",".join(["1"] * (n - 1)), ",".join(["1"] * (n + 1)), ",".join(["x"] * n), ""])
     if kind in (int, float):
         out = junk | not_finite | st.just("")
+        if not meta.get("sets"):  # a command's own number: none is no value (a config's may mean no bound)
+            out |= st.just("none")
         if kind is int:
             out |= st.floats(0.01, 0.99).map(lambda f: repr(3 + f))
         if meta.get("low") is not None:
@@ -141,6 +144,12 @@ def test_a_bad_value_for_any_flag_is_refused_before_any_work(data, tmp_path_fact
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert flag_of(field) in err or f"argument {field.name}" in err, err  # named as written (argparse: its dest)
     assert sorted(p.name for p in where.iterdir()) == ["afile", "given.npz"]
+
+
+@pytest.mark.parametrize("name", list(cli.COMMANDS))
+def test_every_commands_help_is_printed(name, capsys):
+    assert cli.main([name, "--help"]) == 0
+    assert f"usage: flexarm {name}" in capsys.readouterr().out
 
 
 def test_every_flag_of_every_command_is_drawn():

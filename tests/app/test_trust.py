@@ -243,6 +243,14 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("plan p1 --set dt=0.001 --set dt=0.002", "dt is given twice"),
     ("benchmark --list --controller foo", "--controller, --out are not read by --list, which prints the board controllers and runs nothing"),
     ("benchmark performance-v2 --list", "--out, BOARD are not read by --list"),
+    ("plan p1 --tol none", "--tol = 'none' is not a valid value"),
+    ("animate --trace {d}/tr/trace.npz --fps none", "--fps = 'none' is no value"),
+    ("simulate --u 1 --u 2", "--u is given twice (1, 2)"),
+    ("benchmark global --seed 99999999999", "--seed must be <= 4294967295, got 99999999999"),
+    ("benchmark global --grid 7,3,10", "--grid is robustness-v2's, not read by global"),
+    ("benchmark performance-v2 --seed 3", "--seed is not read by performance-v2"),
+    ("track mpc --problem p1 --horizon 1000000000", "at most 10000 samples"),
+    ("robustness --quick --criteria model,model", "criteria ['model'] given twice"),
 ]
 
 

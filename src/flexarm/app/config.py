@@ -147,9 +147,9 @@ def apply(config, values: dict, section: str = "", strict: bool = True, path: st
             if not isinstance(value, dict):
                 raise ConfigError(f"{key}{where} is a table of settings, not a value; set e.g. {key}.NAME=VALUE")
             inner = changes.get(key, current)
-            changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict, f"{path}{key}.")
+            changes[key] = apply(inner, value, f"{section}.{key}" if section else key, strict, f"{path}{key}.", written)
             continue
-        changes[key] = coerce(path + key, value, hints[key])  # named as the user wrote it
+        changes[key] = coerce((written or {}).get(path + key, path + key), value, hints[key])  # named as given
     try:
         new = dataclasses.replace(config, **changes)
     except ConfigError:

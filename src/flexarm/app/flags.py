@@ -24,14 +24,14 @@ MISSING = dataclasses.MISSING
 
 
 def arg(help: str, default=None, *, flag: str | None = None, sets: str | None = None, low: float | None = None,
-        above: float | None = None, metavar: str | None = None, group: str | None = None,
+        above: float | None = None, high: float | None = None, metavar: str | None = None, group: str | None = None,
         positional: bool = False, required: bool = False, path: str | None = None):
     """A command's setting, for :func:`add_command`: a dataclass field with its help, its flag (default
     ``--name-with-dashes``), the config setting it sets (``sets``, dotted for nested options, read by
-    :func:`flag_settings`), its valid range (``>= low``, ``> above``), a mutually exclusive ``group``,
+    :func:`flag_settings`), its valid range (``>= low``, ``> above``, ``<= high``), a mutually exclusive ``group``,
     and for a path whether it is read (``path="in"``: it must exist) or written (``"out"``: it must be
     possible to make). A ``default`` of MISSING makes a required positional."""
-    meta = dict(help=help, flag=flag, sets=sets, low=low, above=above, metavar=metavar, group=group,
+    meta = dict(help=help, flag=flag, sets=sets, low=low, above=above, high=high, metavar=metavar, group=group,
                 positional=positional or default is MISSING, required=required, path=path)
     return dataclasses.field(default=default, metadata=meta)
 
@@ -62,7 +62,9 @@ def add_command(sub, name: str, settings: type, func) -> argparse.ArgumentParser
     hints, groups = typing.get_type_hints(settings), {}
     for f in dataclasses.fields(settings):
         m, (kind, _) = f.metadata, _kind(hints[f.name])
-        target = groups.setdefault(m["group"], p.add_mutually_exclusive_group()) if m.get("group") else p
+        if m.get("group") and m["group"] not in groups:
+            groups[m["group"]] = p.add_mutually_exclusive_group()
+        target = groups[m["group"]] if m.get("group") else p
         shown = not (f.default is None or f.default is MISSING or isinstance(f.default, bool) or f.default in ((), ""))
         kw = {"help": m["help"] + (f" (default {f.default})" if shown else "")}
         if typing.get_origin(kind) is typing.Literal:
@@ -76,11 +78,21 @@ def add_command(sub, name: str, settings: type, func) -> argparse.ArgumentParser
             kw.update(action="store_false" if f.default is True else "store_true", default=None)
         elif repeated(hints[f.name]):
             kw.update(action="append", default=None)
-        elif m.get("required"):
-            kw["required"] = True
+        else:
+            kw.update(action=_Once, required=bool(m.get("required")))
         target.add_argument(flag_of(f), dest=f.name, **kw)
     p.set_defaults(func=func, settings=settings)
     return p
+
+
+class _Once(argparse.Action):
+    """A flag's value, refused when the flag is given twice (only one could be honoured)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        before = getattr(namespace, self.dest, None)
+        if before is not None:
+            parser.error(f"{option_string} is given twice ({before}, {values}); give it once")
+        setattr(namespace, self.dest, values)
 
 
 def settings_of(namespace: argparse.Namespace):
@@ -102,6 +114,11 @@ def settings_of(namespace: argparse.Namespace):
         items = raw if isinstance(raw, list) else [raw]
         if any(not v.strip() for v in items):
             raise ConfigError(f"{name} is empty; give it a value or leave it out")
+        if raw.strip().lower() == "none" if isinstance(raw, str) else False:
+            if not f.metadata.get("sets"):
+                raise ConfigError(f"{name} = {raw!r} is no value; leave {name} out for its default")
+            values[f.name] = "none"  # the config's setting says whether none means anything (no bound)
+            continue
         if isinstance(raw, list):
             try:
                 parse_assignments(raw)  # each KEY=VALUE, no key twice
@@ -129,11 +146,13 @@ def check_path(f: dataclasses.Field, value) -> None:
 
 def check_range(f: dataclasses.Field, value) -> None:
     """Refuse a number out of the range that field ``f``'s metadata declares."""
-    low, above = f.metadata.get("low"), f.metadata.get("above")
+    low, above, high = f.metadata.get("low"), f.metadata.get("above"), f.metadata.get("high")
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return
     if low is not None and not value >= low:
         raise ConfigError(f"{flag_of(f)} must be >= {low:g}, got {value!r}")
+    if high is not None and not value <= high:
+        raise ConfigError(f"{flag_of(f)} must be <= {high}, got {value!r}")
     if above is not None and not (value > above and math.isfinite(value)):
         raise ConfigError(f"{flag_of(f)} must be a finite number > {above:g}, got {value!r}")
 

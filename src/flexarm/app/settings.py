@@ -203,9 +203,9 @@ class Benchmark(_Settings):
     grid: tuple[int, int, int] | None = arg("robustness-v2's grid (default the suite's 21,10,50; its reduced one: "
                                             "7,3,10)", metavar="N_VAR,REPS,N_PERTURBATIONS")
     seed: int | None = arg("robustness-v2: seed of the noise and of the pulse profiles (default 0); global: the "
-                           "suite's numpy seed of the resets (default 333)", low=0)
+                           "suite's numpy seed of the resets (default 333)", low=0, high=2**32 - 1)
     strict: bool = arg("robustness-v2 with the joint-2 pulses applied (flexarm's variant, not the suite's)", False)
-    compare: bool = arg("print the published leaderboard rows beside", False)
+    compare: bool = arg("print the published leaderboard rows beside flexarm's", False)
     list: bool = arg("list the board controllers", False)
     out: str = arg("output directory", "benchmark", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files", False)

@@ -35,6 +35,8 @@ from flexarm._kernels.mpc import (condense_window, free_response_gains, mpc_gain
                                   mpc_rti_step, qp_mpc_step, qp_work)
 
 SOLVERS = get_args(MPCSolver)
+MAX_HORIZON = 10_000
+"""The longest window an MPC accepts [samples] (20 s at 2 ms; a billion asked for 30 GB)."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +81,9 @@ class MPCOptions:
         return MPC_CLASSES[self.solver].compiled and not self.relinearize
 
     def __post_init__(self):
-        if int(self.horizon) != self.horizon or self.horizon < 1:
-            raise ValueError(f"MPCOptions.horizon must be a positive integer, got {self.horizon!r}")
+        if int(self.horizon) != self.horizon or not 1 <= self.horizon <= MAX_HORIZON:
+            raise ValueError(f"MPCOptions.horizon must be a positive integer of at most {MAX_HORIZON} samples (its "
+                             f"window's matrices grow with it), got {self.horizon!r}")
         if self.terminal not in get_args(Terminal):
             raise ValueError(f"MPCOptions.terminal must be 'tvlqr' or 'Q_T', got {self.terminal!r}")
         if self.solver not in SOLVERS:

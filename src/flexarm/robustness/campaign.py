@@ -104,6 +104,9 @@ class RobustnessConfig:
         bad = sorted(set(self.controllers) - set(CONTROLLERS) - set(CROSS_CHECKS))
         if bad:
             raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}")
+        twice = sorted({c for c in self.criteria if self.criteria.count(c) > 1})
+        if twice:
+            raise ValueError(f"criteria {twice} given twice; give each once")
         bad = sorted(set(self.criteria) - set(CRITERIA) - {"region"})
         if bad:
             renamed = [f"{b} is now {RENAMED_CRITERIA[b]}" for b in bad if b in RENAMED_CRITERIA]
