@@ -251,6 +251,8 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("benchmark performance-v2 --seed 3", "--seed is not read by performance-v2"),
     ("track mpc --problem p1 --horizon 1000000000", "at most 10000 samples"),
     ("robustness --quick --criteria model,model", "criteria ['model'] given twice"),
+    ("equilibria --theta1 -inf", "--theta1 = '-inf' is not a finite number"),
+    ("track tvlqr --problem p1 --noise -1,0,0,0", "measurement_noise must be 4 standard deviations >= 0"),
 ]
 
 

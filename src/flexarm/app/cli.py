@@ -74,10 +74,11 @@ def _terminated(signum, frame):
 
 def _join_negative_values(argv: list[str]) -> list[str]:
     """``--x0 -0.5,0.5,0,0`` as ``--x0=-0.5,0.5,0,0``: argparse would take a value that starts with a
-    minus sign for an option (no flexarm option starts with a digit, so this is never ambiguous)."""
+    minus sign for an option (no flexarm option starts with a digit, inf or nan, so this is never
+    ambiguous; ``-inf`` is then refused as the number it is not)."""
     out: list[str] = []
     for arg in argv:
-        if out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"-\.?\d", arg):
+        if out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"-(\.?\d|inf|nan)", arg):
             out[-1] = f"{out[-1]}={arg}"
         else:
             out.append(arg)

@@ -119,6 +119,9 @@ class TrackConfig:
                              "problem solved here (for the true plant, use mismatch)")
         if len(self.delta) != 4:
             raise ValueError(f"delta must have 4 values, got {self.delta!r}")
+        for name in ("process_noise", "measurement_noise"):  # here, before a plan is solved for the run
+            if len(getattr(self, name)) != 4 or min(getattr(self, name)) < 0:
+                raise ValueError(f"{name} must be 4 standard deviations >= 0, got {getattr(self, name)!r}")
         if any(m.partition("=")[0].strip() == "actuated" for m in self.mismatch):
             raise ValueError("the actuated joint is the arm's design, not a parameter the true plant may mismatch")
         ArmParams().with_overrides(list(self.mismatch))  # names, numbers, none twice: refused here, before any run
