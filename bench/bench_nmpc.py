@@ -12,10 +12,10 @@ import dataclasses
 import os
 import subprocess
 import sys
-import time
 
 import numpy as np
 
+from flexarm.benchmark.boards import call_times
 from flexarm.benchmark.global_policy import GlobalPolicy, run_global
 from flexarm.control.designs.margin import DESIGNS, build
 from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc
@@ -32,17 +32,6 @@ def controllers():
             build_nmpc(today, PRESET, 30001, start=start),
             f"{today.horizon} stages of 1 sample": build_nmpc(dataclasses.replace(today, interval=1), PRESET, 30001,
                                                               start=start)}
-
-
-def replay(c, xs, dt):
-    """Each call's time [s] along the states xs, after a reset."""
-    c.reset()
-    out = np.empty(len(xs) - 1)
-    for k in range(len(xs) - 1):
-        t0 = time.perf_counter()
-        c(k * dt, xs[k])
-        out[k] = time.perf_counter() - t0
-    return out
 
 
 def row(times) -> str:
@@ -65,7 +54,7 @@ def main():
             print("with one CPU-bound process beside" if beside else "idle")
             for label, c in cs.items():
                 for r in range(runs):
-                    print(f"  {label:<24} run {r + 1}: {row(replay(c, states, pr.dt))}")
+                    print(f"  {label:<24} run {r + 1}: {row(call_times(c, pr.dt, states))}")
         finally:
             if hog is not None:
                 hog.kill()

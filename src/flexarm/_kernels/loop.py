@@ -33,6 +33,17 @@ def apply_command(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, s
 
 
 @njit(cache=True)
+def gain_command(y, t, cmd, xhat, z, xs_ref, us_ref, K, p_nom, dt, method, alpha, pred):
+    """A gain law's command at sample t, before its clip: ū_t + K_t (x̂_t − x̄_t), x̂ the estimate of y
+    (:func:`flexarm._kernels.estimator.estimate`, into z) from the commands so far (cmd)."""
+    estimate(y, t, cmd, xhat, p_nom, dt, method, alpha, pred, z)
+    v = us_ref[t, 0]
+    for j in range(4):
+        v += K[t, 0, j] * (z[j] - xs_ref[t, j])
+    return v
+
+
+@njit(cache=True)
 def record_run(r, xs, bad, goal, eps, final, diverged_at, reached):
     """Run r's outputs of a batch: its first diverged (or stopped) sample, last state, and whether a
     sample after t = 0 was within eps of goal."""
@@ -56,10 +67,7 @@ def run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas,
     xs[0] = x0
     for t in range(N):
         measure(xs, t, mdelay, sig_meas, rng, y)
-        estimate(y, t, cmd, xhat, p_nom, dt, method, alpha, pred, z)
-        v = us_ref[t, 0]
-        for j in range(4):
-            v += K[t, 0, j] * (z[j] - xs_ref[t, j])
+        v = gain_command(y, t, cmd, xhat, z, xs_ref, us_ref, K, p_nom, dt, method, alpha, pred)
         bad = apply_command(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
                      dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
@@ -216,10 +224,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
             v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
                              method_nom, u_max, steps, first_lower, xw, uw, Kw, w)
         else:
-            estimate(y, t, cmd, xhat, p_est, dt_nom, method_nom, alpha, pred, z)
-            v = us_plan[t, 0]
-            for j in range(4):
-                v += K[t, 0, j] * (z[j] - xs_ref[t, j])
+            v = gain_command(y, t, cmd, xhat, z, xs_ref, us_plan, K, p_est, dt_nom, method_nom, alpha, pred)
             v = min(max(v, -cmd_limit), cmd_limit)
         bad = apply_command(v, limit_all, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
                             sig_proc, p, dt, method, substeps, max_speed, rng, tau_prev)

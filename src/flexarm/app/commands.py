@@ -218,13 +218,14 @@ def track(s, clock) -> int:
     return 0 if trace.ok else 1
 
 
-def _step_times(s: dict) -> str:
+def _step_times(summary: dict) -> str:
     """A run's controller time per step, in words: a compiled gain schedule's is the run's mean, not timed
     call by call."""
-    budget = f"(budget {s['step_budget_s'] * 1e6:.0f} µs)"
-    if s["solve_time_kind"] == "amortized":
-        return f"step time {s['step_time_median_s'] * 1e6:.1f} µs a step, amortized over one compiled run {budget}"
-    return f"step time median {s['step_time_median_s'] * 1e6:.1f} µs / p99 {s['step_time_p99_s'] * 1e6:.1f} µs {budget}"
+    budget = f"(budget {summary['step_budget_s'] * 1e6:.0f} µs)"
+    median = summary["step_time_median_s"] * 1e6
+    if summary["solve_time_kind"] == "amortized":
+        return f"step time {median:.1f} µs a step, amortized over one compiled run {budget}"
+    return f"step time median {median:.1f} µs / p99 {summary['step_time_p99_s'] * 1e6:.1f} µs {budget}"
 
 
 def _track(cfg, clock):

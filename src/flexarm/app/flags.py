@@ -107,14 +107,14 @@ def settings_of(namespace: argparse.Namespace):
     cls, hints, values = namespace.settings, typing.get_type_hints(namespace.settings), {}
     for f in dataclasses.fields(cls):
         raw, name = getattr(namespace, f.name), flag_of(f)
-        if raw is None or isinstance(raw, bool):
-            if raw is not None:
-                values[f.name] = raw
+        if raw is None:
             continue
-        items = raw if isinstance(raw, list) else [raw]
-        if any(not v.strip() for v in items):
+        if isinstance(raw, bool):  # a switch
+            values[f.name] = raw
+            continue
+        if any(not v.strip() for v in (raw if isinstance(raw, list) else [raw])):
             raise ConfigError(f"{name} is empty; give it a value or leave it out")
-        if raw.strip().lower() == "none" if isinstance(raw, str) else False:
+        if isinstance(raw, str) and raw.strip().lower() == "none":
             if not f.metadata.get("sets"):
                 raise ConfigError(f"{name} = {raw!r} is no value; leave {name} out for its default")
             values[f.name] = "none"  # the config's setting says whether none means anything (no bound)

@@ -125,11 +125,6 @@ class NMPCLaw:
     """The samples a run of it may last: any number."""
 
     @property
-    def xs_ref(self) -> np.ndarray:
-        """The states of the plan it is warm-started along: what a replay of its calls follows."""
-        return self.plan_xs
-
-    @property
     def args(self) -> tuple:
         """(plan_xs, plan_us, plan_K, K_top, interval, stages, Q, R, QT, p, dt, method, u_max, limit, steps,
         upright, first_lower), as the compiled loop takes them."""
@@ -154,11 +149,6 @@ class HandOverLaw:
     def samples(self) -> int:
         """The samples a run of it may last: the gain law's."""
         return self.gain.samples
-
-    @property
-    def xs_ref(self) -> np.ndarray:
-        """The gain law's plan: what a replay of its calls follows."""
-        return self.gain.xs_ref
 
 
 Law = GainLaw | QPLaw | NMPCLaw | HandOverLaw
