@@ -1,37 +1,177 @@
-"""One call of the swing-up NMPC, as a harness makes them, along the states of a global-board run: its
-shooting grid of 30 stages of 10 samples (``nmpc-global``) beside one stage a sample (300 stages, its grid
-before), idle and with one CPU-bound process beside it.
+"""The swing-up NMPC's call beside a tight C of the same work (reference/nmpc_rti.c), and its call times as a
+harness sees them.
 
-Run: python bench/bench_nmpc.py [--runs 3]
-Each run replays the 30 000 states of the global board (seed 333) through ``make_controller(...)(t, x)``
-and prints the median, p99 and largest call [µs], and how many calls exceed the 2 ms sample. The compiled
-loop has no timer of its own: what a call costs inside it is no more than this.
+Run: python bench/bench_nmpc.py [--runs 3] [--calls 6000]
+
+Both sides replay the states of a global-board run (seed 333) in order, each call one real-time iteration on
+the window (rollout, RK4 Jacobians, box-constrained Riccati step, line search, shift), from a reset: flexarm's
+compiled call (``nmpc_control``) in a compiled loop, the C one in a C loop, timed as a whole and interleaved
+so that the machine's noise slows both alike. The C built with -ffp-contract=off must give the same torques
+to the last bit (the same arithmetic); the -O3 and -ffast-math builds are timed, and the ratio is taken
+against the faster. Two grids: ``nmpc-global``'s 30 stages of 10 samples and 300 stages of one sample (its
+grid before). Then the RK4 linearization alone, per stage, and the per-call times through
+``make_controller(...)(t, x)`` (p50, p99, max, calls over the 2 ms sample), idle and with one CPU-bound
+process beside it.
 """
 import argparse
+import ctypes
 import dataclasses
 import os
+import statistics
 import subprocess
 import sys
+import tempfile
+import time
+from pathlib import Path
 
 import numpy as np
+from numba import njit
 
-from flexarm.benchmark.boards import call_times
-from flexarm.benchmark.global_policy import GlobalPolicy, run_global
-from flexarm.control.designs.margin import DESIGNS, build
-from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc
-from flexarm.presets import PLANTS
+sys.path.insert(0, str(Path(__file__).parent))
+import creference  # noqa: E402
+from creference import pointer  # noqa: E402
+
+from flexarm._kernels.layout import RK4  # noqa: E402
+from flexarm._kernels.nmpc import nmpc_control  # noqa: E402
+from flexarm._kernels.trajectories import rk4_linearize_smooth  # noqa: E402
+from flexarm.benchmark.boards import call_times  # noqa: E402
+from flexarm.benchmark.global_policy import GlobalPolicy, run_global  # noqa: E402
+from flexarm.control.designs.margin import DESIGNS, build  # noqa: E402
+from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc  # noqa: E402
+from flexarm.control.nmpc import STEPS, UPRIGHT_STATE  # noqa: E402
+from flexarm.presets import PLANTS  # noqa: E402
 
 PRESET = "dp-c1.1"
+SOURCE = "nmpc_rti.c"
+_D, _P = ctypes.c_double, ctypes.c_void_p
+
+
+class _NMPC(ctypes.Structure):
+    """nmpc_t of reference/nmpc_rti.c."""
+    _fields_ = ([(n, ctypes.c_int) for n in ("N", "m", "T", "n_steps", "first_lower", "first")]
+                + [(n, _D) for n in ("dt", "u_max", "R")]
+                + [(n, _P) for n in ("p", "Q", "QT", "plan_xs", "plan_us", "plan_K", "K_top", "upright", "steps",
+                                     "xw", "uw", "Kw", "xa", "ua", "xb", "ub", "K", "sig", "A", "B")])
+
+
+class CNMPC:
+    """The C reference of one SwingUpNMPC (its numbers, its own window and work arrays)."""
+
+    def __init__(self, lib, c):
+        if c.method != RK4 or c.p[8] != 0.0 or c.p[9] != 0.0:
+            raise ValueError("the C reference is written for RK4 on an arm without Coulomb friction")
+        N = c.N
+        self.lib, self.arrays = lib, {
+            "p": c.p, "Q": c.Q, "QT": c.QT, "plan_xs": c.plan_xs, "plan_us": np.ascontiguousarray(c.plan_us[:, 0]),
+            "plan_K": np.ascontiguousarray(c.plan_K[:, 0, :]), "K_top": c.K_top, "upright": UPRIGHT_STATE,
+            "steps": STEPS, "xw": np.empty((N + 1, 4)), "uw": np.empty(N), "Kw": np.empty((N, 4)),
+            "xa": np.empty((N + 1, 4)), "ua": np.empty(N), "xb": np.empty((N + 1, 4)), "ub": np.empty(N),
+            "K": np.empty((N, 4)), "sig": np.empty(N), "A": np.empty((N, 4, 4)), "B": np.empty((N, 4))}
+        self.s = _NMPC(N=N, m=c.m, T=c.plan_K.shape[0], n_steps=len(STEPS), first_lower=int(c.first_lower), first=1,
+                       dt=c.dt * c.m, u_max=c.u_max, R=c.R,
+                       **{k: pointer(np.ascontiguousarray(v)) for k, v in self.arrays.items()})
+        lib.fx_nmpc_replay.restype = None
+
+    def replay(self, ys, out):
+        self.lib.fx_nmpc_replay(ctypes.byref(self.s), len(ys), pointer(ys), pointer(out))
+
+
+@njit
+def _replay(ys, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
+            first_lower, xw, uw, Kw, w, out):
+    for i in range(ys.shape[0]):
+        out[i] = nmpc_control(ys[i], first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method,
+                              u_max, steps, first_lower, xw, uw, Kw, w)
+
+
+def replay(c, ys, out):
+    """flexarm's compiled call over the states ys in order, from a reset, in a compiled loop."""
+    c.reset()
+    _replay(ys, c._first, c.plan_xs, c.plan_us, c.plan_K, c.K_top, c.m, UPRIGHT_STATE, c.Q, c.R, c.QT, c.p, c.dt,
+            c.method, c.u_max, STEPS, c.first_lower, c.xw, c.uw, c.Kw, c._work, out)
 
 
 def controllers():
-    """{label: the NMPC} at today's grid and at one stage a sample, on the benchmark pendubot."""
+    """{label: the NMPC} at the shipped grid and at one stage a sample, on the benchmark pendubot."""
     start = build(DESIGNS["tvlqr-robust"], PRESET, 30001)
-    today = NMPC_DESIGNS["nmpc-global"]
-    return {f"{today.horizon // today.interval} stages of {today.interval} samples":
-            build_nmpc(today, PRESET, 30001, start=start),
-            f"{today.horizon} stages of 1 sample": build_nmpc(dataclasses.replace(today, interval=1), PRESET, 30001,
-                                                              start=start)}
+    shipped = NMPC_DESIGNS["nmpc-global"]
+    return {f"nmpc-global, {shipped.horizon // shipped.interval} stages of {shipped.interval} samples":
+            build_nmpc(shipped, PRESET, 30001, start=start),
+            f"{shipped.horizon} stages of 1 sample": build_nmpc(dataclasses.replace(shipped, interval=1), PRESET,
+                                                               30001, start=start)}
+
+
+def paired(fa, fb, runs):
+    """Medians [s] of fa and fb over ``runs`` interleaved pairs, after one warm pair."""
+    fa(), fb()
+    ta, tb = [], []
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        fa()
+        t1 = time.perf_counter()
+        fb()
+        ta.append(t1 - t0)
+        tb.append(time.perf_counter() - t1)
+    return statistics.median(ta), statistics.median(tb)
+
+
+def c_rows(cs, states, runs):
+    """The per-call rows against the C builds, and the linearization rows; prints the checks."""
+    with tempfile.TemporaryDirectory() as tmp:
+        same, how = creference.build(SOURCE, tmp, creference.SAME_ARITHMETIC)
+        if same is None:
+            print(how)
+            return
+        timed = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
+        print("C references: " + "; ".join(how for _, how in [(None, how)] + list(timed.values())))
+        print(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{k:>15}" for k in timed) + " | ratio to the faster")
+        for label, c in cs.items():
+            ys = states
+            fx, cref = np.empty(len(ys)), np.empty(len(ys))
+            replay(c, ys, fx)
+            CNMPC(same, c).replay(ys, cref)
+            diff = np.abs(fx - cref).max()
+            if diff != 0.0:
+                raise ValueError(f"{label}: the C of the same arithmetic differs from flexarm by {diff:.1e} N m")
+            cols = []
+            for _, (lib, _) in timed.items():
+                ref = CNMPC(lib, c)
+                ta, tb = paired(lambda: replay(c, ys, fx), lambda: ref.replay(ys, cref), runs)
+                cols.append((ta, tb, np.abs(fx - cref).max()))
+            fx_us = statistics.median(ta for ta, _, _ in cols) / len(ys) * 1e6
+            best = min(tb for _, tb, _ in cols) / len(ys) * 1e6
+            print(f"{'one call, ' + label:<56} | {fx_us:>6.1f} µs | "
+                  + " | ".join(f"{tb / len(ys) * 1e6:>6.1f} µs {d:5.0e}" for _, tb, d in cols)
+                  + f" | {fx_us / best:.2f}×")
+        print("  (µs: the mean call over the run's states; beside each C its largest torque difference [N m]; the "
+              "-ffp-contract=off build gave flexarm's torques to the bit)")
+        for label, c in cs.items():
+            N, dt = c.N, c.dt * c.m
+            xs, us = c.xw.copy(), np.ascontiguousarray(c.uw)
+            A, B = np.empty((N, 4, 4)), np.empty((N, 4, 1))
+            Ac, Bc = np.empty((N, 4, 4)), np.empty((N, 4))
+            reps = max(1, 30000 // N)
+
+            def fx_lin():
+                for _ in range(reps):
+                    rk4_linearize_smooth(xs, us, c.p, dt, A, B)
+
+            cols = []
+            for _, (lib, _) in timed.items():
+                lin = lib.fx_rk4_linearize
+                args = (pointer(c.p), _D(dt), N, pointer(xs), pointer(np.ascontiguousarray(us[:, 0])), pointer(Ac),
+                        pointer(Bc))
+
+                def c_lin(lin=lin, args=args):
+                    for _ in range(reps):
+                        lin(*args)
+
+                ta, tb = paired(fx_lin, c_lin, runs)
+                cols.append((ta, tb))
+            fx_ns = statistics.median(ta for ta, _ in cols) / (reps * N) * 1e9
+            best = min(tb for _, tb in cols) / (reps * N) * 1e9
+            print(f"{'RK4 linearization, per stage, ' + label:<56} | {fx_ns:>6.0f} ns | "
+                  + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for _, tb in cols) + f" | {fx_ns / best:.2f}×")
 
 
 def row(times) -> str:
@@ -42,19 +182,22 @@ def row(times) -> str:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3)
-    runs = ap.parse_args().runs
+    ap.add_argument("--runs", type=int, default=3, help="interleaved runs of each comparison (default 3)")
+    ap.add_argument("--calls", type=int, default=6000, help="states of the run replayed against C (default 6000)")
+    args = ap.parse_args()
     pr = PLANTS[PRESET]
     cs = controllers()
     states = run_global(GlobalPolicy(), next(iter(cs.values())), pr.params, pr.dt, pr.integrator)["xs"]
-    print(f"load {os.getloadavg()[0]:.2f}; {len(states) - 1} calls a run")
+    print(f"load {os.getloadavg()[0]:.2f}; {len(states) - 1} calls a global-board run")
+    c_rows(cs, np.ascontiguousarray(states[: args.calls]), args.runs)
+    print("per call through make_controller(...)(t, x), the whole run's states:")
     for beside in (False, True):
         hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if beside else None
         try:
             print("with one CPU-bound process beside" if beside else "idle")
             for label, c in cs.items():
-                for r in range(runs):
-                    print(f"  {label:<24} run {r + 1}: {row(call_times(c, pr.dt, states))}")
+                for r in range(args.runs):
+                    print(f"  {label:<40} run {r + 1}: {row(call_times(c, pr.dt, states))}")
         finally:
             if hog is not None:
                 hog.kill()

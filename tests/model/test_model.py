@@ -89,7 +89,8 @@ def test_kinematics_hanging_and_upright(arm):
 
 @pytest.mark.slow  # sympy regenerates every expression: half a minute
 def test_generated_derivatives_are_up_to_date():
-    """Regenerating from the symbolic model reproduces the committed file exactly."""
+    """Regenerating from the symbolic model reproduces the committed files exactly (the kernels' and the C
+    references')."""
     import importlib.util
     from pathlib import Path
 
@@ -97,4 +98,6 @@ def test_generated_derivatives_are_up_to_date():
     spec = importlib.util.spec_from_file_location("gen", root / "tools" / "generate_derivatives.py")
     gen = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(gen)
-    assert gen.main() == (root / "src" / "flexarm" / "physics" / "_generated.py").read_text()
+    python, c = gen.main()
+    assert python == (root / "src" / "flexarm" / "physics" / "_generated.py").read_text()
+    assert c == (root / "bench" / "reference" / "arm_generated.h").read_text()
