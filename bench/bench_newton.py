@@ -4,8 +4,8 @@ loop, and CasADi's IPOPT on the full NLP (all x_t, u_t as variables, the Euler d
 Run: pip install -e '.[bench]' && python bench/bench_newton.py   (``--c-only``: the C comparison alone)
 
 First the table of issue #14: flexarm against ``reference/newton_p1.c`` (built here with the system's
-``cc -O3 -march=native`` when there is one, skipped with a line saying so otherwise), which must reach the
-same optimal cost; the work split into its passes, one whole direction, the whole solve and
+``cc -O3 -march=native``, with and without ``-ffast-math``, when there is one, skipped with a line saying so
+otherwise; each ratio is to the faster build), which must reach the same optimal cost; the work split into its passes, one whole direction, the whole solve and
 ``solve_plan(P1)``, medians of many repetitions, the two sides interleaved so that their ratio holds on
 a noisy machine. :func:`c_reference_rows` returns that table for other scripts. Then iterations, final
 cost and wall time for the other solvers, flexarm's time per kernel, and the compile time (a fresh cache
@@ -20,46 +20,33 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import ctypes  # noqa: E402
 import dataclasses  # noqa: E402
-import shutil
-import statistics
-import subprocess
-import sys
-import tempfile
-import time
-from pathlib import Path
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
+import creference  # noqa: E402
 from baseline_numpy import NumpyArm, newton as numpy_newton  # noqa: E402
+from creference import pointer  # noqa: E402
 
 from flexarm import _kernels as K  # noqa: E402
-from flexarm.ocp.plans import build_problem, solve_plan# noqa: E402
-from flexarm.ocp.plans import P1# noqa: E402
+from flexarm._kernels.riccati import newton_backward, newton_forward  # noqa: E402
+from flexarm.ocp.plans import P1, build_problem, solve_plan  # noqa: E402
 from flexarm.ocp.lq import solve_lq  # noqa: E402
 from flexarm.ocp.newton import _Damping, _direction, _Workspace, solve_newton, trial_cost  # noqa: E402
 
-REFERENCE_C = Path(__file__).parent / "reference" / "newton_p1.c"
+SOURCE = "newton_p1.c"
 PLAIN = dataclasses.replace(P1.newton, keep_iterates=False, armijo_curve_points=0)
 """P1's Newton options as ``solve_plan(P1)`` runs them (no figure data)."""
 
 
 class _Arm(ctypes.Structure):
     _fields_ = [(name, ctypes.c_double) for name in ("a", "b", "c", "d", "e", "f1", "f2", "dt")]
-
-
-def build_reference(workdir: str) -> tuple[ctypes.CDLL | None, str]:
-    """Compile ``reference/newton_p1.c`` into a shared library in ``workdir`` with ``$CC`` or ``cc``:
-    (the library, how it was built), or (None, why not)."""
-    cc = os.environ.get("CC") or shutil.which("cc")
-    if cc is None:
-        return None, "no C compiler (cc) on PATH: the C reference rows are skipped"
-    lib = Path(workdir) / "newton_p1.so"
-    cmd = [cc, "-O3", "-march=native", "-shared", "-fPIC", "-o", str(lib), str(REFERENCE_C), "-lm"]
-    done = subprocess.run(cmd, capture_output=True, text=True)
-    if done.returncode != 0:
-        return None, f"{' '.join(cmd)} failed, the C reference rows are skipped:\n{done.stderr.strip()}"
-    return ctypes.CDLL(str(lib)), " ".join(["cc" if cc == shutil.which("cc") else cc] + cmd[1:5])
 
 
 class CReference:
@@ -76,53 +63,48 @@ class CReference:
         self.xr, self.ur = c(ref.xs), c(ref.us[:, 0])
         self.Q, self.QT = c(problem.cost.Q), c(problem.cost.Q_T)
         self.R = float(problem.cost.R[0, 0])
-        self.A, self.B, self.q, self.r = np.empty((N, 4, 4)), np.empty((N, 4)), np.empty((N, 4)), np.empty(N)
+        self.J, self.q, self.r = np.empty((N, 10)), np.empty((N, 4)), np.empty(N)
         self.qT, self.K, self.sig = np.empty(4), np.empty((N, 4)), np.empty(N)
         self.xs_new, self.us_new = np.empty((T, 4)), np.empty(N)
-        for name, res in (("fx_linearize", None), ("fx_backward", ctypes.c_int), ("fx_forward", ctypes.c_double),
+        for name, res in (("fx_backward", ctypes.c_int), ("fx_forward", ctypes.c_double),
                           ("fx_rollout", ctypes.c_double), ("fx_solve", ctypes.c_int)):
             getattr(lib, name).restype = res
-
-    @staticmethod
-    def _p(a):
-        return a.ctypes.data_as(ctypes.c_void_p)
 
     def solve(self, tol=PLAIN.tol, max_iter=PLAIN.max_iter):
         """The whole solve: (directions, costs per direction, xs (T, 4), us (T-1,)); directions < 0: failed."""
         xs, us, costs = np.empty((self.T, 4)), np.empty(self.N), np.empty(max_iter)
-        a = PLAIN.armijo
-        n = self.lib.fx_solve(ctypes.byref(self.arm), self.T, self._p(self.xr), self._p(self.ur), self._p(self.Q),
-                              ctypes.c_double(self.R), self._p(self.QT), ctypes.c_double(tol), ctypes.c_double(a.beta),
-                              ctypes.c_double(a.c), max_iter, a.max_trials, self._p(xs), self._p(us), self._p(costs))
+        a, p = PLAIN.armijo, pointer
+        n = self.lib.fx_solve(ctypes.byref(self.arm), self.T, p(self.xr), p(self.ur), p(self.Q), ctypes.c_double(self.R),
+                              p(self.QT), ctypes.c_double(tol), ctypes.c_double(a.beta), ctypes.c_double(a.c), max_iter,
+                              a.max_trials, p(xs), p(us), p(costs))
         return n, costs[: abs(n)], xs, us
 
-    def linearize(self, xs, us):
-        self.lib.fx_linearize(ctypes.byref(self.arm), self.N, self._p(xs), self._p(us), self._p(self.xr),
-                              self._p(self.ur), self._p(self.Q), ctypes.c_double(self.R), self._p(self.QT),
-                              self._p(self.A), self._p(self.B), self._p(self.q), self._p(self.r), self._p(self.qT))
-
-    def backward(self):
-        """The Riccati sweep and the forward pass: (Σ Δu², slope)."""
-        p = self._p
-        bad = self.lib.fx_backward(self.N, p(self.A), p(self.B), p(self.Q), ctypes.c_double(self.R), p(self.QT),
-                                   p(self.q), p(self.r), p(self.qT), p(self.K), p(self.sig))
+    def backward(self, xs, us):
+        """The backward pass with the linearization and the cost gradients in it."""
+        p = pointer
+        bad = self.lib.fx_backward(ctypes.byref(self.arm), self.N, p(xs), p(us), p(self.xr), p(self.ur), p(self.Q),
+                                   ctypes.c_double(self.R), p(self.QT), p(self.J), p(self.q), p(self.r), p(self.qT),
+                                   p(self.K), p(self.sig))
         if bad >= 0:
             raise ValueError(f"C reference: Q_uu not positive at stage {bad}")
-        slope = ctypes.c_double()
-        descent = self.lib.fx_forward(self.N, p(self.A), p(self.B), p(self.K), p(self.sig), p(self.q), p(self.r),
-                                      p(self.qT), ctypes.byref(slope))
+
+    def forward(self):
+        """The policy's forward pass: (Σ Δu², slope)."""
+        p, slope = pointer, ctypes.c_double()
+        descent = self.lib.fx_forward(self.N, ctypes.c_double(self.arm.dt), p(self.J), p(self.K), p(self.sig),
+                                      p(self.q), p(self.r), p(self.qT), ctypes.byref(slope))
         return descent, slope.value
 
     def rollout(self, xs, us, gamma):
-        p = self._p
+        p = pointer
         return self.lib.fx_rollout(ctypes.byref(self.arm), self.N, p(xs), p(us), p(self.K), p(self.sig),
                                    ctypes.c_double(gamma), p(self.xr), p(self.ur), p(self.Q), ctypes.c_double(self.R),
                                    p(self.QT), p(self.xs_new), p(self.us_new))
 
     def direction(self, xs, us):
         """One Newton direction with one Armijo trial, as the solve does it."""
-        self.linearize(xs, us)
-        self.backward()
+        self.backward(xs, us)
+        self.forward()
         return self.rollout(xs, us, 1.0)
 
 
@@ -144,17 +126,17 @@ def _paired(fa, fb, repeats):
 
 @dataclasses.dataclass(frozen=True)
 class Row:
-    """One row of the table: the work, flexarm's and the C reference's medians [ms], their ratio and
-    the ratio aimed at (None: no target)."""
+    """One row of the table: the work, flexarm's median and each C build's [ms], the ratio to the faster
+    build and the ratio aimed at (None: no target)."""
 
     work: str
     flexarm_ms: float
-    reference_ms: float
+    reference_ms: dict[str, float]
     target: float | None = None
 
     @property
     def ratio(self) -> float:
-        return self.flexarm_ms / self.reference_ms
+        return self.flexarm_ms / min(self.reference_ms.values())
 
     @property
     def met(self) -> bool | None:
@@ -172,37 +154,44 @@ class Comparison:
     def lines(self) -> list[str]:
         out = list(self.notes)
         if self.rows:
-            out.append(f"{'work':<56} | {'flexarm':>9} | {'C reference':>11} | {'ratio':>6} | target")
+            builds = list(self.rows[0].reference_ms)
+            out.append(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{b:>15}" for b in builds)
+                       + " | ratio to the faster | target")
             for r in self.rows:
                 target = "" if r.target is None else f"≤ {r.target:g}×  {'met' if r.met else 'NOT MET'}"
-                out.append(f"{r.work:<56} | {r.flexarm_ms:>6.3f} ms | {r.reference_ms:>8.3f} ms | "
-                           f"{r.ratio:>5.2f}× | {target}")
+                out.append(f"{r.work:<56} | {r.flexarm_ms:>6.3f} ms | "
+                           + " | ".join(f"{r.reference_ms[b]:>12.3f} ms" for b in builds)
+                           + f" | {r.ratio:>19.2f}× | {target}")
         return out
 
 
 def c_reference_rows(repeats: int = 200) -> Comparison:
-    """flexarm against the C reference on P1: the optimal costs (which must agree, else ValueError) and
-    the timed rows, ``repeats`` pairs for each pass (a quarter of it for the whole solves)."""
+    """flexarm against the C reference on P1, built with and without -ffast-math: the optimal costs (which
+    must agree, else ValueError) and the timed rows, ``repeats`` pairs for each pass (a fifth of it for the
+    whole solves)."""
     with tempfile.TemporaryDirectory() as tmp:
-        lib, how = build_reference(tmp)
-        if lib is None:
-            return Comparison((), (how,))
+        builds = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
+        missing = [how for lib, how in builds.values() if lib is None]
+        if missing:
+            return Comparison((), (missing[0],))
         problem = build_problem(P1)
-        ref = CReference(lib, problem)
         sol = solve_newton(problem, PLAIN)
-        n, costs, xs_c, us_c = ref.solve()
-        rel = abs(costs[-1] - sol.cost) / sol.cost
-        notes = [f"C reference: {REFERENCE_C.name} built with {how}",
-                 f"P1 optimal cost: flexarm {sol.cost:.10f} ({len(sol.history)} directions), C reference "
-                 f"{costs[-1]:.10f} ({n} directions); relative difference {rel:.1e}, final states differ by "
-                 f"{np.abs(xs_c[-1] - sol.xs[-1]).max():.1e}"]
-        if n <= 0 or not sol.success or rel > 1e-9 or n != len(sol.history):
-            raise ValueError("the C reference and flexarm disagree on P1:\n" + "\n".join(notes))
-        rows = _timed_rows(problem, ref, sol, repeats)
+        refs, notes = {}, [f"C reference: {SOURCE} built with " + "; ".join(how for _, how in builds.values())]
+        for label, (lib, _) in builds.items():
+            ref = CReference(lib, problem)
+            n, costs, xs_c, _ = ref.solve()
+            rel = abs(costs[-1] - sol.cost) / sol.cost
+            notes.append(f"P1 optimal cost: flexarm {sol.cost:.10f} ({len(sol.history)} directions), C {label} "
+                         f"{costs[-1]:.10f} ({n} directions); relative difference {rel:.1e}, final states differ "
+                         f"by {np.abs(xs_c[-1] - sol.xs[-1]).max():.1e}")
+            if n <= 0 or not sol.success or rel > 1e-9 or n != len(sol.history):
+                raise ValueError("the C reference and flexarm disagree on P1:\n" + "\n".join(notes))
+            refs[label] = ref
+        rows = _timed_rows(problem, refs, repeats)
     return Comparison(tuple(rows), tuple(notes))
 
 
-def _timed_rows(problem, ref: CReference, sol, repeats: int) -> list[Row]:
+def _timed_rows(problem, refs: dict[str, CReference], repeats: int) -> list[Row]:
     """The rows, at the first Newton iterate of P1 (the held reference sample rolled out), where every
     pass does the work it does in the solve."""
     T = problem.T
@@ -213,34 +202,39 @@ def _timed_rows(problem, ref: CReference, sol, repeats: int) -> list[Row]:
     damping = _Damping(1.0)
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
     lq, _ = _direction(problem, xs, us, False, work, damping)
+    kernel = problem.model.kernel_params
+    Qs, Rs = problem.weights
+    vmax, rho = problem.soft_bound
 
-    def fx_linearize():  # the standalone kernels (the fused backward pass does this work inside it)
-        problem.model.linearize_into(xs, us, work.As, work.Bs)
-        problem.gradients(xs, us)
-
-    def c_backward():
-        ref.linearize(xs, us_c)
-        ref.backward()
+    def fx_backward():
+        newton_backward(xs, us, problem.reference.xs, problem.reference.us, Qs, Rs, problem.cost.Q_T, vmax, rho, 0.0,
+                        problem.bound, *kernel, work.As, work.Bs, work.q, work.r, work.qT, work.lq.K, work.lq.sigma,
+                        work.lq.P, work.lq.p, None)
 
     def fx_direction():
         d, _ = _direction(problem, xs, us, False, work, damping)
         trial_cost(problem, xs, us, d, 1.0, xs_try, us_try)
 
+    for ref in refs.values():
+        ref.backward(xs, us_c)
     pairs = [  # (work, flexarm, C, target, share of the repeats)
-        ("linearization and cost gradients, alone", fx_linearize, lambda: ref.linearize(xs, us_c), None, 1),
-        ("backward pass with linearization, gradients, forward Δx", lambda: _direction(problem, xs, us, False, work,
-                                                                                      damping), c_backward, None, 1),
+        ("backward pass with linearization and cost gradients", fx_backward, lambda r: r.backward(xs, us_c), None, 1),
+        ("forward pass: Δu and the slope",
+         lambda: newton_forward(work.As, work.Bs, lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs, lq.dus),
+         lambda r: r.forward(), None, 1),
         ("one rollout (closed-loop update and its cost)",
-         lambda: trial_cost(problem, xs, us, lq, 1.0, xs_try, us_try), lambda: ref.rollout(xs, us_c, 1.0), None, 1),
-        ("one Newton direction (all its passes, one Armijo trial)", fx_direction, lambda: ref.direction(xs, us_c),
+         lambda: trial_cost(problem, xs, us, lq, 1.0, xs_try, us_try), lambda r: r.rollout(xs, us_c, 1.0), None, 1),
+        ("one Newton direction (all its passes, one Armijo trial)", fx_direction, lambda r: r.direction(xs, us_c),
          1.3, 2),
-        ("whole P1 solve, solve_newton (4 directions)", lambda: solve_newton(problem, PLAIN), ref.solve, 1.5, 5),
-        ("P1 as the README calls it, solve_plan(P1)", lambda: solve_plan(P1), ref.solve, 1.5, 5),
+        ("whole P1 solve, solve_newton (4 directions)", lambda: solve_newton(problem, PLAIN), lambda r: r.solve(),
+         1.5, 5),
+        ("P1 as the README calls it, solve_plan(P1)", lambda: solve_plan(P1), lambda r: r.solve(), 1.5, 5),
     ]
     rows = []
     for name, fa, fb, target, share in pairs:
-        ta, tb = _paired(fa, fb, max(5, repeats // share))
-        rows.append(Row(name, ta * 1e3, tb * 1e3, target))
+        times = {label: _paired(fa, lambda r=ref: fb(r), max(5, repeats // share)) for label, ref in refs.items()}
+        rows.append(Row(name, statistics.median(ta for ta, _ in times.values()) * 1e3,
+                        {label: tb * 1e3 for label, (_, tb) in times.items()}, target))
     return rows
 
 

@@ -8,9 +8,14 @@
  * Armijo backtracking from g = 1 by beta until J(g) <= J + c g slope, slope = sum q.dx + r.du + qT.dxN,
  * and the stop sum_t du_t^2 < tol. No torque bound, no damping: P1 needs neither.
  *
- * Built by the bench as a shared library (cc -O3 -march=native -shared -fPIC) and called through
- * ctypes; every array is C-contiguous double, time on the first axis: xs (T, 4), us (T-1), A (N, 4, 4),
- * B (N, 4), K (N, 4), N = T - 1. Parameters: arm = {a, b, c, d, e, f1, f2, dt}.
+ * Tight where the iteration allows: the linearization and the cost gradients are taken inside the backward
+ * pass (one walk, P and p in registers, the 4 x 4 stage unrolled), the Euler Jacobian's constant rows are
+ * folded into the products rather than multiplied (10 numbers a stage are stored for the forward pass, not
+ * 20), and the accepted trial's arrays are swapped in, not copied.
+ *
+ * Built by the bench as a shared library (cc -O3 -march=native, with and without -ffast-math) and called
+ * through ctypes; every array is C-contiguous double, time on the first axis: xs (T, 4), us (T-1),
+ * J (N, 10), K (N, 4), N = T - 1. Parameters: arm = {a, b, c, d, e, f1, f2, dt}.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -50,108 +55,100 @@ static inline void accel_jac(const arm_t *p, const double *x, double u, double *
     }
 }
 
-/* A_t = I + dt df/dx, B_t = dt df/du at (xs[t], us[t]), and the cost gradients q_t = Q (x_t - xr_t),
- * r_t = R (u_t - ur_t) for t < N, qT = QT (x_N - xr_N): one pass over the trajectory. */
-void fx_linearize(const arm_t *p, int N, const double *xs, const double *us, const double *xr, const double *ur,
-                  const double *Q, double R, const double *QT, double *A, double *B, double *q, double *r,
-                  double *qT) {
-    double dt = p->dt, J[10];
-    for (int t = 0; t < N; t++) {
-        const double *x = xs + 4 * t;
-        double *At = A + 16 * t, *Bt = B + 4 * t;
-        accel_jac(p, x, us[t], J);
-        memset(At, 0, 16 * sizeof(double));
-        At[0] = At[5] = 1.0;
-        At[2] = At[7] = dt;
-        for (int k = 0; k < 4; k++) {
-            At[8 + k] = dt * J[k] + (k == 2);
-            At[12 + k] = dt * J[5 + k] + (k == 3);
-        }
-        Bt[0] = Bt[1] = 0.0;
-        Bt[2] = dt * J[4];
-        Bt[3] = dt * J[9];
-        for (int i = 0; i < 4; i++) {
-            double acc = 0.0;
-            for (int j = 0; j < 4; j++) acc += Q[4 * i + j] * (x[j] - xr[4 * t + j]);
-            q[4 * t + i] = acc;
-        }
-        r[t] = R * (us[t] - ur[t]);
-    }
+/* The Euler step's Jacobian rows that are not constant: A = [[1, 0, dt, 0], [0, 1, 0, dt], a2, a3], B = [0, 0, b2, b3],
+ * stored per stage as J = (a20, a21, a22, a23, b2, a30, a31, a32, a33, b3). */
+enum { NJ = 10 };
+
+/* The backward pass in one walk from the last stage: at each stage the Euler Jacobian (its 10 varying entries,
+ * into J), the cost gradients q_t = Q (x_t - xr_t), r_t = R (u_t - ur_t) (into q, r; qT = QT (x_N - xr_N)) and
+ * the difference Riccati update, P (its 10 distinct entries) and p in registers, A's constant rows folded into
+ * the products: quu = R + B'PB, Qux = B'PA, qu = r + B'p; K = -Qux / quu, sigma = -qu / quu;
+ * P = Q + A'PA + Qux' K, p = q + A'p + Qux' sigma. Returns -1, or the stage where quu <= 0. */
+int fx_backward(const arm_t *p, int N, const double *xs, const double *us, const double *xr, const double *ur,
+                const double *Q, double R, const double *QT, double *Jst, double *q, double *r, double *qT,
+                double *K, double *sig) {
+    const double dt = p->dt;
+    const double q00 = Q[0], q01 = Q[1], q02 = Q[2], q03 = Q[3], q11 = Q[5], q12 = Q[6], q13 = Q[7], q22 = Q[10],
+                 q23 = Q[11], q33 = Q[15];
+    const double *xN = xs + 4 * N, *xrN = xr + 4 * N;
     for (int i = 0; i < 4; i++) {
         double acc = 0.0;
-        for (int j = 0; j < 4; j++) acc += QT[4 * i + j] * (xs[4 * N + j] - xr[4 * N + j]);
+        for (int j = 0; j < 4; j++) acc += QT[4 * i + j] * (xN[j] - xrN[j]);
         qT[i] = acc;
     }
-}
-
-/* The difference Riccati sweep: P_N = QT, p_N = qT; quu = R + B'PB, Qux = B'PA, qu = r + B'p;
- * K = -Qux / quu, sigma = -qu / quu; P = Q + A'PA + Qux' K, p = q + A'p + Qux' sigma (P symmetric,
- * its upper triangle computed). Returns -1, or the stage where quu <= 0. */
-int fx_backward(int N, const double *A, const double *B, const double *Q, double R, const double *QT,
-                const double *q, const double *r, const double *qT, double *K, double *sig) {
-    double P[16], pv[4], PA[16], PB[4], Qux[4];
-    memcpy(P, QT, sizeof P);
-    memcpy(pv, qT, sizeof pv);
+    double p00 = QT[0], p01 = QT[1], p02 = QT[2], p03 = QT[3], p11 = QT[5], p12 = QT[6], p13 = QT[7], p22 = QT[10],
+           p23 = QT[11], p33 = QT[15];
+    double v0 = qT[0], v1 = qT[1], v2 = qT[2], v3 = qT[3];
     for (int t = N - 1; t >= 0; t--) {
-        const double *At = A + 16 * t, *Bt = B + 4 * t;
-        for (int i = 0; i < 4; i++) {
-            double acc = 0.0;
-            for (int l = 0; l < 4; l++) acc += P[4 * i + l] * Bt[l];
-            PB[i] = acc;
-            for (int j = 0; j < 4; j++) {
-                acc = 0.0;
-                for (int l = 0; l < 4; l++) acc += P[4 * i + l] * At[4 * l + j];
-                PA[4 * i + j] = acc;
-            }
-        }
-        double quu = R, qu = r[t];
-        for (int l = 0; l < 4; l++) {
-            quu += Bt[l] * PB[l];
-            qu += Bt[l] * pv[l];
-        }
+        const double *x = xs + 4 * t, *xrt = xr + 4 * t;
+        double J[10];
+        accel_jac(p, x, us[t], J);
+        const double a20 = dt * J[0], a21 = dt * J[1], a22 = 1.0 + dt * J[2], a23 = dt * J[3], b2 = dt * J[4];
+        const double a30 = dt * J[5], a31 = dt * J[6], a32 = dt * J[7], a33 = 1.0 + dt * J[8], b3 = dt * J[9];
+        double *Jt = Jst + NJ * t;
+        Jt[0] = a20, Jt[1] = a21, Jt[2] = a22, Jt[3] = a23, Jt[4] = b2;
+        Jt[5] = a30, Jt[6] = a31, Jt[7] = a32, Jt[8] = a33, Jt[9] = b3;
+        const double e0 = x[0] - xrt[0], e1 = x[1] - xrt[1], e2 = x[2] - xrt[2], e3 = x[3] - xrt[3];
+        const double g0 = q00 * e0 + q01 * e1 + q02 * e2 + q03 * e3, g1 = q01 * e0 + q11 * e1 + q12 * e2 + q13 * e3;
+        const double g2 = q02 * e0 + q12 * e1 + q22 * e2 + q23 * e3, g3 = q03 * e0 + q13 * e1 + q23 * e2 + q33 * e3;
+        const double gu = R * (us[t] - ur[t]);
+        q[4 * t] = g0, q[4 * t + 1] = g1, q[4 * t + 2] = g2, q[4 * t + 3] = g3;
+        r[t] = gu;
+        /* PA = P A (A's rows 0, 1 are constant; PA[1][0] is not needed), PB = P B (B's rows 0, 1 are zero) */
+        const double pa00 = p00 + p02 * a20 + p03 * a30, pa01 = p01 + p02 * a21 + p03 * a31;
+        const double pa02 = p00 * dt + p02 * a22 + p03 * a32, pa03 = p01 * dt + p02 * a23 + p03 * a33;
+        const double pa11 = p11 + p12 * a21 + p13 * a31;
+        const double pa12 = p01 * dt + p12 * a22 + p13 * a32, pa13 = p11 * dt + p12 * a23 + p13 * a33;
+        const double pa20 = p02 + p22 * a20 + p23 * a30, pa21 = p12 + p22 * a21 + p23 * a31;
+        const double pa22 = p02 * dt + p22 * a22 + p23 * a32, pa23 = p12 * dt + p22 * a23 + p23 * a33;
+        const double pa30 = p03 + p23 * a20 + p33 * a30, pa31 = p13 + p23 * a21 + p33 * a31;
+        const double pa32 = p03 * dt + p23 * a22 + p33 * a32, pa33 = p13 * dt + p23 * a23 + p33 * a33;
+        const double pb2 = p22 * b2 + p23 * b3, pb3 = p23 * b2 + p33 * b3;
+        const double quu = R + b2 * pb2 + b3 * pb3, qu = gu + b2 * v2 + b3 * v3;
         if (!(quu > 0.0)) return t;
-        double inv = 1.0 / quu, s = -inv * qu;
+        const double inv = 1.0 / quu, s = -inv * qu;
+        const double x0 = b2 * pa20 + b3 * pa30, x1 = b2 * pa21 + b3 * pa31, x2 = b2 * pa22 + b3 * pa32,
+                     x3 = b2 * pa23 + b3 * pa33;
+        const double k0 = -inv * x0, k1 = -inv * x1, k2 = -inv * x2, k3 = -inv * x3;
         double *Kt = K + 4 * t;
-        for (int j = 0; j < 4; j++) {
-            double acc = 0.0;
-            for (int l = 0; l < 4; l++) acc += Bt[l] * PA[4 * l + j];
-            Qux[j] = acc;
-            Kt[j] = -inv * acc;
-        }
+        Kt[0] = k0, Kt[1] = k1, Kt[2] = k2, Kt[3] = k3;
         sig[t] = s;
-        double pn[4];
-        for (int i = 0; i < 4; i++) {
-            double acc = q[4 * t + i] + Qux[i] * s;
-            for (int l = 0; l < 4; l++) acc += At[4 * l + i] * pv[l];
-            pn[i] = acc;
-            for (int j = i; j < 4; j++) {
-                acc = Q[4 * i + j] + Qux[i] * Kt[j];
-                for (int l = 0; l < 4; l++) acc += At[4 * l + i] * PA[4 * l + j];
-                P[4 * i + j] = P[4 * j + i] = acc;
-            }
-        }
-        memcpy(pv, pn, sizeof pv);
+        /* P = Q + Qux' K + A'PA, p = q + Qux' s + A'p, A' folded as PA was */
+        p00 = q00 + x0 * k0 + pa00 + a20 * pa20 + a30 * pa30;
+        p01 = q01 + x0 * k1 + pa01 + a20 * pa21 + a30 * pa31;
+        p02 = q02 + x0 * k2 + pa02 + a20 * pa22 + a30 * pa32;
+        p03 = q03 + x0 * k3 + pa03 + a20 * pa23 + a30 * pa33;
+        p11 = q11 + x1 * k1 + pa11 + a21 * pa21 + a31 * pa31;
+        p12 = q12 + x1 * k2 + pa12 + a21 * pa22 + a31 * pa32;
+        p13 = q13 + x1 * k3 + pa13 + a21 * pa23 + a31 * pa33;
+        p22 = q22 + x2 * k2 + dt * pa02 + a22 * pa22 + a32 * pa32;
+        p23 = q23 + x2 * k3 + dt * pa03 + a22 * pa23 + a32 * pa33;
+        p33 = q33 + x3 * k3 + dt * pa13 + a23 * pa23 + a33 * pa33;
+        const double w0 = g0 + x0 * s + v0 + a20 * v2 + a30 * v3, w1 = g1 + x1 * s + v1 + a21 * v2 + a31 * v3;
+        const double w2 = g2 + x2 * s + dt * v0 + a22 * v2 + a32 * v3, w3 = g3 + x3 * s + dt * v1 + a23 * v2 + a33 * v3;
+        v0 = w0, v1 = w1, v2 = w2, v3 = w3;
     }
     return -1;
 }
 
-/* The LQ policy forward from dx_0 = 0: du_t = K_t dx_t + sigma_t, dx_{t+1} = A_t dx_t + B_t du_t.
+/* The LQ policy forward from dx_0 = 0: du_t = K_t dx_t + sigma_t, dx_{t+1} = A_t dx_t + B_t du_t (A, B from J).
  * Returns sum du^2 and writes the slope sum q.dx + r.du + qT.dx_N. */
-double fx_forward(int N, const double *A, const double *B, const double *K, const double *sig, const double *q,
+double fx_forward(int N, double dt, const double *Jst, const double *K, const double *sig, const double *q,
                   const double *r, const double *qT, double *slope) {
-    double dx[4] = {0.0, 0.0, 0.0, 0.0}, descent = 0.0, sl = 0.0;
+    double d0 = 0.0, d1 = 0.0, d2 = 0.0, d3 = 0.0, descent = 0.0, sl = 0.0;
     for (int t = 0; t < N; t++) {
-        const double *At = A + 16 * t, *Bt = B + 4 * t, *Kt = K + 4 * t;
-        double du = sig[t] + Kt[0] * dx[0] + Kt[1] * dx[1] + Kt[2] * dx[2] + Kt[3] * dx[3];
-        sl += q[4 * t] * dx[0] + q[4 * t + 1] * dx[1] + q[4 * t + 2] * dx[2] + q[4 * t + 3] * dx[3] + r[t] * du;
+        const double *Jt = Jst + NJ * t, *Kt = K + 4 * t, *qt = q + 4 * t;
+        const double du = sig[t] + Kt[0] * d0 + Kt[1] * d1 + Kt[2] * d2 + Kt[3] * d3;
+        sl += qt[0] * d0 + qt[1] * d1 + qt[2] * d2 + qt[3] * d3 + r[t] * du;
         descent += du * du;
-        double nx[4];
-        for (int i = 0; i < 4; i++)
-            nx[i] = At[4 * i] * dx[0] + At[4 * i + 1] * dx[1] + At[4 * i + 2] * dx[2] + At[4 * i + 3] * dx[3]
-                    + Bt[i] * du;
-        memcpy(dx, nx, sizeof dx);
+        const double n2 = Jt[0] * d0 + Jt[1] * d1 + Jt[2] * d2 + Jt[3] * d3 + Jt[4] * du;
+        const double n3 = Jt[5] * d0 + Jt[6] * d1 + Jt[7] * d2 + Jt[8] * d3 + Jt[9] * du;
+        d0 += dt * d2;
+        d1 += dt * d3;
+        d2 = n2;
+        d3 = n3;
     }
-    *slope = sl + qT[0] * dx[0] + qT[1] * dx[1] + qT[2] * dx[2] + qT[3] * dx[3];
+    *slope = sl + qT[0] * d0 + qT[1] * d1 + qT[2] * d2 + qT[3] * d3;
     return descent;
 }
 
@@ -195,9 +192,9 @@ int fx_solve(const arm_t *p, int T, const double *xr, const double *ur, const do
              double tol, double beta, double c, int max_iter, int max_trials, double *xs, double *us,
              double *costs) {
     int N = T - 1, n = -max_iter;
-    double *buf = malloc(sizeof(double) * (size_t)N * 35 + sizeof(double) * 8);
+    double *buf = malloc(sizeof(double) * (size_t)N * (NJ + 19) + sizeof(double) * 8);
     if (!buf) return 0;
-    double *A = buf, *B = A + 16 * (size_t)N, *q = B + 4 * (size_t)N, *r = q + 4 * (size_t)N;
+    double *Jac = buf, *q = Jac + NJ * (size_t)N, *r = q + 4 * (size_t)N;
     double *K = r + N, *sig = K + 4 * (size_t)N, *xt = sig + N, *ut = xt + 4 * (size_t)T, qT[4];
     double *X = xs, *U = us;
     for (int t = 0; t < T; t++) memcpy(xt + 4 * t, xr, 4 * sizeof(double));
@@ -207,9 +204,8 @@ int fx_solve(const arm_t *p, int T, const double *xr, const double *ur, const do
     for (int it = 0; it < max_iter; it++) {
         double slope;
         costs[it] = J;
-        fx_linearize(p, N, X, U, xr, ur, Q, R, QT, A, B, q, r, qT);
-        if (fx_backward(N, A, B, Q, R, QT, q, r, qT, K, sig) >= 0) { n = -(it + 1); break; }
-        if (fx_forward(N, A, B, K, sig, q, r, qT, &slope) < tol) { n = it + 1; break; }
+        if (fx_backward(p, N, X, U, xr, ur, Q, R, QT, Jac, q, r, qT, K, sig) >= 0) { n = -(it + 1); break; }
+        if (fx_forward(N, p->dt, Jac, K, sig, q, r, qT, &slope) < tol) { n = it + 1; break; }
         double g = 1.0, Jt = INFINITY;
         int ok = 0;
         for (int k = 0; k < max_trials && slope < 0.0; k++, g *= beta) {

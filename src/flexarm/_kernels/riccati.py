@@ -222,36 +222,60 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
             h22, h23, h33 = h22 + H[2, 2], h23 + H[2, 3], h33 + H[3, 3]
             quu += H[4, 4]
             qux0, qux1, qux2, qux3 = H[0, 4], H[1, 4], H[2, 4], H[3, 4]
-        # PB = P B, PA = P A.
-        pb0 = p00 * b0 + p01 * b1 + p02 * b2 + p03 * b3
-        pb1 = p01 * b0 + p11 * b1 + p12 * b2 + p13 * b3
-        pb2 = p02 * b0 + p12 * b1 + p22 * b2 + p23 * b3
-        pb3 = p03 * b0 + p13 * b1 + p23 * b2 + p33 * b3
-        pa00 = p00 * a00 + p01 * a10 + p02 * a20 + p03 * a30
-        pa01 = p00 * a01 + p01 * a11 + p02 * a21 + p03 * a31
-        pa02 = p00 * a02 + p01 * a12 + p02 * a22 + p03 * a32
-        pa03 = p00 * a03 + p01 * a13 + p02 * a23 + p03 * a33
-        pa10 = p01 * a00 + p11 * a10 + p12 * a20 + p13 * a30
-        pa11 = p01 * a01 + p11 * a11 + p12 * a21 + p13 * a31
-        pa12 = p01 * a02 + p11 * a12 + p12 * a22 + p13 * a32
-        pa13 = p01 * a03 + p11 * a13 + p12 * a23 + p13 * a33
-        pa20 = p02 * a00 + p12 * a10 + p22 * a20 + p23 * a30
-        pa21 = p02 * a01 + p12 * a11 + p22 * a21 + p23 * a31
-        pa22 = p02 * a02 + p12 * a12 + p22 * a22 + p23 * a32
-        pa23 = p02 * a03 + p12 * a13 + p22 * a23 + p23 * a33
-        pa30 = p03 * a00 + p13 * a10 + p23 * a20 + p33 * a30
-        pa31 = p03 * a01 + p13 * a11 + p23 * a21 + p33 * a31
-        pa32 = p03 * a02 + p13 * a12 + p23 * a22 + p33 * a32
-        pa33 = p03 * a03 + p13 * a13 + p23 * a23 + p33 * a33
-        quu = quu + b0 * pb0 + b1 * pb1 + b2 * pb2 + b3 * pb3
-        qu = r[t, 0] + b0 * v0 + b1 * v1 + b2 * v2 + b3 * v3
+        if method == EULER:  # A's rows 0, 1 are (1, 0, dt, 0), (0, 1, 0, dt), B's are 0: folded, the same sums
+            a02, a13 = As[t, 0, 2], As[t, 1, 3]
+            pa00 = p00 + p02 * a20 + p03 * a30
+            pa01 = p01 + p02 * a21 + p03 * a31
+            pa02 = p00 * a02 + p02 * a22 + p03 * a32
+            pa03 = p01 * a13 + p02 * a23 + p03 * a33
+            pa11 = p11 + p12 * a21 + p13 * a31
+            pa12 = p01 * a02 + p12 * a22 + p13 * a32
+            pa13 = p11 * a13 + p12 * a23 + p13 * a33
+            pa20 = p02 + p22 * a20 + p23 * a30
+            pa21 = p12 + p22 * a21 + p23 * a31
+            pa22 = p02 * a02 + p22 * a22 + p23 * a32
+            pa23 = p12 * a13 + p22 * a23 + p23 * a33
+            pa30 = p03 + p23 * a20 + p33 * a30
+            pa31 = p13 + p23 * a21 + p33 * a31
+            pa32 = p03 * a02 + p23 * a22 + p33 * a32
+            pa33 = p13 * a13 + p23 * a23 + p33 * a33
+            quu = quu + b2 * (p22 * b2 + p23 * b3) + b3 * (p23 * b2 + p33 * b3)
+            qu = r[t, 0] + b2 * v2 + b3 * v3
+        else:
+            # PB = P B, PA = P A.
+            pb0 = p00 * b0 + p01 * b1 + p02 * b2 + p03 * b3
+            pb1 = p01 * b0 + p11 * b1 + p12 * b2 + p13 * b3
+            pb2 = p02 * b0 + p12 * b1 + p22 * b2 + p23 * b3
+            pb3 = p03 * b0 + p13 * b1 + p23 * b2 + p33 * b3
+            pa00 = p00 * a00 + p01 * a10 + p02 * a20 + p03 * a30
+            pa01 = p00 * a01 + p01 * a11 + p02 * a21 + p03 * a31
+            pa02 = p00 * a02 + p01 * a12 + p02 * a22 + p03 * a32
+            pa03 = p00 * a03 + p01 * a13 + p02 * a23 + p03 * a33
+            pa10 = p01 * a00 + p11 * a10 + p12 * a20 + p13 * a30
+            pa11 = p01 * a01 + p11 * a11 + p12 * a21 + p13 * a31
+            pa12 = p01 * a02 + p11 * a12 + p12 * a22 + p13 * a32
+            pa13 = p01 * a03 + p11 * a13 + p12 * a23 + p13 * a33
+            pa20 = p02 * a00 + p12 * a10 + p22 * a20 + p23 * a30
+            pa21 = p02 * a01 + p12 * a11 + p22 * a21 + p23 * a31
+            pa22 = p02 * a02 + p12 * a12 + p22 * a22 + p23 * a32
+            pa23 = p02 * a03 + p12 * a13 + p22 * a23 + p23 * a33
+            pa30 = p03 * a00 + p13 * a10 + p23 * a20 + p33 * a30
+            pa31 = p03 * a01 + p13 * a11 + p23 * a21 + p33 * a31
+            pa32 = p03 * a02 + p13 * a12 + p23 * a22 + p33 * a32
+            pa33 = p03 * a03 + p13 * a13 + p23 * a23 + p33 * a33
+            quu = quu + b0 * pb0 + b1 * pb1 + b2 * pb2 + b3 * pb3
+            qu = r[t, 0] + b0 * v0 + b1 * v1 + b2 * v2 + b3 * v3
         if not quu > 0.0:
             return t
         inv = 1.0 / quu
-        qux0 = qux0 + b0 * pa00 + b1 * pa10 + b2 * pa20 + b3 * pa30
-        qux1 = qux1 + b0 * pa01 + b1 * pa11 + b2 * pa21 + b3 * pa31
-        qux2 = qux2 + b0 * pa02 + b1 * pa12 + b2 * pa22 + b3 * pa32
-        qux3 = qux3 + b0 * pa03 + b1 * pa13 + b2 * pa23 + b3 * pa33
+        if method == EULER:
+            qux0, qux1 = qux0 + b2 * pa20 + b3 * pa30, qux1 + b2 * pa21 + b3 * pa31
+            qux2, qux3 = qux2 + b2 * pa22 + b3 * pa32, qux3 + b2 * pa23 + b3 * pa33
+        else:
+            qux0 = qux0 + b0 * pa00 + b1 * pa10 + b2 * pa20 + b3 * pa30
+            qux1 = qux1 + b0 * pa01 + b1 * pa11 + b2 * pa21 + b3 * pa31
+            qux2 = qux2 + b0 * pa02 + b1 * pa12 + b2 * pa22 + b3 * pa32
+            qux3 = qux3 + b0 * pa03 + b1 * pa13 + b2 * pa23 + b3 * pa33
         s_free = -inv * qu
         s = min(max(s_free, -u_max - u), u_max - u)
         if s == s_free:
@@ -261,20 +285,36 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
         K[t, 0, 0], K[t, 0, 1], K[t, 0, 2], K[t, 0, 3] = k0, k1, k2, k3
         sig[t, 0] = s
         # P = Q_xx + AᵀPA + Q_uxᵀK (upper triangle), p = q + Aᵀp + Q_uxᵀσ.
-        n00 = h00 + qux0 * k0 + a00 * pa00 + a10 * pa10 + a20 * pa20 + a30 * pa30
-        n01 = h01 + qux0 * k1 + a00 * pa01 + a10 * pa11 + a20 * pa21 + a30 * pa31
-        n02 = h02 + qux0 * k2 + a00 * pa02 + a10 * pa12 + a20 * pa22 + a30 * pa32
-        n03 = h03 + qux0 * k3 + a00 * pa03 + a10 * pa13 + a20 * pa23 + a30 * pa33
-        n11 = h11 + qux1 * k1 + a01 * pa01 + a11 * pa11 + a21 * pa21 + a31 * pa31
-        n12 = h12 + qux1 * k2 + a01 * pa02 + a11 * pa12 + a21 * pa22 + a31 * pa32
-        n13 = h13 + qux1 * k3 + a01 * pa03 + a11 * pa13 + a21 * pa23 + a31 * pa33
-        n22 = h22 + qux2 * k2 + a02 * pa02 + a12 * pa12 + a22 * pa22 + a32 * pa32
-        n23 = h23 + qux2 * k3 + a02 * pa03 + a12 * pa13 + a22 * pa23 + a32 * pa33
-        n33 = h33 + qux3 * k3 + a03 * pa03 + a13 * pa13 + a23 * pa23 + a33 * pa33
-        w0 = q[t, 0] + qux0 * s + a00 * v0 + a10 * v1 + a20 * v2 + a30 * v3
-        w1 = q[t, 1] + qux1 * s + a01 * v0 + a11 * v1 + a21 * v2 + a31 * v3
-        w2 = q[t, 2] + qux2 * s + a02 * v0 + a12 * v1 + a22 * v2 + a32 * v3
-        w3 = q[t, 3] + qux3 * s + a03 * v0 + a13 * v1 + a23 * v2 + a33 * v3
+        if method == EULER:
+            n00 = h00 + qux0 * k0 + pa00 + a20 * pa20 + a30 * pa30
+            n01 = h01 + qux0 * k1 + pa01 + a20 * pa21 + a30 * pa31
+            n02 = h02 + qux0 * k2 + pa02 + a20 * pa22 + a30 * pa32
+            n03 = h03 + qux0 * k3 + pa03 + a20 * pa23 + a30 * pa33
+            n11 = h11 + qux1 * k1 + pa11 + a21 * pa21 + a31 * pa31
+            n12 = h12 + qux1 * k2 + pa12 + a21 * pa22 + a31 * pa32
+            n13 = h13 + qux1 * k3 + pa13 + a21 * pa23 + a31 * pa33
+            n22 = h22 + qux2 * k2 + a02 * pa02 + a22 * pa22 + a32 * pa32
+            n23 = h23 + qux2 * k3 + a02 * pa03 + a22 * pa23 + a32 * pa33
+            n33 = h33 + qux3 * k3 + a13 * pa13 + a23 * pa23 + a33 * pa33
+            w0 = q[t, 0] + qux0 * s + v0 + a20 * v2 + a30 * v3
+            w1 = q[t, 1] + qux1 * s + v1 + a21 * v2 + a31 * v3
+            w2 = q[t, 2] + qux2 * s + a02 * v0 + a22 * v2 + a32 * v3
+            w3 = q[t, 3] + qux3 * s + a13 * v1 + a23 * v2 + a33 * v3
+        else:
+            n00 = h00 + qux0 * k0 + a00 * pa00 + a10 * pa10 + a20 * pa20 + a30 * pa30
+            n01 = h01 + qux0 * k1 + a00 * pa01 + a10 * pa11 + a20 * pa21 + a30 * pa31
+            n02 = h02 + qux0 * k2 + a00 * pa02 + a10 * pa12 + a20 * pa22 + a30 * pa32
+            n03 = h03 + qux0 * k3 + a00 * pa03 + a10 * pa13 + a20 * pa23 + a30 * pa33
+            n11 = h11 + qux1 * k1 + a01 * pa01 + a11 * pa11 + a21 * pa21 + a31 * pa31
+            n12 = h12 + qux1 * k2 + a01 * pa02 + a11 * pa12 + a21 * pa22 + a31 * pa32
+            n13 = h13 + qux1 * k3 + a01 * pa03 + a11 * pa13 + a21 * pa23 + a31 * pa33
+            n22 = h22 + qux2 * k2 + a02 * pa02 + a12 * pa12 + a22 * pa22 + a32 * pa32
+            n23 = h23 + qux2 * k3 + a02 * pa03 + a12 * pa13 + a22 * pa23 + a32 * pa33
+            n33 = h33 + qux3 * k3 + a03 * pa03 + a13 * pa13 + a23 * pa23 + a33 * pa33
+            w0 = q[t, 0] + qux0 * s + a00 * v0 + a10 * v1 + a20 * v2 + a30 * v3
+            w1 = q[t, 1] + qux1 * s + a01 * v0 + a11 * v1 + a21 * v2 + a31 * v3
+            w2 = q[t, 2] + qux2 * s + a02 * v0 + a12 * v1 + a22 * v2 + a32 * v3
+            w3 = q[t, 3] + qux3 * s + a03 * v0 + a13 * v1 + a23 * v2 + a33 * v3
         p00, p01, p02, p03, p11, p12, p13, p22, p23, p33 = n00, n01, n02, n03, n11, n12, n13, n22, n23, n33
         v0, v1, v2, v3 = w0, w1, w2, w3
         if keep or t == 0:
