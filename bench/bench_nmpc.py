@@ -58,8 +58,8 @@ class CNMPC:
     """The C reference of one SwingUpNMPC (its numbers, its own window and work arrays)."""
 
     def __init__(self, lib, c):
-        if c.method != RK4 or c.p[8] != 0.0 or c.p[9] != 0.0:
-            raise ValueError("the C reference is written for RK4 on an arm without Coulomb friction")
+        if c.method != RK4 or c.p[8] != 0.0 or c.p[9] != 0.0 or c.iterations != 1:
+            raise ValueError("the C reference is written for one iteration a call, RK4, an arm without Coulomb friction")
         N = c.N
         self.lib, self.arrays = lib, {
             "p": c.p, "Q": c.Q, "QT": c.QT, "plan_xs": c.plan_xs, "plan_us": np.ascontiguousarray(c.plan_us[:, 0]),
@@ -78,17 +78,17 @@ class CNMPC:
 
 @njit
 def _replay(ys, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
-            first_lower, xw, uw, Kw, w, out):
+            first_lower, iterations, xw, uw, Kw, w, out):
     for i in range(ys.shape[0]):
         out[i] = nmpc_control(ys[i], first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method,
-                              u_max, steps, first_lower, xw, uw, Kw, w)
+                              u_max, steps, first_lower, iterations, xw, uw, Kw, w)
 
 
 def replay(c, ys, out):
     """flexarm's compiled call over the states ys in order, from a reset, in a compiled loop."""
     c.reset()
     _replay(ys, c._first, c.plan_xs, c.plan_us, c.plan_K, c.K_top, c.m, UPRIGHT_STATE, c.Q, c.R, c.QT, c.p, c.dt,
-            c.method, c.u_max, STEPS, c.first_lower, c.xw, c.uw, c.Kw, c._work, out)
+            c.method, c.u_max, STEPS, c.first_lower, c.iterations, c.xw, c.uw, c.Kw, c._work, out)
 
 
 def controllers():

@@ -57,3 +57,17 @@ def slope_and_derivative(problem, xs, us, eps):
     xs_try, us_try = np.empty((T, 4)), np.empty((T - 1, 1))
     phi = lambda g: trial_cost(problem, xs, us, lq, g, xs_try, us_try)
     return slope, (phi(eps) - phi(-eps)) / (2 * eps)
+
+
+class PerSample:
+    """A controller seen only as ``reset()`` and ``tau = c(t, x)``: it declares no law, so a runner or a board
+    calls it once per sample (to hold a compiled law against its calls)."""
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def reset(self):
+        self.inner.reset()
+
+    def __call__(self, t, x):
+        return self.inner(t, x)

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import PerSample
 from golden import BOARD_ROWS
 
 from flexarm.benchmark import score, tuning
@@ -42,23 +43,12 @@ def test_the_designs_plan_keeps_its_torque_margin():
     assert np.allclose(problem.model.rollout(sol.xs[0], sol.us[:-1]), sol.xs, atol=1e-8)
 
 
-class Wrapped:
-    def __init__(self, inner):
-        self.inner = inner
-
-    def reset(self):
-        self.inner.reset()
-
-    def __call__(self, t, x):
-        return self.inner(t, x)
-
-
 def test_the_estimator_runs_the_same_in_the_kernel_and_sample_by_sample():
     ctrl = build("tvlqr-robust", "dp-c1.1", steps(10.0, 0.002))
     assert ctrl.law().estimator.pred == 10 and ctrl.law().estimator.alpha < 1
     board = RobustnessV2(n_var=3, repetitions=2, n_perturbations=2)
     batched, rb = board_row("robustness-v2", ctrl, "dp-c1.1", board)
-    sampled, rs = board_row("robustness-v2", Wrapped(ctrl), "dp-c1.1", board)
+    sampled, rs = board_row("robustness-v2", PerSample(ctrl), "dp-c1.1", board)
     assert [r["success"] for r in rs["rows"]] == [r["success"] for r in rb["rows"]]
     assert sampled["criteria"] == batched["criteria"]
 

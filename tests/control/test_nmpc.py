@@ -140,3 +140,39 @@ def test_an_nmpc_batch_without_a_reference_to_run_along_is_refused(nmpc):
     c = build("tvlqr-nmpc", "dp-c1.1", 101)
     with pytest.raises(ValueError, match="102 samples"):
         run_law_batch(c.law(), np.zeros((1, 4)), arrays, UP, np.ones(4), us_ref=np.zeros((103, 1)))
+
+
+def test_the_planned_recovery_runs_compiled_as_the_calls_sample_by_sample(nmpc):
+    """The NMPC with a planned recovery declares it with its law; compiled, its runs are bit for bit those of
+    the same controller called once per sample, through the recovery's phases (a run that starts where a
+    reset leaves the arm is a surprise at once: there it ends elsewhere than the plain NMPC)."""
+    c = build("nmpc-recover", "dp-c1.1", 30001)
+    law = c.law()
+    assert isinstance(law, NMPCLaw) and law.recovery.threshold == 0.3
+    X0 = np.array([[0.0, 0.0, 0.0, 0.0], [np.pi + 0.87, -0.3, 7.56, -0.75], [2.0, -1.0, 0.5, 0.0]])
+    compiled, called = batches(c, X0, samples=801)
+    for a, b in zip(compiled, called):
+        np.testing.assert_array_equal(a, b)
+    plain, _ = batches(nmpc, X0, samples=801)
+    assert np.abs(compiled[0][1] - plain[0][1]).max() > 1e-3  # the recovery ran
+
+
+def test_more_iterations_a_sample_converge_the_window():
+    """Several real-time iterations a call, each from the last one's window: from a push off the top the
+    first torque settles as they grow (the window converges), and one iteration is the default's."""
+    import dataclasses
+
+    from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc
+
+    y = UP + np.array([0.4, -0.5, 1.5, -2.0])
+    start = build("tvlqr-robust", "dp-c1.1", 30001)
+
+    def torque(iterations):
+        design = dataclasses.replace(NMPC_DESIGNS["nmpc-global"], iterations=iterations)
+        c = build_nmpc(design, "dp-c1.1", 30001, start=start)
+        assert c.law().iterations == iterations
+        return c.control(0, y)
+
+    u = {n: torque(n) for n in (1, 2, 4, 16, 17)}
+    assert u[1] == build("nmpc-global", "dp-c1.1", 30001).control(0, y)
+    assert abs(u[17] - u[16]) < 1e-3 * abs(u[2] - u[1]) and abs(u[2] - u[1]) > 1e-3

@@ -8,7 +8,8 @@ from numba import njit, prange
 from flexarm._kernels.estimator import estimate
 from flexarm._kernels.goal import first_within, wrap
 from flexarm._kernels.mpc import qp_mpc_step, qp_work
-from flexarm._kernels.nmpc import nmpc_control, nmpc_work, window_from_plan
+from flexarm._kernels.nmpc import nmpc_work, window_from_plan
+from flexarm._kernels.recovery import recovery_control, recovery_work
 from flexarm._kernels.plant import advance, measure
 
 
@@ -150,11 +151,11 @@ def batch_qp(xs_ref, us_ref, As, Bs, Q, R, P_end, N, u_max, v_max, Gam, Psi, X0,
 
 @njit(cache=True)
 def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
-             upright, first_lower, us_ref, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
+             upright, first_lower, iterations, recovery, us_ref, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
              method, substeps, max_speed, xs, us):
-    """One closed-loop run of the NMPC (:func:`flexarm._kernels.nmpc.nmpc_control` each sample, its window
-    warm-started along the plan as a reset does) on the measurement; us_ref (T, 1): the inputs applied
-    while an input delay has none of the controller's yet. Fills xs (T, 4), us (T-1, 1); returns the first
+    """One closed-loop run of the NMPC (:func:`flexarm._kernels.recovery.recovery_control` each sample, with its
+    planned recovery if it has one, its window warm-started along the plan as a reset does) on the
+    measurement; us_ref (T, 1): the inputs applied while an input delay has none of the controller's yet. Fills xs (T, 4), us (T-1, 1); returns the first
     diverged sample or -1."""
     T = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
@@ -164,12 +165,12 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_no
     xw, uw, Kw = np.empty((horizon + 1, 4)), np.empty((horizon, 1)), np.empty((horizon, 1, 4))
     window_from_plan(plan_xs, plan_us, plan_K, K_top, 0, m, upright, xw, uw, Kw)
     first = np.ones(1, np.bool_)
-    w = nmpc_work(horizon)
+    w, rw = nmpc_work(horizon), recovery_work(recovery[1], recovery[2])
     xs[0] = x0
     for t in range(T):
         measure(xs, t, mdelay, sig_meas, rng, y)
-        v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom, method_nom,
-                         u_max, steps, first_lower, xw, uw, Kw, w)
+        v = recovery_control(y, t, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
+                             method_nom, u_max, steps, first_lower, iterations, xw, uw, Kw, w, recovery, rw)
         bad = apply_command(v, limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc,
                             p, dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
@@ -179,7 +180,7 @@ def run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_no
 
 @njit(cache=True, parallel=True)
 def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps,
-               upright, first_lower, us_ref, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
+               upright, first_lower, iterations, recovery, us_ref, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt,
                method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for the NMPC's law (an :class:`~flexarm.control.law.NMPCLaw`'s ``args``, its step
     lengths and upright state), each run along us_ref (T, 1): the same runs, the same outputs."""
@@ -188,14 +189,15 @@ def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
         bad = run_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit,
-                       steps, upright, first_lower, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r],
+                       steps, upright, first_lower, iterations, recovery, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r],
                        torque_limit[r], delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)
 
 
 @njit(cache=True)
 def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us, plan_K,
-                 K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, x0, p,
+                 K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, iterations, recovery,
+                 us_ref, x0, p,
                  sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                  xs, us):
     """One closed-loop run of a gain law (:func:`run_gains`' first arguments) along its plan that hands over
@@ -210,7 +212,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
     tau_prev = np.zeros(1)
     xw, uw, Kw = np.empty((horizon + 1, 4)), np.empty((horizon, 1)), np.empty((horizon, 1, 4))
     first = np.zeros(1, np.bool_)
-    w = nmpc_work(horizon)
+    w, rw = nmpc_work(horizon), recovery_work(recovery[1], recovery[2])
     handed = False
     xs[0] = x0
     for t in range(T):
@@ -221,8 +223,8 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
                 handed = True
                 window_from_plan(plan_xs, plan_us, plan_K, K_top, t, m, upright, xw, uw, Kw)
         if handed:
-            v = nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
-                             method_nom, u_max, steps, first_lower, xw, uw, Kw, w)
+            v = recovery_control(y, t, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
+                                 method_nom, u_max, steps, first_lower, iterations, xw, uw, Kw, w, recovery, rw)
         else:
             v = gain_command(y, t, cmd, xhat, z, xs_ref, us_plan, K, p_est, dt_nom, method_nom, alpha, pred)
             v = min(max(v, -cmd_limit), cmd_limit)
@@ -235,7 +237,8 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
 
 @njit(cache=True, parallel=True)
 def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
-                   plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, us_ref, X0, p,
+                   plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower,
+                   iterations, recovery, us_ref, X0, p,
                    sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
                    goal, eps, final, diverged_at, reached):
     """:func:`batch_gains` for a hand-over law (:func:`run_handover`'s arguments): the same runs, the same
@@ -246,6 +249,6 @@ def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold,
         us = np.empty((T - 1, 1))
         bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
                            plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
-                           first_lower, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+                           first_lower, iterations, recovery, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                            delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)

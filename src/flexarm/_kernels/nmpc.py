@@ -131,6 +131,19 @@ def shift_fraction(xs, us, K, K_top, ref, f, xw, uw, Kw):
 
 
 @njit(cache=True)
+def first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw):
+    """On a run's first call (``first[0]``, cleared here): keep the plan's window only if the arm starts where
+    the plan does (within 0.1 in every coordinate), else the top's (upright at rest under the top's LQR)."""
+    if first[0]:
+        first[0] = False
+        far = 0.0
+        for i in range(4):
+            far = max(far, abs(y[i] - plan_xs[0, i]))
+        if far > 0.1:
+            window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], 1, upright, xw, uw, Kw)
+
+
+@njit(cache=True)
 def nmpc_work(N):
     """The work arrays of :func:`nmpc_iteration` for a window of N stages, in its order (xs .. zero)."""
     return (np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1, 4)), np.empty((N, 4, 4)), np.empty((N, 4, 1)),
@@ -140,19 +153,13 @@ def nmpc_work(N):
 
 @njit(cache=True)
 def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
-                 first_lower, xw, uw, Kw, w):
+                 first_lower, iterations, xw, uw, Kw, w):
     """The NMPC's whole work at one sample from the measured y, its window's stages m samples of dt each:
-    on a run's first call (``first[0]``, cleared here) the plan's window is kept only if the arm starts
-    where the plan does (else the top's); the window's angles are moved into the turn the arm is in, one
-    real-time iteration is taken towards the nearest upright at rest, and the window is shifted by one
-    sample. Returns the torque. ``w``: :func:`nmpc_work`; ``first_lower``: :func:`nmpc_iteration`'s."""
-    if first[0]:
-        first[0] = False
-        far = 0.0
-        for i in range(4):
-            far = max(far, abs(y[i] - plan_xs[0, i]))
-        if far > 0.1:
-            window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], m, upright, xw, uw, Kw)
+    on a run's first call the window is chosen (:func:`first_window`); the window's angles are moved into the turn the arm is in, one
+    real-time iteration is taken towards the nearest upright at rest (``iterations`` of them, each from the
+    last one's window), and the window is shifted by one sample. Returns the torque. ``w``:
+    :func:`nmpc_work`; ``first_lower``: :func:`nmpc_iteration`'s."""
+    first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw)
     turn0 = 2 * np.pi * np.round((y[0] - xw[0, 0]) / (2 * np.pi))
     turn1 = 2 * np.pi * np.round((y[1] - xw[0, 1]) / (2 * np.pi))
     for s in range(xw.shape[0]):
@@ -161,8 +168,13 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT
     ref = np.array([np.pi + 2 * np.pi * np.round((y[0] - np.pi) / (2 * np.pi)),
                     2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
     xs, us, K = w[0], w[1], w[2]
-    nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4], w[5],
-                   w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14], first_lower)
+    for it in range(iterations):
+        if it > 0:  # the next iteration starts from the window the last one made
+            xw[:] = xs
+            uw[:] = us
+            Kw[:] = K
+        nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4], w[5],
+                       w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14], first_lower)
     if m == 1:
         shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
     else:

@@ -40,7 +40,9 @@ from flexarm.benchmark.robustness_v2 import steps
 from flexarm.model.discretize import Integrator
 from flexarm.errors import SolverError
 from flexarm.physics.params import ArmParams
+from flexarm._kernels.global_board import run_global_nmpc
 from flexarm._kernels.plant import plant_step
+from flexarm.control.law import Controller, NMPCLaw
 
 CRITERIA = ("uptime", "n_swingups")
 
@@ -122,26 +124,10 @@ def n_swingups(time, xs, l1: float, l2: float, deadtime: float = 1.0) -> int:
     return count
 
 
-def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, integrator: str,
-               x0=None) -> dict:
-    """The board's run of ``controller`` (``reset()``, then ``tau = controller(t, x)``, the torque on the
-    actuated joint) on the arm ``params`` from x0 (default hanging at rest): its time (N,), states (N, 4), joint torques (N, 2), reset
-    flags (N,), criteria, score, the controller's call times [s] and the run's status: ``completed``, or
-    ``solver_failed`` / ``diverged`` (a state not finite) where it ended early (the samples after it count
-    as not up)."""
-    states, times = reset_schedule(board)
-    times = np.append(times, np.inf)
-    p = params.joint_params().vector()
-    method = Integrator(integrator).code
-    act = params.actuated - 1
-    limit = np.asarray(board.torque_limit, float)
-    N = steps(board.t_final, dt)
-    # the suite's clock, t += dt (cumsum adds in the same order)
-    t_all = np.concatenate([[0.0], np.cumsum(np.full(N, dt))])
-    xs, taus = np.zeros((N + 1, 4)), np.zeros((N + 1, 2))
-    if x0 is not None:
-        xs[0] = x0
-    resetting = np.zeros(N + 1, bool)
+def _run_per_sample(board, controller, states, times, p, method, act, limit, t_all, dt, xs, taus, resetting):
+    """The board's samples with the controller called once each (``tau = controller(t, x)``): fills xs, taus,
+    resetting; (status, message, the first sample not simulated, the calls' times [s])."""
+    N = len(t_all) - 1
     calls = []
     pid = ResetPID(board)
     controller.reset()
@@ -175,6 +161,51 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
         if not np.all(np.isfinite(xs[n + 1])):  # however fast it spins, the suite simulates on; a reset may catch it
             status, message, end = "diverged", f"diverged at t = {t_all[n + 1]:.3f} s", n + 1
             break
+    return status, message, end, calls
+
+
+def _replayed_calls(controller, t_all, xs, resetting, end) -> np.ndarray:
+    """The times [s] of the calls the board made, made again by a harness along the run's states (compiled
+    code has no timer of its own)."""
+    controller.reset()
+    calls = []
+    for n in np.flatnonzero(~resetting[:end]):
+        c0 = _time.perf_counter()
+        controller(t_all[n], xs[n].copy())
+        calls.append(_time.perf_counter() - c0)
+    return np.asarray(calls)
+
+
+def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, integrator: str,
+               x0=None) -> dict:
+    """The board's run of ``controller`` (``reset()``, then ``tau = controller(t, x)``, the torque on the
+    actuated joint) on the arm ``params`` from x0 (default hanging at rest): its time (N,), states (N, 4), joint torques (N, 2), reset
+    flags (N,), criteria, score, the controller's call times [s] and the run's status: ``completed``, or
+    ``solver_failed`` / ``diverged`` (a state not finite) where it ended early (the samples after it count
+    as not up)."""
+    states, times = reset_schedule(board)
+    times = np.append(times, np.inf)
+    p = params.joint_params().vector()
+    method = Integrator(integrator).code
+    act = params.actuated - 1
+    limit = np.asarray(board.torque_limit, float)
+    N = steps(board.t_final, dt)
+    # the suite's clock, t += dt (cumsum adds in the same order)
+    t_all = np.concatenate([[0.0], np.cumsum(np.full(N, dt))])
+    xs, taus = np.zeros((N + 1, 4)), np.zeros((N + 1, 2))
+    if x0 is not None:
+        xs[0] = x0
+    resetting = np.zeros(N + 1, bool)
+    law = controller.law() if isinstance(controller, Controller) else None
+    if isinstance(law, NMPCLaw):  # the whole run in one compiled loop; a harness's calls then timed apart
+        end = run_global_nmpc(*law.args, states, times, board.reset_length, tuple(map(float, board.gains)),
+                              board.pid_dt, limit, t_all, p, dt, method, act, xs, taus, resetting)
+        status, message, end = ("completed", "", N) if end < 0 else ("diverged", f"diverged at t = {t_all[end]:.3f} s",
+                                                                     end)
+        calls = _replayed_calls(controller, t_all, xs, resetting, end)
+    else:
+        status, message, end, calls = _run_per_sample(board, controller, states, times, p, method, act, limit, t_all,
+                                                      dt, xs, taus, resetting)
     taus[N], resetting[N] = taus[N - 1], resetting[N - 1]
     if end < N:  # what was not simulated is not up
         xs[end + 1:] = np.nan

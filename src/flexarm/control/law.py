@@ -94,6 +94,39 @@ class QPLaw:
 
 
 @dataclass(frozen=True)
+class Recovery:
+    """The planned recovery of :class:`flexarm.control.recovery.RecoveryNMPC` (its module says how it works): a
+    surprise beyond ``threshold`` [rad, rad/s], arrival ``H`` samples after it, tracking from ``D``, the NMPC
+    back ``handover`` samples before the arrival; the plan's cost (diagonals Qr, QTr; weight Rr), its first
+    damping ``mu0``, the step lengths of its line search and its Gauss-Newton steps a call while solved and
+    while tracked. The default, a threshold of inf, is none: the NMPC alone."""
+
+    threshold: float = math.inf
+    H: int = 5
+    D: int = 4
+    handover: int = 0
+    Qr: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    Rr: float = 0.0
+    QTr: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    mu0: float = 1.0
+    steps: np.ndarray = field(default_factory=lambda: np.ones(1))
+    solve_steps: int = 1
+    track_steps: int = 1
+
+    @property
+    def args(self) -> tuple:
+        """The tuple :func:`flexarm._kernels.recovery.recovery_control` takes."""
+        return (float(self.threshold), int(self.H), int(self.D), int(self.handover),
+                np.ascontiguousarray(self.Qr, float), float(self.Rr), np.ascontiguousarray(self.QTr, float),
+                float(self.mu0), np.ascontiguousarray(self.steps, float), int(self.solve_steps),
+                int(self.track_steps))
+
+
+NO_RECOVERY = Recovery()
+"""An NMPC law without a planned recovery."""
+
+
+@dataclass(frozen=True)
 class NMPCLaw:
     """The real-time-iteration NMPC of :func:`flexarm._kernels.nmpc.nmpc_control`: warm-started along a
     plan (xs (T, 4), us (T, 1), gains (T-1, 1, 4)) and the top's LQR gain (1, 4), a window of ``stages``
@@ -121,17 +154,20 @@ class NMPCLaw:
     first_lower: bool = False
     """Its line search keeps the first step length that lowers the window's cost (else the best)."""
     limit: float = math.inf
+    iterations: int = 1
+    """Real-time iterations a sample, each from the last one's window."""
+    recovery: Recovery = NO_RECOVERY
+    """The planned recovery after a surprise (none by default)."""
     samples = math.inf
     """The samples a run of it may last: any number."""
 
     @property
     def args(self) -> tuple:
         """(plan_xs, plan_us, plan_K, K_top, interval, stages, Q, R, QT, p, dt, method, u_max, limit, steps,
-        upright, first_lower), as the compiled loop takes them."""
+        upright, first_lower, iterations, the recovery's args), as the compiled loop takes them."""
         return (self.plan_xs, self.plan_us, self.plan_K, self.K_top, int(self.interval), int(self.stages), self.Q,
-                float(self.R),
-                self.QT, self.p, float(self.dt), int(self.method), float(self.u_max), float(self.limit), self.steps,
-                self.upright, bool(self.first_lower))
+                float(self.R), self.QT, self.p, float(self.dt), int(self.method), float(self.u_max), float(self.limit),
+                self.steps, self.upright, bool(self.first_lower), int(self.iterations), self.recovery.args)
 
 
 @dataclass(frozen=True)

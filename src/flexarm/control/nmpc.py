@@ -35,17 +35,21 @@ class SwingUpNMPC(Controller):
     interval : samples a stage of the window lasts, integrated by one step of the model's integrator (its
     cost weighed by as many samples); the window shifts by one sample each call, its nodes interpolated
     between its stages;  first_lower : the line search keeps the first step length that lowers the
-    window's cost, not the best of them (fewer rollouts a call)
+    window's cost, not the best of them (fewer rollouts a call);  iterations : real-time iterations a call,
+    each from the window the last one made
     """
 
     solver = "rti"
 
     def __init__(self, model, plan, K_top, horizon: int, Q, R: float, QT, u_max: float, name: str = "nmpc",
-                 interval: int = 1, first_lower: bool = False):
+                 interval: int = 1, first_lower: bool = False, iterations: int = 1):
         if int(interval) != interval or interval < 1 or horizon % interval:
             raise ValueError(f"interval must be a whole number of samples >= 1 dividing the horizon ({horizon}), "
                              f"got {interval!r}")
+        if int(iterations) != iterations or iterations < 1:
+            raise ValueError(f"iterations must be a whole number >= 1, got {iterations!r}")
         self.model, self.dt, self.name, self.m, self.first_lower = model, model.dt, name, int(interval), bool(first_lower)
+        self.iterations = int(iterations)
         self.N = int(horizon) // self.m  # the window's stages
         self.plan_xs, self.plan_us, self.plan_K = (np.ascontiguousarray(a, float) for a in plan)
         self.K_top = np.ascontiguousarray(np.asarray(K_top, float).reshape(1, 4))
@@ -64,14 +68,8 @@ class SwingUpNMPC(Controller):
 
     def law(self) -> NMPCLaw:
         return NMPCLaw(self.plan_xs, self.plan_us, self.plan_K, self.K_top, self.m, self.N, self.Q, self.R, self.QT,
-                       self.u_max, self.p, self.dt, self.method, STEPS, UPRIGHT_STATE, self.first_lower, self.limit)
-
-    def _from_plan(self, k: int, n: int):
-        """The plan's window of n one-sample stages from sample k (past its end: upright at rest under the top
-        LQR): the recovery's, whose windows are one stage a sample."""
-        xw, uw, Kw = np.empty((n + 1, 4)), np.empty((n, 1)), np.empty((n, 1, 4))
-        window_from_plan(self.plan_xs, self.plan_us, self.plan_K, self.K_top, k, 1, UPRIGHT_STATE, xw, uw, Kw)
-        return xw, uw, Kw
+                       self.u_max, self.p, self.dt, self.method, STEPS, UPRIGHT_STATE, self.first_lower, self.limit,
+                       self.iterations)
 
     def start_along_plan(self, k: int) -> None:
         """Take over at sample k: the window from the plan's sample k on (a hand-over mid-run)."""
@@ -88,4 +86,5 @@ class SwingUpNMPC(Controller):
         """The torque at sample k (calls once per sample, in order) from the measured state y."""
         return float(nmpc_control(np.asarray(y, float), self._first, self.plan_xs, self.plan_us, self.plan_K,
                                   self.K_top, self.m, UPRIGHT_STATE, self.Q, self.R, self.QT, self.p, self.dt, self.method,
-                                  self.u_max, STEPS, self.first_lower, self.xw, self.uw, self.Kw, self._work))
+                                  self.u_max, STEPS, self.first_lower, self.iterations, self.xw, self.uw, self.Kw,
+                                  self._work))

@@ -24,11 +24,12 @@ CONTROLLERS = {
                   "again for performance v2",
     "tvlqr-acrobot": "the same design as a search on the acrobot's boards chose it for robustness (for "
                      "--preset dp-acrobot-c1.1)",
-    "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window, box on the torque) towards the "
-                   "nearest upright, warm-started along tvlqr-robust's plan; swings up again after a reset. Called "
-                   "per sample: robustness v2's full grid takes about half an hour",
+    "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window of 30 stages, box on the torque) "
+                   "towards the nearest upright, warm-started along tvlqr-robust's plan; swings up again after a "
+                   "reset. Compiled into the runner",
     "nmpc-recover": "nmpc-global that, after a surprise (a reset, a push), plans a 0.7 s recovery to upright at rest "
-                    "over its next 20 samples and tracks it (flexarm.control.recovery); called per sample",
+                    "over its next 20 samples and tracks it (flexarm.control.recovery, one stage a sample); compiled "
+                    "into the runner",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
 }
 """The board controllers (``flexarm benchmark --list``)."""

@@ -36,10 +36,14 @@ class NMPCDesign:
     """Samples a stage of the window lasts (its shooting grid); 1: a stage a sample."""
     line_search: str = "best"
     """'best': the best of the step lengths 1, 0.5, 0.25; 'first': the first that lowers the window's cost."""
+    iterations: int = 1
+    """Real-time iterations a sample, each from the window the last one made."""
 
     def __post_init__(self):
         if self.line_search not in ("best", "first"):
             raise ValueError(f"line_search must be 'best' or 'first', got {self.line_search!r}")
+        if int(self.iterations) != self.iterations or self.iterations < 1:
+            raise ValueError(f"iterations must be a whole number >= 1, got {self.iterations!r}")
 
     def describe(self) -> dict:
         return asdict(self)
@@ -58,14 +62,14 @@ NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 a
 
 
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
-    """The NMPC board controller (called per sample: it is no gain schedule), warm-started along ``start``
-    (the board controller of ``design.start``, built here if None)."""
+    """The NMPC board controller (its law compiled into the runner), warm-started along ``start`` (the board
+    controller of ``design.start``, built here if None)."""
 
     start = start if start is not None else build(DESIGNS[design.start], preset, n_steps)
     return (RecoveryNMPC if design.recovery else SwingUpNMPC)(
         start.model, (start.xs_ref, start.us_ref, start.gains), start.gains[-1], design.horizon, design.Q, design.R,
         design.Q_T, PLANTS[preset].torque_limit, name=design.name, interval=design.interval,
-        first_lower=design.line_search == "first")
+        first_lower=design.line_search == "first", iterations=design.iterations)
 
 
 class HandOver(Controller):
