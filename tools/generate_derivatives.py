@@ -71,13 +71,20 @@ def _unpack(outputs) -> str:
     return "    " + ", ".join(str(q) for _, q in names) + " = " + ", ".join(f"p[{i}]" for i, _ in names)
 
 
+INLINED = ("accel", "accel_jac_smooth", "accel_and_jac_smooth")
+"""The functions every step and linearization calls, inlined into their callers by numba (called, the
+tuple they return goes through memory and every register is saved around the call: a P1 backward pass
+took ~9 % longer)."""
+
+
 def emit(name, doc, inputs, outputs, returns: bool):
     """One numba function of the scalars ``inputs`` and the parameter vector p (``P``), computing the
     flattened ``outputs`` via common subexpressions: returned as a tuple, or written into ``out``."""
     subs, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("w"))
     args = ", ".join(str(s) for s in inputs) + ", p" + ("" if returns else ", out")
+    inline = ", inline=\"always\"" if name in INLINED else ""
     lines = [
-        "@njit(cache=True, error_model=\"numpy\")",  # no FMA contraction: see _kernels/layout.FAST
+        f"@njit(cache=True, error_model=\"numpy\"{inline})",  # no FMA contraction: see _kernels/layout.FAST
         f"def {name}({args}):",
         f'    """{doc}"""',
         _unpack(outputs),

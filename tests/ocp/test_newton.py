@@ -296,3 +296,24 @@ def test_newton_with_a_torque_bound_reaches_the_box_qp_optimum():
     assert np.sum(np.abs(u.value) > u_max - 1e-6) >= 5
     assert np.allclose(sol.us[:-1, 0], u.value, atol=1e-6)
     assert sol.cost == pytest.approx(qp.value, rel=1e-9)
+
+
+def test_the_open_loop_guess_is_the_closed_loop_update_with_no_gains():
+    """The open-loop guess (inputs clipped, rolled out) is to the bit the closed-loop update with zero gains,
+    a blow-up included (NaN from the first state not finite on)."""
+    import dataclasses
+
+    problem, us_guess = short_swing_up()
+    T = problem.T
+    for bound, scale in ((np.inf, 1.0), (0.5, 1.0), (np.inf, 1e6)):
+        prob = dataclasses.replace(problem, u_max=None if bound == np.inf else bound)
+        xs, us, bad = feasible_guess(prob, None, scale * us_guess, "open_loop")
+        start = np.zeros((T, 4))
+        start[0] = prob.x0
+        xs_c, us_c = np.empty((T, 4)), np.empty((T - 1, 1))
+        bad_c = prob.model.closed_loop_into(start, np.ascontiguousarray(scale * us_guess[:T - 1]), np.zeros((T - 1, 1, 4)),
+                                            np.zeros((T - 1, 1)), 0.0, xs_c, us_c, prob.bound)
+        assert bad == bad_c
+        np.testing.assert_array_equal(xs, xs_c)
+        np.testing.assert_array_equal(us, us_c)
+    assert bad > 0  # the last case blew up

@@ -251,8 +251,8 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     model = problem.model
     T = problem.T
     us_guess = np.ascontiguousarray(us_guess[: T - 1], dtype=float)
-    xs_new, us_new = np.empty((T, 4)), np.empty((T - 1, 1))
     if mode == "closed_loop":
+        xs_new, us_new = np.empty((T, 4)), np.empty((T - 1, 1))
         xs_guess = np.ascontiguousarray(xs_guess, dtype=float)
         As, Bs = np.empty((T - 1, 4, 4)), np.empty((T - 1, 4, 1))
         model.linearize_into(xs_guess, us_guess, As, Bs)
@@ -261,11 +261,13 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
         track = xs_guess.copy()
         track[0] = problem.x0
         bad = model.closed_loop_into(track, us_guess, lq.K, lq.sigma, 0.0, xs_new, us_new, problem.bound)
-    else:
-        zeros_K, zeros_s = np.zeros((T - 1, 1, 4)), np.zeros((T - 1, 1))
-        start = np.zeros((T, 4))
-        start[0] = problem.x0
-        bad = model.closed_loop_into(start, us_guess, zeros_K, zeros_s, 0.0, xs_new, us_new, problem.bound)
+    else:  # the inputs clipped and rolled out: the closed-loop update with no gains, without its zero arrays
+        us_new = np.clip(us_guess, -problem.bound, problem.bound)
+        xs_new = model.rollout(problem.x0, us_new)
+        finite = np.isfinite(xs_new).all(axis=1)
+        bad = -1 if finite.all() else int(np.argmin(finite))
+        if bad >= 0:  # as the closed-loop update leaves a blow-up
+            xs_new[bad + 1:], us_new[bad:] = np.nan, np.nan
     return xs_new, us_new, bad
 
 

@@ -16,7 +16,7 @@ from math import atan, cos, sin
 from numba import njit
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accel(x1, x2, x3, x4, u, p):
     """Angular accelerations (θ̈1, θ̈2) with the input u on the actuated joint, for an arm without Coulomb friction (cf1 = cf2 = 0; accel_torques has it)."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
@@ -82,7 +82,7 @@ def accel_jac(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accel_jac_smooth(x1, x2, x3, x4, u, p):
     """accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans)."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
@@ -128,7 +128,7 @@ def accel_jac_smooth(x1, x2, x3, x4, u, p):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def accel_and_jac_smooth(x1, x2, x3, x4, u, p):
     """accel and accel_jac_smooth at once (12 values), their common terms (the sines and cosines) computed once: an RK4 stage's linearization needs both."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
