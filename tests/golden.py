@@ -159,16 +159,18 @@ BOARD_ROWS = {
     }),
     ('global', 'nmpc-global', 'dp-c1.1'): (0.7333666666669987, {'uptime': 44.00200000001992, 'n_swingups': 15}),
     ('robustness-v2', 'nmpc-global', 'dp-c1.1'): (0.8603174603174604, {'model': 0.8285714285714286, 'velocity_noise': 0.5238095238095238, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 1.0}),
-    ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.35475667772148467, {
+    # nmpc-recover on nmpc-global's shooting grid and line search since 2026-12-20 (one stage a sample before:
+    # performance v2 0.35475667772148467, global 0.8518000000004048)
+    ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.3586324525417328, {
         'swingup_time': 0.524,
-        'energy': 17.030982187467078,
+        'energy': 15.918552765565614,
         'max_tau': 6.0,
-        'integ_tau': 2.0115896294742894,
-        'tau_cost': 9.55624629599416,
-        'tau_smoothness': 0.05081233848028828,
-        'velocity_cost': 89.33051979597852,
+        'integ_tau': 1.9656727736616577,
+        'tau_cost': 8.710152841099882,
+        'tau_smoothness': 0.06275186796443177,
+        'velocity_cost': 88.68016902504131,
     }),
-    ('global', 'nmpc-recover', 'dp-c1.1'): (0.8518000000004048, {'uptime': 51.10800000002429, 'n_swingups': 16}),
+    ('global', 'nmpc-recover', 'dp-c1.1'): (0.851800000000405, {'uptime': 51.1080000000243, 'n_swingups': 16}),
     ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752766712871179, {
         'swingup_time': 1.1480000000000001,
         'energy': 7.8093761003186275,

@@ -147,11 +147,14 @@ def recovery_control(y, k, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q
             c = _cost_to(x1, puw[s + 1:], ref, Qr, Rr, QTr, p, dt, method, u_max, pxw[s + 1:], rw)
             _improve(x1, s + 1, c, track_steps, ref, Qr, Rr, QTr, p, dt, method, u_max, rsteps, rw)
             return u
-        # hand over: the NMPC's window is the plan's rest, then the top
+        # hand over: the NMPC's window is the plan's rest, a stage every m samples of it, then the top
         st[0] = NONE
         window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], 1, upright, xw, uw, Kw)
-        left = min(n - s, uw.shape[0])
-        xw[:left + 1], uw[:left], Kw[:left] = pxw[s:s + left + 1], puw[s:s + left], pK[s:s + left]
-        xw[left:] = ref
+        N = uw.shape[0]
+        for i in range(N + 1):
+            on_plan = s + i * m < n and i < N
+            xw[i] = pxw[s + i * m] if on_plan else ref
+            if on_plan:
+                uw[i, 0], Kw[i] = puw[s + i * m, 0], pK[s + i * m]
     return nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
                         first_lower, iterations, xw, uw, Kw, w)

@@ -10,11 +10,14 @@ reset; the board's reset times are never read). Then, counting samples from the 
    scored by open-loop rollout from the state predicted at E, five guesses a call;
 2. samples E..D−1: the best guess's first inputs are applied, and its rest, from the state predicted at D,
    is improved by box-constrained Gauss-Newton steps (the Riccati step of :func:`lq_backward`, Levenberg-
-   Marquardt damping on R, halving line search), ``ITERATIONS`` a call: a min-time-like cost, tiny stage
+   Marquardt damping on R, halving line search), ``SOLVE_STEPS`` a call: a min-time-like cost, tiny stage
    weights and a heavy final weight at rest;
 3. from D on: the plan is tracked with its own LQ gains, its remainder re-solved each call from the state
    predicted for the next sample;
-4. ``handover`` samples before the arrival the NMPC takes over, its window the rest of the plan, then the top.
+4. ``handover`` samples before the arrival the NMPC takes over, its window the rest of the plan (a stage
+   every ``interval`` samples of it), then the top.
+
+The plan keeps one stage a sample whatever the NMPC's window (its steps are few and its horizon fixed).
 
 Offline, such plans reach the top catchable 0.41–0.60 s after the global board's resets, where the plain
 NMPC takes 0.83–1.43 s (``tools/global_recovery_bound.py``); the damping is what lets a few steps a call
@@ -54,8 +57,6 @@ class RecoveryNMPC(SwingUpNMPC):
         self.recovery = Recovery(float(threshold), int(H), int(D), int(handover), np.asarray(Qr, float), float(Rr),
                                  np.asarray(QTr, float), float(mu0), STEPS, SOLVE_STEPS, TRACK_STEPS)
         self._rw = recovery_work(self.recovery.H, self.recovery.D)
-        if (interval := kwargs.get("interval", 1)) != 1:
-            raise ValueError(f"the recovery hands its plan to a window of one stage a sample, not {interval}")
         super().__init__(*args, **kwargs)
 
     def law(self) -> NMPCLaw:

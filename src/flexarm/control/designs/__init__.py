@@ -28,8 +28,8 @@ CONTROLLERS = {
                    "towards the nearest upright, warm-started along tvlqr-robust's plan; swings up again after a "
                    "reset. Compiled into the runner",
     "nmpc-recover": "nmpc-global that, after a surprise (a reset, a push), plans a 0.7 s recovery to upright at rest "
-                    "over its next 20 samples and tracks it (flexarm.control.recovery, one stage a sample); compiled "
-                    "into the runner",
+                    "over its next 20 samples and tracks it (flexarm.control.recovery), then hands the plan's rest to "
+                    "nmpc-global's window; compiled into the runner",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
 }
 """The board controllers (``flexarm benchmark --list``)."""

@@ -57,8 +57,10 @@ NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 a
                 "nmpc-global": NMPCDesign(interval=10, line_search="first"),
                 # the recovery's settings were chosen on the global board's seed 333 from some 20 runs (a helper's),
                 # then its arrival (350 samples) and tracking start (20) among four variants by the mean over seeds
-                # 333, 1, 2; seeds 4 and 5 took no part
-                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True)}
+                # 333, 1, 2; seeds 4 and 5 took no part. Its window then took nmpc-global's grid and line search:
+                # over seeds 11-18, 0.8338 against 0.8249 at one stage a sample (0.8295 with the best of the step
+                # lengths), its calls a tenth
+                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True, interval=10, line_search="first")}
 
 
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
