@@ -84,6 +84,12 @@ def _replay(ys, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p,
                               u_max, steps, first_lower, iterations, xw, uw, Kw, w)
 
 
+@njit
+def _linearize_reps(reps, xs, us, p, dt, A, B):
+    for _ in range(reps):
+        rk4_linearize_smooth(xs, us, p, dt, A, B)
+
+
 def replay(c, ys, out):
     """flexarm's compiled call over the states ys in order, from a reset, in a compiled loop."""
     c.reset()
@@ -122,8 +128,11 @@ def c_rows(cs, states, runs):
         if same is None:
             print(how)
             return
-        timed = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
-        print("C references: " + "; ".join(how for _, how in [(None, how)] + list(timed.values())))
+        built = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
+        print("C references: " + "; ".join([how] + [h for _, h in built.values()]))
+        timed = {label: b for label, b in built.items() if b[0] is not None}  # a build that failed said why
+        if not timed:
+            return
         print(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{k:>15}" for k in timed) + " | ratio to the faster")
         for label, c in cs.items():
             ys = states
@@ -152,21 +161,14 @@ def c_rows(cs, states, runs):
             Ac, Bc = np.empty((N, 4, 4)), np.empty((N, 4))
             reps = max(1, 30000 // N)
 
-            def fx_lin():
-                for _ in range(reps):
-                    rk4_linearize_smooth(xs, us, c.p, dt, A, B)
+            def fx_lin():  # reps times in one compiled loop, as the C loops in C
+                _linearize_reps(reps, xs, us, c.p, dt, A, B)
 
             cols = []
             for _, (lib, _) in timed.items():
-                lin = lib.fx_rk4_linearize
-                args = (pointer(c.p), _D(dt), N, pointer(xs), pointer(np.ascontiguousarray(us[:, 0])), pointer(Ac),
-                        pointer(Bc))
-
-                def c_lin(lin=lin, args=args):
-                    for _ in range(reps):
-                        lin(*args)
-
-                ta, tb = paired(fx_lin, c_lin, runs)
+                args = (reps, pointer(c.p), _D(dt), N, pointer(xs), pointer(np.ascontiguousarray(us[:, 0])),
+                        pointer(Ac), pointer(Bc))
+                ta, tb = paired(fx_lin, lambda lib=lib, args=args: lib.fx_rk4_linearize_reps(*args), runs)
                 cols.append((ta, tb))
             fx_ns = statistics.median(ta for ta, _ in cols) / (reps * N) * 1e9
             best = min(tb for _, tb in cols) / (reps * N) * 1e9

@@ -87,6 +87,12 @@ void fx_rk4_linearize(const double *p, double dt, int N, const double *xs, const
     }
 }
 
+/* fx_rk4_linearize reps times over, for a timing without a call from Python each time. */
+void fx_rk4_linearize_reps(int reps, const double *p, double dt, int N, const double *xs, const double *us, double *A,
+                           double *B) {
+    for (int i = 0; i < reps; i++) fx_rk4_linearize(p, dt, N, xs, us, A, B);
+}
+
 /* The closed-loop rollout from y under u_s = clip(uw_s + alpha sig_s + K_s (x_s - xw_s)) into xs, us; its cost
  * sum of 1/2 (x_s - ref)' Q (x_s - ref) + 1/2 R u_s^2 and 1/2 (x_N - ref)' QT (x_N - ref), INFINITY if not finite. */
 static double rollout_cost(const nmpc_t *c, const double *y, const double *sig, const double *K, double alpha,

@@ -150,3 +150,6 @@ def test_an_nmpc_law_runs_the_board_compiled_as_its_calls_sample_by_sample(name)
         np.testing.assert_array_equal(compiled[key], called[key])
     assert compiled["score"] == called["score"] > 0.3 and compiled["status"] == "completed"
     assert len(compiled["call_times"]) == len(called["call_times"]) == (~called["resetting"][:-1]).sum()
+    if name == "nmpc-recover":  # its recoveries ran: the plain NMPC's run is another
+        plain = run_global(board, build("nmpc-global", "dp-c1.1", 30001), PENDUBOT.params, PENDUBOT.dt, "rk4")
+        assert np.abs(plain["xs"] - compiled["xs"]).max() > 0.1

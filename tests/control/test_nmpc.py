@@ -176,3 +176,17 @@ def test_more_iterations_a_sample_converge_the_window():
     u = {n: torque(n) for n in (1, 2, 4, 16, 17)}
     assert u[1] == build("nmpc-global", "dp-c1.1", 30001).control(0, y)
     assert abs(u[17] - u[16]) < 1e-3 * abs(u[2] - u[1]) and abs(u[2] - u[1]) > 1e-3
+
+
+def test_a_recovery_interrupted_by_skipped_samples_is_dropped():
+    """The recovery's phases count every sample: when a harness skips some mid-recovery (a pause), the
+    recovery is dropped and the NMPC answers, a torque within the bound, not a phase read past its end."""
+    c = build("nmpc-recover", "dp-c1.1", 30001)
+    away = np.array([np.pi + 0.87, -0.3, 7.56, -0.75])  # where a reset leaves the arm: a surprise at once
+    for gap_at in (1, 10, 100):  # in the guesses, the solve, the tracking
+        c.reset()
+        for k in range(gap_at):
+            c.control(k, away)
+        assert c._rw[0][0] != 0  # a recovery under way
+        u = c.control(gap_at + 500, away)
+        assert np.isfinite(u) and abs(u) <= c.u_max

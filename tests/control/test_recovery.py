@@ -24,7 +24,7 @@ def runs():
             for name in ("nmpc-global", "nmpc-recover")}
 
 
-@pytest.mark.slow  # the NMPC called per sample through four surprises
+@pytest.mark.slow  # two runs of 10 s, called sample by sample through four surprises
 def test_after_a_surprise_the_planned_recovery_is_up_sooner_and_holds_the_top(runs):
     plain, planned = runs["nmpc-global"], runs["nmpc-recover"]
     assert plain.ok and planned.ok  # both end upright at rest (in some turn)
@@ -34,7 +34,7 @@ def test_after_a_surprise_the_planned_recovery_is_up_sooner_and_holds_the_top(ru
     assert np.abs(planned.us).max() <= 6.0
 
 
-@pytest.mark.slow  # the 60 s board through the NMPC called per sample
+@pytest.mark.slow  # the 60 s board, its calls replayed to be timed
 def test_the_global_board_of_the_planned_recovery():
     from flexarm.control.designs import build
 

@@ -316,4 +316,6 @@ def test_the_open_loop_guess_is_the_closed_loop_update_with_no_gains():
         assert bad == bad_c
         np.testing.assert_array_equal(xs, xs_c)
         np.testing.assert_array_equal(us, us_c)
+        if bound < np.inf:
+            assert np.nanmax(np.abs(us)) == bound < np.abs(us_guess).max()  # the bound clipped
     assert bad > 0  # the last case blew up

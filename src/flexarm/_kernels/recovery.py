@@ -36,11 +36,11 @@ def recovery_step(y, xw, uw, cost, ref, Q, R, QT, p, dt, method, u_max, mu, step
 @njit(cache=True)
 def recovery_work(H, D):
     """The recovery's state and work arrays for arrival H and tracking from D (samples after a surprise):
-    (ints [phase, k0], floats [mu, cost, best guess's cost], x_e, ref, x_d, turns, the best guess's inputs,
+    (ints [phase, k0, the last call's sample], floats [mu, cost, best guess's cost], x_e, ref, x_d, turns, the best guess's inputs,
     a guess's inputs, its states, the committed inputs, the plan's states, inputs and gains, its step's work
     (A .. hi, as :func:`recovery_step` takes them), and zeros for open-loop rollouts)."""
     n, g = max(H - D, 1), max(H - E, 1)
-    return (np.zeros(2, np.int64), np.zeros(3), np.empty(4), np.empty(4), np.empty(4), np.empty(2),
+    return (np.zeros(3, np.int64), np.zeros(3), np.empty(4), np.empty(4), np.empty(4), np.empty(2),
             np.empty((g, 1)), np.empty((g, 1)), np.empty((g + 1, 4)), np.zeros(max(D, 1)),
             np.empty((n + 1, 4)), np.empty((n, 1)), np.zeros((n, 1, 4)),
             (np.empty((n, 4, 4)), np.empty((n, 4, 1)), np.empty((n, 4)), np.empty((n, 1)), np.empty((n, 1)),
@@ -91,6 +91,9 @@ def recovery_control(y, k, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q
     threshold, H, D, handover, Qr, Rr, QTr, mu0, rsteps, solve_steps, track_steps = recovery
     st, fl, x_e, ref, x_d, turns, best_us, g_us, g_xs, committed, pxw, puw, pK = rw[:13]
     first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw)
+    if st[0] != NONE and k != st[2] + 1:  # samples skipped (a harness's pause): the phases count every one
+        st[0] = NONE
+    st[2] = k
     if st[0] == NONE:
         off = 0.0
         for i in range(4):

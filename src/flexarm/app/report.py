@@ -413,7 +413,7 @@ GALLERY = {"tvlqr-margin": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-smooth": BOARD
            "nmpc-global": ("performance-v2", "global"), "nmpc-recover": ("performance-v2", "global"),
            "tvlqr-nmpc": ("performance-v2", "global")}
 """The board controllers the report shows beside the baseline, and their boards (robustness v2 of the NMPCs and
-the hand-over takes 1–22 min, most of it their windows' work: run by ``flexarm benchmark``)."""
+the hand-over takes 1–5 min, most of it their windows' work: run by ``flexarm benchmark``)."""
 
 
 GLOBAL_GIF = ("nmpc-global", 20.0)
@@ -765,7 +765,7 @@ class _Page:
         boards = BOARDS
         rows = []
         for name, by_board in {"tvlqr-baseline": self.boards, **self.gallery}.items():
-            cells = [by_board[b]["score"] if b in by_board else "not run here (1–22 min; see the README)"
+            cells = [by_board[b]["score"] if b in by_board else "not run here (1–5 min; see the README)"
                      for b in boards]
             p99 = max((r["step_time_us"]["p99"] or 0.0) for r in by_board.values())
             rows.append([f"flexarm {name}", *cells, p99])

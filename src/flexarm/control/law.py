@@ -113,6 +113,12 @@ class Recovery:
     solve_steps: int = 1
     track_steps: int = 1
 
+    def __post_init__(self):
+        # the phases' sizes (3 samples of guesses, then solving, tracking, the hand-over) index the plan's arrays
+        if not (3 < self.D < self.H and 0 <= self.handover < self.H - self.D):
+            raise ValueError(f"a recovery needs 3 < D < H and 0 <= handover < H - D, got D = {self.D}, H = {self.H}, "
+                             f"handover = {self.handover}")
+
     @property
     def args(self) -> tuple:
         """The tuple :func:`flexarm._kernels.recovery.recovery_control` takes."""

@@ -56,7 +56,7 @@ class RecoveryNMPC(SwingUpNMPC):
                  Qr=(1e-2, 1e-2, 0.0, 0.0), Rr: float = 1e-3, QTr=(1e4, 1e4, 3e2, 3e2), mu0: float = 10.0, **kwargs):
         self.recovery = Recovery(float(threshold), int(H), int(D), int(handover), np.asarray(Qr, float), float(Rr),
                                  np.asarray(QTr, float), float(mu0), STEPS, SOLVE_STEPS, TRACK_STEPS)
-        self._rw = recovery_work(self.recovery.H, self.recovery.D)
+        self._rw, self._args = recovery_work(self.recovery.H, self.recovery.D), self.recovery.args
         super().__init__(*args, **kwargs)
 
     def law(self) -> NMPCLaw:
@@ -70,4 +70,4 @@ class RecoveryNMPC(SwingUpNMPC):
         return float(recovery_control(np.asarray(y, float), k, self._first, self.plan_xs, self.plan_us, self.plan_K,
                                       self.K_top, self.m, UPRIGHT_STATE, self.Q, self.R, self.QT, self.p, self.dt,
                                       self.method, self.u_max, NMPC_STEPS, self.first_lower, self.iterations, self.xw,
-                                      self.uw, self.Kw, self._work, self.recovery.args, self._rw))
+                                      self.uw, self.Kw, self._work, self._args, self._rw))

@@ -42,8 +42,6 @@ class NMPCDesign:
     def __post_init__(self):
         if self.line_search not in ("best", "first"):
             raise ValueError(f"line_search must be 'best' or 'first', got {self.line_search!r}")
-        if int(self.iterations) != self.iterations or self.iterations < 1:
-            raise ValueError(f"iterations must be a whole number >= 1, got {self.iterations!r}")
 
     def describe(self) -> dict:
         return asdict(self)
