@@ -131,6 +131,12 @@ def shift_fraction(xs, us, K, K_top, ref, f, xw, uw, Kw):
 
 
 @njit(cache=True)
+def whole_turns(d):
+    """The whole turns in the angle d [rad], as an angle: 2π round(d / 2π) (halves to even)."""
+    return 2 * np.pi * np.round(d / (2 * np.pi))
+
+
+@njit(cache=True)
 def first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw):
     """On a run's first call (``first[0]``, cleared here): keep the plan's window only if the arm starts where
     the plan does (within 0.1 in every coordinate), else the top's (upright at rest under the top's LQR)."""
@@ -160,13 +166,11 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT
     last one's window), and the window is shifted by one sample. Returns the torque. ``w``:
     :func:`nmpc_work`; ``first_lower``: :func:`nmpc_iteration`'s."""
     first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw)
-    turn0 = 2 * np.pi * np.round((y[0] - xw[0, 0]) / (2 * np.pi))
-    turn1 = 2 * np.pi * np.round((y[1] - xw[0, 1]) / (2 * np.pi))
+    turn0, turn1 = whole_turns(y[0] - xw[0, 0]), whole_turns(y[1] - xw[0, 1])
     for s in range(xw.shape[0]):
         xw[s, 0] += turn0
         xw[s, 1] += turn1
-    ref = np.array([np.pi + 2 * np.pi * np.round((y[0] - np.pi) / (2 * np.pi)),
-                    2 * np.pi * np.round(y[1] / (2 * np.pi)), 0.0, 0.0])
+    ref = np.array([np.pi + whole_turns(y[0] - np.pi), whole_turns(y[1]), 0.0, 0.0])
     xs, us, K = w[0], w[1], w[2]
     for it in range(iterations):
         if it > 0:  # the next iteration starts from the window the last one made

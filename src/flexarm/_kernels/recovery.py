@@ -6,7 +6,7 @@ from numba import njit
 
 from flexarm import _kernels as _k
 from flexarm._kernels.intrinsics import fma
-from flexarm._kernels.nmpc import box_lq_step, first_window, nmpc_control, rollout_cost, window_from_plan
+from flexarm._kernels.nmpc import box_lq_step, first_window, nmpc_control, rollout_cost, whole_turns
 
 E = 3
 """Samples of zero torque after a surprise, over which the 15 guesses are scored (five a call)."""
@@ -35,13 +35,14 @@ def recovery_step(y, xw, uw, cost, ref, Q, R, QT, p, dt, method, u_max, mu, step
 
 @njit(cache=True)
 def recovery_work(H, D):
-    """The recovery's state and work arrays for arrival H and tracking from D (samples after a surprise):
-    (ints [phase, k0, the last call's sample], floats [mu, cost, best guess's cost], x_e, ref, x_d, turns, the best guess's inputs,
-    a guess's inputs, its states, the committed inputs, the plan's states, inputs and gains, its step's work
-    (A .. hi, as :func:`recovery_step` takes them), and zeros for open-loop rollouts)."""
-    n, g = max(H - D, 1), max(H - E, 1)
+    """The recovery's state and work arrays for arrival H and tracking from D (samples after a surprise;
+    :class:`~flexarm.control.law.Recovery` checks E < D < H): (ints [phase, k0, the last call's sample],
+    floats [mu, cost, best guess's cost], x_e, ref, x_d, turns, the best guess's inputs, a guess's inputs,
+    its states, the committed inputs, the plan's states, inputs and gains, its step's work (A .. hi, as
+    :func:`recovery_step` takes them), and zeros for open-loop rollouts)."""
+    n, g = H - D, H - E
     return (np.zeros(3, np.int64), np.zeros(3), np.empty(4), np.empty(4), np.empty(4), np.empty(2),
-            np.empty((g, 1)), np.empty((g, 1)), np.empty((g + 1, 4)), np.zeros(max(D, 1)),
+            np.empty((g, 1)), np.empty((g, 1)), np.empty((g + 1, 4)), np.zeros(D),
             np.empty((n + 1, 4)), np.empty((n, 1)), np.zeros((n, 1, 4)),
             (np.empty((n, 4, 4)), np.empty((n, 4, 1)), np.empty((n, 4)), np.empty((n, 1)), np.empty((n, 1)),
              np.empty((n + 1, 4, 4)), np.empty((n + 1, 4)), np.empty((n + 1, 4)), np.empty((n, 1)), np.empty((n, 1)),
@@ -137,7 +138,7 @@ def recovery_control(y, k, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q
             for i in range(4):
                 dx[i] = y[i] - pxw[s, i]
             for i in range(2):
-                dx[i] -= 2 * np.pi * np.round(dx[i] / (2 * np.pi))
+                dx[i] -= whole_turns(dx[i])
             # K dx fused as numpy's dot of four computed it when this ran in Python (the rows pinned then hold)
             dot = pK[s, 0, 0] * dx[0]
             for i in range(1, 4):
@@ -146,18 +147,18 @@ def recovery_control(y, k, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q
             x1 = np.empty(4)  # the rest re-solved from where the arm will be at the next sample
             _predict(y, u, 1, p, dt, method, x1)
             for i in range(2):
-                x1[i] -= 2 * np.pi * np.round((y[i] - pxw[s, i]) / (2 * np.pi))
+                x1[i] -= whole_turns(y[i] - pxw[s, i])
             c = _cost_to(x1, puw[s + 1:], ref, Qr, Rr, QTr, p, dt, method, u_max, pxw[s + 1:], rw)
             _improve(x1, s + 1, c, track_steps, ref, Qr, Rr, QTr, p, dt, method, u_max, rsteps, rw)
             return u
-        # hand over: the NMPC's window is the plan's rest, a stage every m samples of it, then the top
+        # hand over: the NMPC's window is the plan's rest, a stage every m samples of it, then the top at rest
         st[0] = NONE
-        window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], 1, upright, xw, uw, Kw)
         N = uw.shape[0]
         for i in range(N + 1):
             on_plan = s + i * m < n and i < N
             xw[i] = pxw[s + i * m] if on_plan else ref
-            if on_plan:
-                uw[i, 0], Kw[i] = puw[s + i * m, 0], pK[s + i * m]
+            if i < N:
+                uw[i, 0] = puw[s + i * m, 0] if on_plan else 0.0
+                Kw[i] = pK[s + i * m] if on_plan else K_top
     return nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p, dt, method, u_max, steps,
                         first_lower, iterations, xw, uw, Kw, w)

@@ -16,7 +16,7 @@ from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
 from flexarm.control.law import CalledController
-from flexarm.sim.loop import run_batch, simulate
+from flexarm.sim.loop import run_batch, simulate, timed_calls
 from flexarm.sim.plant import Plant
 from flexarm.sim.sweep import CRITERIA, build_runs
 from flexarm.sim.sweep import score as score_runs
@@ -60,13 +60,7 @@ def sampled_call_times(controller, dt: float, runs, N: int, eps) -> np.ndarray:
 
 def call_times(controller, dt: float, xs) -> np.ndarray:
     """The time [s] of each call ``tau = c(t, x)`` as another harness makes them, along the states xs."""
-    controller.reset()
-    out = np.empty(len(xs) - 1)
-    for k in range(len(xs) - 1):
-        t0 = time.perf_counter()
-        controller(k * dt, xs[k])
-        out[k] = time.perf_counter() - t0
-    return out
+    return timed_calls(controller, np.arange(len(xs) - 1) * dt, xs[:-1])
 
 
 def step_time(times, dt: float) -> dict:

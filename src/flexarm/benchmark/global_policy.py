@@ -43,6 +43,7 @@ from flexarm.physics.params import ArmParams
 from flexarm._kernels.global_board import run_global_nmpc
 from flexarm._kernels.plant import plant_step
 from flexarm.control.law import Controller, NMPCLaw
+from flexarm.sim.loop import timed_calls
 
 CRITERIA = ("uptime", "n_swingups")
 
@@ -164,18 +165,6 @@ def _run_per_sample(board, controller, states, times, p, method, act, limit, t_a
     return status, message, end, calls
 
 
-def _replayed_calls(controller, t_all, xs, resetting, end) -> np.ndarray:
-    """The times [s] of the calls the board made, made again by a harness along the run's states (compiled
-    code has no timer of its own)."""
-    controller.reset()
-    calls = []
-    for n in np.flatnonzero(~resetting[:end]):
-        c0 = _time.perf_counter()
-        controller(t_all[n], xs[n].copy())
-        calls.append(_time.perf_counter() - c0)
-    return np.asarray(calls)
-
-
 def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, integrator: str,
                x0=None) -> dict:
     """The board's run of ``controller`` (``reset()``, then ``tau = controller(t, x)``, the torque on the
@@ -202,7 +191,8 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
                               board.pid_dt, limit, t_all, p, dt, method, act, xs, taus, resetting)
         status, message, end = ("completed", "", N) if end < 0 else ("diverged", f"diverged at t = {t_all[end]:.3f} s",
                                                                      end)
-        calls = _replayed_calls(controller, t_all, xs, resetting, end)
+        called = np.flatnonzero(~resetting[:end])  # the board's calls, made again to be timed
+        calls = timed_calls(controller, t_all[called], xs[called])
     else:
         status, message, end, calls = _run_per_sample(board, controller, states, times, p, method, act, limit, t_all,
                                                       dt, xs, taus, resetting)

@@ -24,18 +24,15 @@ NMPC takes 0.83–1.43 s (``tools/global_recovery_bound.py``); the damping is wh
 converge (undamped, 5 of 15 plans ended catchable, damped 14 of 15).
 
 The whole per-sample work, the phases included, is one compiled call
-(:func:`flexarm._kernels.recovery.recovery_control`), declared as the NMPC's law with its :class:`Recovery`: a
-batch runs it inside the compiled loop, a caller sample by sample through :meth:`RecoveryNMPC.control`.
+(:func:`flexarm._kernels.recovery.recovery_control`, the plain NMPC's too), declared as the NMPC's law with its
+:class:`Recovery`: a batch runs it inside the compiled loop, a caller sample by sample through ``control``.
 """
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
-from flexarm._kernels.recovery import recovery_control, recovery_work
-from flexarm.control.law import NMPCLaw, Recovery
-from flexarm.control.nmpc import STEPS as NMPC_STEPS, SwingUpNMPC, UPRIGHT_STATE
+from flexarm.control.law import Recovery
+from flexarm.control.nmpc import SwingUpNMPC
 
 STEPS = 0.5 ** np.arange(8)
 """The step lengths a recovery step tries, the first that lowers the cost taken."""
@@ -54,20 +51,6 @@ class RecoveryNMPC(SwingUpNMPC):
 
     def __init__(self, *args, threshold: float = 0.3, H: int = 350, D: int = 20, handover: int = 50,
                  Qr=(1e-2, 1e-2, 0.0, 0.0), Rr: float = 1e-3, QTr=(1e4, 1e4, 3e2, 3e2), mu0: float = 10.0, **kwargs):
-        self.recovery = Recovery(float(threshold), int(H), int(D), int(handover), np.asarray(Qr, float), float(Rr),
-                                 np.asarray(QTr, float), float(mu0), STEPS, SOLVE_STEPS, TRACK_STEPS)
-        self._rw, self._args = recovery_work(self.recovery.H, self.recovery.D), self.recovery.args
-        super().__init__(*args, **kwargs)
-
-    def law(self) -> NMPCLaw:
-        return dataclasses.replace(super().law(), recovery=self.recovery)
-
-    def reset(self) -> None:
-        super().reset()
-        self._rw[0][:] = 0  # no recovery under way
-
-    def control(self, k: int, y) -> float:
-        return float(recovery_control(np.asarray(y, float), k, self._first, self.plan_xs, self.plan_us, self.plan_K,
-                                      self.K_top, self.m, UPRIGHT_STATE, self.Q, self.R, self.QT, self.p, self.dt,
-                                      self.method, self.u_max, NMPC_STEPS, self.first_lower, self.iterations, self.xw,
-                                      self.uw, self.Kw, self._work, self._args, self._rw))
+        super().__init__(*args, recovery=Recovery(float(threshold), int(H), int(D), int(handover), np.asarray(Qr, float),
+                                                  float(Rr), np.asarray(QTr, float), float(mu0), STEPS, SOLVE_STEPS,
+                                                  TRACK_STEPS), **kwargs)

@@ -187,3 +187,15 @@ def run_sampled(control, limit: float, us_ref, x0, args: tuple, xs, us) -> tuple
         if bad >= 0:
             return solve_time, bad, ""
     return solve_time, -1, ""
+
+
+def timed_calls(controller, times, states) -> np.ndarray:
+    """The time [s] of each call ``tau = controller(t, x)`` a harness makes at the times (n,) with the states
+    (n, 4), in order, after a reset: what a compiled law, which has no timer, costs called from outside."""
+    controller.reset()
+    out = np.empty(len(times))
+    for i, (t, x) in enumerate(zip(times, states)):
+        t0 = _time.perf_counter()
+        controller(t, x.copy())
+        out[i] = _time.perf_counter() - t0
+    return out
