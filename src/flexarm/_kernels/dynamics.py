@@ -12,7 +12,7 @@ from flexarm._kernels.layout import EULER, FAST, NX, NZ
 from flexarm.physics._generated import accel, accel_hess, accel_jac, accel_torques
 
 
-@njit(**FAST)
+@njit(**FAST, inline="always")
 def f_scalar(x1, x2, x3, x4, u, p, w=None):
     """ẋ = f(x, u) as a 4-tuple, with the input u [N m] on the actuated joint and, if given, the external
     torques w = (w1, w2) [N m] on joints 1 and 2 (pushes).
@@ -28,13 +28,22 @@ def f_scalar(x1, x2, x3, x4, u, p, w=None):
     return x3, x4, a1, a2
 
 
-@njit(**FAST)
+@njit(**FAST, inline="always")
 def step_scalar(x1, x2, x3, x4, u, p, dt, method, w=None):
     """x⁺ = F(x, u) as a 4-tuple: one forward Euler or RK4 step of dt [s], the only one, with the input u
     on the actuated joint and the external torques w = (w1, w2) [N m] (None: none, as in ``f_scalar``)."""
-    k1 = f_scalar(x1, x2, x3, x4, u, p, w)
+    # numba-inlined with the Euler step written here: an Euler loop then holds the step in registers (the
+    # P1 rollout 1.4x its C before, 1.2-1.3x after); RK4's four accels stay one call
     if method == EULER:
+        k1 = f_scalar(x1, x2, x3, x4, u, p, w)
         return x1 + dt * k1[0], x2 + dt * k1[1], x3 + dt * k1[2], x4 + dt * k1[3]
+    return rk4_scalar(x1, x2, x3, x4, u, p, dt, w)
+
+
+@njit(**FAST)
+def rk4_scalar(x1, x2, x3, x4, u, p, dt, w=None):
+    """One RK4 step of ``step_scalar``."""
+    k1 = f_scalar(x1, x2, x3, x4, u, p, w)
     h = 0.5 * dt
     k2 = f_scalar(x1 + h * k1[0], x2 + h * k1[1], x3 + h * k1[2], x4 + h * k1[3], u, p, w)
     k3 = f_scalar(x1 + h * k2[0], x2 + h * k2[1], x3 + h * k2[2], x4 + h * k2[3], u, p, w)
