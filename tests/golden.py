@@ -170,7 +170,8 @@ BOARD_ROWS = {
         'tau_smoothness': 0.06275186796443177,
         'velocity_cost': 88.68016902504131,
     }),
-    ('global', 'nmpc-recover', 'dp-c1.1'): (0.851800000000405, {'uptime': 51.1080000000243, 'n_swingups': 16}),
+    # its surprise test on the angles alone since 2026-12-20 (on all four coordinates: 0.851800000000405, 16 swing-ups)
+    ('global', 'nmpc-recover', 'dp-c1.1'): (0.8341000000004024, {'uptime': 50.046000000024144, 'n_swingups': 15}),
     ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752766712871179, {
         'swingup_time': 1.1480000000000001,
         'energy': 7.8093761003186275,

@@ -190,3 +190,22 @@ def test_a_recovery_interrupted_by_skipped_samples_is_dropped():
         assert c._rw[0][0] != 0  # a recovery under way
         u = c.control(gap_at + 500, away)
         assert np.isfinite(u) and abs(u) <= c.u_max
+
+
+def test_measurement_noise_on_the_velocities_is_no_surprise():
+    """The robustness board's velocity noise at its largest (sigma 0.5 rad/s) never starts the planned
+    recovery over 2 s from the top, sample by sample (the arm drifts off the top under it: the NMPC does not
+    filter), while a jump of the angles as a reset leaves them does, at once."""
+    from flexarm import _kernels as K
+
+    c = build("nmpc-recover", "dp-c1.1", 30001)
+    rng = np.random.default_rng(7)
+    x, phases = UP.copy(), []
+    for k in range(1000):
+        y = x + np.r_[0.0, 0.0, rng.normal(0.0, 0.5, 2)]
+        u = c.control(k, y)
+        phases.append(c._rw[0][0])
+        x = np.array(K.step_scalar(*x, u, c.p, c.dt, c.method))
+    assert not any(phases)
+    c.control(1000, x + np.array([0.5, -0.4, 0.0, 0.0]))
+    assert c._rw[0][0] != 0

@@ -97,7 +97,7 @@ def recovery_control(y, k, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q
     st[2] = k
     if st[0] == NONE:
         off = 0.0
-        for i in range(4):
+        for i in range(2):  # the angles: the velocities carry the board's measurement noise, the angles do not
             off = max(off, abs(y[i] - xw[0, i]))
         if off > threshold:  # a surprise: the guesses are scored from where the arm will be at E
             st[0], st[1] = GUESS, k

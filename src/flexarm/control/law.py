@@ -96,7 +96,7 @@ class QPLaw:
 @dataclass(frozen=True)
 class Recovery:
     """The planned recovery of :class:`flexarm.control.recovery.RecoveryNMPC` (its module says how it works): a
-    surprise beyond ``threshold`` [rad, rad/s], arrival ``H`` samples after it, tracking from ``D``, the NMPC
+    surprise beyond ``threshold`` [rad] on an angle, arrival ``H`` samples after it, tracking from ``D``, the NMPC
     back ``handover`` samples before the arrival; the plan's cost (diagonals Qr, QTr; weight Rr), its first
     damping ``mu0``, the step lengths of its line search and its Gauss-Newton steps a call while solved and
     while tracked. The default, a threshold of inf, is none: the NMPC alone."""

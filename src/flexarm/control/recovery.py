@@ -2,8 +2,9 @@
 solved over the next few samples and tracked, instead of one real-time iteration a sample towards the top.
 
 Between surprises the controller is :class:`~flexarm.control.nmpc.SwingUpNMPC`. A surprise is a measured
-state farther than ``threshold`` from the window's prediction, in any coordinate (what feedback sees of a
-reset; the board's reset times are never read). Then, counting samples from the surprise:
+angle farther than ``threshold`` from the window's prediction (what feedback sees of a reset; the board's
+reset times are never read). The velocities are not tested: they carry the measurement's noise (the
+robustness board's, up to 0.5 rad/s), which set the recovery off again and again when they were. Then, counting samples from the surprise:
 
 1. samples 0..E−1: zero torque, while 15 bang-bang guesses of a plan that arrives upright at rest H samples
    after the surprise (three uprights: the nearest and a turn either way; five sign patterns of ±6 N m) are
@@ -44,7 +45,7 @@ tracking and the re-rolled plan, each call stays within the 2 ms sample)."""
 class RecoveryNMPC(SwingUpNMPC):
     """:class:`SwingUpNMPC` with a planned recovery after a surprise (the module's header says how).
 
-    Parameters beyond SwingUpNMPC's: threshold (a surprise's size, rad or rad/s), H (samples from the
+    Parameters beyond SwingUpNMPC's: threshold (a surprise's size on an angle, rad), H (samples from the
     surprise to the planned arrival), D (the sample from which the plan is tracked), handover (samples
     before the arrival at which the NMPC takes over), the recovery cost Qr, Rr, QTr (diagonals) and mu0
     (the first damping)."""
