@@ -183,6 +183,13 @@ BOARD_ROWS = {
     }),
     ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7229666666669987, {'uptime': 43.378000000019924, 'n_swingups': 15}),
     ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    # the champion (issue 23), 2026-12-21
+    ('robustness-v2', 'champion', 'dp-c1.1'): (0.969047619047619, {'model': 0.8142857142857143, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('performance-v2', 'champion', 'dp-c1.1'): (0.6986224440610942, {'swingup_time': 1.278, 'energy': 7.693305532947667, 'max_tau': 2.918655641692946, 'integ_tau': 1.497318802331133, 'tau_cost': 2.6775083062977245, 'tau_smoothness': 0.005422369418600703, 'velocity_cost': 48.02956522422948}),
+    ('global', 'champion', 'dp-c1.1'): (0.8213000000004025, {'uptime': 49.27800000002415, 'n_swingups': 15}),
+    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213103725495459, {'swingup_time': 1.498, 'energy': 12.144007805838411, 'max_tau': 2.74357896199056, 'integ_tau': 1.3738900611800795, 'tau_cost': 2.008226740539284, 'tau_smoothness': 0.014486054045936803, 'velocity_cost': 169.13504121792505}),
+    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.789047619047619, {'model': 0.719047619047619, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 0.92}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.16430000000006692, {'uptime': 9.858000000004015, 'n_swingups': 32}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

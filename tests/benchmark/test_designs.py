@@ -117,3 +117,50 @@ def test_a_search_on_a_dask_cluster_scores_each_proposed_design_as_here():
         "trial", "robustness", "performance", "value", "seconds")}), base)
     assert history[2]["performance"] == pytest.approx(tuning.evaluate(d2, "dp-c1.1", None)["performance"], abs=1e-12)
     assert max(h["value"] for h in history) == pytest.approx(tuning.evaluate(best, "dp-c1.1", None)["performance"])
+
+
+def test_the_champion_is_one_design_per_arm_chosen_by_the_preset():
+    """`champion` is one name in the board list; the preset's actuated joint picks the arm's numbers, and on
+    the pendubot it declares one compiled law (the TV-LQR handing over to the NMPC with its recovery)."""
+    from flexarm.benchmark.controllers import make_controller
+    from flexarm.control.designs import CHAMPION, CONTROLLERS
+    from flexarm.control.law import HandOverLaw
+
+    assert "champion" in CONTROLLERS
+    assert CHAMPION.for_preset("dp-c1.1") is CHAMPION.pendubot
+    assert CHAMPION.for_preset("dp-acrobot-c1.1") is CHAMPION.acrobot is CHAMPION.for_preset("dp-acrobot-v3")
+    c = make_controller("champion", "dp-c1.1")
+    law = c.law()
+    assert c.name == "champion" and isinstance(law, HandOverLaw) and np.isfinite(law.nmpc.recovery.threshold)
+    assert c.tvlqr.estimator is not None and c.tvlqr.pred == CHAMPION.pendubot.tvlqr.pred > 0  # delay compensated
+    acro = make_controller("champion", "dp-acrobot-c1.1")
+    assert acro.threshold == CHAMPION.acrobot.threshold != c.threshold
+
+
+def _rounded(value, digits=4):
+    """value (a float, or a tuple of floats) at ``digits`` significant digits; anything else as it is."""
+    if isinstance(value, tuple):
+        return tuple(_rounded(v, digits) for v in value)
+    return float(f"{value:.{digits}g}") if isinstance(value, float) else value
+
+
+@pytest.mark.slow  # the plan solved twice, three boards each
+def test_the_champions_rows_hold_with_its_numbers_at_four_digits():
+    """A flat optimum, not a sharp one: every number of the pendubot champion's design rounded to four
+    significant digits moves none of its rows by more than 0.01 (performance v2, the global board, a
+    reduced robustness v2 on the design seed 3)."""
+    from flexarm.control.designs import CHAMPION, build_handover
+
+    shipped = CHAMPION.pendubot
+    tv = shipped.tvlqr
+    rounded = dataclasses.replace(shipped, threshold=_rounded(shipped.threshold), tvlqr=dataclasses.replace(
+        tv, **{f.name: _rounded(getattr(tv, f.name)) for f in dataclasses.fields(tv) if f.name != "name"}))
+    assert rounded != shipped  # some number had more digits
+
+    def rows(design):
+        return (score("performance-v2", build_handover(design, "dp-c1.1", 5001))["score"],
+                score("global", build_handover(design, "dp-c1.1", 30001))["score"],
+                score("robustness-v2", build_handover(design, "dp-c1.1", 5001), grid=(7, 3, 10), seed=3)["score"])
+
+    for a, b in zip(rows(shipped), rows(rounded)):
+        assert abs(a - b) <= 0.01

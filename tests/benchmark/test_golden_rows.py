@@ -8,7 +8,7 @@ from flexarm.app.cli import main
 from golden import BOARD_ROWS
 
 DAILY = {("robustness-v2", "tvlqr-margin", "dp-c1.1"), ("performance-v2", "tvlqr-robust", "dp-c1.1"),
-         ("global", "tvlqr-robust", "dp-c1.1")}
+         ("global", "tvlqr-robust", "dp-c1.1"), ("performance-v2", "champion", "dp-c1.1")}
 """Rows of a second or two each (the design's plan included)."""
 
 

@@ -127,3 +127,27 @@ def test_a_run_that_falls_or_ends_early_does_not_succeed():
     assert fell["swingup_time"] == np.inf and not fell["success"] and fell["score"] == 0
     early = benchmark_criteria(hand_trace([down, up, up, [np.nan] * 4], [0, 0, 0, 0], diverged_at=3), 0.2, 0.3)
     assert not early["success"] and early["score"] == 0
+
+
+def test_the_acrobot_global_plant_is_the_suites_model_1_0():
+    """dp-acrobot-v3 holds the numbers of the suite's design_C.1/model_1.0/model_parameters.yml (what its
+    leaderboard/acrobot/simulation_v3 loads, torque limit [0, 6]), and its mass matrix is the suite's
+    M = [[I1 + I2 + m2 l1² + 2 m2 l1 r2 c2 + gr² Ir + Ir, I2 + m2 l1 r2 c2 − gr Ir], [.., I2 + gr² Ir]]."""
+    suite = dict(I1=0.031887199591513114, I2=0.05086984812807257, Ir=6.287203962819607e-05, b1=0.001, b2=0.001,
+                 cf1=0.16, cf2=0.12, g=9.81, gr=6.0, l1=0.2, l2=0.3, m1=0.5234602302310271, m2=0.6255677234174437,
+                 r1=0.2, r2=0.25569305436052964)  # the suite's I are about the joints
+    pr = PLANTS["dp-acrobot-v3"]
+    p, jp = pr.params, pr.params.joint_params()
+    assert (pr.torque_limit, pr.dt, pr.integrator, p.actuated) == (6.0, 0.002, "rk4", 2)
+    assert jp.J1 == pytest.approx(suite["I1"], rel=1e-15) and jp.J2 == pytest.approx(suite["I2"], rel=1e-15)
+    for ours, theirs in (("f1", "b1"), ("f2", "b2"), ("cf1", "cf1"), ("cf2", "cf2"), ("Ir", "Ir"), ("gr", "gr"),
+                         ("g", "g"), ("l1", "l1"), ("l2", "l2"), ("m1", "m1"), ("m2", "m2"), ("r1", "r1"), ("r2", "r2")):
+        assert getattr(p, ours) == suite[theirs], ours
+    s = suite
+    for th2 in (0.0, 0.7, 2.5):
+        c2 = np.cos(th2)
+        m01 = s["I2"] + s["m2"] * s["l1"] * s["r2"] * c2 - s["gr"] * s["Ir"]
+        M_suite = np.array([[s["I1"] + s["I2"] + s["m2"] * s["l1"] ** 2 + 2 * s["m2"] * s["l1"] * s["r2"] * c2
+                             + s["gr"] ** 2 * s["Ir"] + s["Ir"], m01], [m01, s["I2"] + s["gr"] ** 2 * s["Ir"]]])
+        M_ours = np.array([[jp.a + 2 * jp.b * c2, jp.c + jp.b * c2], [jp.c + jp.b * c2, jp.c + jp.h]])
+        np.testing.assert_allclose(M_ours, M_suite, rtol=1e-14)

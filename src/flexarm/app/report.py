@@ -409,11 +409,12 @@ def run_boards(out: Path, plan) -> dict:
     return {b: _board_row(b, lambda n: build("tvlqr-baseline", "dp-c1.1", n, plan=plan), out / b) for b in BOARDS}
 
 
-GALLERY = {"tvlqr-margin": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-smooth": BOARDS, "tvlqr-rate": BOARDS,
+GALLERY = {"champion": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-rate": BOARDS,
            "nmpc-global": ("performance-v2", "global"), "nmpc-recover": ("performance-v2", "global"),
            "tvlqr-nmpc": ("performance-v2", "global")}
-"""The board controllers the report shows beside the baseline, and their boards (robustness v2 of the NMPCs and
-the hand-over takes 1–5 min, most of it their windows' work: run by ``flexarm benchmark``)."""
+"""The board controllers the report shows beside the baseline, the champion first, and their boards: the champion
+and the specialists of each board (tvlqr-margin and tvlqr-smooth, which the champion and tvlqr-rate outscore, are
+left to ``flexarm benchmark``, as are robustness v2 of the NMPCs and of tvlqr-nmpc, 16–131 s each)."""
 
 
 GLOBAL_GIF = ("nmpc-global", 20.0)
@@ -764,7 +765,9 @@ class _Page:
 
         boards = BOARDS
         rows = []
-        for name, by_board in {"tvlqr-baseline": self.boards, **self.gallery}.items():
+        first, *rest = self.gallery  # the champion, then the baseline and the specialists
+        shown = {first: self.gallery[first], "tvlqr-baseline": self.boards, **{n: self.gallery[n] for n in rest}}
+        for name, by_board in shown.items():
             cells = [by_board[b]["score"] if b in by_board else "not run here (1–5 min; see the README)"
                      for b in boards]
             p99 = max((r["step_time_us"]["p99"] or 0.0) for r in by_board.values())
@@ -773,7 +776,7 @@ class _Page:
             for p in PUBLISHED[b]:
                 rows.append([f"{p['controller']} (published)"] + [p["score"] if x == b else "" for x in boards] + [""])
         desc = "".join(f"<li><code>{html.escape(n)}</code>: {html.escape(CONTROLLERS[n])}</li>"
-                       for n in ("tvlqr-baseline", *self.gallery))
+                       for n in shown)
         return ["<h3>Controller gallery</h3>",
                 "<p>flexarm's board controllers on the three boards of the benchmark pendubot (robustness v2 on "
                 "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample, beside "

@@ -3,6 +3,7 @@
 :mod:`flexarm.control.law`; :func:`flexarm.benchmark.make_controller` hands one to another harness."""
 from __future__ import annotations
 
+from flexarm.control.designs.champion import CHAMPION, ChampionDesign, build_champion
 from flexarm.control.designs.margin import DESIGNS, MarginDesign, plan
 from flexarm.control.designs.margin import build as build_margin
 from flexarm.control.designs.nmpc import (HANDOVER_DESIGNS, NMPC_DESIGNS, HandOverDesign, NMPCDesign, build_handover,
@@ -31,12 +32,16 @@ CONTROLLERS = {
                     "over its next 20 samples and tracks it (flexarm.control.recovery), then hands the plan's rest to "
                     "nmpc-global's window; compiled into the runner",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
+    "champion": "one design per arm for all three boards: on the pendubot tvlqr-rate's plan tracked with 14 ms of "
+                "delay compensated, handing over to nmpc-recover once an angle is 0.6 rad off the plan; on the "
+                "acrobot tvlqr-acrobot's, handing over 2 rad off it",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 
-NAMED = {**DESIGNS, **NMPC_DESIGNS, **HANDOVER_DESIGNS}
+NAMED = {**DESIGNS, **NMPC_DESIGNS, **HANDOVER_DESIGNS, "champion": CHAMPION}
 """Every design by name, of whichever kind."""
-_BUILDERS = {MarginDesign: build_margin, NMPCDesign: build_nmpc, HandOverDesign: build_handover}
+_BUILDERS = {MarginDesign: build_margin, NMPCDesign: build_nmpc, HandOverDesign: build_handover,
+             ChampionDesign: build_champion}
 
 
 def build_named(name: str, preset: str, n_steps: int):
@@ -61,6 +66,6 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
     return schedule(problem.model, sol.xs, sol.us, Q, R, n_steps, PLANTS[preset].torque_limit, name, Q_T=Q)
 
 
-__all__ = ["CONTROLLERS", "DESIGNS", "GOAL", "HANDOVER_DESIGNS", "NAMED", "NMPC_DESIGNS", "GainScheduleController",
-           "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_handover", "build_margin", "build_named",
+__all__ = ["CHAMPION", "CONTROLLERS", "ChampionDesign", "DESIGNS", "GOAL", "HANDOVER_DESIGNS", "NAMED", "NMPC_DESIGNS", "GainScheduleController",
+           "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_champion", "build_handover", "build_margin", "build_named",
            "build_nmpc", "goal_reference", "plan", "schedule"]

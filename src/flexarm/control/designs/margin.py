@@ -105,7 +105,9 @@ def plan(design: MarginDesign, preset: str):
 
     pr = PLANTS[preset]
     T = int(round(design.horizon / pr.dt)) + 1
-    model = discretize(TwoLinkArm(pr.params), pr.dt, pr.integrator)
+    # planned (and so modelled by the controllers built on the plan) without the arm's Coulomb friction, whose
+    # arctan(100 v) Newton's method does not converge through (dp-acrobot-v3's: 150 directions, no convergence)
+    model = discretize(TwoLinkArm(replace(pr.params, cf1=0.0, cf2=0.0)), pr.dt, pr.integrator)
     cost = TrackingCost(np.diag(design.Q), np.array([[design.R]]), np.diag(design.Q_T))
     problem = OCProblem(model, resonant_swing_up(pr.params, pr.dt, T, design.guess_amplitude), cost, name=design.name,
                         u_max=design.u_plan)

@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from flexarm.control.designs.margin import DESIGNS, build
+from flexarm.control.designs.margin import DESIGNS, MarginDesign, build
 from flexarm.control.law import Controller, GainLaw, HandOverLaw, NMPCLaw
 from flexarm.control.nmpc import SwingUpNMPC
 from flexarm.control.recovery import RecoveryNMPC
@@ -114,7 +114,8 @@ class HandOver(Controller):
 @dataclass(frozen=True)
 class HandOverDesign:
     name: str = "tvlqr-nmpc"
-    tvlqr: str = "tvlqr-robust"
+    tvlqr: str | MarginDesign = "tvlqr-robust"
+    """The TV-LQR's design: a named one, or its numbers."""
     nmpc: str = "nmpc-global"
     threshold: float = 0.6
     """The angle error from the plan [rad] at which the NMPC takes over."""
@@ -124,6 +125,6 @@ HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
 
 
 def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
-    tvlqr = build(DESIGNS[design.tvlqr], preset, n_steps)
+    tvlqr = build(design.tvlqr if isinstance(design.tvlqr, MarginDesign) else DESIGNS[design.tvlqr], preset, n_steps)
     return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
                     design.name)

@@ -1,0 +1,41 @@
+"""The champion: one board controller per arm, the same design on all three boards of its arm.
+
+It is a hand-over (:class:`~flexarm.control.designs.nmpc.HandOver`): a TV-LQR along a swing-up plan with an
+estimator that compensates a measurement delay, handing over to the NMPC with a planned recovery once an
+angle is off the plan. It reads the time and the measured state only; which arm it is built for is the
+preset's (the actuated joint), never the board's.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+from flexarm.control.designs.margin import DESIGNS
+from flexarm.control.designs.nmpc import HandOverDesign, build_handover
+from flexarm.presets import PLANTS
+
+
+@dataclass(frozen=True)
+class ChampionDesign:
+    """A hand-over design for each arm, chosen by the preset's actuated joint."""
+
+    name: str = "champion"
+    pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
+        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.3029,
+                                                             pred=7, R_track=85.33, R_top=173.2)))
+    # the acrobot's NMPC swings up from few states: it takes over only once an angle is 2 rad off the plan
+    # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike)
+    acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
+        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion"),
+        threshold=2.0))
+
+    def for_preset(self, preset: str) -> HandOverDesign:
+        """The arm's design for the plant ``preset``."""
+        return self.pendubot if PLANTS[preset].params.actuated == 1 else self.acrobot
+
+
+CHAMPION = ChampionDesign()
+
+
+def build_champion(design: ChampionDesign, preset: str, n_steps: int):
+    """The champion's board controller for the plant ``preset`` over ``n_steps`` steps."""
+    return build_handover(design.for_preset(preset), preset, n_steps)
