@@ -164,3 +164,23 @@ def test_the_champions_rows_hold_with_its_numbers_at_four_digits():
 
     for a, b in zip(rows(shipped), rows(rounded)):
         assert abs(a - b) <= 0.01
+
+
+def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
+    """Each space's trial 0 is its base design to the bit (tvlqr-rate's plan rate and final weight included,
+    so that the space tvlqr-rate was found in is a space `flexarm tune` searches); the best is named as asked."""
+    optuna = pytest.importorskip("optuna")
+    for space, base_name in tuning.BASES.items():
+        base = designs.DESIGNS[base_name]
+        again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(base, space)), base, space)
+        top = base.R_track if base.R_top is None else base.R_top  # None: the tracking's own, written out by a trial
+        assert again == dataclasses.replace(base, Q_top=base.Q_top or base.Q_track, R_top=top)
+    rate = designs.DESIGNS["tvlqr-rate"]
+    params = {**tuning.base_params(rate, "rate"), "rate": 1e3, "Q_T_scale": 2.0}
+    d = tuning.propose(optuna.trial.FixedTrial(params), rate, "rate")
+    assert d.rate == 1e3 and d.Q_T == tuple(2.0 * q for q in rate.Q_T)
+    best, history = tuning.search(1, "performance", space="rate", name="my-design")
+    assert best.name == "my-design" and best.rate == rate.rate and len(history) == 1
+    assert history[0]["performance"] == pytest.approx(0.7003, abs=1e-4)  # tvlqr-rate's row: trial 0 is the base
+    with pytest.raises(ValueError, match="name"):
+        tuning.search(1, "performance", name=" ")

@@ -467,13 +467,14 @@ def tune(s, clock) -> int:
 
         with clock.part("for the search"):
             best, history = tuning.search(s.trials, s.objective, s.preset, s.seed, progress=show,
-                                          scheduler=s.scheduler, batch=s.batch or 8)
+                                          scheduler=s.scheduler, batch=s.batch or 8, space=s.space, name=s.name)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(seed) for seed in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
-        write_json(out / "best.json", {"design": best.describe(), "objective": s.objective,
+        write_json(out / "best.json", {"design": best.describe(), "space": s.space, "base": tuning.BASES[s.space],
+                                       "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
                                                         "repetitions": tuning.TUNING_GRID.repetitions,
                                                         "n_perturbations": tuning.TUNING_GRID.n_perturbations,

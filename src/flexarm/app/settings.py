@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 from flexarm.app.flags import MISSING, arg
-from flexarm.names import Board, CampaignController, Hessian, Integrator, MPCSolver, Objective, Problem, Terminal
+from flexarm.names import Board, CampaignController, Hessian, Integrator, MPCSolver, Objective, Problem, Space, Terminal
 
 State = tuple[float, float, float, float]
 """θ1, θ2 [rad], θ̇1, θ̇2 [rad/s], as comma-separated numbers."""
@@ -229,6 +229,10 @@ class Tune(_Settings):
     trials: int = arg("trials of the search (about 3 s each)", 60, low=1)
     objective: Objective = arg("robustness or performance (that v2 board's score), or balanced (the lower of "
                                "robustness / 0.93 and performance / 0.70)", "robustness")
+    space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
+                       "tvlqr-margin) or rate (those, the plan's torque-rate weight, its final weight's scale and its "
+                       "guess's amplitude, from tvlqr-rate)", "margin")
+    name: str = arg("the name best.json gives the design found", "tuned")
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)
     scheduler: str | None = arg("a Dask scheduler (tcp://host:port): the trials run on its workers, --batch at a "

@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from flexarm.names import Objective
+from flexarm.names import Objective, Space
 from flexarm.presets import PLANTS
 from flexarm.control import designs
 from flexarm.benchmark.boards import T_FINAL, board_row
@@ -27,10 +27,17 @@ OBJECTIVES = get_args(Objective)
 """'robustness': robustness v2's overall score; 'performance': performance v2's (robustness is not run);
 'balanced': the lower of robustness / 0.93 and performance / 0.70 (the issue's targets), so neither is
 given up for the other."""
+SPACES = get_args(Space)
+"""'margin': the numbers of :func:`propose`, from tvlqr-margin; 'rate': those and the plan's torque-rate weight,
+its final weight's scale and its guess's amplitude, from tvlqr-rate (the space tvlqr-rate was found in)."""
+BASES = {"margin": "tvlqr-margin", "rate": "tvlqr-rate"}
+"""The design a space's search starts from (its trial 0)."""
 
 
-def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
-    """The design a trial proposes: every free number of the plan, the feedback and the estimator."""
+def propose(trial, base: designs.MarginDesign, space: str = "margin") -> designs.MarginDesign:
+    """The design a trial proposes: every free number of the plan, the feedback and the estimator; in the
+    'rate' space also the plan's torque-rate weight, the scale of its final weight and its guess's amplitude,
+    its horizon any length between the margin space's three."""
     qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
     qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
     ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
@@ -41,13 +48,35 @@ def propose(trial, base: designs.MarginDesign) -> designs.MarginDesign:
         R=trial.suggest_float("R", 0.5, 50.0, log=True),
         Q=(trial.suggest_float("Q_angle", 0.1, 10.0, log=True),) * 2
           + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2,
-        horizon=trial.suggest_categorical("horizon", [2.5, 3.0, 4.0]),
+        horizon=(trial.suggest_float("horizon", 2.5, 4.0) if space == "rate"
+                 else trial.suggest_categorical("horizon", [2.5, 3.0, 4.0])),
         Q_track=(qa, qa, qv, qv),
         R_track=trial.suggest_float("R_track", 0.1, 100.0, log=True),
         Q_top=(ta, ta, tv, tv),
         R_top=trial.suggest_float("R_top", 0.1, 100.0, log=True),
         alpha=trial.suggest_float("alpha", 0.05, 1.0),
-        pred=trial.suggest_int("pred", 0, 12))
+        pred=trial.suggest_int("pred", 0, 12),
+        **(_rate_numbers(trial, base) if space == "rate" else {}))
+
+
+def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
+    """The 'rate' space's numbers beyond the margin's (the base's Q_T scaled as a whole)."""
+    scale = trial.suggest_float("Q_T_scale", 0.1, 10.0, log=True)
+    return {"rate": trial.suggest_float("rate", 1e2, 1e6, log=True),
+            "Q_T": tuple(scale * q for q in base.Q_T),
+            "guess_amplitude": trial.suggest_float("guess_amplitude", 0.5, 1.5)}
+
+
+def base_params(base: designs.MarginDesign, space: str) -> dict:
+    """The trial parameters that :func:`propose` turns into ``base`` (a search's trial 0)."""
+    top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
+    params = {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
+              "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha, "pred": base.pred,
+              "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top, "Q_angle": base.Q[0],
+              "horizon": base.horizon}
+    if space == "rate":
+        params.update(Q_T_scale=1.0, rate=base.rate, guess_amplitude=base.guess_amplitude)
+    return params
 
 
 def evaluate(design: designs.MarginDesign, preset: str, board: RobustnessV2 | None = TUNING_GRID) -> dict:
@@ -78,9 +107,10 @@ def _timed_evaluate(job) -> tuple[dict, float]:
 
 def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", seed: int = 0,
            base: designs.MarginDesign | None = None, progress=None, scheduler=None,
-           batch: int = 8) -> tuple[designs.MarginDesign, list[dict]]:
-    """Run ``trials`` trials of TPE from ``base`` (tvlqr-margin's defaults, which trial 0 scores);
-    returns the best design and the history, one dict per trial (its parameters, scores, value, time).
+           batch: int = 8, space: str = "margin", name: str = "tuned") -> tuple[designs.MarginDesign, list[dict]]:
+    """Run ``trials`` trials of TPE over ``space`` (:data:`SPACES`) from ``base`` (the space's
+    :data:`BASES` design by default, which trial 0 scores); returns the best design, named ``name``, and the
+    history, one dict per trial (its parameters, scores, value, time).
 
     With a Dask ``scheduler`` ('tcp://host:port' or a Client) the trials run on its workers ``batch``
     at a time: TPE proposes a batch, the workers score it, the scores return in order (so a search is
@@ -90,14 +120,14 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
 
     if objective not in OBJECTIVES:
         raise ValueError(f"unknown objective {objective!r}; expected one of {list(OBJECTIVES)}")
-    base = base or designs.DESIGNS["tvlqr-margin"]
+    if space not in SPACES:
+        raise ValueError(f"unknown search space {space!r}; expected one of {list(SPACES)}")
+    if not name.strip():
+        raise ValueError("--name must name the design found, got an empty name")
+    base = base or designs.DESIGNS[BASES[space]]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
-    top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
-    study.enqueue_trial({"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
-                         "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha,
-                         "pred": base.pred, "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top,
-                         "Q_angle": base.Q[0], "horizon": base.horizon})
+    study.enqueue_trial(base_params(base, space))
     history = []
     board = None if objective == "performance" else TUNING_GRID
 
@@ -109,7 +139,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         return value
 
     if scheduler is None:
-        study.optimize(lambda trial: record(trial, *_timed_evaluate((propose(trial, base), preset, board))),
+        study.optimize(lambda trial: record(trial, *_timed_evaluate((propose(trial, base, space), preset, board))),
                        n_trials=trials)
     else:
         from flexarm.robustness.campaign import Executor
@@ -120,12 +150,12 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         try:
             while len(history) < trials:
                 asked = [study.ask() for _ in range(min(batch, trials - len(history)))]
-                jobs = [(propose(t, base), preset, board) for t in asked]
+                jobs = [(propose(t, base, space), preset, board) for t in asked]
                 for trial, (scores, seconds) in zip(asked, exe.map(_timed_evaluate, jobs, threaded=False)):
                     study.tell(trial, record(trial, scores, seconds))
         finally:
             exe.close()
-    best = propose(optuna.trial.FixedTrial(study.best_params), base)
+    best = dataclasses.replace(propose(optuna.trial.FixedTrial(study.best_params), base, space), name=name)
     return best, history
 
 
