@@ -13,6 +13,8 @@ ACROBOT_SWINGUP_COST = 4440.798372
 """The benchmark acrobot's swing-up plan (rel 1e-6)."""
 
 BOARD_ROWS = {
+    # every global row moved on 2026-12-21, when the board took the suite's newest reset schedule (its commit
+    # 1e8544e; 531c97e's before) and stopped scoring the state at t = 60 s: git log -p tests/golden.py has the old ones
     ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539525066326207, {
         'swingup_time': 1.738,
         'energy': 12.533871694077668,
@@ -30,7 +32,7 @@ BOARD_ROWS = {
         'delay': 0.23809523809523808,
         'perturbations': 0.98,
     }),
-    ('global', 'tvlqr-baseline', 'dp-c1.1'): (0.1640333333333972, {'uptime': 9.842000000003832, 'n_swingups': 57}),
+    ('global', 'tvlqr-baseline', 'dp-c1.1'): (0.17080000000006249, {'uptime': 10.24800000000375, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-margin', 'dp-c1.1'): (0.6897297562205956, {
         'swingup_time': 1.12,
         'energy': 7.747050886697733,
@@ -48,7 +50,7 @@ BOARD_ROWS = {
         'delay': 0.2857142857142857,
         'perturbations': 1.0,
     }),
-    ('global', 'tvlqr-margin', 'dp-c1.1'): (0.1744333333333963, {'uptime': 10.466000000003778, 'n_swingups': 57}),
+    ('global', 'tvlqr-margin', 'dp-c1.1'): (0.1818666666667288, {'uptime': 10.912000000003728, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-robust', 'dp-c1.1'): (0.6752766712871179, {
         'swingup_time': 1.1480000000000001,
         'energy': 7.809376100318628,
@@ -66,7 +68,7 @@ BOARD_ROWS = {
         'delay': 1.0,
         'perturbations': 0.96,
     }),
-    ('global', 'tvlqr-robust', 'dp-c1.1'): (0.17410000000006282, {'uptime': 10.44600000000377, 'n_swingups': 57}),
+    ('global', 'tvlqr-robust', 'dp-c1.1'): (0.18136666666672874, {'uptime': 10.882000000003725, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.6969306592446101, {
         'swingup_time': 1.198,
         'energy': 7.681872094177121,
@@ -84,7 +86,7 @@ BOARD_ROWS = {
         'delay': 0.5238095238095238,
         'perturbations': 0.98,
     }),
-    ('global', 'tvlqr-smooth', 'dp-c1.1'): (0.17370000000006264, {'uptime': 10.422000000003758, 'n_swingups': 57}),
+    ('global', 'tvlqr-smooth', 'dp-c1.1'): (0.18116666666672898, {'uptime': 10.870000000003738, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-rate', 'dp-c1.1'): (0.7003460429463493, {
         'swingup_time': 1.264,
         'energy': 7.687936219008903,
@@ -102,7 +104,7 @@ BOARD_ROWS = {
         'delay': 0.47619047619047616,
         'perturbations': 0.96,
     }),
-    ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17220000000006283, {'uptime': 10.33200000000377, 'n_swingups': 57}),
+    ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17976666666672877, {'uptime': 10.786000000003726, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5426607183998959, {
         'swingup_time': 1.478,
         'energy': 12.450221223519284,
@@ -120,10 +122,7 @@ BOARD_ROWS = {
         'delay': 0.23809523809523808,
         'perturbations': 0.94,
     }),
-    ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06036666666667981, {
-        'uptime': 3.6220000000007886,
-        'n_swingups': 52,
-    }),
+    ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06516666666667113, {'uptime': 3.9100000000002684, 'n_swingups': 47}),
     ('performance-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.5213103725495463, {
         'swingup_time': 1.498,
         'energy': 12.144007805838392,
@@ -141,10 +140,7 @@ BOARD_ROWS = {
         'delay': 0.8095238095238095,
         'perturbations': 0.94,
     }),
-    ('global', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.05363333333333939, {
-        'uptime': 3.2180000000003632,
-        'n_swingups': 47,
-    }),
+    ('global', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.0677333333333444, {'uptime': 4.064000000000664, 'n_swingups': 51}),
     # nmpc-global changed on purpose in issue 22 (its shooting grid, 30 stages of 10 samples, and its line
     # search, the first step length that lowers the cost), and with it tvlqr-nmpc's global and robustness v2
     # rows; at one stage a sample they were 0.35475667772148467 (performance v2), 0.754266666667012 (global)
@@ -157,7 +153,7 @@ BOARD_ROWS = {
         'tau_smoothness': 0.06275186796443177,
         'velocity_cost': 88.68016902504131,
     }),
-    ('global', 'nmpc-global', 'dp-c1.1'): (0.7333666666669987, {'uptime': 44.00200000001992, 'n_swingups': 15}),
+    ('global', 'nmpc-global', 'dp-c1.1'): (0.7259000000003228, {'uptime': 43.55400000001937, 'n_swingups': 16}),
     ('robustness-v2', 'nmpc-global', 'dp-c1.1'): (0.8603174603174604, {'model': 0.8285714285714286, 'velocity_noise': 0.5238095238095238, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 1.0}),
     # nmpc-recover on nmpc-global's shooting grid and line search since 2026-12-20 (one stage a sample before:
     # performance v2 0.35475667772148467, global 0.8518000000004048)
@@ -171,7 +167,7 @@ BOARD_ROWS = {
         'velocity_cost': 88.68016902504131,
     }),
     # its surprise test on the angles alone since 2026-12-20 (on all four coordinates: 0.851800000000405, 16 swing-ups)
-    ('global', 'nmpc-recover', 'dp-c1.1'): (0.8341000000004024, {'uptime': 50.046000000024144, 'n_swingups': 15}),
+    ('global', 'nmpc-recover', 'dp-c1.1'): (0.8339000000003971, {'uptime': 50.03400000002382, 'n_swingups': 16}),
     ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752766712871179, {
         'swingup_time': 1.1480000000000001,
         'energy': 7.8093761003186275,
@@ -181,15 +177,15 @@ BOARD_ROWS = {
         'tau_smoothness': 0.0088666083568209,
         'velocity_cost': 49.0343005690795,
     }),
-    ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7229666666669987, {'uptime': 43.378000000019924, 'n_swingups': 15}),
+    ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7155000000003227, {'uptime': 42.93000000001936, 'n_swingups': 16}),
     ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
     # the champion (issue 23), 2026-12-21
     ('robustness-v2', 'champion', 'dp-c1.1'): (0.969047619047619, {'model': 0.8142857142857143, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
     ('performance-v2', 'champion', 'dp-c1.1'): (0.6986224440610942, {'swingup_time': 1.278, 'energy': 7.693305532947667, 'max_tau': 2.918655641692946, 'integ_tau': 1.497318802331133, 'tau_cost': 2.6775083062977245, 'tau_smoothness': 0.005422369418600703, 'velocity_cost': 48.02956522422948}),
-    ('global', 'champion', 'dp-c1.1'): (0.8213000000004025, {'uptime': 49.27800000002415, 'n_swingups': 15}),
+    ('global', 'champion', 'dp-c1.1'): (0.8207666666670635, {'uptime': 49.24600000002381, 'n_swingups': 16}),
     ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213103725495459, {'swingup_time': 1.498, 'energy': 12.144007805838411, 'max_tau': 2.74357896199056, 'integ_tau': 1.3738900611800795, 'tau_cost': 2.008226740539284, 'tau_smoothness': 0.014486054045936803, 'velocity_cost': 169.13504121792505}),
     ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.789047619047619, {'model': 0.719047619047619, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 0.92}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.16430000000006692, {'uptime': 9.858000000004015, 'n_swingups': 32}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.17563333333343406, {'uptime': 10.538000000006043, 'n_swingups': 34}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

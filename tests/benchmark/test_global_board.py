@@ -17,11 +17,12 @@ UP, DOWN = [np.pi, 0, 0, 0], [0, 0, 0, 0]
 def test_the_resets_are_drawn_in_the_suites_order():
     states, times = reset_schedule(GlobalPolicy())
     rng = np.random.RandomState(333)  # numpy's global generator seeded as the published board was
-    expect = rng.uniform(0, 2 * np.pi, (15, 4)) - np.pi
-    expect[:, 2:] *= 4
+    expect = rng.uniform(0, 2 * np.pi, (151, 4))[:15] - np.pi  # the suite draws 10 n + 1 states, uses n
+    expect[:, 2:] *= 0
     assert np.array_equal(states, expect)
-    assert np.array_equal(times, np.linspace(60 / 16, 60, 15) + 2 * (rng.rand(15) - 0.5))
-    assert np.all(np.abs(states[:, :2]) <= np.pi) and np.all(np.abs(states[:, 2:]) <= 4 * np.pi)
+    assert np.array_equal(times, np.linspace(60 / 16, 60 - 60 / 16, 15) + 2 * (rng.rand(15) - 0.5))
+    assert np.all(np.abs(states[:, :2]) <= np.pi) and np.all(states[:, 2:] == 0)
+    assert times[0] == pytest.approx(3.9924, abs=1e-4)  # the suite's first reset at seed 333 (its code, 1e8544e)
 
 
 def test_uptime_counts_the_samples_after_the_first_above_the_line():
@@ -95,7 +96,8 @@ def test_an_arm_held_up_all_run_scores_its_uptime():
 
     board = GlobalPolicy(t_final=1.0, n_resets=0)  # upright at rest with no resets: nothing to do
     res = gp.run_global(board, Zero(), PENDUBOT.params, PENDUBOT.dt, "rk4", x0=np.array(UP, float))
-    assert res["score"] == pytest.approx(1.0, abs=1e-9)  # 500 samples of 2 ms after the first
+    # 499 samples of 2 ms after the first: the state at t = 1 s is not scored (the suite's saved trajectory)
+    assert res["score"] == pytest.approx(0.998, abs=1e-9)
 
 
 class Failing(Zero):

@@ -31,7 +31,7 @@ def hold(c, x0, seconds):
 
 def test_at_the_top_at_rest_it_stays(nmpc):
     res = hold(nmpc, UP, 1.0)  # not where the plan starts: the window starts from holding the top
-    assert np.abs(res["xs"][-1] - UP).max() < 1e-3 and res["score"] == pytest.approx(1.0, abs=1e-9)
+    assert np.abs(res["xs"][-1] - UP).max() < 1e-3 and res["score"] == pytest.approx(0.998, abs=1e-9)  # t = 1 s unscored
 
 
 @pytest.mark.parametrize("turns", [0, 1, -2])

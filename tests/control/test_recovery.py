@@ -39,5 +39,5 @@ def test_the_global_board_of_the_planned_recovery():
     from flexarm.control.designs import build
 
     row = score("global", build("nmpc-recover", "dp-c1.1", 30001))
-    assert row["score"] == pytest.approx(0.8341, abs=2e-3) and row["score"] > 0.799  # VIMPPI, the published best
+    assert row["score"] == pytest.approx(0.8339, abs=2e-3) and row["score"] > 0.799  # VIMPPI, the published best
     assert 15 <= row["criteria"]["n_swingups"] <= 16  # one after each reset (and the first); no spinning

@@ -8,15 +8,24 @@ drives it to a random state; the controller must swing it up again each time. Re
 
 The board, per sample t (accumulated as the suite's simulator does, t += dt):
 
-* reset times: linspace(60/16, 60, 15) + 2 (r − ½), r uniform in [0, 1); reset states uniform in [−π, π)
-  for every coordinate, velocities × 4 (the PID below only looks at the angles);
+* reset states: 151 (10 n + 1) rows uniform in [−π, π) for every coordinate, velocities × 0, of which the
+  first 15 are the resets' (the PID below only looks at the angles); reset times: linspace(60/16,
+  60 − 60/16, 15) + 2 (r − ½), r uniform in [0, 1), drawn after them;
 * at the first sample with t ≥ the next reset time, the reset starts: a PID (kp 10, ki 0.1, kd 1) on the raw
   angle errors (not wrapped), clipped to ±6 N m per joint, plus the gravity torque G(q) of the nominal arm
   on both joints; the board's plant takes torque on both joints (limits [6, 6]) for this;
 * it ends at the first sample at which its timer, the sum of the sample steps since it began, exceeds
   0.2 s; from that sample on the controller is called again with (t, x);
 * score = uptime / 60, uptime = Σ Δt over the samples (after the first) whose end effector is above
-  0.9 (l1 + l2); the swing-up count: rising edges of that test at least 1 s after the last one counted.
+  0.9 (l1 + l2); the swing-up count: rising edges of that test at least 1 s after the last one counted;
+  both over the N samples of the commanded torques, not the state at t = 60 s (the suite scores its saved
+  trajectory, whose columns it cuts to the shortest, the torques').
+
+This is the suite as of its commit 1e8544e (the reset schedule of 92ba6a7, 2025-05-06). Its schedule before
+(commit 531c97e: 15 state rows with velocities × 4, times linspace(60/16, 60, 15)) drew other reset times
+from the same seed. Run by the suite's own code beside flexarm's on seed 333, the rows agree to the six
+digits the suite gives (tvlqr-nmpc 0.715500 both, nmpc-recover 0.833900 both; tvlqr-nmpc's states within
+2e-12 over the run, nmpc-recover's within 1e-6: the rounding an NMPC amplifies).
 
 The suite's quirks, reproduced: the PID integrates and differentiates with its own default step of 1 ms,
 not the board's 2 ms; its error history is never cleared, so its integral runs over every reset and its
@@ -77,10 +86,12 @@ class GlobalPolicy:
 def reset_schedule(board: GlobalPolicy) -> tuple[np.ndarray, np.ndarray]:
     """The reset states (n, 4) and times (n,) [s], drawn as the suite draws them."""
     rng = np.random.RandomState(board.seed)
-    states = rng.uniform(0.0, 2 * np.pi, (board.n_resets, 4)) - np.pi
-    states[:, 2:] *= 4.0
-    times = np.linspace(board.t_final / (board.n_resets + 1), board.t_final, board.n_resets)
-    return states, times + 2.0 * (rng.rand(board.n_resets) - 0.5)
+    n = board.n_resets
+    states = rng.uniform(0.0, 2 * np.pi, (10 * n + 1, 4))[:n] - np.pi  # the suite draws 10 n + 1, uses n
+    states[:, 2:] = 0.0
+    gap = board.t_final / (n + 1)
+    times = np.linspace(gap, board.t_final - gap, n)
+    return states, times + 2.0 * (rng.rand(n) - 0.5)
 
 
 class ResetPID:
@@ -200,8 +211,9 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
     if end < N:  # what was not simulated is not up
         xs[end + 1:] = np.nan
         taus[end:] = np.nan
-    up = uptime(t_all, xs, params.l1, params.l2)
-    criteria = {"uptime": up, "n_swingups": n_swingups(t_all, xs, params.l1, params.l2, board.deadtime)}
+    scored = slice(0, N)  # the suite's saved trajectory: as many states as torques, the last state cut
+    up = uptime(t_all[scored], xs[scored], params.l1, params.l2)
+    criteria = {"uptime": up, "n_swingups": n_swingups(t_all[scored], xs[scored], params.l1, params.l2, board.deadtime)}
     return {"criteria": criteria, "score": up / board.t_final, "time": t_all, "xs": xs, "taus": taus,
             "resetting": resetting, "reset_times": times[:-1], "call_times": np.asarray(calls), "status": status,
             "message": message}
