@@ -348,7 +348,8 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
     """The board designs' rows, beside the published ones: tvlqr-robust tops robustness v2 and beats DP's
     TV-LQR on performance v2 too, tvlqr-rate tops performance v2; the NMPC swings up again on the global board."""
     g = summary["gallery"]
-    assert list(g)[0] == "champion" and page.index("flexarm champion") < page.index("flexarm tvlqr-baseline")
+    gallery = page[page.index("Controller gallery"):]
+    assert list(g)[0] == "champion" and gallery.index("flexarm champion") < gallery.index("flexarm tvlqr-baseline")
     champion = {b: g["champion"][b]["score"] for b in ("robustness-v2", "performance-v2", "global")}
     assert champion == pytest.approx({"robustness-v2": 0.969, "performance-v2": 0.6986, "global": 0.8208}, abs=5e-4)
     assert g["tvlqr-robust"]["robustness-v2"]["score"] > 0.913  # AR-EAPO, the published best

@@ -390,8 +390,11 @@ def benchmark(s, clock) -> int:
         return 0
     if s.board is None:
         raise ConfigError(f"name a board: one of {list(BOARDS)} (or --list the controllers)")
-    if s.controller not in CONTROLLERS:
-        raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)}")
+    from flexarm.benchmark.controllers import is_user_controller, load_controller
+
+    if s.controller not in CONTROLLERS and not is_user_controller(s.controller):
+        raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)}, or "
+                          "path/to/file.py:NAME or package.module:NAME")
     check_benchmark_plant(s.preset)
     board = robustness_board(s.board, s.grid, s.seed if s.board == "robustness-v2" else None, s.strict)
     preset = PLANTS[s.preset]
@@ -399,7 +402,9 @@ def benchmark(s, clock) -> int:
         t0 = time.perf_counter()
         print(f"building {s.controller} on {s.preset} ...", flush=True)
         with clock.part("to plan and build the controller"):
-            controller = build(s.controller, s.preset, steps(T_FINAL[s.board], preset.dt))
+            n = steps(T_FINAL[s.board], preset.dt)
+            controller = (load_controller(s.controller, s.preset, n) if is_user_controller(s.controller)
+                          else build(s.controller, s.preset, n))
         built = time.perf_counter() - t0
         if s.board == "robustness-v2" and controller.law() is None:
             print(f"{s.controller} is called once per sample ({board.name}: every run of 5000 samples in "

@@ -198,7 +198,9 @@ class Benchmark(_Settings):
     """a controller on a RealAIGym board (robustness-v2, performance-v2, global): row.json"""
 
     board: Board | None = arg("the board", positional=True)
-    controller: str = arg("a board controller (--list)", "tvlqr-baseline")
+    controller: str = arg("a board controller (--list), or yours: path/to/file.py:NAME or package.module:NAME (an "
+                          "object or a factory; flexarm's protocol, the suite's get_control_output(x, t), or reset() "
+                          "with tau = c(t, x))", "tvlqr-baseline")
     preset: str = arg("the benchmark plant (see 'flexarm presets')", "dp-c1.1")
     grid: tuple[int, int, int] | None = arg("robustness-v2's grid (default the suite's 21,10,50; its reduced one: "
                                             "7,3,10)", metavar="N_VAR,REPS,N_PERTURBATIONS")

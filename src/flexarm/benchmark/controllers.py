@@ -2,13 +2,20 @@
 :data:`flexarm.control.designs.CONTROLLERS`) callable as the suite's controllers are called,
 ``c.reset(); tau = c(t, x)`` with x = [q1, q2, q̇1, q̇2] (q1 from hanging down, q2 relative to link 1) and
 tau the torque on the actuated joint [N m]; :func:`board_controller` builds one with the reference a
-run of it is judged against.
+run of it is judged against; :func:`load_controller` brings in a user's, from a file or a module.
 """
 from __future__ import annotations
 
+import importlib
+import importlib.util
+import inspect
+from pathlib import Path
+
+import numpy as np
 
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import build, goal_reference
+from flexarm.control.law import CalledController, Controller, SuiteController
 from flexarm.presets import PLANTS
 
 
@@ -28,3 +35,117 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
 
     # one step more than a board's run: a harness may ask for the torque at t_final itself
     return build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
+
+
+def is_user_controller(spec: str) -> bool:
+    """Whether ``spec`` names a user's controller, ``path/to/file.py:NAME`` or ``package.module:NAME``,
+    rather than one of flexarm's by name."""
+    return ":" in spec
+
+
+def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
+    """The user's controller ``spec`` = ``path/to/file.py:NAME`` or ``package.module:NAME`` in the protocol,
+    NAME a controller object or a factory called with no arguments. What it declares says its convention, in
+    this order: flexarm's protocol (a :class:`~flexarm.control.law.Controller`, or ``control(k, y)`` with
+    ``law()``), the suite's (``get_control_output(x, t)``, both joints' torques), or ``reset()`` with
+    ``tau = c(t, x)``. It is asked once, hanging at rest at t = 0, and reset: a torque that is not one finite
+    number fails here, not in the board's first run.
+
+    Raises
+    ------
+    ValueError
+        One line naming the cause: no such file or module, no such name, an object of none of the
+        conventions, a factory that fails, or a first torque of the wrong shape or not finite.
+    """
+    where, _, name = spec.rpartition(":")
+    if not where or not name:
+        raise ValueError(f"controller {spec!r}: expected path/to/file.py:NAME or package.module:NAME")
+    module = _import(where, spec)
+    if not hasattr(module, name):
+        raise ValueError(f"controller {spec!r}: {where} has no name {name!r}")
+    obj = getattr(module, name)
+    if inspect.isclass(obj) or inspect.isfunction(obj):  # a factory
+        try:
+            obj = obj()
+        except Exception as exc:  # the user's code: whatever it raises is reported in one line
+            raise ValueError(f"controller {spec!r}: the factory {name}() failed: {type(exc).__name__}: {exc}") from None
+    pr = PLANTS[preset]
+    c = _in_protocol(obj, pr.dt, pr.params.actuated, spec)
+    c.name = spec
+    c.reset()
+    try:
+        tau = c.control(0, np.zeros(4))
+    except ValueError as exc:
+        raise ValueError(f"controller {spec!r}: {exc}") from None
+    if not (np.ndim(tau) == 0 and np.isfinite(tau)):
+        raise ValueError(f"controller {spec!r}: its torque hanging at rest at t = 0 is {tau!r}, not one finite number")
+    c.reset()
+    return c
+
+
+def _import(where: str, spec: str):
+    """The module of a controller spec: a file (``.py``) or an importable module."""
+    if where.endswith(".py"):
+        path = Path(where)
+        if not path.is_file():
+            raise ValueError(f"controller {spec!r}: no file {where}")
+        mod_spec = importlib.util.spec_from_file_location(f"flexarm_user_{path.stem}", path)
+        module = importlib.util.module_from_spec(mod_spec)
+        try:
+            mod_spec.loader.exec_module(module)
+        except Exception as exc:
+            raise ValueError(f"controller {spec!r}: {where} failed to load: {type(exc).__name__}: {exc}") from None
+        return module
+    try:
+        return importlib.import_module(where)
+    except ImportError as exc:
+        raise ValueError(f"controller {spec!r}: no module {where} ({exc})") from None
+
+
+def _in_protocol(obj, dt: float, actuated: int, spec: str) -> Controller:
+    """``obj`` in the protocol, by what it declares (see :func:`load_controller`)."""
+    if isinstance(obj, Controller):
+        return obj
+    if callable(getattr(obj, "control", None)) and callable(getattr(obj, "law", None)):
+        return _Declared(obj, dt)
+    if callable(getattr(obj, "get_control_output", None)):
+        return SuiteController(obj, dt, actuated)
+    if callable(obj) and callable(getattr(obj, "reset", None)):
+        return CheckedCalls(obj, dt)
+    raise ValueError(f"controller {spec!r}: a {type(obj).__name__} speaks none of the conventions: flexarm's "
+                     "(control(k, y) and law()), the suite's (get_control_output(x, t)), or reset() with tau = c(t, x)")
+
+
+class _Declared(Controller):
+    """An object that declares flexarm's protocol without deriving from its base: its own control, law,
+    reset and reference, at its own dt if it has one."""
+
+    def __init__(self, c, dt: float):
+        self.c, self.dt = c, float(getattr(c, "dt", dt))
+        self.solver = getattr(c, "solver", "per-sample")
+
+    def reset(self) -> None:
+        if callable(getattr(self.c, "reset", None)):
+            self.c.reset()
+
+    def control(self, k: int, y) -> float:
+        return self.c.control(k, y)
+
+    def law(self):
+        return self.c.law()
+
+    def reference(self):
+        return self.c.reference() if callable(getattr(self.c, "reference", None)) else None
+
+
+class CheckedCalls(CalledController):
+    """:class:`CalledController` whose every torque is checked: one finite number."""
+
+    def __call__(self, t: float, x) -> float:
+        tau = self.c(t, x)
+        if not (np.ndim(tau) == 0 and np.isfinite(tau)):
+            raise ValueError(f"controller {self.name!r}: its torque at t = {t:.3f} s is {tau!r}, not one finite number")
+        return float(tau)
+
+    def control(self, k: int, y) -> float:
+        return self(k * self.dt, y)

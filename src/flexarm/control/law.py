@@ -255,6 +255,33 @@ class CalledController(Controller):
         return float(self.c(t, x))
 
 
+class SuiteController(Controller):
+    """A controller of the double_pendulum suite's convention in the protocol: ``init()`` before a run (its
+    ``reset()`` too, if it has one), ``u = c.get_control_output(x, t)`` with u both joints' torques (2,), of which
+    the actuated joint's is applied (the other is the suite's plant's to clip: its limit there is 0)."""
+
+    solver = "per-sample"
+
+    def __init__(self, c, dt: float, actuated: int):
+        self.c, self.dt, self.joint = c, float(dt), int(actuated) - 1
+        self.name = getattr(c, "name", type(c).__name__)
+
+    def reset(self) -> None:
+        for hook in ("reset", "init"):
+            if callable(getattr(self.c, hook, None)):
+                getattr(self.c, hook)()
+
+    def control(self, k: int, y) -> float:
+        return self(k * self.dt, y)
+
+    def __call__(self, t: float, x) -> float:
+        u = np.asarray(self.c.get_control_output(np.asarray(x, float), t), dtype=float)
+        if u.shape != (2,):
+            raise ValueError(f"{self.name}.get_control_output returned torques of shape {u.shape} at t = {t:.3f} s; "
+                             "the suite's convention is both joints' torques, shape (2,)")
+        return float(u[self.joint])
+
+
 def as_controller(c, dt: float) -> Controller:
     """``c`` in the protocol: a :class:`Controller` as it is, anything else with ``reset()`` and
     ``tau = c(t, x)`` wrapped once (:class:`CalledController`).

@@ -1,0 +1,45 @@
+"""A user's controller from a file or a module on the boards (`--controller path/to/file.py:NAME`): each
+convention gives the row flexarm's own controller gives, and every wrong one one line and exit 2, with
+nothing written."""
+import json
+from pathlib import Path
+
+import pytest
+
+from flexarm.app.cli import main
+from golden import BOARD_ROWS
+
+FILE = Path(__file__).parent.parent / "data" / "user_controllers.py"
+ROBUST = BOARD_ROWS["performance-v2", "tvlqr-robust", "dp-c1.1"][0]
+
+
+@pytest.mark.parametrize("name", ["protocol", "Declared", "SuiteStyle", "called"])
+def test_each_convention_gives_flexarms_row(name, tmp_path):
+    out = tmp_path / "row"
+    assert main(["benchmark", "performance-v2", "--controller", f"{FILE}:{name}", "--out", str(out)]) == 0
+    row = json.loads((out / "row.json").read_text())
+    assert row["score"] == pytest.approx(ROBUST, rel=1e-9) and row["controller"] == f"{FILE}:{name}"
+
+
+def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(FILE.parent))
+    out = tmp_path / "row"
+    assert main(["benchmark", "performance-v2", "--controller", "user_controllers:called", "--out", str(out)]) == 0
+    assert json.loads((out / "row.json").read_text())["score"] == pytest.approx(ROBUST, rel=1e-9)
+
+
+@pytest.mark.parametrize("spec, says", [
+    ("missing.py:called", "no file missing.py"),
+    (f"{FILE}:absent", "has no name 'absent'"),
+    ("no_such_module_here:called", "no module no_such_module_here"),
+    (f"{FILE}:Nothing", "speaks none of the conventions"),
+    (f"{FILE}:failing_factory", "failing_factory() failed: RuntimeError: no hardware found"),
+    (f"{FILE}:ThreeTorques", "shape (3,)"),
+    (f"{FILE}:NaNAfterASecond", "torque at t = 1.002 s is nan"),
+])
+def test_a_wrong_controller_is_one_line_and_exit_2(spec, says, tmp_path, capsys):
+    out = tmp_path / "row"
+    assert main(["benchmark", "performance-v2", "--controller", spec, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and says in err[0], err
+    assert not out.exists()
