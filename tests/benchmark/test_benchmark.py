@@ -196,3 +196,15 @@ def test_the_example_scores_a_users_controller():
     assert row["criteria"]["swingup_time"] < 10.0
     with pytest.raises(ValueError, match="belong to robustness-v2"):
         score("global", example.FilteredBaseline(), grid=(3, 1, 1))
+
+
+def test_performance_v2_runs_its_10_s_whatever_the_schedule_was_built_for():
+    """A schedule built a sample longer (make_controller's) is run for the board's 10 s, compiled, and gives
+    the board's own row; one shorter than the run is refused, naming both lengths."""
+    from golden import BOARD_ROWS
+    from flexarm.benchmark import score
+
+    row = score("performance-v2", make_controller("tvlqr-robust", "dp-c1.1"))
+    assert row["score"] == pytest.approx(BOARD_ROWS["performance-v2", "tvlqr-robust", "dp-c1.1"][0], rel=1e-12)
+    with pytest.raises(ValueError, match="reference of 101 samples; the board's run takes 5001"):
+        score("performance-v2", build("tvlqr-robust", "dp-c1.1", 100))

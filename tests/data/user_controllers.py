@@ -12,11 +12,8 @@ from flexarm.benchmark import make_controller  # noqa: E402
 
 
 def protocol():
-    """A factory of a controller of flexarm's protocol, over the board's 5000 samples as the board builds it
-    (make_controller's, over 5001, runs 5e-6 off the board's row compiled: a note of issue 24 says why not yet)."""
-    from flexarm.control.designs import build
-
-    return build("tvlqr-robust", "dp-c1.1", 5000)
+    """A factory of a controller of flexarm's protocol (built a sample longer than the board's run)."""
+    return make_controller("tvlqr-robust", "dp-c1.1")
 
 
 class SuiteStyle(AbstractController):

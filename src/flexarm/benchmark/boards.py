@@ -76,9 +76,16 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
     """The board's row: the swing-up from rest on the nominal plant, its seven criteria and score, and the
     run (time, xs, taus and its Trace)."""
     plant = Plant(params=params, dt=dt, integrator=integrator, torque_limit=torque_limit)
+    n = steps(T_FINAL["performance-v2"], dt)
     reference = controller.reference()
-    trace = simulate(controller, np.zeros(4), plant, tolerance=DEFAULT_TOLERANCE,
-                     reference=reference if reference is not None else goal_reference(steps(T_FINAL["performance-v2"], dt)))
+    if reference is None:
+        reference = goal_reference(n)
+    elif len(reference[0]) < n + 1:
+        raise ValueError(f"{controller.name} tracks a reference of {len(reference[0])} samples; the board's run "
+                         f"takes {n + 1}")
+    else:  # the board's 10 s, whatever the controller was built for (make_controller's is a sample longer)
+        reference = (reference[0][:n + 1], reference[1][:n + 1])
+    trace = simulate(controller, np.zeros(4), plant, tolerance=DEFAULT_TOLERANCE, reference=reference)
     time_, xs, us = trace.time, trace.xs, trace.us[:, 0]
     # a compiled law's time is amortized over the run: replay its states as a harness calls it
     times = call_times(controller, dt, xs) if trace.info["solve_time"] == "amortized" else trace.solve_time
