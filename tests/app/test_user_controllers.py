@@ -43,3 +43,14 @@ def test_a_wrong_controller_is_one_line_and_exit_2(spec, says, tmp_path, capsys)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and says in err[0], err
     assert not out.exists()
+
+
+def test_track_runs_a_users_controller_and_refuses_a_wrong_one(tmp_path, capsys):
+    out = tmp_path / "track"
+    assert main(["track", f"{FILE}:SuiteStyle", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["criteria"]["score"] == pytest.approx(ROBUST, rel=1e-9)
+    capsys.readouterr()
+    assert main(["track", f"{FILE}:Nothing", "--out", str(tmp_path / "bad")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "speaks none of the conventions" in err[0] and not (tmp_path / "bad").exists()

@@ -152,11 +152,13 @@ class TrackConfig:
         return dict.fromkeys(fields, reason.format(controller=self.controller))
 
     def _check_board_controller(self):
+        from flexarm.benchmark.controllers import is_user_controller
         from flexarm.control.designs import CONTROLLERS as BOARD
 
-        if self.controller not in BOARD:
+        if self.controller not in BOARD and not is_user_controller(self.controller):
             raise ValueError(f"controller must be one of {list(CONTROLLERS)} or a board controller "
-                             f"{sorted(BOARD)}, got {self.controller!r}")
+                             f"{sorted(BOARD)}, or yours (path/to/file.py:NAME, package.module:NAME), got "
+                             f"{self.controller!r}")
         if self.solution is not None or self.params is not None or self.problem != "swingup" or self.preset is None:
             raise ValueError(f"the board controller {self.controller!r} plans its own swing-up on a preset's arm: "
                              "it takes a preset, and no solution, problem or arm parameters")

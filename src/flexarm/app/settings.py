@@ -87,7 +87,8 @@ class Track(_Files):
     """track an optimal trajectory by TV-LQR or MPC, or run a board controller, on a (perturbed) plant"""
 
     controller: str = arg("tvlqr or mpc (tracking the plan), or a board controller of 'flexarm benchmark --list' "
-                          "(its own swing-up from rest hanging + --delta, 10 s)", MISSING)
+                          "or yours, path/to/file.py:NAME or package.module:NAME (its own swing-up from rest hanging + "
+                          "--delta, 10 s)", MISSING)
     problem: Problem | None = arg("solve this plan first (default swingup; --param and --preset change its arm)",
                                   group="plan", sets="problem")
     solution: str | None = arg("a solution.npz written by 'flexarm plan' (it brings its own arm: no "
@@ -173,7 +174,7 @@ class Animate(_Settings):
                             metavar="FILE", path="in")
     problem: Problem = arg("plan and track it first", "swingup", group="run")
     controller: str | None = arg("tvlqr (default) or mpc (tracking the plan), or a board controller of 'flexarm "
-                                 "benchmark --list' (its own swing-up)")
+                                 "benchmark --list' or yours, path/to/file.py:NAME (its own swing-up)")
     delta: State | None = arg("initial perturbation (default P3's; a board controller's: none)")
     preset: str | None = arg("plant preset")
     param: tuple[str, ...] = arg(f"override one arm parameter ({PARAMS})", (), metavar="NAME=VALUE")

@@ -21,8 +21,9 @@ from flexarm.presets import PLANTS
 
 def board_controller(name: str, preset: str, n_steps: int):
     """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, with the reference a run of it
-    is judged against: its own (its plan, then the goal) or, for one called per sample, the goal."""
-    c = build(name, preset, n_steps)
+    is judged against: its own (its plan, then the goal) or, for one called per sample, the goal. ``name`` may
+    be a user's (``path/to/file.py:NAME``, ``package.module:NAME``: :func:`load_controller`)."""
+    c = load_controller(name, preset, n_steps) if is_user_controller(name) else build(name, preset, n_steps)
     reference = c.reference()
     return c, goal_reference(n_steps) if reference is None else reference
 
