@@ -36,6 +36,7 @@ def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
     (f"{FILE}:failing_factory", "failing_factory() failed: RuntimeError: no hardware found"),
     (f"{FILE}:ThreeTorques", "shape (3,)"),
     (f"{FILE}:NaNAfterASecond", "torque at t = 1.002 s is nan"),
+    (f"{FILE}:SuiteNaN", "torque at t = 1.002 s is nan"),
 ])
 def test_a_wrong_controller_is_one_line_and_exit_2(spec, says, tmp_path, capsys):
     out = tmp_path / "row"

@@ -57,6 +57,11 @@ class NaNAfterASecond(Called):
         return np.nan if t > 1.0 else super().__call__(t, x)
 
 
+class SuiteNaN(SuiteStyle):
+    def get_control_output_(self, x, t=None):
+        return np.array([np.nan if t > 1.0 else self.c(t, x), 0.0])
+
+
 class Nothing:
     pass
 

@@ -279,6 +279,9 @@ class SuiteController(Controller):
         if u.shape != (2,):
             raise ValueError(f"{self.name}.get_control_output returned torques of shape {u.shape} at t = {t:.3f} s; "
                              "the suite's convention is both joints' torques, shape (2,)")
+        if not np.isfinite(u[self.joint]):
+            raise ValueError(f"{self.name}.get_control_output's torque at t = {t:.3f} s is "
+                             f"{float(u[self.joint])!r}, not a finite number")
         return float(u[self.joint])
 
 
