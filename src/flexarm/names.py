@@ -21,6 +21,7 @@ Board = Literal["robustness-v2", "performance-v2", "global"]
 Objective = Literal["robustness", "performance", "balanced"]
 """What ``flexarm tune`` maximizes."""
 Space = Literal["margin", "rate"]
-"""The numbers ``flexarm tune`` searches: a margin design's, or those and its plan's torque-rate weight."""
+"""The numbers ``flexarm tune`` searches: a margin design's, or those with its plan's torque-rate weight, its final
+weight's scale, its guess's amplitude and any horizon (the margin space's is one of three)."""
 Criterion = Literal["model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations"]
 """The six criteria of a robustness sweep's overall score, in the suite's names."""

@@ -18,7 +18,8 @@ def test_each_convention_gives_flexarms_row(name, tmp_path):
     out = tmp_path / "row"
     assert main(["benchmark", "performance-v2", "--controller", f"{FILE}:{name}", "--out", str(out)]) == 0
     row = json.loads((out / "row.json").read_text())
-    assert row["score"] == pytest.approx(ROBUST, rel=1e-9) and row["controller"] == f"{FILE}:{name}"
+    assert row["score"] == pytest.approx(ROBUST, rel=1e-9) and row["controller"] == f"user_controllers.{name}"
+    assert {p.name for p in (out / "figures").iterdir()} and not list(FILE.parent.glob("*.png"))
 
 
 def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
@@ -37,6 +38,10 @@ def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
     (f"{FILE}:ThreeTorques", "shape (3,)"),
     (f"{FILE}:NaNAfterASecond", "torque at t = 1.002 s is nan"),
     (f"{FILE}:SuiteNaN", "torque at t = 1.002 s is nan"),
+    (f"{FILE}:NoneTorque", "at t = 0.000 s: TypeError: float() argument must be a string or a real number, not 'NoneType'"),
+    (f"{FILE}:RaisesMidRun", "at t = 0.502 s: ZeroDivisionError: the user's own bug"),
+    (f"{FILE}:DeclaredNaN", "torque at t = 0.202 s is nan"),
+    (".relative:called", "no module .relative"),
 ])
 def test_a_wrong_controller_is_one_line_and_exit_2(spec, says, tmp_path, capsys):
     out = tmp_path / "row"
@@ -49,6 +54,8 @@ def test_a_wrong_controller_is_one_line_and_exit_2(spec, says, tmp_path, capsys)
 def test_track_runs_a_users_controller_and_refuses_a_wrong_one(tmp_path, capsys):
     out = tmp_path / "track"
     assert main(["track", f"{FILE}:SuiteStyle", "--out", str(out)]) == 0
+    assert (out / "figures" / "user_controllers.SuiteStyle_per-sample_tracking.png").is_file()
+    assert not list(FILE.parent.glob("*.png"))  # the figures are the run's, under --out
     summary = json.loads((out / "summary.json").read_text())
     assert summary["criteria"]["score"] == pytest.approx(ROBUST, rel=1e-9)
     capsys.readouterr()

@@ -1,14 +1,14 @@
 """Controllers as users write them, in each convention flexarm reads from a file, and some that are wrong
-(tests/app/test_user_controllers.py). Each good one is flexarm's tvlqr-robust underneath."""
-import sys
-from pathlib import Path
+(tests/app/test_user_controllers.py). Each good one is flexarm's tvlqr-robust underneath. The file imports
+its neighbour and defines a dataclass, as a script would: flexarm imports it as one is run."""
+from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
+from suite_standin import AbstractController
 
-sys.path.insert(0, str(Path(__file__).parent))
-from suite_standin import AbstractController  # noqa: E402
-
-from flexarm.benchmark import make_controller  # noqa: E402
+from flexarm.benchmark import make_controller
 
 
 def protocol():
@@ -62,14 +62,6 @@ class SuiteNaN(SuiteStyle):
         return np.array([np.nan if t > 1.0 else self.c(t, x), 0.0])
 
 
-class Nothing:
-    pass
-
-
-def failing_factory():
-    raise RuntimeError("no hardware found")
-
-
 class Declared:
     """flexarm's protocol declared, not inherited: control(k, y), law(), reset() and dt."""
 
@@ -85,3 +77,37 @@ class Declared:
 
     def law(self):
         return self.c.law()
+
+
+@dataclass
+class NoneTorque:
+    calls: int = 0
+
+    def reset(self):
+        self.calls = 0
+
+    def __call__(self, t, x):
+        return None
+
+
+class RaisesMidRun(Called):
+    def __call__(self, t, x):
+        if t > 0.5:
+            raise ZeroDivisionError("the user's own bug")
+        return super().__call__(t, x)
+
+
+class DeclaredNaN(Declared):
+    def control(self, k, y):
+        return np.nan if k > 100 else super().control(k, y)
+
+    def law(self):
+        return None  # called per sample
+
+
+class Nothing:
+    pass
+
+
+def failing_factory():
+    raise RuntimeError("no hardware found")

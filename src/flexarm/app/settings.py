@@ -233,8 +233,8 @@ class Tune(_Settings):
     objective: Objective = arg("robustness or performance (that v2 board's score), or balanced (the lower of "
                                "robustness / 0.93 and performance / 0.70)", "robustness")
     space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
-                       "tvlqr-margin) or rate (those, the plan's torque-rate weight, its final weight's scale and its "
-                       "guess's amplitude, from tvlqr-rate)", "margin")
+                       "tvlqr-margin) or rate (those, the plan's torque-rate weight, its final weight's scale, its "
+                       "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate)", "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)

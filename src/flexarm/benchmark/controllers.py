@@ -9,6 +9,8 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import inspect
+import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ import numpy as np
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import build, goal_reference
 from flexarm.control.law import CalledController, Controller, SuiteController
+from flexarm.errors import SolverError
 from flexarm.presets import PLANTS
 
 
@@ -50,7 +53,7 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
     this order: flexarm's protocol (a :class:`~flexarm.control.law.Controller`, or ``control(k, y)`` with
     ``law()``), the suite's (``get_control_output(x, t)``, both joints' torques), or ``reset()`` with
     ``tau = c(t, x)``. It is asked once, hanging at rest at t = 0, and reset: a torque that is not one finite
-    number fails here, not in the board's first run.
+    number fails here, not in the board's first run. Named ``<file stem or module>.NAME`` (rows, figures).
 
     Raises
     ------
@@ -71,36 +74,37 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
         except Exception as exc:  # the user's code: whatever it raises is reported in one line
             raise ValueError(f"controller {spec!r}: the factory {name}() failed: {type(exc).__name__}: {exc}") from None
     pr = PLANTS[preset]
-    c = _in_protocol(obj, pr.dt, pr.params.actuated, spec)
-    c.name = spec
+    label = f"{Path(where).stem if where.endswith('.py') else where}.{name}"
+    c = UserController(_in_protocol(obj, pr.dt, pr.params.actuated, spec), label)
     c.reset()
-    try:
-        tau = c.control(0, np.zeros(4))
-    except ValueError as exc:
-        raise ValueError(f"controller {spec!r}: {exc}") from None
-    if not (np.ndim(tau) == 0 and np.isfinite(tau)):
-        raise ValueError(f"controller {spec!r}: its torque hanging at rest at t = 0 is {tau!r}, not one finite number")
+    c.control(0, np.zeros(4))
     c.reset()
     return c
 
 
 def _import(where: str, spec: str):
-    """The module of a controller spec: a file (``.py``) or an importable module."""
+    """The module of a controller spec: a file (``.py``, imported as a script is run: its directory first on
+    the path, the module registered, so that its dataclasses and its own imports work) or a module."""
     if where.endswith(".py"):
-        path = Path(where)
+        path = Path(where).resolve()
         if not path.is_file():
             raise ValueError(f"controller {spec!r}: no file {where}")
-        mod_spec = importlib.util.spec_from_file_location(f"flexarm_user_{path.stem}", path)
+        name = f"flexarm_user_{path.stem}"
+        mod_spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(mod_spec)
+        if str(path.parent) not in sys.path:
+            sys.path.insert(0, str(path.parent))
+        sys.modules[name] = module
         try:
             mod_spec.loader.exec_module(module)
         except Exception as exc:
+            del sys.modules[name]
             raise ValueError(f"controller {spec!r}: {where} failed to load: {type(exc).__name__}: {exc}") from None
         return module
     try:
         return importlib.import_module(where)
-    except ImportError as exc:
-        raise ValueError(f"controller {spec!r}: no module {where} ({exc})") from None
+    except Exception as exc:
+        raise ValueError(f"controller {spec!r}: no module {where} ({type(exc).__name__}: {exc})") from None
 
 
 def _in_protocol(obj, dt: float, actuated: int, spec: str) -> Controller:
@@ -112,18 +116,19 @@ def _in_protocol(obj, dt: float, actuated: int, spec: str) -> Controller:
     if callable(getattr(obj, "get_control_output", None)):
         return SuiteController(obj, dt, actuated)
     if callable(obj) and callable(getattr(obj, "reset", None)):
-        return CheckedCalls(obj, dt)
+        return CalledController(obj, dt)
     raise ValueError(f"controller {spec!r}: a {type(obj).__name__} speaks none of the conventions: flexarm's "
                      "(control(k, y) and law()), the suite's (get_control_output(x, t)), or reset() with tau = c(t, x)")
 
 
 class _Declared(Controller):
-    """An object that declares flexarm's protocol without deriving from its base: its own control, law,
-    reset and reference, at its own dt if it has one."""
+    """An object that declares flexarm's protocol without deriving from its base: its own control and law,
+    and its reset, reference, dt and command limit where it has them."""
 
     def __init__(self, c, dt: float):
         self.c, self.dt = c, float(getattr(c, "dt", dt))
         self.solver = getattr(c, "solver", "per-sample")
+        self.command_limit = getattr(c, "command_limit", None)
 
     def reset(self) -> None:
         if callable(getattr(self.c, "reset", None)):
@@ -139,14 +144,45 @@ class _Declared(Controller):
         return self.c.reference() if callable(getattr(self.c, "reference", None)) else None
 
 
-class CheckedCalls(CalledController):
-    """:class:`CalledController` whose every torque is checked: one finite number."""
+class UserController(Controller):
+    """A user's controller in the protocol, under its own name: every torque it is asked for sample by sample
+    is checked (one finite number), and whatever its code raises is one line naming it (a compiled law's
+    torques are the law's). The user's object itself is left as it was."""
 
-    def __call__(self, t: float, x) -> float:
-        tau = self.c(t, x)
-        if not (np.ndim(tau) == 0 and np.isfinite(tau)):
-            raise ValueError(f"controller {self.name!r}: its torque at t = {t:.3f} s is {tau!r}, not one finite number")
-        return float(tau)
+    def __init__(self, c: Controller, name: str):
+        self.c, self.name, self.dt = c, name, c.dt
+        self.solver, self.command_limit = c.solver, c.command_limit
+
+    def reset(self) -> None:
+        self._ask(0.0, self.c.reset, torque=False)
+
+    def law(self):
+        return self.c.law()
+
+    def reference(self):
+        return self.c.reference()
 
     def control(self, k: int, y) -> float:
-        return self(k * self.dt, y)
+        return self._ask(k * self.dt, lambda: self.c.control(k, y))
+
+    def __call__(self, t: float, x) -> float:
+        return self._ask(t, lambda: self.c(t, x))
+
+    def _ask(self, t: float, ask, torque: bool = True):
+        try:
+            tau = ask()
+        except SolverError:  # a solver's failure: the board's status, as for flexarm's own
+            raise
+        except Exception as exc:
+            raise ValueError(f"controller {self.name!r} at t = {t:.3f} s: {type(exc).__name__}: {exc}") from None
+        if not torque:
+            return None
+        try:
+            value = float(tau) if np.ndim(tau) == 0 else math.nan
+        except (TypeError, ValueError):
+            value = math.nan
+        if not math.isfinite(value):
+            shown = value if np.ndim(tau) == 0 and isinstance(tau, (int, float, np.number)) else tau
+            raise ValueError(f"controller {self.name!r}: its torque at t = {t:.3f} s is {shown!r}, not one finite "
+                             "number")
+        return value

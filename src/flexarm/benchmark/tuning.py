@@ -123,7 +123,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     if space not in SPACES:
         raise ValueError(f"unknown search space {space!r}; expected one of {list(SPACES)}")
     if not name.strip():
-        raise ValueError("--name must name the design found, got an empty name")
+        raise ValueError("the name of the design found is empty")
     base = base or designs.DESIGNS[BASES[space]]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))

@@ -277,11 +277,8 @@ class SuiteController(Controller):
     def __call__(self, t: float, x) -> float:
         u = np.asarray(self.c.get_control_output(np.asarray(x, float), t), dtype=float)
         if u.shape != (2,):
-            raise ValueError(f"{self.name}.get_control_output returned torques of shape {u.shape} at t = {t:.3f} s; "
-                             "the suite's convention is both joints' torques, shape (2,)")
-        if not np.isfinite(u[self.joint]):
-            raise ValueError(f"{self.name}.get_control_output's torque at t = {t:.3f} s is "
-                             f"{float(u[self.joint])!r}, not a finite number")
+            raise ValueError(f"get_control_output returned torques of shape {u.shape}; the suite's convention is "
+                             "both joints' torques, shape (2,)")
         return float(u[self.joint])
 
 
