@@ -62,3 +62,22 @@ def test_track_runs_a_users_controller_and_refuses_a_wrong_one(tmp_path, capsys)
     assert main(["track", f"{FILE}:Nothing", "--out", str(tmp_path / "bad")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "speaks none of the conventions" in err[0] and not (tmp_path / "bad").exists()
+
+
+def test_the_python_api_reads_the_same_conventions_with_the_same_checks(monkeypatch):
+    """flexarm.benchmark.score takes the suite's convention too, and checks every torque as the command does."""
+    import importlib.util
+    import sys
+
+    from flexarm.benchmark import score
+
+    monkeypatch.syspath_prepend(str(FILE.parent))
+    spec = importlib.util.spec_from_file_location("user_controllers_api", FILE)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # its dataclass looks itself up there
+    spec.loader.exec_module(module)
+    assert score("performance-v2", module.SuiteStyle())["score"] == pytest.approx(ROBUST, rel=1e-9)
+    with pytest.raises(ValueError, match="torque at t = 1.002 s is nan"):
+        score("performance-v2", module.NaNAfterASecond())
+    with pytest.raises(ValueError, match="speaks none of the conventions"):
+        score("performance-v2", module.Nothing())

@@ -10,7 +10,7 @@ import numpy as np
 
 from flexarm.names import Board
 from flexarm.benchmark import global_policy, performance
-from flexarm.control.law import as_controller
+from flexarm.benchmark.controllers import in_protocol
 from flexarm.control.designs import GOAL, goal_reference
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
@@ -103,13 +103,14 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     ``controller`` on the board ``name`` for the plant preset ``preset_name``, and the board's whole result
     (robustness v2: its runs; performance v2 and global: the time series). ``board``: robustness v2's grid
     (the suite's full one if None); ``seed``: the global board's numpy seed of its resets (the suite's 333 if
-    None). ``controller``: a controller of flexarm's protocol, or any object with
-    ``reset()`` and ``tau = controller(t, x)`` (see :func:`flexarm.benchmark.controllers.make_controller`)."""
+    None). ``controller``: a controller of flexarm's protocol, one of the suite's (``get_control_output(x, t)``)
+    or any object with ``reset()`` and ``tau = controller(t, x)``, each torque checked
+    (:func:`flexarm.benchmark.controllers.in_protocol`; see also ``make_controller``)."""
     from flexarm.presets import PLANTS
 
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
-    controller = as_controller(controller, dt)
+    controller = in_protocol(controller, preset_name)
     t0 = time.perf_counter()
     if name == "robustness-v2":
         board = board or RobustnessV2()
@@ -179,7 +180,9 @@ def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int,
     """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
     (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: any object with ``reset()`` and
     ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
-    on the actuated joint), or a flexarm board controller. ``grid`` = (n_var, repetitions, n_perturbations)
+    on the actuated joint), one of the suite's convention (``get_control_output(x, t)``, both joints'
+    torques, ``init()``), or a flexarm board controller; a torque that is not one finite number raises
+    ValueError. ``grid`` = (n_var, repetitions, n_perturbations)
     and ``strict`` set robustness v2 (the suite's full grid by default); ``seed`` its draws (0 by default) or
     the global board's (the suite's 333)."""
     if board not in BOARDS:

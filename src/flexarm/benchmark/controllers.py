@@ -82,6 +82,16 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
     return c
 
 
+def in_protocol(obj, preset: str) -> Controller:
+    """Any controller object in the protocol for the plant ``preset``: flexarm's own as it is, anyone else's
+    (of the conventions :func:`load_controller` reads) under :class:`UserController`'s checks."""
+    if isinstance(obj, Controller):
+        return obj
+    pr = PLANTS[preset]
+    return UserController(_in_protocol(obj, pr.dt, pr.params.actuated, type(obj).__name__),
+                          str(getattr(obj, "name", type(obj).__name__)))
+
+
 def _import(where: str, spec: str):
     """The module of a controller spec: a file (``.py``, imported as a script is run: its directory first on
     the path, the module registered, so that its dataclasses and its own imports work) or a module."""
