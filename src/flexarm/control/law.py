@@ -8,8 +8,8 @@
                                         (typed, with their estimator and limits), or None: called per sample
 
 A runner dispatches on the declared law, never on a class or a probed attribute. A controller of
-another convention (``reset()``, ``tau = c(t, x)``) is converted once, at the edge, by
-:func:`as_controller`.
+another convention (the suite's ``get_control_output(x, t)``; ``reset()``, ``tau = c(t, x)``) is
+converted once, at the edge, by :func:`flexarm.benchmark.controllers.in_protocol`.
 """
 from __future__ import annotations
 
@@ -280,20 +280,3 @@ class SuiteController(Controller):
             raise ValueError(f"get_control_output returned torques of shape {u.shape}; the suite's convention is "
                              "both joints' torques, shape (2,)")
         return float(u[self.joint])
-
-
-def as_controller(c, dt: float) -> Controller:
-    """``c`` in the protocol: a :class:`Controller` as it is, anything else with ``reset()`` and
-    ``tau = c(t, x)`` wrapped once (:class:`CalledController`).
-
-    Raises
-    ------
-    ValueError
-        If ``c`` is neither.
-    """
-    if isinstance(c, Controller):
-        return c
-    if callable(c) and callable(getattr(c, "reset", None)):
-        return CalledController(c, dt)
-    raise ValueError(f"{type(c).__name__} is no controller: expected flexarm's protocol (reset, control(k, y), "
-                     "law) or reset() with tau = c(t, x)")
