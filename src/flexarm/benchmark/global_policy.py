@@ -212,8 +212,9 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
         xs[end + 1:] = np.nan
         taus[end:] = np.nan
     scored = slice(0, N)  # the suite's saved trajectory: as many states as torques, the last state cut
-    up = uptime(t_all[scored], xs[scored], params.l1, params.l2)
-    criteria = {"uptime": up, "n_swingups": n_swingups(t_all[scored], xs[scored], params.l1, params.l2, board.deadtime)}
+    t_s, xs_s = t_all[scored], xs[scored]
+    up = uptime(t_s, xs_s, params.l1, params.l2)
+    criteria = {"uptime": up, "n_swingups": n_swingups(t_s, xs_s, params.l1, params.l2, board.deadtime)}
     return {"criteria": criteria, "score": up / board.t_final, "time": t_all, "xs": xs, "taus": taus,
             "resetting": resetting, "reset_times": times[:-1], "call_times": np.asarray(calls), "status": status,
             "message": message}

@@ -28,8 +28,7 @@ OBJECTIVES = get_args(Objective)
 'balanced': the lower of robustness / 0.93 and performance / 0.70 (the issue's targets), so neither is
 given up for the other."""
 SPACES = get_args(Space)
-"""'margin': the numbers of :func:`propose`, from tvlqr-margin; 'rate': those and the plan's torque-rate weight,
-its final weight's scale and its guess's amplitude, from tvlqr-rate (the space tvlqr-rate was found in)."""
+"""The search spaces (:data:`flexarm.names.Space` says what each holds; :func:`propose` proposes in them)."""
 BASES = {"margin": "tvlqr-margin", "rate": "tvlqr-rate"}
 """The design a space's search starts from (its trial 0)."""
 
