@@ -9,7 +9,7 @@ from flexarm import _kernels as _k
 
 
 @njit(cache=True)
-def _next_uniform(rng):
+def next_uniform(rng):
     """SplitMix64: advance rng[0] and return a uniform in (0, 1). Counter-based, so each run's noise
     depends on its seed alone."""
     rng[0] += np.uint64(0x9E3779B97F4A7C15)
@@ -21,9 +21,9 @@ def _next_uniform(rng):
 
 
 @njit(cache=True)
-def _normal(rng):
+def normal(rng):
     """A standard normal by Box-Muller (one of the pair; simple and reproducible)."""
-    u1, u2 = _next_uniform(rng), _next_uniform(rng)
+    u1, u2 = next_uniform(rng), next_uniform(rng)
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(2.0 * np.pi * u2)
 
 
@@ -57,7 +57,7 @@ def measure(hist, t, mdelay, sig_meas, rng, y):
     """y = x_{t − d_m} (x_0 before the start) + noise; hist holds the states seen so far (T, 4)."""
     s = t - mdelay if t >= mdelay else 0
     for i in range(4):
-        y[i] = hist[s, i] + (sig_meas[i] * _normal(rng) if sig_meas[i] > 0 else 0.0)
+        y[i] = hist[s, i] + (sig_meas[i] * normal(rng) if sig_meas[i] > 0 else 0.0)
 
 
 @njit(cache=True)
@@ -69,7 +69,7 @@ def advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, 
     u = cmd[t - delay] if t >= delay else u_ref_t
     tau = tau_prev[0] + lag * (u - tau_prev[0])
     if sig_tau > 0:
-        tau += sig_tau * _normal(rng)
+        tau += sig_tau * normal(rng)
     tau = min(max(tau, -torque_limit), torque_limit)
     tau_prev[0] = tau
     time = t * dt
@@ -78,6 +78,6 @@ def advance(xs, us, cmd, t, u_ref_t, delay, torque_limit, lag, sig_tau, pushes, 
     plant_step(xs[t + 1], tau, _push(pushes, 1.0, time), _push(pushes, 2.0, time), p, dt, method, substeps)
     for i in range(4):
         if sig_proc[i] > 0:
-            xs[t + 1, i] += sig_proc[i] * _normal(rng)
+            xs[t + 1, i] += sig_proc[i] * normal(rng)
     x = xs[t + 1]
     return not (np.isfinite(x[0] + x[1] + x[2] + x[3]) and abs(x[2]) <= max_speed and abs(x[3]) <= max_speed)

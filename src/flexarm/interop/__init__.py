@@ -1,0 +1,1 @@
+"""flexarm and the field's other tools: the Gymnasium environments of the benchmark plants (:mod:`.envs`)."""
