@@ -15,14 +15,14 @@ ACROBOT_SWINGUP_COST = 4440.798372
 BOARD_ROWS = {
     # every global row moved on 2026-12-21, when the board took the suite's newest reset schedule (its commit
     # 1e8544e; 531c97e's before) and stopped scoring the state at t = 60 s: git log -p tests/golden.py has the old ones
-    ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539525066326207, {
+    ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539217523532686, {
         'swingup_time': 1.738,
         'energy': 12.533871694077668,
         'max_tau': 6.0,
         'integ_tau': 2.594380339332571,
-        'tau_cost': 9.570198234567803,
-        'tau_smoothness': 0.06175932698112214,
-        'velocity_cost': 56.29808718880621,
+        'tau_cost': 9.570198234567801,
+        'tau_smoothness': 0.06176550362109645,
+        'velocity_cost': 56.298087188806214,
     }),
     ('robustness-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.6641269841269841, {
         'model': 0.6238095238095238,
@@ -33,14 +33,14 @@ BOARD_ROWS = {
         'perturbations': 0.98,
     }),
     ('global', 'tvlqr-baseline', 'dp-c1.1'): (0.17080000000006249, {'uptime': 10.24800000000375, 'n_swingups': 56}),
-    ('performance-v2', 'tvlqr-margin', 'dp-c1.1'): (0.6897297562205956, {
+    ('performance-v2', 'tvlqr-margin', 'dp-c1.1'): (0.6897259615341901, {
         'swingup_time': 1.12,
         'energy': 7.747050886697733,
         'max_tau': 3.0,
-        'integ_tau': 1.350512095862214,
+        'integ_tau': 1.3505120958622137,
         'tau_cost': 2.554815788406604,
-        'tau_smoothness': 0.0062930413258543505,
-        'velocity_cost': 56.41876660045528,
+        'tau_smoothness': 0.006293669186231104,
+        'velocity_cost': 56.418766600455285,
     }),
     ('robustness-v2', 'tvlqr-margin', 'dp-c1.1'): (0.7523809523809524, {
         'model': 0.7047619047619048,
@@ -51,14 +51,14 @@ BOARD_ROWS = {
         'perturbations': 1.0,
     }),
     ('global', 'tvlqr-margin', 'dp-c1.1'): (0.1818666666667288, {'uptime': 10.912000000003728, 'n_swingups': 56}),
-    ('performance-v2', 'tvlqr-robust', 'dp-c1.1'): (0.6752766712871179, {
+    ('performance-v2', 'tvlqr-robust', 'dp-c1.1'): (0.6752715169586974, {
         'swingup_time': 1.1480000000000001,
-        'energy': 7.809376100318628,
+        'energy': 7.809376100318629,
         'max_tau': 3.188400974946896,
-        'integ_tau': 1.5193481992119013,
+        'integ_tau': 1.5193481992119005,
         'tau_cost': 2.8421870127420297,
-        'tau_smoothness': 0.00886660835682091,
-        'velocity_cost': 49.034300569079456,
+        'tau_smoothness': 0.008867494015015485,
+        'velocity_cost': 49.03430056907945,
     }),
     ('robustness-v2', 'tvlqr-robust', 'dp-c1.1'): (0.9504761904761905, {
         'model': 0.7904761904761904,
@@ -69,14 +69,14 @@ BOARD_ROWS = {
         'perturbations': 0.96,
     }),
     ('global', 'tvlqr-robust', 'dp-c1.1'): (0.18136666666672874, {'uptime': 10.882000000003725, 'n_swingups': 56}),
-    ('performance-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.6969306592446101, {
+    ('performance-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.696927224191797, {
         'swingup_time': 1.198,
         'energy': 7.681872094177121,
         'max_tau': 2.874245702298422,
-        'integ_tau': 1.373183683449783,
-        'tau_cost': 2.4694796075522656,
-        'tau_smoothness': 0.00564695999013207,
-        'velocity_cost': 54.30301967540387,
+        'integ_tau': 1.3731836828246773,
+        'tau_cost': 2.469479607552265,
+        'tau_smoothness': 0.005647524084897806,
+        'velocity_cost': 54.30301967540386,
     }),
     ('robustness-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.8601587301587301, {
         'model': 0.7047619047619048,
@@ -87,14 +87,14 @@ BOARD_ROWS = {
         'perturbations': 0.98,
     }),
     ('global', 'tvlqr-smooth', 'dp-c1.1'): (0.18116666666672898, {'uptime': 10.870000000003738, 'n_swingups': 56}),
-    ('performance-v2', 'tvlqr-rate', 'dp-c1.1'): (0.7003460429463493, {
+    ('performance-v2', 'tvlqr-rate', 'dp-c1.1'): (0.7003428576460996, {
         'swingup_time': 1.264,
-        'energy': 7.687936219008903,
+        'energy': 7.6879362190089,
         'max_tau': 2.9528332083359516,
-        'integ_tau': 1.4783568624230277,
-        'tau_cost': 2.671504929567697,
-        'tau_smoothness': 0.005208770574690225,
-        'velocity_cost': 48.18426771214619,
+        'integ_tau': 1.4783568588383003,
+        'tau_cost': 2.671504929567691,
+        'tau_smoothness': 0.005209291228980716,
+        'velocity_cost': 48.18426771214618,
     }),
     ('robustness-v2', 'tvlqr-rate', 'dp-c1.1'): (0.8504761904761904, {
         'model': 0.7619047619047619,
@@ -105,13 +105,13 @@ BOARD_ROWS = {
         'perturbations': 0.96,
     }),
     ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17976666666672877, {'uptime': 10.786000000003726, 'n_swingups': 56}),
-    ('performance-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5426607183998959, {
+    ('performance-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5426553449736389, {
         'swingup_time': 1.478,
-        'energy': 12.450221223519284,
+        'energy': 12.450221223519286,
         'max_tau': 3.121507467388558,
-        'integ_tau': 1.4358463359374067,
+        'integ_tau': 1.435846335937406,
         'tau_cost': 2.2475308854346983,
-        'tau_smoothness': 0.00935215959119698,
+        'tau_smoothness': 0.009353090778698583,
         'velocity_cost': 165.1489979423253,
     }),
     ('robustness-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5749206349206349, {
@@ -123,13 +123,13 @@ BOARD_ROWS = {
         'perturbations': 0.94,
     }),
     ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06516666666667113, {'uptime': 3.9100000000002684, 'n_swingups': 47}),
-    ('performance-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.5213103725495463, {
+    ('performance-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.5213029325173254, {
         'swingup_time': 1.498,
         'energy': 12.144007805838392,
         'max_tau': 2.743578961990554,
-        'integ_tau': 1.373890061179943,
+        'integ_tau': 1.373890061137588,
         'tau_cost': 2.0082267405392766,
-        'tau_smoothness': 0.01448605404593681,
+        'tau_smoothness': 0.014487500839048945,
         'velocity_cost': 169.13504121792488,
     }),
     ('robustness-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.7868253968253969, {
@@ -144,46 +144,62 @@ BOARD_ROWS = {
     # nmpc-global changed on purpose in issue 22 (its shooting grid, 30 stages of 10 samples, and its line
     # search, the first step length that lowers the cost), and with it tvlqr-nmpc's global and robustness v2
     # rows; at one stage a sample they were 0.35475667772148467 (performance v2), 0.754266666667012 (global)
-    ('performance-v2', 'nmpc-global', 'dp-c1.1'): (0.3586324525417328, {
+    ('performance-v2', 'nmpc-global', 'dp-c1.1'): (0.35862950947046657, {
         'swingup_time': 0.524,
         'energy': 15.918552765565614,
         'max_tau': 6.0,
-        'integ_tau': 1.9656727736616577,
+        'integ_tau': 1.965672773661657,
         'tau_cost': 8.710152841099882,
-        'tau_smoothness': 0.06275186796443177,
+        'tau_smoothness': 0.06275814378213948,
         'velocity_cost': 88.68016902504131,
     }),
     ('global', 'nmpc-global', 'dp-c1.1'): (0.7259000000003228, {'uptime': 43.55400000001937, 'n_swingups': 16}),
     ('robustness-v2', 'nmpc-global', 'dp-c1.1'): (0.8603174603174604, {'model': 0.8285714285714286, 'velocity_noise': 0.5238095238095238, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 1.0}),
     # nmpc-recover on nmpc-global's shooting grid and line search since 2026-12-20 (one stage a sample before:
     # performance v2 0.35475667772148467, global 0.8518000000004048)
-    ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.3586324525417328, {
+    ('performance-v2', 'nmpc-recover', 'dp-c1.1'): (0.35862950947046657, {
         'swingup_time': 0.524,
         'energy': 15.918552765565614,
         'max_tau': 6.0,
-        'integ_tau': 1.9656727736616577,
+        'integ_tau': 1.965672773661657,
         'tau_cost': 8.710152841099882,
-        'tau_smoothness': 0.06275186796443177,
+        'tau_smoothness': 0.06275814378213948,
         'velocity_cost': 88.68016902504131,
     }),
     # its surprise test on the angles alone since 2026-12-20 (on all four coordinates: 0.851800000000405, 16 swing-ups)
     ('global', 'nmpc-recover', 'dp-c1.1'): (0.8339000000003971, {'uptime': 50.03400000002382, 'n_swingups': 16}),
-    ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752766712871179, {
+    ('performance-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.6752715169586972, {
         'swingup_time': 1.1480000000000001,
-        'energy': 7.8093761003186275,
+        'energy': 7.809376100318628,
         'max_tau': 3.1884009749469087,
-        'integ_tau': 1.519348199211925,
+        'integ_tau': 1.5193481992119242,
         'tau_cost': 2.8421870127420306,
-        'tau_smoothness': 0.0088666083568209,
-        'velocity_cost': 49.0343005690795,
+        'tau_smoothness': 0.008867494015015494,
+        'velocity_cost': 49.03430056907949,
     }),
     ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7155000000003227, {'uptime': 42.93000000001936, 'n_swingups': 16}),
     ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
     # the champion (issue 23), 2026-12-21
     ('robustness-v2', 'champion', 'dp-c1.1'): (0.969047619047619, {'model': 0.8142857142857143, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('performance-v2', 'champion', 'dp-c1.1'): (0.6986224440610942, {'swingup_time': 1.278, 'energy': 7.693305532947667, 'max_tau': 2.918655641692946, 'integ_tau': 1.497318802331133, 'tau_cost': 2.6775083062977245, 'tau_smoothness': 0.005422369418600703, 'velocity_cost': 48.02956522422948}),
+    ('performance-v2', 'champion', 'dp-c1.1'): (0.6986191353476582, {
+        'swingup_time': 1.278,
+        'energy': 7.693305532947667,
+        'max_tau': 2.918655641692946,
+        'integ_tau': 1.4973188023189516,
+        'tau_cost': 2.6775083062977245,
+        'tau_smoothness': 0.00542291144783531,
+        'velocity_cost': 48.02956522422948,
+    }),
     ('global', 'champion', 'dp-c1.1'): (0.8207666666670635, {'uptime': 49.24600000002381, 'n_swingups': 16}),
-    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213103725495459, {'swingup_time': 1.498, 'energy': 12.144007805838411, 'max_tau': 2.74357896199056, 'integ_tau': 1.3738900611800795, 'tau_cost': 2.008226740539284, 'tau_smoothness': 0.014486054045936803, 'velocity_cost': 169.13504121792505}),
+    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213029325173251, {
+        'swingup_time': 1.498,
+        'energy': 12.144007805838411,
+        'max_tau': 2.74357896199056,
+        'integ_tau': 1.3738900611377247,
+        'tau_cost': 2.008226740539284,
+        'tau_smoothness': 0.01448750083904894,
+        'velocity_cost': 169.13504121792505,
+    }),
     ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.789047619047619, {'model': 0.719047619047619, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 0.92}),
     ('global', 'champion', 'dp-acrobot-v3'): (0.17563333333343406, {'uptime': 10.538000000006043, 'n_swingups': 34}),
 }

@@ -68,7 +68,7 @@ from flexarm.app import cli  # noqa: E402
 from flexarm.app.flags import flag_of, repeated  # noqa: E402
 
 VALID = {"plan": {"problem": "p1"}, "track": {"controller": "tvlqr"}, "benchmark": {"board": "performance-v2"},
-         "plot": {"dir": "."}, "score": {"trace": "given.npz"}}
+         "plot": {"dir": "."}, "score": {"trace": "given.npz"}, "export": {"target": "suite", "controller": "champion"}}
 """Valid values of the settings a command cannot run without, where no bad value is drawn."""
 
 

@@ -106,14 +106,14 @@ def hand_trace(xs, us, dt=0.5, diverged_at=-1):
 def test_each_criterion_on_a_hand_computed_trace():
     up = [np.pi, 0.0, 0.0, 0.0]
     xs = [[0, 0, 0, 0], [1.0, 0, 1.0, 0], [np.pi, 0, 0, 2.0], up, up]
-    us = [2.0, -1.0, 3.0, 0.0, 0.0]  # the last enters nothing
+    us = [2.0, -1.0, 3.0, 0.0, 0.0]  # the suite scores the first n of n + 1 rows: the last enters nothing
     c = benchmark_criteria(hand_trace(xs, us), 0.2, 0.3)
     assert c["swingup_time"] == 1.0 and c["success"]       # tip above 0.45 from sample 2 (t = 1 s) on
     assert c["max_torque"] == 3.0
     assert c["energy"] == pytest.approx(abs(1.0 * 2) + abs((np.pi - 1) * -1) + 0 + 0)
     assert c["integrated_torque"] == pytest.approx((2 + 1 + 3 + 0) * 0.5)
     assert c["torque_cost"] == pytest.approx((4 + 1 + 9) * 0.5)
-    assert c["torque_smoothness"] == pytest.approx(np.std([-3.0, 4.0, -3.0, 0.0]))  # the suite's: every row's Δ
+    assert c["torque_smoothness"] == pytest.approx(np.std([-3.0, 4.0, -3.0]))  # the suite's: every scored row's Δ
     assert c["velocity_cost"] == pytest.approx((0 + 1 + 4 + 0) * 0.5)
     norms = {"swingup_time": 20, "energy": 60, "torque_cost": 20, "torque_smoothness": 0.1, "velocity_cost": 400}
     expected = 1 - np.mean([np.tanh(np.pi * c[k] / n) for k, n in norms.items()])
@@ -122,9 +122,12 @@ def test_each_criterion_on_a_hand_computed_trace():
 
 def test_a_run_that_falls_or_ends_early_does_not_succeed():
     up, down = [np.pi, 0, 0, 0], [0.0, 0, 0, 0]
-    # the suite's swing-up time never looks at the last sample: this run falls one sample before it
-    fell = benchmark_criteria(hand_trace([down, up, up, down, down], [0, 0, 0, 0, 0]), 0.2, 0.3)
+    # the suite scores the first n of the run's n + 1 states and its swing-up time never looks at the last of
+    # those: a fall in the run's last two samples goes unseen, one before them does not
+    fell = benchmark_criteria(hand_trace([down, up, down, down, down], [0, 0, 0, 0, 0]), 0.2, 0.3)
     assert fell["swingup_time"] == np.inf and not fell["success"] and fell["score"] == 0
+    unseen = benchmark_criteria(hand_trace([down, up, up, down, down], [0, 0, 0, 0, 0]), 0.2, 0.3)
+    assert unseen["swingup_time"] == 0.5 and unseen["success"]
     early = benchmark_criteria(hand_trace([down, up, up, [np.nan] * 4], [0, 0, 0, 0], diverged_at=3), 0.2, 0.3)
     assert not early["success"] and early["score"] == 0
 

@@ -30,6 +30,7 @@ COMMANDS = {
     "animate": (settings.Animate, commands.animate),
     "benchmark": (settings.Benchmark, commands.benchmark),
     "tune": (settings.Tune, commands.tune),
+    "export": (settings.Export, commands.export),
     "all": (settings.All, commands.job),
 }
 """Each subcommand: its settings and what runs it."""

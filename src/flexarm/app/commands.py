@@ -453,6 +453,25 @@ def benchmark(s, clock) -> int:
     return 0
 
 
+def export(s, clock) -> int:
+    """Write a board controller's entry for the suite's leaderboard."""
+    from flexarm.control.designs import CONTROLLERS
+
+    if s.controller not in CONTROLLERS:
+        raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)} (a user's "
+                          "controller file is already in the suite's convention or can be: see the docs)")
+    from flexarm.interop.suite import export_suite
+
+    with _output_dir(s, figures=False) as out:
+        print(f"building {s.controller} for the {s.arm} ...", flush=True)
+        with clock.part("to build the design and write its entry"):
+            written = export_suite(s.controller, s.arm, out, username=s.username)
+    for path in written:
+        print(f"wrote {s.out}/{path.relative_to(out)}")
+    clock.report()
+    return 0
+
+
 def tune(s, clock) -> int:
     """``flexarm tune``: search a board design's free numbers on the boards (optuna's TPE), then score the
     best on the full grid with seeds other than the tuning seed; writes history.csv, best.json, the

@@ -226,6 +226,18 @@ class Benchmark(_Settings):
 
 
 @dataclass(frozen=True, kw_only=True)
+class Export(_Settings):
+    """a board controller as an entry of the double_pendulum suite's leaderboard (con_flexarm_NAME.py, its readme, its numbers and plan)"""
+
+    target: Literal["suite"] = arg("what to export to: the suite's leaderboard", MISSING)
+    controller: str = arg("the board controller (see 'flexarm benchmark --list')", MISSING)
+    arm: Literal["pendubot", "acrobot"] = arg("the leaderboard's arm", "pendubot")
+    username: str = arg("the leaderboard_config's username", "flexarm")
+    out: str = arg("output directory", "suite_entry", metavar="DIR", path="out")
+    force: bool = arg("replace a directory that already has files", False)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Tune(_Settings):
     """search a board design's weights, margin and estimator on the boards (optuna)"""
 

@@ -10,10 +10,11 @@ import numpy as np
 
 from flexarm.names import Board
 from flexarm.benchmark import global_policy, performance
-from flexarm.benchmark.controllers import in_protocol
+from flexarm.benchmark.controllers import board_controller, in_protocol
 from flexarm.control.designs import GOAL, goal_reference
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.physics.params import ArmParams
+from flexarm.presets import PLANTS
 from flexarm.sim.goal import DEFAULT_TOLERANCE, final_success, run_status
 from flexarm.control.law import CalledController
 from flexarm.sim.loop import run_batch, simulate, timed_calls
@@ -91,8 +92,9 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
     times = call_times(controller, dt, xs) if trace.info["solve_time"] == "amortized" else trace.solve_time
     taus = np.zeros((len(time_), 2))
     taus[:, params.actuated - 1] = us
-    c = performance.criteria(time_, xs, taus, params.l1, params.l2)
-    return {"criteria": c, "score": performance.score(c, float(time_[-1])), "time": time_, "xs": xs, "taus": taus,
+    # the suite scores its CSV, which keeps the first n rows (its simulator records n torques for n + 1 states)
+    c = performance.criteria(time_[:-1], xs[:-1], taus[:-1], params.l1, params.l2)
+    return {"criteria": c, "score": performance.score(c, float(time_[-2])), "time": time_, "xs": xs, "taus": taus,
             "trace": trace, "call_times": times}
 
 
@@ -106,8 +108,6 @@ def board_row(name: str, controller, preset_name: str, board: RobustnessV2 | Non
     None). ``controller``: a controller of flexarm's protocol, one of the suite's (``get_control_output(x, t)``)
     or any object with ``reset()`` and ``tau = controller(t, x)``, each torque checked
     (:func:`flexarm.benchmark.controllers.in_protocol`; see also ``make_controller``)."""
-    from flexarm.presets import PLANTS
-
     preset = PLANTS[preset_name]
     params, torque_limit, dt = preset.params, preset.torque_limit, preset.dt
     controller = in_protocol(controller, preset_name)
@@ -178,7 +178,8 @@ def robustness_board(board: str, grid: tuple[int, int, int] | None = None, seed:
 def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int, int] | None = None,
           seed: int | None = None, strict: bool = False) -> dict:
     """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
-    (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: any object with ``reset()`` and
+    (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: the name of a board controller (``flexarm
+    benchmark --list``) or of a user's (``path/to/file.py:NAME``, ``package.module:NAME``), or any object with ``reset()`` and
     ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
     on the actuated joint), one of the suite's convention (``get_control_output(x, t)``, both joints'
     torques, ``init()``), or a flexarm board controller; a torque that is not one finite number raises
@@ -188,4 +189,6 @@ def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int,
     if board not in BOARDS:
         raise ValueError(f"board {board!r} is not available; expected one of {list(BOARDS)}")
     spec = robustness_board(board, grid, seed, strict)
+    if isinstance(controller, str):  # a name, as the command line takes it
+        controller = board_controller(controller, preset, steps(T_FINAL[board], PLANTS[preset].dt))[0]
     return board_row(board, controller, preset, spec, seed=seed if board == "global" else None)[0]

@@ -2,7 +2,9 @@
 the weighted score, with the suite's definitions (``analysis/leaderboard.py``,
 ``leaderboard/pendubot/simulation_v2/calculate_leaderboard_score.py``).
 
-Differences kept on purpose, none of which changes a number on this board: the criteria are taken on the
+The suite's simulator records n torques for the n + 1 states of a run and its CSV, which the leaderboard
+scores, keeps the first n rows of each: the criteria are taken on those (the last state and the torque
+asked there enter none). Differences kept on purpose, none of which changes a number on this board: the criteria are taken on the
 true states and applied torques (the suite takes measured states and commanded torques; the board has no
 noise and flexarm's controllers clip their own command to the limit, so both are the same here).
 """
@@ -100,12 +102,14 @@ def benchmark_criteria(trace, l1: float, l2: float, actuated: int = 1) -> dict:
     if n < 2:
         return {**{v: (np.inf if v == "swingup_time" else 0.0) for v in CRITERIA_NAMES.values()},
                 "success": False, "score": 0.0}
+    whole = n == len(trace.time)
+    n -= whole  # a whole run as the suite scores it: the first n of its n + 1 samples
     taus = np.zeros((n, 2))
     taus[:, actuated - 1] = trace.us[:n, 0]
     board = criteria(trace.time[:n], trace.xs[:n], taus, l1, l2)
     c = {name: board[key] for key, name in CRITERIA_NAMES.items()}
-    c["success"] = trace.stopped_at < 0 and n == len(trace.time) and board["swingup_time"] < trace.time[-1]
-    c["score"] = score(board, float(trace.time[-1])) if c["success"] else 0.0
+    c["success"] = trace.stopped_at < 0 and whole and board["swingup_time"] < trace.time[n - 1]
+    c["score"] = score(board, float(trace.time[n - 1])) if c["success"] else 0.0
     if not c["success"]:
         c["swingup_time"] = np.inf
     return c
