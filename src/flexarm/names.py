@@ -23,5 +23,13 @@ Objective = Literal["robustness", "performance", "balanced"]
 Space = Literal["margin", "rate"]
 """The numbers ``flexarm tune`` searches: a margin design's, or those with its plan's torque-rate weight, its final
 weight's scale, its guess's amplitude and any horizon (the margin space's is one of three)."""
+
+
+def is_user_controller(spec: str) -> bool:
+    """Whether a controller's name is a user's, ``path/to/file.py:NAME`` or ``package.module:NAME``, rather than
+    one of flexarm's (whose names have no colon)."""
+    return ":" in spec
+
+
 Criterion = Literal["model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations"]
 """The six criteria of a robustness sweep's overall score, in the suite's names."""

@@ -81,3 +81,37 @@ def test_the_python_api_reads_the_same_conventions_with_the_same_checks(monkeypa
         score("performance-v2", module.NaNAfterASecond())
     with pytest.raises(ValueError, match="speaks none of the conventions"):
         score("performance-v2", module.Nothing())
+
+
+def test_robustness_runs_a_users_controller_as_the_compiled_law_of_flexarms_own(tmp_path):
+    """`robustness --controller file.py:NAME`: the user's object (tvlqr-robust behind reset() + c(t, x)), asked
+    once per sample along the plan, scores what flexarm's own tvlqr-robust scores in the batched kernel on the
+    same runs; the config names the file by its absolute path, so the campaign can be run again from it."""
+    import dataclasses
+    import functools
+
+    from flexarm.control.designs import build
+    from flexarm.ocp.plans import nominal_plan, solve_plan
+    from flexarm.robustness.campaign import QUICK, run_campaign
+
+    out = tmp_path / "campaign"
+    argv = ["robustness", "--quick", "--preset", "dp-c1.1", "--controller", f"{FILE}:called", "--criteria",
+            "torque_response,delay", "--out", str(out)]
+    assert main(argv) == 0
+    scores = json.loads((out / "scores.json").read_text())
+    spec = f"{FILE.resolve()}:called"
+    assert spec in scores and spec in (out / "config.toml").read_text()
+    plan, sol = solve_plan(nominal_plan("swingup", "dp-c1.1"))
+    cfg = dataclasses.replace(QUICK, preset="dp-c1.1", controllers=("tvlqr",), criteria=("torque_response", "delay"),
+                              torque_limit=6.0)
+    own = run_campaign(cfg, plan.model, sol.xs, sol.us,  # flexarm's own, under a campaign name, compiled
+                       {"tvlqr": functools.partial(build, "tvlqr-robust", "dp-c1.1", sol.xs.shape[0])})
+    assert build("tvlqr-robust", "dp-c1.1", 10).law() is not None
+    assert scores[spec] == pytest.approx(own["scores"]["tvlqr"], abs=1e-12)
+
+
+def test_robustness_refuses_a_name_that_is_neither_one_line(tmp_path, capsys):
+    out = tmp_path / "campaign"
+    assert main(["robustness", "--quick", "--controller", "lqr", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--controller 'lqr' is not a campaign controller" in err[0] and not out.exists()

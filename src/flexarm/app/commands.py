@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
+from typing import get_args
 
 import numpy as np
 
@@ -328,9 +329,15 @@ def robustness(s, clock) -> int:
     from flexarm.app.pipeline import run_robustness
     from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
 
+    from flexarm.app.settings import CampaignChoice
+    from flexarm.names import is_user_controller
+
     flags, written = flag_settings(s)
     if s.controller:
-        flags["controllers"] = CONTROLLERS if s.controller == "all" else (s.controller,)
+        if s.controller not in get_args(CampaignChoice) and not is_user_controller(s.controller):
+            raise ConfigError(f"--controller {s.controller!r} is not a campaign controller; expected one of "
+                              f"{list(get_args(CampaignChoice))}, or path/to/file.py:NAME or package.module:NAME")
+        flags["controllers"] = CONTROLLERS if s.controller == "all" else (_spec_from_here(s.controller),)
         written["controllers"] = "--controller"
     cfg = config.load(QUICK if s.quick else RobustnessConfig(), s.config, "robustness", s.set, flags=flags,
                       written=written)
@@ -372,6 +379,13 @@ def robustness(s, clock) -> int:
           "config.toml")
     clock.report()
     return 0
+
+
+def _spec_from_here(spec: str) -> str:
+    """A user's ``file.py:NAME`` with the file's absolute path (a worker process, or the config.toml read again
+    from elsewhere, finds the same file); any other name as it is."""
+    where, sep, name = spec.rpartition(":")
+    return f"{Path(where).resolve()}{sep}{name}" if where.endswith(".py") else spec
 
 
 def benchmark(s, clock) -> int:

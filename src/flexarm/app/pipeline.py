@@ -70,10 +70,23 @@ def bounded(cfg: TrackConfig, us_ref) -> TrackConfig:
 def campaign_controllers(names, model, xs_ref, us_ref) -> dict:
     """For the robustness campaign: each controller name of :data:`~flexarm.app.presets.CAMPAIGN` ->
     a picklable function that builds it on the nominal ``model`` along (xs_ref, us_ref)."""
-    unknown = sorted(set(names) - set(CAMPAIGN))
+    from flexarm.benchmark.controllers import load_controller
+    from flexarm.names import is_user_controller
+
+    unknown = sorted(n for n in set(names) - set(CAMPAIGN) if not is_user_controller(n))
     if unknown:
         raise ValueError(f"unknown controller(s) {unknown}; expected some of {list(CAMPAIGN)}")
-    return {n: functools.partial(build_controller, bounded(CAMPAIGN[n], us_ref), model, xs_ref, us_ref) for n in names}
+    preset = next((name for name, pr in PLANTS.items() if pr.params == model.params and pr.dt == model.dt), None)
+    out = {}
+    for n in names:
+        if is_user_controller(n):  # the user's own object, asked along the plan as a harness asks it
+            if preset is None:
+                raise ValueError(f"controller {n!r}: a user's controller runs on a preset's arm (--preset); this "
+                                 "campaign's arm is none of them")
+            out[n] = functools.partial(load_controller, n, preset, xs_ref.shape[0])
+        else:
+            out[n] = functools.partial(build_controller, bounded(CAMPAIGN[n], us_ref), model, xs_ref, us_ref)
+    return out
 
 
 def run_robustness(cfg, model, xs_ref, us_ref, **kwargs) -> dict:

@@ -141,10 +141,11 @@ class Robustness(_Files):
     """robustness campaign: mismatch, noise, torque response, delay, perturbations, region"""
 
     problem: Problem | None = arg("the plan tracked (default swingup)", sets="problem")
-    controller: CampaignChoice | None = arg(
-        "mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the report's Q_T; mpc-qp: constrained, |u| ≤ 1.2 "
-        "max|u*| (compiled active-set QP); mpc-osqp: the same MPC by OSQP, its cross-check (slow); all: every one "
-        "but mpc-osqp")
+    controller: str | None = arg(
+        f"one of {', '.join(get_args(CampaignChoice))} (mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the "
+        "report's Q_T; mpc-qp: constrained, |u| ≤ 1.2 max|u*| (compiled active-set QP); mpc-osqp: the same MPC by "
+        "OSQP, its cross-check (slow); all: every one but mpc-osqp), or yours: path/to/file.py:NAME or "
+        "package.module:NAME, called once per sample along the plan")
     criteria: str | None = arg("comma-separated: model,velocity_noise,torque_noise,torque_response,delay,"
                                "perturbations,region", sets="criteria")
     quick: bool = arg("the reduced fixed-seed campaign the tests run", False)
@@ -160,7 +161,7 @@ class Robustness(_Files):
             return {}
         from flexarm.app.presets import CAMPAIGN  # the config is loaded: the trackers' modules are too
 
-        if all(CAMPAIGN[n].compiled for n in config.controllers):
+        if all(n in CAMPAIGN and CAMPAIGN[n].compiled for n in config.controllers):  # a user's is called per sample
             return {"workers": f"not read by {', '.join(config.controllers)}: they run in the batched kernels, on "
                                "every core (--workers sets the local processes of mpc-osqp, run sample by sample)"}
         return {}

@@ -19,6 +19,7 @@ from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import build, goal_reference
 from flexarm.control.law import CalledController, Controller, SuiteController
 from flexarm.errors import SolverError
+from flexarm.names import is_user_controller
 from flexarm.presets import PLANTS
 
 
@@ -39,12 +40,6 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
 
     # one step more than a board's run: a harness may ask for the torque at t_final itself
     return build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
-
-
-def is_user_controller(spec: str) -> bool:
-    """Whether ``spec`` names a user's controller, ``path/to/file.py:NAME`` or ``package.module:NAME``,
-    rather than one of flexarm's by name."""
-    return ":" in spec
 
 
 def load_controller(spec: str, preset: str, n_steps: int) -> Controller:

@@ -35,7 +35,7 @@ from typing import ClassVar, get_args
 
 import numpy as np
 
-from flexarm.names import CampaignController
+from flexarm.names import CampaignController, is_user_controller
 from flexarm.model.angles import wrapped_error
 from flexarm.physics.params import ArmParams
 from flexarm.presets import TOLERANCE
@@ -101,9 +101,10 @@ class RobustnessConfig:
     """Settings by their old names -> their names now (a config file's old name is refused naming the new)."""
 
     def __post_init__(self):
-        bad = sorted(set(self.controllers) - set(CONTROLLERS) - set(CROSS_CHECKS))
+        bad = sorted(c for c in set(self.controllers) - set(CONTROLLERS) - set(CROSS_CHECKS) if not is_user_controller(c))
         if bad:
-            raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}")
+            raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}, or "
+                             "a user's: path/to/file.py:NAME or package.module:NAME")
         twice = sorted({c for c in self.criteria if self.criteria.count(c) > 1})
         if twice:
             raise ValueError(f"criteria {twice} given twice; give each once")
@@ -157,12 +158,13 @@ QUICK = RobustnessConfig(controllers=("tvlqr", "mpc", "mpc-report"), n_values=5,
 
 def _chunk(job):
     """Run one chunk of a controller's runs; a plain function so processes and Dask workers can call it.
-    ``job`` = (kind, what, X0, plants, goal, eps): kind 'law', what the controller's compiled law; or kind
-    'make', what the picklable function that builds a controller with none (here, or in a worker process):
-    it is then called sample by sample, and a run whose solver fails stops there and counts as failed."""
-    kind, what, X0, a, goal, eps = job
+    ``job`` = (kind, what, X0, plants, goal, eps, reference): kind 'law', what the controller's compiled law; or
+    kind 'make', what the picklable function that builds a controller with none (here, or in a worker process):
+    it is then called sample by sample along the plan ``reference`` (xs, us), and a run whose solver fails stops
+    there and counts as failed."""
+    kind, what, X0, a, goal, eps, reference = job
     if kind == "make":
-        return run_batch(what(), X0, a, goal, eps)[:3]
+        return run_batch(what(), X0, a, goal, eps, reference=reference)[:3]
     return run_law_batch(what, X0, a, goal, eps)
 
 
@@ -260,7 +262,7 @@ def run_campaign(cfg: RobustnessConfig, model, xs_ref, us_ref, controllers: dict
                          f"about {left:.0f} s left for {name}" + (f", then {more} more controller(s)" if more else ""))
         law = controllers[name]().law()
         what = ("make", controllers[name]) if law is None else ("law", law)
-        jobs = [(*what, X0[c], arrays.select(c), goal, eps) for c in chunks]
+        jobs = [(*what, X0[c], arrays.select(c), goal, eps, (xs_ref, us_ref)) for c in chunks]
         # a compiled law's chunks run one after the other here: its kernel already uses every core
         parts = exe.map(_chunk, jobs, threaded=law is not None, progress=tick)
         final, stopped, reached = (np.concatenate([p[k] for p in parts]) for k in range(3))
