@@ -15,13 +15,19 @@ class TVLQR(Tracker):
 
     Parameters
     ----------
-    model : the controller's (nominal) DiscreteModel
-    xs_ref, us_ref : (T, 4), (T or T-1, 1) trajectory to track, usually a Newton Solution's
-    Q, R, Q_T : regulator weights (matrices or diagonals); docs/problems.md P3: diag(1e4, 1e4, 100, 100), 1, Q
+    model : DiscreteModel
+        The controller's (nominal) model.
+    xs_ref, us_ref : (T, 4), (T or T-1, 1) ndarray
+        The trajectory to track, usually a Newton Solution's.
+    Q, R, Q_T : ndarray or float
+        Regulator weights (matrices or diagonals); docs/problems.md P3: diag(1e4, 1e4, 100, 100), 1, Q.
 
     Attributes
     ----------
-    gains : (T-1, 1, 4) the gains K_t;  P : (T, 4, 4) the cost-to-go (MPC's terminal weight)
+    gains : (T-1, 1, 4) ndarray
+        The gains K_t.
+    P : (T, 4, 4) ndarray
+        The cost-to-go (MPC's terminal weight).
 
     Raises
     ------

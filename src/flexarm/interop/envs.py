@@ -369,3 +369,6 @@ class PolicyController:
         _kenv.observe(np.asarray(x, float), self._copies.representation, self._copies.max_velocity, obs)
         action = float(np.asarray(self.predict(obs.astype(np.float32)), float).reshape(-1)[0])
         return self.limit * min(max(action, -1.0), 1.0)
+
+
+__all__ = ["ARMS", "MAX_SPEED", "ArmEnv", "ArmVectorEnv", "PolicyController", "QuadraticReward", "Randomization"]

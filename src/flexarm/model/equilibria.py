@@ -30,11 +30,20 @@ class Equilibrium:
 
     Attributes
     ----------
-    x : (4,) state [rad, rad, rad/s, rad/s];  u : (1,) holding torque [N m]
-    A : (4, 4), B : (4, 1) continuous-time Jacobians;  eigenvalues : (4,) of A
-    stable : all eigenvalues in the open left half-plane
-    controllable : the controllability matrix [B, AB, A²B, A³B] has full rank
-    controllability_margin : its smallest over largest singular value
+    x : (4,) ndarray
+        State [rad, rad, rad/s, rad/s].
+    u : (1,) ndarray
+        Holding torque [N m].
+    A, B : (4, 4), (4, 1) ndarray
+        Continuous-time Jacobians.
+    eigenvalues : (4,) ndarray
+        Of A.
+    stable : bool
+        All eigenvalues in the open left half-plane.
+    controllable : bool
+        The controllability matrix [B, AB, A²B, A³B] has full rank.
+    controllability_margin : float
+        Its smallest over largest singular value.
     """
 
     x: np.ndarray

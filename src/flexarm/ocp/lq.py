@@ -91,17 +91,25 @@ def solve_lq(A, B, Q, R, Q_T, q=None, r=None, q_T=None, S=None, c=None, dx0=None
 
     Parameters
     ----------
-    A : (N, n, n);  B : (N, n, m), with n = 4, m = 1: the kernel is compiled for the arm's sizes
-    Q : (n, n) or (N, n, n);  R : (m, m) or (N, m, m);  Q_T : (n, n)
-    q : (N, n), r : (N, m), q_T : (n,), S : (m, n) or (N, m, n), c : (N, n), dx0 : (n,)
-        Optional; zero when omitted.
-    du_bounds : optional (lo, hi), each (N, 1): a box on the feed-forward σ_t, as in control-limited
-        DDP (a clamped stage gets K_t = 0); ``dus`` is then the forward pass of that clamped policy.
-    F_zz : optional (N, n, n+m, n+m): ∂²F_i/∂z² of the dynamics at each stage, contracted in the sweep
-        with p_{t+1} and added to stage t's Hessian (DDP, see Notes above). Without it the sweep is
-        the plain one, to the bit.
-    out : an LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
+    A, B : (N, n, n), (N, n, m) ndarray
+        The dynamics, with n = 4, m = 1: the kernel is compiled for the arm's sizes.
+    Q : (n, n) or (N, n, n) ndarray
+        State weights.
+    R : (m, m) or (N, m, m) ndarray
+        Input weights.
+    Q_T : (n, n) ndarray
+        The last state's weight.
+    q, r, q_T, S, c, dx0 : ndarray, optional
+        (N, n), (N, m), (n,), (m, n) or (N, m, n), (N, n), (n,); zero when omitted.
+    out : LQSolution, optional
+        An LQSolution of the same sizes to write into (a solver calling this repeatedly reuses one:
         fresh multi-megabyte arrays cost page faults at every call). It is returned.
+    du_bounds : (lo, hi), optional
+        Each (N, 1): a box on the feed-forward σ_t, as in control-limited DDP (a clamped stage gets
+        K_t = 0); ``dus`` is then the forward pass of that clamped policy.
+    F_zz : (N, n, n+m, n+m) ndarray, optional
+        ∂²F_i/∂z² of the dynamics at each stage, contracted in the sweep with p_{t+1} and added to stage
+        t's Hessian (DDP, see Notes above). Without it the sweep is the plain one, to the bit.
 
     Returns
     -------

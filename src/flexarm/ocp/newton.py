@@ -294,15 +294,20 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
 
     Parameters
     ----------
-    problem : the OCProblem (model, reference, cost, x0)
-    options : NewtonOptions
-    guess : None (hold the first reference state and input: an equilibrium in P1), or a pair
-        (xs (T, 4) or None, us (T or T-1, 1)) made feasible as ``options.initial_rollout`` says
-    progress : called after each direction with (iteration, IterationRecord)
+    problem : OCProblem
+        The problem (model, reference, cost, x0).
+    options : NewtonOptions, optional
+        The solver's settings (None: the defaults).
+    guess : tuple, optional
+        None (hold the first reference state and input: an equilibrium in P1), or a pair
+        (xs (T, 4) or None, us (T or T-1, 1)) made feasible as ``options.initial_rollout`` says.
+    progress : callable, optional
+        Called after each direction with (iteration, IterationRecord).
 
     Returns
     -------
-    Solution with status converged / max_iterations / line_search_failed / diverged.
+    Solution
+        With status converged / max_iterations / line_search_failed / diverged.
     """
     options = options or NewtonOptions()
     T = problem.T

@@ -19,13 +19,23 @@ class OCProblem:
 
     Attributes
     ----------
-    model : the discrete model F;  reference : desired states (T, 4) and inputs (T, 1)
-    cost : the tracking weights;  x0 : (4,) initial state, by default the reference's first state
-    name : a label for results
-    u_max : torque bound |u_t| ≤ u_max [N m] enforced by the solver, or None
-    velocity_max : soft bound |θ̇1|, |θ̇2| ≤ velocity_max [rad/s], or None: J gets
-        Σ_t Σ_i ½ ρ max(0, |θ̇_i,t| − velocity_max)²
-    velocity_penalty : that ρ
+    model : SolverModel
+        The discrete model F (a DiscreteModel).
+    reference : Reference
+        Desired states (T, 4) and inputs (T, 1).
+    cost : TrackingCost
+        The tracking weights.
+    x0 : (4,) ndarray
+        Initial state, by default the reference's first state.
+    name : str
+        A label for results.
+    u_max : float or None
+        Torque bound |u_t| ≤ u_max [N m] enforced by the solver, or None.
+    velocity_max : float or None
+        Soft bound |θ̇1|, |θ̇2| ≤ velocity_max [rad/s], or None: J gets
+        Σ_t Σ_i ½ ρ max(0, |θ̇_i,t| − velocity_max)².
+    velocity_penalty : float
+        That ρ.
 
     Raises
     ------

@@ -42,10 +42,17 @@ class Reference:
 
     Attributes
     ----------
-    xs : (T, 4) desired states;  us : (T, 1) desired inputs (the last one enters no cost)
-    name : what it is;  transition : (first, last) sample of the transition
-    xs_model, us_model : (T, 4), (T, 1) or None: a curve that the Euler model follows exactly up to the
-        end of the transition (the swing-up's velocities), for building an initial guess.
+    xs : (T, 4) ndarray
+        Desired states.
+    us : (T, 1) ndarray
+        Desired inputs (the last one enters no cost).
+    name : str
+        What it is.
+    transition : tuple of int
+        (first, last) sample of the transition.
+    xs_model, us_model : (T, 4), (T, 1) ndarray or None
+        A curve that the Euler model follows exactly up to the end of the transition (the swing-up's
+        velocities), for building an initial guess.
     """
 
     xs: np.ndarray

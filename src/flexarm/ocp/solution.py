@@ -65,11 +65,26 @@ class Solution:
 
     Attributes
     ----------
-    xs : (T, 4) states;  us : (T, 1) inputs (the last row repeats us[T-2] and enters no cost)
-    K : (T-1, 1, 4) the last LQ feedback gains (sign: Δu = K Δx + σ);  sigma : (T-1, 1) feed-forward
-    xs_ref, us_ref : the reference;  dt : [s];  cost : J at xs, us;  status, message, nit
-    history : one IterationRecord per direction computed (the last is the one that met the tolerance)
-    info : the options, parameters and problem name that produced it, as plain data
+    xs : (T, 4) ndarray
+        States.
+    us : (T, 1) ndarray
+        Inputs (the last row repeats us[T-2] and enters no cost).
+    K : (T-1, 1, 4) ndarray
+        The last LQ feedback gains (sign: Δu = K Δx + σ).
+    sigma : (T-1, 1) ndarray
+        Feed-forward.
+    xs_ref, us_ref : ndarray
+        The reference.
+    dt : float
+        [s].
+    cost : float
+        J at xs, us.
+    status, message, nit : Status, str, int
+        How the solve ended, in words, and the number of steps taken.
+    history : tuple of IterationRecord
+        One per direction computed (the last is the one that met the tolerance).
+    info : dict
+        The options, parameters and problem name that produced it, as plain data.
     """
 
     xs: np.ndarray

@@ -17,13 +17,26 @@ class Trace:
 
     Attributes
     ----------
-    time : (T,) [s];  xs : (T, 4) true states;  us : (T, 1) applied torques (the last row repeats)
-    xs_ref, us_ref : the trajectory tracked;  solve_time : (T-1,) controller time per step [s]
-    controller, solver : names
-    status : how the run ended, by the one success test of :mod:`flexarm.sim.goal`
-    stopped_at : the first sample without a valid state (the run diverged, or its solver failed), or -1
-    message : why it ended so, in words
-    info : the plant and controller settings, as plain data
+    time : (T,) ndarray
+        [s].
+    xs : (T, 4) ndarray
+        True states.
+    us : (T, 1) ndarray
+        Applied torques (the last row repeats).
+    xs_ref, us_ref : ndarray
+        The trajectory tracked.
+    solve_time : (T-1,) ndarray
+        Controller time per step [s].
+    controller, solver : str
+        Names.
+    status : RunStatus
+        How the run ended, by the one success test of :mod:`flexarm.sim.goal`.
+    stopped_at : int
+        The first sample without a valid state (the run diverged, or its solver failed), or -1.
+    message : str
+        Why it ended so, in words.
+    info : dict
+        The plant and controller settings, as plain data.
     """
 
     time: np.ndarray
