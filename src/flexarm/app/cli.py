@@ -16,7 +16,7 @@ import time
 from flexarm.app import commands, settings
 from flexarm.app.config import refuse_unread
 from flexarm.app.flags import add_command, given, settings_of
-from flexarm.errors import ConfigError
+from flexarm.errors import ClusterError, ConfigError
 
 COMMANDS = {
     "equilibria": (settings.Equilibria, commands.equilibria),
@@ -58,7 +58,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 EXIT_CODES = """exit codes:
   0  done, and the result reached its goal (a plan converged, a run succeeded)
-  1  done, but the result missed its goal (a plan did not converge, a run missed or diverged)
+  1  done, but the result missed its goal (a plan did not converge, a run missed or diverged), or a
+     cluster lost its workers during the run (one line; nothing written)
   2  a user's mistake: a bad value, file or option (one line on stderr, nothing written)
   3  an internal error (a bug: set FLEXARM_DEBUG=1 for the traceback)
   130  interrupted (143: terminated); what it had not finished writing is removed"""
@@ -118,6 +119,9 @@ def main(argv=None) -> int:
     except (ValueError, FileNotFoundError, ConfigError) as exc:
         print(f"flexarm: error: {exc}", file=sys.stderr)
         return 2
+    except ClusterError as exc:  # a run that failed, not the user's mistake; nothing half-written is left
+        print(f"flexarm: failed: {exc}", file=sys.stderr)
+        return 1
     except BrokenPipeError:  # the reader went away (`| head`): stop quietly, as a command killed by SIGPIPE
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error as Python flushes it
         return 141

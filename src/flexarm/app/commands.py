@@ -321,16 +321,15 @@ def presets(s, clock) -> int:
 
 def robustness(s, clock) -> int:
     """``flexarm robustness``: solve the nominal plan, run the robustness campaign of the chosen
-    controllers and criteria (locally, in worker processes, or on a Dask cluster with --scheduler), and
-    write scores.json, curves.json, runs.csv, config.toml and figures/ under --out. Prints the score
-    table; returns 0."""
+    controllers and criteria (locally, in worker processes, or on a Dask cluster with --scheduler, reached
+    before anything is solved), and write scores.json, curves.json, runs.csv, config.toml and figures/ under
+    --out. Prints the score table; returns 0."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
     from flexarm.app.pipeline import run_robustness
-    from flexarm.robustness.campaign import CONTROLLERS, QUICK, RobustnessConfig, success_curves
-
     from flexarm.app.settings import CampaignChoice
     from flexarm.names import is_user_controller
+    from flexarm.robustness.campaign import CONTROLLERS, QUICK, Executor, RobustnessConfig, success_curves
 
     flags, written = flag_settings(s)
     if s.controller:
@@ -343,33 +342,41 @@ def robustness(s, clock) -> int:
                       written=written)
     cfg = _with_params(cfg, s.param)
     config.refuse_unread(s.unread(cfg), given(s))
-    with _output_dir(s) as out:
-        with clock.part("to plan"):
-            plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
-        if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
-            cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
-        t0 = time.perf_counter()
-        with clock.part("for the runs"):
-            res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=s.scheduler, workers=s.workers,
-                                 progress=lambda line: print(f"  {line}", flush=True))
-        wall = time.perf_counter() - t0
-        rows = res["runs"]
-        with clock.part("to write the results"):
-            curves = success_curves(cfg, rows)
-            write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(rows)})
-            write_json(out / "curves.json", curves)
-            artifacts.write_table_csv(out / "runs.csv", rows)
-            artifacts.write_config(out, cfg, "robustness")
-        with clock.part("to draw the figures"):
-            from flexarm.viz import plotting
+    cluster = None
+    if s.scheduler:  # a cluster that cannot take the runs is refused before the plan is solved
+        with clock.part("to reach the cluster"):
+            cluster = Executor(s.scheduler, None)
+    try:
+        with _output_dir(s) as out:
+            with clock.part("to plan"):
+                plan, model, sol = _solve_nominal(cfg.problem, cfg.preset, cfg.params)
+            if cfg.torque_limit is None and plan.u_max is not None:  # the preset's arm has that limit
+                cfg = dataclasses.replace(cfg, torque_limit=plan.u_max)
+            t0 = time.perf_counter()
+            with clock.part("for the runs"):
+                res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=cluster and cluster.client,
+                                     workers=s.workers, progress=lambda line: print(f"  {line}", flush=True))
+            wall = time.perf_counter() - t0
+            rows = res["runs"]
+            with clock.part("to write the results"):
+                curves = success_curves(cfg, rows)
+                write_json(out / "scores.json", {**res["scores"], "wall_time_s": wall, "runs": len(rows)})
+                write_json(out / "curves.json", curves)
+                artifacts.write_table_csv(out / "runs.csv", rows)
+                artifacts.write_config(out, cfg, "robustness")
+            with clock.part("to draw the figures"):
+                from flexarm.viz import plotting
 
-            for criterion in cfg.criteria:
-                if criterion != "region":
-                    save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
-            if "region" in cfg.criteria:
-                for name in cfg.controllers:
-                    save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
-            save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
+                for criterion in cfg.criteria:
+                    if criterion != "region":
+                        save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
+                if "region" in cfg.criteria:
+                    for name in cfg.controllers:
+                        save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
+                save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
+    finally:
+        if cluster is not None:
+            cluster.close()
     names = list(res["scores"])
     crit = list(next(iter(res["scores"].values())))
     print(f"{'criterion':<16}" + "".join(f"{n:>12}" for n in names))

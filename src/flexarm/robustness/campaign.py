@@ -36,6 +36,7 @@ from typing import ClassVar, get_args
 import numpy as np
 
 from flexarm.names import CampaignController, is_user_controller
+from flexarm.errors import ClusterError
 from flexarm.model.angles import wrapped_error
 from flexarm.physics.params import ArmParams
 from flexarm.presets import TOLERANCE
@@ -172,6 +173,8 @@ PROGRESS_EVERY = 5.0
 """Seconds between progress lines of a campaign."""
 SCHEDULER_TIMEOUT = 10
 """Seconds to wait for a Dask scheduler to answer before giving up."""
+WORKER_TIMEOUT = 30
+"""Seconds a Dask cluster may be without a worker (none joined yet, or all died during a run) before giving up."""
 
 
 class Executor:
@@ -194,12 +197,50 @@ class Executor:
                 except (OSError, TimeoutError, ValueError) as exc:
                     raise ValueError(f"no Dask scheduler answered at {scheduler!r} within "
                                      f"{SCHEDULER_TIMEOUT} s ({type(exc).__name__})") from None
+                try:
+                    self.client.wait_for_workers(1, timeout=WORKER_TIMEOUT)
+                except (OSError, TimeoutError):
+                    self.client.close()
+                    raise ValueError(f"the Dask scheduler at {scheduler!r} has no worker: none joined within "
+                                     f"{WORKER_TIMEOUT} s") from None
             else:
                 self.client = scheduler
 
     def close(self) -> None:
         if self.owned:
             self.client.close()
+
+    def _map_on_cluster(self, fn, jobs, tick):
+        """The jobs on the cluster, watched: a job that keeps killing its workers (Dask's KilledWorker), or a
+        cluster without a worker for WORKER_TIMEOUT seconds, ends the map with ClusterError (its other jobs
+        cancelled) instead of waiting for workers forever."""
+        from distributed import wait
+        from distributed.scheduler import KilledWorker
+
+        futures = self.client.map(fn, jobs, pure=False)
+        pending, without_workers = set(futures), None
+        try:
+            while pending:
+                try:
+                    done, pending = wait(pending, timeout=1.0, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()
+                for f in done:
+                    if f.status == "error" and isinstance(f.exception(), KilledWorker):
+                        raise ClusterError(f"a job of the run killed every Dask worker it ran on ({f.exception()}); "
+                                           f"the run failed after {len(futures) - len(pending)} of {len(futures)} jobs")
+                    tick(None)
+                if not self.client.scheduler_info().get("workers"):
+                    without_workers = without_workers or time.perf_counter()
+                    if time.perf_counter() - without_workers > WORKER_TIMEOUT:
+                        raise ClusterError(f"the Dask cluster lost its workers: none for {WORKER_TIMEOUT} s; the run "
+                                           f"failed after {len(futures) - len(pending)} of {len(futures)} jobs")
+                else:
+                    without_workers = None
+        except BaseException:
+            self.client.cancel(list(pending))
+            raise
+        return self.client.gather(futures)
 
     def map(self, fn, jobs, threaded: bool, progress=None):
         """[fn(job) for job in jobs], in order; ``progress(done, total)`` after each job."""
@@ -213,12 +254,7 @@ class Executor:
             return result
 
         if self.client is not None:
-            from distributed import as_completed
-
-            futures = self.client.map(fn, jobs, pure=False)
-            for _ in as_completed(futures):
-                tick(None)
-            return self.client.gather(futures)
+            return self._map_on_cluster(fn, jobs, tick)
         if threaded or self.workers == 1 or len(jobs) == 1:  # the kernel already uses every core
             return [tick(fn(j)) for j in jobs]
         # spawn, not fork: the parent's compiled kernels run OpenMP threads, which fork would break
