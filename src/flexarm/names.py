@@ -18,11 +18,12 @@ CampaignController = Literal["tvlqr", "mpc", "mpc-report", "mpc-qp", "mpc-osqp"]
 """The robustness campaign's trackers (mpc-osqp: the compiled QP's cross-check by OSQP)."""
 Board = Literal["robustness-v2", "performance-v2", "global"]
 """The RealAIGym boards."""
-Objective = Literal["robustness", "performance", "balanced"]
+Objective = Literal["robustness", "performance", "balanced", "targets"]
 """What ``flexarm tune`` maximizes."""
-Space = Literal["margin", "rate"]
+Space = Literal["margin", "rate", "champion"]
 """The numbers ``flexarm tune`` searches: a margin design's, or those with its plan's torque-rate weight, its final
-weight's scale, its guess's amplitude and any horizon (the margin space's is one of three)."""
+weight's scale, its guess's amplitude and any horizon (the margin space's is one of three), or the champion's own
+(its TV-LQR's estimator and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover)."""
 
 
 def is_user_controller(spec: str) -> bool:

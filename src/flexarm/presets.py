@@ -75,9 +75,10 @@ PLANTS["dp-acrobot-c1.1"] = PlantPreset(
     swingup_weights=(diag(1, 1, 0.01, 0.01), 1.0, diag(1e4, 1e4, 1e3, 1e3)))
 
 PLANTS["dp-acrobot-v3"] = PlantPreset(
-    "the acrobot of the suite's global board (leaderboard/acrobot/simulation_v3): design C.1, model 1.0 with its "
-    "viscous damping (0.001 N m s/rad on each joint), Coulomb friction (0.16 and 0.12 N m) and motor inertia "
-    "(6.29e-5 kg m², gear 6) kept; the motor on joint 2, 6 N m; RK4 at 2 ms",
+    "the acrobot of the suite's global board as its commit 44d3cc5 has it (leaderboard/acrobot/simulation_v3; its "
+    "main branch zeroes what this keeps: that plant is dp-acrobot-c1.1's): design C.1, model 1.0 with its viscous "
+    "damping (0.001 N m s/rad on each joint), Coulomb friction (0.16 and 0.12 N m) and motor inertia (6.29e-5 kg "
+    "m², gear 6) kept; the motor on joint 2, 6 N m; RK4 at 2 ms",
     ArmParams.from_joint_inertias(0.031887199591513114, 0.05086984812807257, m1=0.5234602302310271,
                                   m2=0.6255677234174437, l1=0.2, l2=0.3, r1=0.2, r2=0.25569305436052964,
                                   f1=0.001, f2=0.001, cf1=0.16, cf2=0.12, Ir=6.287203962819607e-05, g=9.81, gr=6.0,

@@ -174,7 +174,16 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
         base = designs.DESIGNS[base_name]
         again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(base, space)), base, space)
         top = base.R_track if base.R_top is None else base.R_top  # None: the tracking's own, written out by a trial
-        assert again == dataclasses.replace(base, Q_top=base.Q_top or base.Q_track, R_top=top)
+        if space == "champion":  # the base's plan and tracking handing over to nmpc-recover
+            assert again == designs.HandOverDesign(name=base.name, tvlqr=dataclasses.replace(base, R_top=top),
+                                                   nmpc="nmpc-recover", threshold=0.6)
+        else:
+            assert again == dataclasses.replace(base, Q_top=base.Q_top or base.Q_track, R_top=top)
+    shipped = {"alpha": 0.3029, "pred": 7, "R_track": 85.33, "R_top": 173.2}  # the champion is in its space
+    assert tuning.propose(optuna.trial.FixedTrial(shipped), designs.DESIGNS["tvlqr-rate"], "champion",
+                          name="champion") == designs.CHAMPION.pendubot
+    assert tuning.objective_value({"robustness": 0.96, "performance": 0.705}, "targets") == pytest.approx(0.2)
+    assert tuning.objective_value({"robustness": 0.99, "performance": 0.699}, "targets") == pytest.approx(-0.1)
     rate = designs.DESIGNS["tvlqr-rate"]
     params = {**tuning.base_params(rate, "rate"), "rate": 1e3, "Q_T_scale": 2.0}
     d = tuning.propose(optuna.trial.FixedTrial(params), rate, "rate")

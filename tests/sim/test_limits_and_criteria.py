@@ -134,7 +134,8 @@ def test_a_run_that_falls_or_ends_early_does_not_succeed():
 
 def test_the_acrobot_global_plant_is_the_suites_model_1_0():
     """dp-acrobot-v3 holds the numbers of the suite's design_C.1/model_1.0/model_parameters.yml (what its
-    leaderboard/acrobot/simulation_v3 loads, torque limit [0, 6]), and its mass matrix is the suite's
+    leaderboard/acrobot/simulation_v3 loads at commit 44d3cc5, torque limit [0, 6]; its main branch zeroes the
+    friction, damping and motor inertia, as dp-acrobot-c1.1 has them), and its mass matrix is the suite's
     M = [[I1 + I2 + m2 l1² + 2 m2 l1 r2 c2 + gr² Ir + Ir, I2 + m2 l1 r2 c2 − gr Ir], [.., I2 + gr² Ir]]."""
     suite = dict(I1=0.031887199591513114, I2=0.05086984812807257, Ir=6.287203962819607e-05, b1=0.001, b2=0.001,
                  cf1=0.16, cf2=0.12, g=9.81, gr=6.0, l1=0.2, l2=0.3, m1=0.5234602302310271, m2=0.6255677234174437,

@@ -518,12 +518,13 @@ def tune(s, clock) -> int:
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
-        write_json(out / "best.json", {"design": best.describe(), "space": s.space, "base": tuning.BASES[s.space],
+        write_json(out / "best.json", {"design": {"kind": type(best).__name__, **dataclasses.asdict(best)},
+                                       "space": s.space, "base": tuning.BASES[s.space],
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
                                                         "repetitions": tuning.TUNING_GRID.repetitions,
                                                         "n_perturbations": tuning.TUNING_GRID.n_perturbations,
-                                                        "seed": tuning.TUNING_GRID.seed},
+                                                        "seeds": list(tuning.TUNING_SEEDS[s.space])},
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
                                        "wall_time_s": time.perf_counter() - t0})
         from flexarm.viz import plotting

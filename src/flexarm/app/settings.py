@@ -243,11 +243,14 @@ class Tune(_Settings):
     """search a board design's weights, margin and estimator on the boards (optuna)"""
 
     trials: int = arg("trials of the search (about 3 s each)", 60, low=1)
-    objective: Objective = arg("robustness or performance (that v2 board's score), or balanced (the lower of "
-                               "robustness / 0.93 and performance / 0.70)", "robustness")
+    objective: Objective = arg("robustness or performance (that v2 board's score), balanced (the lower of "
+                               "robustness / 0.93 and performance / 0.70), or targets (the lower of (performance - "
+                               "0.70) / 0.01 and (robustness - 0.95) / 0.05)", "robustness")
     space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
-                       "tvlqr-margin) or rate (those, the plan's torque-rate weight, its final weight's scale, its "
-                       "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate)", "margin")
+                       "tvlqr-margin), rate (those, the plan's torque-rate weight, its final weight's scale, its "
+                       "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator "
+                       "and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover; robustness on "
+                       "seeds 3 and 4)", "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)

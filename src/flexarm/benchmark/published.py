@@ -55,10 +55,11 @@ PUBLISHED_ACROBOT = {
         {"controller": "iLQR-MPC stabilization", "score": 0.345},
         {"controller": "MC-PILCO", "score": 0.316},
     ],
-    # the suite's acrobot global board runs on model 1.0 with its friction, damping and motor inertia kept
-    # (leaderboard/acrobot/simulation_v3/sim_parameters.py); flexarm's acrobot is model 1.1, without them
+    # the suite's acrobot global board runs on model 1.0 with its friction, damping and motor inertia kept at its
+    # commit 44d3cc5 (leaderboard/acrobot/simulation_v3/sim_parameters.py; dp-acrobot-v3), without them on its
+    # main branch (1e8544e; dp-acrobot-c1.1's plant): which one this row was computed on is not said
     "global": [
-        {"controller": "acados MPC", "score": 0.508, "plant": "design C.1, model 1.0 with friction"},
+        {"controller": "acados MPC", "score": 0.508, "plant": "design C.1, model 1.0 (with its friction at the suite's commit 44d3cc5, without on its main branch)"},
     ],
 }
 

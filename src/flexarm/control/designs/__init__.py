@@ -44,10 +44,15 @@ _BUILDERS = {MarginDesign: build_margin, NMPCDesign: build_nmpc, HandOverDesign:
              ChampionDesign: build_champion}
 
 
+def build_design(design, preset: str, n_steps: int):
+    """The board controller of ``design`` (a MarginDesign, NMPCDesign, HandOverDesign or ChampionDesign) over
+    ``n_steps`` steps."""
+    return _BUILDERS[type(design)](design, preset, n_steps)
+
+
 def build_named(name: str, preset: str, n_steps: int):
     """The board controller of the design ``name`` (see :data:`NAMED`) over ``n_steps`` steps."""
-    design = NAMED[name]
-    return _BUILDERS[type(design)](design, preset, n_steps)
+    return build_design(NAMED[name], preset, n_steps)
 
 
 def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleController:
@@ -67,5 +72,5 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
 
 
 __all__ = ["CHAMPION", "CONTROLLERS", "ChampionDesign", "DESIGNS", "GOAL", "HANDOVER_DESIGNS", "NAMED", "NMPC_DESIGNS", "GainScheduleController",
-           "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_champion", "build_handover", "build_margin", "build_named",
+           "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_champion", "build_design", "build_handover", "build_margin", "build_named",
            "build_nmpc", "goal_reference", "plan", "schedule"]

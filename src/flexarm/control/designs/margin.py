@@ -96,13 +96,21 @@ DESIGNS = {
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
 
-@functools.lru_cache(maxsize=16)
+TRACKING_FIELDS = ("Q_track", "R_track", "Q_top", "R_top", "alpha", "pred")
+"""The fields of a design its plan does not read (its feedback's and estimator's)."""
+
+
 def plan(design: MarginDesign, preset: str):
     """(problem, solution): the design's swing-up on the preset's arm, solved by regularized then exact
     Newton from the hanging arm's resonance. Raises ValueError if it does not converge. Kept for the next
-    call with the same design (the controllers built on it only read it): the boards' builds, the NMPC's
-    warm start and the hand-over all plan it once."""
+    call with a design of the same plan (the controllers built on it only read it): the boards' builds, the
+    NMPC's warm start, the hand-over and a search's trials over the feedback all plan it once."""
+    neutral = MarginDesign()
+    return _plan(replace(design, **{f: getattr(neutral, f) for f in TRACKING_FIELDS}), preset)
 
+
+@functools.lru_cache(maxsize=16)
+def _plan(design: MarginDesign, preset: str):
     pr = PLANTS[preset]
     T = int(round(design.horizon / pr.dt)) + 1
     # planned (and so modelled by the controllers built on the plan) without the arm's Coulomb friction, whose
