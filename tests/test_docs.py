@@ -164,3 +164,12 @@ def test_the_site_builds_without_warnings(tmp_path):
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
     assert (tmp_path / "site" / "index.html").is_file()
+
+
+def test_the_boards_page_tables_are_the_readmes():
+    """docs/boards.md is the README's section on the boards, rearranged: each of its table rows (where the
+    numbers are) is a row of the README, so that a row changed there cannot be left behind here."""
+    readme = {line.strip() for line in (ROOT / "README.md").read_text(encoding="utf-8").splitlines()}
+    rows = [line.strip() for line in (DOCS / "boards.md").read_text(encoding="utf-8").splitlines()
+            if line.startswith("|")]
+    assert rows and [row for row in rows if row not in readme] == []
