@@ -179,6 +179,22 @@ def test_gymnasiums_env_checker_passes(env_id, representation):
     check_env(gym.make(env_id, state_representation=representation, randomization=Randomization.board()).unwrapped)
 
 
+def test_the_env_renders_the_arm_as_the_animation_draws_it():
+    pytest.importorskip("pygame")
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make("flexarm/Pendubot-v0", render_mode="rgb_array")
+    check_env(env.unwrapped)
+    env.reset(seed=0, options={"state": [0.0, 0.0, 0.0, 0.0]})
+    down = env.render()
+    env.unwrapped.reset(options={"state": [np.pi, 0.0, 0.0, 0.0]})
+    up = env.render()
+    assert down.shape == up.shape == (360, 480, 3) and down.dtype == np.uint8 and np.any(down != up)
+    assert ArmEnv().render() is None
+    with pytest.raises(ValueError, match="render_mode"):
+        ArmEnv(render_mode="human")
+
+
 def test_stable_baselines3s_env_checker_passes():
     sb3 = pytest.importorskip("stable_baselines3", reason="stable-baselines3 is not installed (the [rl] extra)")
     from stable_baselines3.common.env_checker import check_env

@@ -237,6 +237,8 @@ _DOC_ARGS = """
         What each episode draws at its reset (nothing by default).
     reset_noise : float
         A start is hanging at rest plus U(±reset_noise) on each state, unless ``reset(options={"state": x})``.
+    render_mode : {None, "rgb_array"}
+        ``"rgb_array"``: ``render()`` draws the arm as the animation does (an (H, W, 3) uint8 frame; pygame).
 """
 
 
@@ -245,16 +247,34 @@ class ArmEnv(gym.Env):
                "limit, goes through the boards' plant (motor response, noise, limit, then the arm's RK4 step).\n"
                + _DOC_ARGS)
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
 
     def __init__(self, arm: str = "pendubot", preset: str = "dp-c1.1", params: ArmParams | None = None,
                  torque_limit: float | None = None, state_representation: int = 2, max_velocity: float = 20.0,
                  reward: Callable | None = None, randomization: Randomization | None = None,
-                 reset_noise: float = 0.01):
+                 reset_noise: float = 0.01, render_mode: str | None = None):
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self._copies = _Copies(1, arm, preset, params, torque_limit, state_representation, max_velocity, reward,
                                randomization, reset_noise)
         self.observation_space, self.action_space = self._copies.spaces()
+        self.render_mode = render_mode
         self._action = np.zeros(1)
+
+    def render(self):
+        """The arm now, as an (H, W, 3) uint8 frame (``render_mode="rgb_array"``), drawn by the animation's
+        scene with the goal (upright) as its reference; None without a render mode."""
+        if self.render_mode is None:
+            return None
+        from flexarm.sim.trace import Trace
+        from flexarm.viz.animation import Scene
+
+        c, x = self._copies, self._copies.xs[0]
+        up = np.array([np.pi, 0.0, 0.0, 0.0])
+        k = max(int(c.steps[0]), 1)  # the episode's time shows in the frame
+        trace = Trace(time=np.array([k - 1, k]) * c.dt, xs=np.array([x, x]), us=np.zeros((2, 1)), xs_ref=np.array([up, up]),
+                      us_ref=np.zeros((2, 1)), solve_time=np.zeros(1), controller="flexarm env", solver="gymnasium")
+        return Scene(trace, c.params, size=(480, 360), buttons=False).frame(1)
 
     @property
     def state(self) -> np.ndarray:
