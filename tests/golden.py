@@ -13,6 +13,8 @@ ACROBOT_SWINGUP_COST = 4440.798372
 """The benchmark acrobot's swing-up plan (rel 1e-6)."""
 
 BOARD_ROWS = {
+    # every performance-v2 row moved by 3-7e-6 on 2026-12-21, when the board took the suite's record of a run (the
+    # first n of its n + 1 samples, as the suite's CSV keeps them): git log -p tests/golden.py has the old ones
     # every global row moved on 2026-12-21, when the board took the suite's newest reset schedule (its commit
     # 1e8544e; 531c97e's before) and stopped scoring the state at t = 60 s: git log -p tests/golden.py has the old ones
     ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539217523532686, {
