@@ -227,6 +227,28 @@ def test_bad_ranges_and_starts_are_refused():
         ArmEnv().reset(options={"state": [0.0, np.nan, 0.0, 0.0]})
     with pytest.raises(ValueError, match="num_envs"):
         ArmVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match="range of two numbers, got 0.04"):
+        Randomization(delay=0.04)
+    with pytest.raises(ValueError, match="finite numbers"):
+        Randomization(model_scale=(np.nan, 1.0))
+    with pytest.raises(ValueError, match=r"delay must lie in \[0, 1.0\] s"):
+        Randomization(delay=(0.0, 100.0))
+    with pytest.raises(ValueError, match="options\\['state'\\] must be 4 finite numbers, got 'abc'"):
+        ArmEnv().reset(options={"state": "abc"})
+    env = ArmEnv()
+    env.reset(seed=0)
+    for bad, says in (([0.1, 0.2], r"one number \(shape \(1,\)\), got shape \(2,\)"), ([], "got shape"),
+                      ([np.nan], "finite")):
+        with pytest.raises(ValueError, match=says):
+            env.step(bad)
+    vec = ArmVectorEnv(num_envs=3)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(3, 1\)"):
+        vec.step(np.zeros((2, 1)))
+    scalar = ArmVectorEnv(num_envs=3, reward=lambda x, tau: 1.0)
+    scalar.reset(seed=0)
+    with pytest.raises(ValueError, match="must return 3 finite numbers"):
+        scalar.step(np.zeros((3, 1)))
 
 
 def test_a_policy_is_a_board_controller_with_the_envs_scaling():

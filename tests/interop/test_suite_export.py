@@ -55,9 +55,10 @@ def test_the_exported_entry_gives_flexarms_performance_row(suite_folder, tmp_pat
         "flexarm_tvlqr_rate/plan.csv", "README.md"}
     design = json.loads((out / "flexarm_tvlqr_rate" / "design.json").read_text())
     assert design["design"] == "tvlqr-rate" and design["numbers"]["u_plan"] > 0
-    plan = np.loadtxt(out / "flexarm_tvlqr_rate" / "plan.csv", delimiter=",")
-    assert plan.shape[1] == 7 and np.all(plan[:, 6] == 0) and np.max(np.abs(plan[:, 5])) <= 6.0
-    assert (out / "flexarm_tvlqr_rate" / "plan.csv").read_text().startswith("# time,pos1,pos2,vel1,vel2,tau1,tau2")
+    plan = np.loadtxt(out / "flexarm_tvlqr_rate" / "plan.csv", delimiter=",", skiprows=1)
+    assert plan.shape == (5001, 7) and plan[-1, 0] == pytest.approx(10.0)  # a 10 s run, as the suite saves one
+    assert np.all(plan[:, 6] == 0) and np.max(np.abs(plan[:, 5])) <= 6.0
+    assert (out / "flexarm_tvlqr_rate" / "plan.csv").read_text().startswith("time,pos1,pos2,vel1,vel2,tau1,tau2\n")
 
     params = types.ModuleType("sim_parameters")
     params.mpar, params.t_final, params.dt = suite_mpar("dp-c1.1"), 10.0, 0.002

@@ -479,8 +479,7 @@ def export(s, clock) -> int:
     from flexarm.control.designs import CONTROLLERS
 
     if s.controller not in CONTROLLERS:
-        raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)} (a user's "
-                          "controller file is already in the suite's convention or can be: see the docs)")
+        raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)}")
     from flexarm.interop.suite import export_suite
 
     with _output_dir(s, figures=False) as out:

@@ -230,7 +230,8 @@ class Benchmark(_Settings):
 class Export(_Settings):
     """a board controller as an entry of the double_pendulum suite's leaderboard (con_flexarm_NAME.py, its readme, its numbers and plan)"""
 
-    target: Literal["suite"] = arg("what to export to: the suite's leaderboard", MISSING)
+    target: Literal["suite"] = arg("what to export to: suite (the double_pendulum suite's leaderboard)", MISSING,
+                                      metavar="TARGET")
     controller: str = arg("the board controller (see 'flexarm benchmark --list')", MISSING)
     arm: Literal["pendubot", "acrobot"] = arg("the leaderboard's arm", "pendubot")
     username: str = arg("the leaderboard_config's username", "flexarm")

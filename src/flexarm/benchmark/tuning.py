@@ -152,6 +152,9 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         raise ValueError(f"unknown search space {space!r}; expected one of {list(SPACES)}")
     if not name.strip():
         raise ValueError("the name of the design found is empty")
+    if space == "champion" and PLANTS[preset].params.actuated != 1:
+        raise ValueError(f"the champion space is the pendubot's (tvlqr-rate's plan, handing over at 0.6 rad); preset "
+                         f"{preset!r} is an acrobot")
     base = base or designs.DESIGNS[BASES[space]]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))

@@ -35,6 +35,8 @@ ARMS = {"pendubot": 1, "acrobot": 2}
 """The arm of each id: its actuated joint."""
 MAX_SPEED = 200.0
 """|q̇| [rad/s] past which an episode has diverged (the boards' plant's bound)."""
+MAX_DELAY = 1.0
+"""The longest measurement delay [s] a randomization may draw (the board's is 0.04 s)."""
 
 
 @dataclass(frozen=True)
@@ -83,14 +85,23 @@ class Randomization:
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            if v is not None and (len(v) != 2 or not np.all(np.isfinite(v)) or v[0] > v[1]):
-                raise ValueError(f"Randomization.{f.name} must be a (low, high) range with low <= high, got {v!r}")
+            if v is None:
+                continue
+            try:
+                lo, hi = (float(x) for x in v)
+            except (TypeError, ValueError):
+                raise ValueError(f"Randomization.{f.name} must be a (low, high) range of two numbers, got {v!r}") from None
+            if not (np.isfinite(lo) and np.isfinite(hi) and lo <= hi):
+                raise ValueError(f"Randomization.{f.name} must be a (low, high) range of finite numbers with low <= "
+                                 f"high, got {v!r}")
         for name in ("velocity_noise", "torque_noise", "motor_inertia", "delay", "model_scale"):
             v = getattr(self, name)
             if v is not None and v[0] < 0:
                 raise ValueError(f"Randomization.{name} must not go below 0, got {v!r}")
         if self.torque_response is not None and not (0 < self.torque_response[0] and self.torque_response[1] <= 2):
             raise ValueError(f"Randomization.torque_response must lie in (0, 2], got {self.torque_response!r}")
+        if self.delay is not None and self.delay[1] > MAX_DELAY:
+            raise ValueError(f"Randomization.delay must lie in [0, {MAX_DELAY}] s, got {self.delay!r}")
 
     @classmethod
     def board(cls) -> "Randomization":
@@ -144,9 +155,10 @@ class _Copies:
             raise ValueError(f"the {arm} drives joint {ARMS[arm]}; preset {preset!r} drives joint "
                              f"{self.params.actuated}")
         limit = plant.torque_limit if torque_limit is None else torque_limit
-        if limit is None or not limit > 0:
-            raise ValueError(f"the torque limit must be > 0 (the action's scale); preset {preset!r} has "
-                             f"{plant.torque_limit!r}, torque_limit={torque_limit!r}")
+        if limit is None:
+            raise ValueError(f"preset {preset!r} has no torque limit to scale the action by; give torque_limit=")
+        if not limit > 0:
+            raise ValueError(f"torque_limit must be > 0 (the action's scale), got {limit!r}")
         if state_representation not in (2, 3):
             raise ValueError(f"state_representation must be 2 or 3 (the suite's), got {state_representation!r}")
         if not max_velocity > 0:
@@ -196,7 +208,11 @@ class _Copies:
                           self.representation, self.max_velocity, self.q, self.r, self.obs, self.rewards,
                           self.diverged, self.torques, self._y)
         if self.custom_reward:
-            self.rewards[:] = self.reward(self.xs.copy(), self.limit * np.clip(actions, -1.0, 1.0))
+            rewards = np.asarray(self.reward(self.xs.copy(), self.limit * np.clip(actions, -1.0, 1.0)), float)
+            if rewards.shape != (self.n,) or not np.all(np.isfinite(rewards)):
+                raise ValueError(f"reward(x, tau) must return {self.n} finite numbers (one a copy), got shape "
+                                 f"{rewards.shape}" + ("" if rewards.shape != (self.n,) else " with a non-finite one"))
+            self.rewards[:] = rewards
 
     def spaces(self) -> tuple[gym.spaces.Box, gym.spaces.Box]:
         m = self.obs.shape[1]
@@ -207,12 +223,31 @@ def _start(options: dict | None, n: int):
     """The start of each copy that ``options={"state": x}`` gives ((4,) for all, or (N, 4)), or None."""
     if not options or "state" not in options:
         return None
-    x = np.asarray(options["state"], float)
+    what = "4 finite numbers" + (f" (or {n} rows of them)" if n > 1 else "")
+    try:
+        x = np.asarray(options["state"], float)
+    except (TypeError, ValueError):
+        raise ValueError(f"options['state'] must be {what}, got {options['state']!r}") from None
     if x.shape == (4,):
         x = np.tile(x, (n, 1))
     if x.shape != (n, 4) or not np.all(np.isfinite(x)):
-        raise ValueError(f"options['state'] must be 4 finite numbers (or {n} rows of them), got {options['state']!r}")
+        raise ValueError(f"options['state'] must be {what}, got {options['state']!r}")
     return x
+
+
+def _actions(action, n: int) -> np.ndarray:
+    """The actions of n copies as the kernel takes them (n,): one finite number a copy."""
+    try:
+        a = np.asarray(action, float)
+    except (TypeError, ValueError):
+        raise ValueError(f"an action is one number in [-1, 1] a copy, got {action!r}") from None
+    if not (a.shape in ((n,), (n, 1)) or (n == 1 and a.shape == ())):
+        raise ValueError(("the action must be one number (shape (1,))" if n == 1 else
+                          f"the actions must have shape ({n}, 1) (one number a copy)") + f", got shape {a.shape}")
+    a = a.reshape(n)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"the action must be finite, got {action!r}")
+    return a
 
 
 _DOC_ARGS = """
@@ -247,7 +282,8 @@ class ArmEnv(gym.Env):
                "limit, goes through the boards' plant (motor response, noise, limit, then the arm's RK4 step).\n"
                + _DOC_ARGS)
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 500}
+    """A frame a step: 500 at the benchmark plants' 2 ms (the instance's is its preset's)."""
 
     def __init__(self, arm: str = "pendubot", preset: str = "dp-c1.1", params: ArmParams | None = None,
                  torque_limit: float | None = None, state_representation: int = 2, max_velocity: float = 20.0,
@@ -259,7 +295,7 @@ class ArmEnv(gym.Env):
                                randomization, reset_noise)
         self.observation_space, self.action_space = self._copies.spaces()
         self.render_mode = render_mode
-        self._action = np.zeros(1)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self._copies.dt))}  # a frame a step
 
     def render(self):
         """The arm now, as an (H, W, 3) uint8 frame (``render_mode="rgb_array"``), drawn by the animation's
@@ -292,9 +328,8 @@ class ArmEnv(gym.Env):
         return self._copies.obs[0].astype(np.float32), {}
 
     def step(self, action):
-        self._action[0] = np.asarray(action, float).reshape(-1)[0]
         c = self._copies
-        c.step(self._action)
+        c.step(_actions(action, 1))
         return (c.obs[0].astype(np.float32), float(c.rewards[0]), bool(c.diverged[0]), False,
                 {"torque": float(c.torques[0])})
 
@@ -346,8 +381,7 @@ class ArmVectorEnv(VectorEnv):
 
     def step(self, actions):
         c = self._copies
-        a = np.asarray(actions, float).reshape(self.num_envs)
-        c.step(a)
+        c.step(_actions(actions, self.num_envs))
         terminated = c.diverged.copy()
         truncated = c.steps >= self.max_episode_steps
         rewards = c.rewards.copy()

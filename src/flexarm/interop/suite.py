@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.benchmark.controllers import make_controller
+from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import CONTROLLERS, NAMED
 from flexarm.control.designs.nmpc import HandOver
 from flexarm.presets import BENCHMARK_PLANTS, PLANTS, TRACKING_WEIGHTS
@@ -88,10 +89,13 @@ def slug(name: str) -> str:
     return name.replace("-", "_")
 
 
-def _numbers(name: str) -> dict:
-    """The numbers of a design, as its dataclass holds them (the baseline: P3's tracking weights)."""
+def _numbers(name: str, preset: str) -> dict:
+    """The numbers of a design for the arm of ``preset``, as its dataclass holds them (the champion: its arm's;
+    the baseline: P3's tracking weights)."""
     if name in NAMED:
-        return json.loads(json.dumps(dataclasses.asdict(NAMED[name]), default=float))
+        design = NAMED[name]
+        design = design.for_preset(preset) if hasattr(design, "for_preset") else design
+        return json.loads(json.dumps(dataclasses.asdict(design), default=float))
     Q, R = TRACKING_WEIGHTS
     return {"Q_diagonal": list(Q), "R": R}
 
@@ -180,19 +184,21 @@ def export_suite(name: str, arm: str, out: Path, username: str = "flexarm") -> l
                                                       description=json.dumps(short),
                                                       username=json.dumps(username)))
     write(data / "design.json", json.dumps({"design": name, "arm": arm, "flexarm": __version__,
-                                            "numbers": _numbers(name)}, indent=2) + "\n")
+                                            "numbers": _numbers(name, preset)}, indent=2) + "\n")
     controller = make_controller(name, preset=preset)
     reference = controller.reference()
     if reference is None and isinstance(controller, HandOver):  # the plan its tracker follows until it hands over
         reference = controller.tvlqr.reference()
     if reference is not None:
-        xs, us = reference
         pr = PLANTS[preset]
+        n = steps(10.0, pr.dt) + 1  # a 10 s run's samples
+        xs, us = reference[0][:n], reference[1][:n]
         taus = np.zeros((len(us), 2))
         taus[:, pr.params.actuated - 1] = us[:, 0]
         table = np.column_stack([np.arange(len(xs)) * pr.dt, xs, taus])
         path = data / "plan.csv"
-        np.savetxt(path, table, delimiter=",", header="time,pos1,pos2,vel1,vel2,tau1,tau2")
+        # the suite's utils/csv_trajectory.py: a header line without a comment mark, read back by pandas
+        np.savetxt(path, table, delimiter=",", header="time,pos1,pos2,vel1,vel2,tau1,tau2", comments="")
         written.append(path)
     plan = reference is not None
     write(out / "readmes" / f"flexarm_{s}.md", ENTRY_README.format(
