@@ -193,3 +193,38 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     assert history[0]["performance"] == pytest.approx(0.7003, abs=1e-4)  # tvlqr-rate's row: trial 0 is the base
     with pytest.raises(ValueError, match="name"):
         tuning.search(1, "performance", name=" ")
+
+
+def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
+    """With finalists, the best trials by the objective are scored again with robustness v2's full grid on the
+    final seed, and the best of them by that score is kept (here the second of the two finalists)."""
+    pytest.importorskip("optuna")
+    seen = []
+
+    def fake(design, preset, boards):  # the reduced grid favours a small alpha, the full grid a large one
+        alpha = design.tvlqr.alpha
+        full = boards and boards[0].n_var == 21
+        seen.append((alpha, bool(full), boards[0].seed if boards else None))
+        return {"performance": 0.71, "robustness": 0.9 + 0.1 * alpha if full else 1.0 - 0.05 * alpha}
+
+    monkeypatch.setattr(tuning, "evaluate", fake)
+    best, history = tuning.search(6, "targets", space="champion", finalists=2, name="mine")
+    finalists = sorted(history, key=lambda h: -h["value"])[:2]
+    assert all("final_value" in h for h in finalists) and sum("final_value" in h for h in history) == 2
+    assert [s[2] for s in seen if s[1]] == [tuning.FINAL_SEED] * 2
+    kept = max(finalists, key=lambda h: h["final_value"])
+    assert kept["chosen"] and best.tvlqr.alpha == kept["alpha"] == max(h["alpha"] for h in finalists)
+    assert best.name == best.tvlqr.name == "mine"
+    with pytest.raises(ValueError, match="finalists"):
+        tuning.search(1, "targets", space="champion", finalists=-1)
+
+    def meets(design, preset, boards):  # on the full grid only a large alpha meets 0.95; a small one performs
+        alpha = design.tvlqr.alpha
+        if boards and boards[0].n_var == 21:
+            return {"performance": 0.70 - 0.01 * alpha, "robustness": 0.94 + 0.02 * alpha}
+        return {"performance": 0.70 - 0.01 * alpha, "robustness": 0.96}
+
+    monkeypatch.setattr(tuning, "evaluate", meets)
+    best, history = tuning.search(6, "targets", space="champion", finalists=6)
+    at_target = [h for h in history if h["final_robustness"] >= 0.95]
+    assert at_target and best.tvlqr.alpha == max(at_target, key=lambda h: h["performance"])["alpha"]

@@ -506,12 +506,17 @@ def tune(s, clock) -> int:
         t0 = time.perf_counter()
 
         def show(h):
+            if "final_value" in h:
+                print(f"  finalist trial {h['trial']:>3}: robustness {h['final_robustness']:.3f} on the full grid "
+                      f"(seed {tuning.FINAL_SEED}), value {h['final_value']:.3f}", flush=True)
+                return
             print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {h['robustness']:.3f}  "
                   f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s)", flush=True)
 
         with clock.part("for the search"):
             best, history = tuning.search(s.trials, s.objective, s.preset, s.seed, progress=show,
-                                          scheduler=s.scheduler, batch=s.batch or 8, space=s.space, name=s.name)
+                                          scheduler=s.scheduler, batch=s.batch or 8, space=s.space, name=s.name,
+                                          finalists=s.finalists)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(seed) for seed in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
@@ -520,6 +525,7 @@ def tune(s, clock) -> int:
         write_json(out / "best.json", {"design": {"kind": type(best).__name__, **dataclasses.asdict(best)},
                                        "space": s.space, "base": tuning.BASES[s.space],
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
+                                       "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
                                                         "repetitions": tuning.TUNING_GRID.repetitions,
                                                         "n_perturbations": tuning.TUNING_GRID.n_perturbations,
@@ -530,7 +536,7 @@ def tune(s, clock) -> int:
 
         save_figure(plotting.search_history(history, tuning.best_so_far(history), s.objective),
                     out / "figures" / "search.png")
-    best_trial = max(history, key=lambda h: h["value"])
+    best_trial = next(h for h in history if h.get("chosen"))
     print(f"best trial {best_trial['trial']}: robustness {best_trial['robustness']:.3f}, performance "
           f"{best_trial['performance']:.3f} on the tuning board; full grid: "
           + ", ".join(f"seed {seed} {r['score']:.3f}" for seed, r in zip(tuning.HOLDOUT_SEEDS, holdout)))

@@ -253,6 +253,9 @@ class Tune(_Settings):
                        "and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover; robustness on "
                        "seeds 3 and 4)", "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
+    finalists: int = arg("score the best N trials again on robustness v2's full grid (seed 3) and keep the best of "
+                         "them (targets: the best performance of those at robustness >= 0.95 there); 0: the "
+                         "search's best as it is", 0, low=0)
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)
     scheduler: str | None = arg("a Dask scheduler (tcp://host:port): the trials run on its workers, --batch at a "

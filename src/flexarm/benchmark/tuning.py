@@ -123,7 +123,8 @@ def objective_value(scores: dict, objective: str) -> float:
     if objective in ("robustness", "performance"):
         return scores[objective]
     if objective == "targets":
-        return min((scores["performance"] - 0.70) / 0.01, (scores["robustness"] - 0.95) / 0.05)
+        return min((scores["performance"] - TARGETS["performance"]) / 0.01,
+                   (scores["robustness"] - TARGETS["robustness"]) / 0.05)
     return min(scores["robustness"] / 0.93, scores["performance"] / 0.70)
 
 
@@ -133,9 +134,16 @@ def _timed_evaluate(job) -> tuple[dict, float]:
     return evaluate(*job), time.perf_counter() - t0
 
 
+TARGETS = {"performance": 0.70, "robustness": 0.95}
+"""The champion's targets on performance v2 and robustness v2 (the 'targets' objective's)."""
+FINAL_SEED = 3
+"""The seed of the full grid a search's finalists are scored on (a design seed: not one the rows are reported on)."""
+
+
 def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", seed: int = 0,
            base: designs.MarginDesign | None = None, progress=None, scheduler=None,
-           batch: int = 8, space: str = "margin", name: str = "tuned") -> tuple[designs.MarginDesign, list[dict]]:
+           batch: int = 8, space: str = "margin", name: str = "tuned",
+           finalists: int = 0) -> tuple[designs.MarginDesign, list[dict]]:
     """Run ``trials`` trials of TPE over ``space`` (:data:`SPACES`) from ``base`` (the space's
     :data:`BASES` design by default, which trial 0 scores); returns the best design, named ``name``, and the
     history, one dict per trial (its parameters, scores, value, time).
@@ -143,7 +151,13 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     With a Dask ``scheduler`` ('tcp://host:port' or a Client) the trials run on its workers ``batch``
     at a time: TPE proposes a batch, the workers score it, the scores return in order (so a search is
     reproducible for a given batch, though not the same as one trial at a time). Without one, trials run
-    here one after another (each board run already uses every core)."""
+    here one after another (each board run already uses every core).
+
+    ``finalists`` > 0: the best that many trials by the objective are scored again with robustness v2 on the full
+    grid, seed :data:`FINAL_SEED` (their history rows get ``final_robustness`` and ``final_value``), and the best
+    of them by the objective with that score is kept, as the margin designs were chosen by hand before; for the
+    'targets' objective, of those that meet the robustness target there the one with the best performance (the
+    champion's choice). The trial kept is marked ``chosen`` in the history."""
     import optuna
 
     if objective not in OBJECTIVES:
@@ -152,6 +166,8 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         raise ValueError(f"unknown search space {space!r}; expected one of {list(SPACES)}")
     if not name.strip():
         raise ValueError("the name of the design found is empty")
+    if int(finalists) != finalists or finalists < 0:
+        raise ValueError(f"finalists must be an integer >= 0, got {finalists!r}")
     if space == "champion" and PLANTS[preset].params.actuated != 1:
         raise ValueError(f"the champion space is the pendubot's (tvlqr-rate's plan, handing over at 0.6 rad); preset "
                          f"{preset!r} is an acrobot")
@@ -188,7 +204,22 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
                     study.tell(trial, record(trial, scores, seconds))
         finally:
             exe.close()
-    best = propose(optuna.trial.FixedTrial(study.best_params), base, space, name=name)
+    params = {t.number: t.params for t in study.trials}
+    chosen = max(history, key=lambda h: h["value"])
+    if finalists > 0 and objective != "performance":
+        full = (RobustnessV2(seed=FINAL_SEED),)
+        for h in sorted(history, key=lambda h: -h["value"])[:finalists]:
+            scores = evaluate(propose(optuna.trial.FixedTrial(params[h["trial"]]), base, space), preset, full)
+            h.update(final_robustness=scores["robustness"], final_value=objective_value(scores, objective))
+            if progress is not None:
+                progress(h)
+        final = [h for h in history if "final_value" in h]
+        chosen = max(final, key=lambda h: h["final_value"])
+        meet = [h for h in final if h["final_robustness"] >= TARGETS["robustness"]]
+        if objective == "targets" and meet:  # the robustness target is met on the full grid: the best performance
+            chosen = max(meet, key=lambda h: h["performance"])
+    chosen["chosen"] = True
+    best = propose(optuna.trial.FixedTrial(params[chosen["trial"]]), base, space, name=name)
     return best, history
 
 

@@ -20,8 +20,10 @@ class ChampionDesign:
 
     name: str = "champion"
     # tvlqr-rate's plan; its estimator and gains searched on performance v2 and robustness v2's reduced grid,
-    # seeds 3 and 4 (optuna's TPE, sampler seed 0, 28 trials over alpha, pred, R_track, R_top); the full grid,
-    # seed 3: 0.953. Delay compensated (pred) buys robustness v2's delay criterion at ~0.0003 of performance a sample
+    # seeds 3 and 4, and kept as the finalist at robustness >= 0.95 on the full grid (seed 3) with the best
+    # performance: `flexarm tune --space champion --objective targets --trials 28 --finalists 8` gives these
+    # numbers to 4 significant digits (its trial 22; the full grid, seed 3: 0.9556). Delay compensated (pred)
+    # buys robustness v2's delay criterion at ~0.0003 of performance a sample
     pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.3029,
                                                              pred=7, R_track=85.33, R_top=173.2)))
