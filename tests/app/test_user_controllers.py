@@ -100,14 +100,16 @@ def test_robustness_runs_a_users_controller_as_the_compiled_law_of_flexarms_own(
     assert main(argv) == 0
     scores = json.loads((out / "scores.json").read_text())
     spec = f"{FILE.resolve()}:called"
-    assert spec in scores and spec in (out / "config.toml").read_text()
+    assert spec in (out / "config.toml").read_text()  # the file by its path, the rows by the controller's label
+    assert list(scores) == ["user_controllers.called", "wall_time_s", "runs"]
+    assert "user_controllers.called" in (out / "runs.csv").read_text() and spec not in (out / "runs.csv").read_text()
     plan, sol = solve_plan(nominal_plan("swingup", "dp-c1.1"))
     cfg = dataclasses.replace(QUICK, preset="dp-c1.1", controllers=("tvlqr",), criteria=("torque_response", "delay"),
                               torque_limit=6.0)
     own = run_campaign(cfg, plan.model, sol.xs, sol.us,  # flexarm's own, under a campaign name, compiled
                        {"tvlqr": functools.partial(build, "tvlqr-robust", "dp-c1.1", sol.xs.shape[0])})
     assert build("tvlqr-robust", "dp-c1.1", 10).law() is not None
-    assert scores[spec] == pytest.approx(own["scores"]["tvlqr"], abs=1e-12)
+    assert scores["user_controllers.called"] == pytest.approx(own["scores"]["tvlqr"], abs=1e-12)
 
 
 def test_robustness_refuses_a_name_that_is_neither_one_line(tmp_path, capsys):

@@ -357,6 +357,7 @@ def robustness(s, clock) -> int:
                 res = run_robustness(cfg, model, sol.xs, sol.us, scheduler=cluster and cluster.client,
                                      workers=s.workers, progress=lambda line: print(f"  {line}", flush=True))
             wall = time.perf_counter() - t0
+            res = _labelled(res, cfg.controllers)
             rows = res["runs"]
             with clock.part("to write the results"):
                 curves = success_curves(cfg, rows)
@@ -371,7 +372,7 @@ def robustness(s, clock) -> int:
                     if criterion != "region":
                         save_figure(plotting.robustness_curves(curves, criterion), out / "figures" / f"{criterion}.png")
                 if "region" in cfg.criteria:
-                    for name in cfg.controllers:
+                    for name in res["scores"]:
                         save_figure(plotting.robustness_region(rows, name), out / "figures" / f"region_{name}.png")
                 save_figure(plotting.robustness_bars(res["scores"]), out / "figures" / "scorecard.png")
     finally:
@@ -386,6 +387,19 @@ def robustness(s, clock) -> int:
           "config.toml")
     clock.report()
     return 0
+
+
+def _labelled(res: dict, names) -> dict:
+    """A campaign's results with a user's controllers under their labels (``<file stem>.NAME``, as the boards
+    name them) rather than their specs, which config.toml keeps; as they are if two labels would be one."""
+    from flexarm.benchmark.controllers import user_label
+    from flexarm.names import is_user_controller
+
+    labels = {n: user_label(n) for n in names if is_user_controller(n)}
+    if not labels or len(set(labels.values()) | (set(names) - set(labels))) < len(names):
+        return res
+    return {**res, "scores": {labels.get(k, k): v for k, v in res["scores"].items()},
+            "runs": [{**r, "controller": labels.get(r["controller"], r["controller"])} for r in res["runs"]]}
 
 
 def _spec_from_here(spec: str) -> str:

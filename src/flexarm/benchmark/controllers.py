@@ -42,6 +42,12 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
     return build(name, preset, steps(t_final, PLANTS[preset].dt) + 1)
 
 
+def user_label(spec: str) -> str:
+    """The name rows, tables and figures give a user's controller: ``<file stem or module>.NAME``."""
+    where, _, name = spec.rpartition(":")
+    return f"{Path(where).stem if where.endswith('.py') else where}.{name}"
+
+
 def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
     """The user's controller ``spec`` = ``path/to/file.py:NAME`` or ``package.module:NAME`` in the protocol,
     NAME a controller object or a factory called with no arguments. What it declares says its convention, in
@@ -69,8 +75,7 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
         except Exception as exc:  # the user's code: whatever it raises is reported in one line
             raise ValueError(f"controller {spec!r}: the factory {name}() failed: {type(exc).__name__}: {exc}") from None
     pr = PLANTS[preset]
-    label = f"{Path(where).stem if where.endswith('.py') else where}.{name}"
-    c = UserController(_in_protocol(obj, pr.dt, pr.params.actuated, spec), label)
+    c = UserController(_in_protocol(obj, pr.dt, pr.params.actuated, spec), user_label(spec))
     c.reset()
     c.control(0, np.zeros(4))
     c.reset()
