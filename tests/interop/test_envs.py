@@ -266,3 +266,21 @@ def test_a_policy_is_a_board_controller_with_the_envs_scaling():
 
     row = score("performance-v2", PolicyController(lambda obs: np.array([-obs[0]])))
     assert row["controller"] == "policy" and 0.0 <= row["score"] <= 1.0
+
+
+def test_the_parallel_step_is_the_serial_one_to_the_bit(monkeypatch):
+    """Many copies step on every core; with every perturbation drawn, their states, observations and rewards are
+    those of the copies stepped one after the other."""
+    from flexarm.interop import envs
+
+    def run(parallel_from):
+        monkeypatch.setattr(envs, "PARALLEL_FROM", parallel_from)
+        env = ArmVectorEnv(num_envs=96, randomization=Randomization.board())
+        env.reset(seed=4)
+        actions = np.random.default_rng(1).uniform(-1, 1, (40, 96, 1)).astype(np.float32)
+        out = [env.step(a)[:2] for a in actions]
+        return env.state, np.array([o for o, _ in out]), np.array([r for _, r in out])
+
+    serial, parallel = run(10**9), run(1)
+    for a, b in zip(serial, parallel):
+        assert np.array_equal(a, b)

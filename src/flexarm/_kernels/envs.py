@@ -3,7 +3,7 @@ step (:func:`flexarm._kernels.plant.plant_step`), its motor (response, noise, li
 applies it, its measurement (delayed, noisy) and its observation scaled as the suite's ``gym_env.py``.
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from flexarm._kernels.plant import normal, plant_step
 
@@ -57,28 +57,45 @@ def reset_copy(i, x0, xs, hist, steps, tau_prev, mdelay, sig_meas, rngs, represe
 
 
 @njit(cache=True)
-def step_copies(actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method,
-                max_speed, rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, y):
-    """Every copy one sample: torque = limit · clip(action, ±1) commanded; the motor's response, noise and
-    limit as the boards' plant (:func:`flexarm._kernels.plant.advance`); the arm's step; its reward (the
-    quadratic one, q (4,) and r, on the state reached and the commanded torque) and its observation; a
-    copy whose state is not finite or spins past max_speed is marked diverged (its state is kept)."""
+def step_copy(i, actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method, max_speed,
+              rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, y):
+    """Copy i one sample: torque = limit · clip(action, ±1) commanded; the motor's response, noise and limit as
+    the boards' plant (:func:`flexarm._kernels.plant.advance`); the arm's step; its reward (the quadratic one,
+    q (4,) and r, on the state reached and the commanded torque) and its observation (y (4,): scratch); a copy
+    whose state is not finite or spins past max_speed is marked diverged (its state is kept)."""
     H = hist.shape[1]
+    u = limit[i] * min(max(actions[i], -1.0), 1.0)
+    tau = tau_prev[i] + lag[i] * (u - tau_prev[i])
+    if sig_tau[i] > 0:
+        tau += sig_tau[i] * normal(rngs[i])
+    tau = min(max(tau, -limit[i]), limit[i])
+    tau_prev[i] = tau
+    torques[i] = tau
+    x = xs[i]
+    plant_step(x, tau, 0.0, 0.0, p[i], dt, method, 1)
+    diverged[i] = not (np.isfinite(x[0] + x[1] + x[2] + x[3]) and abs(x[2]) <= max_speed and abs(x[3]) <= max_speed)
+    steps[i] += 1
+    for j in range(4):
+        hist[i, steps[i] % H, j] = x[j]
+    rewards[i] = quadratic_reward(x, u, q, r)
+    measure_into(hist[i], steps[i], mdelay[i], sig_meas[i], rngs[i], y)
+    observe(y, representation, max_velocity, obs[i])
+
+
+@njit(cache=True)
+def step_copies(actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method,
+                max_speed, rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, ys):
+    """Every copy one sample (:func:`step_copy`), one after the other; ys (N, 4): scratch."""
     for i in range(xs.shape[0]):
-        u = limit[i] * min(max(actions[i], -1.0), 1.0)
-        tau = tau_prev[i] + lag[i] * (u - tau_prev[i])
-        if sig_tau[i] > 0:
-            tau += sig_tau[i] * normal(rngs[i])
-        tau = min(max(tau, -limit[i]), limit[i])
-        tau_prev[i] = tau
-        torques[i] = tau
-        x = xs[i]
-        plant_step(x, tau, 0.0, 0.0, p[i], dt, method, 1)
-        diverged[i] = not (np.isfinite(x[0] + x[1] + x[2] + x[3]) and abs(x[2]) <= max_speed
-                           and abs(x[3]) <= max_speed)
-        steps[i] += 1
-        for j in range(4):
-            hist[i, steps[i] % H, j] = x[j]
-        rewards[i] = quadratic_reward(x, u, q, r)
-        measure_into(hist[i], steps[i], mdelay[i], sig_meas[i], rngs[i], y)
-        observe(y, representation, max_velocity, obs[i])
+        step_copy(i, actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method,
+                  max_speed, rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, ys[i])
+
+
+@njit(cache=True, parallel=True)
+def step_copies_parallel(actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method,
+                         max_speed, rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, ys):
+    """The same on every core: the copies are independent (each its own state, noise and scratch row), so the
+    result is step_copies' to the bit."""
+    for i in prange(xs.shape[0]):
+        step_copy(i, actions, xs, hist, steps, tau_prev, p, lag, sig_tau, sig_meas, mdelay, limit, dt, method,
+                  max_speed, rngs, representation, max_velocity, q, r, obs, rewards, diverged, torques, ys[i])

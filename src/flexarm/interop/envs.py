@@ -18,6 +18,7 @@ ends ``terminated`` only if the state diverges (not finite, or |q̇| > 200 rad/s
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 from typing import Any, Callable
 
@@ -35,6 +36,8 @@ ARMS = {"pendubot": 1, "acrobot": 2}
 """The arm of each id: its actuated joint."""
 MAX_SPEED = 200.0
 """|q̇| [rad/s] past which an episode has diverged (the boards' plant's bound)."""
+PARALLEL_FROM = 64
+"""Copies from which a step runs on every core (below, the threads' start costs more than they save)."""
 MAX_DELAY = 1.0
 """The longest measurement delay [s] a randomization may draw (the board's is 0.04 s)."""
 
@@ -189,7 +192,7 @@ class _Copies:
         self.rngs = np.zeros((n, 1), np.uint64)
         self.obs = np.zeros((n, 4 if self.representation == 2 else 6))
         self.rewards, self.diverged = np.zeros(n), np.zeros(n, np.bool_)
-        self.torques, self._y = np.zeros(n), np.zeros(4)
+        self.torques, self._y, self._ys = np.zeros(n), np.zeros(4), np.zeros((n, 4))
 
     def reset(self, i: int, rng: np.random.Generator, x0=None) -> None:
         """Copy i's next episode: a plant drawn from the randomization, a start (x0, or hanging at rest
@@ -203,10 +206,10 @@ class _Copies:
 
     def step(self, actions: np.ndarray) -> None:
         """Every copy one sample under actions (N,): observations, rewards, divergence."""
-        _kenv.step_copies(actions, self.xs, self.hist, self.steps, self.tau_prev, self.p, self.lag, self.sig_tau,
-                          self.sig_meas, self.mdelay, self.limit, self.dt, self.method, MAX_SPEED, self.rngs,
-                          self.representation, self.max_velocity, self.q, self.r, self.obs, self.rewards,
-                          self.diverged, self.torques, self._y)
+        kernel = _kenv.step_copies_parallel if self.n >= PARALLEL_FROM else _kenv.step_copies
+        kernel(actions, self.xs, self.hist, self.steps, self.tau_prev, self.p, self.lag, self.sig_tau, self.sig_meas,
+               self.mdelay, self.limit, self.dt, self.method, MAX_SPEED, self.rngs, self.representation,
+               self.max_velocity, self.q, self.r, self.obs, self.rewards, self.diverged, self.torques, self._ys)
         if self.custom_reward:
             rewards = np.asarray(self.reward(self.xs.copy(), self.limit * np.clip(actions, -1.0, 1.0)), float)
             if rewards.shape != (self.n,) or not np.all(np.isfinite(rewards)):
@@ -237,6 +240,10 @@ def _start(options: dict | None, n: int):
 
 def _actions(action, n: int) -> np.ndarray:
     """The actions of n copies as the kernel takes them (n,): one finite number a copy."""
+    if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape in ((n,), (n, 1)):
+        a = action.reshape(n).astype(float)  # the usual case, quickly: an agent's float array
+        if (math.isfinite(a[0]) if n == 1 else np.isfinite(a).all()):
+            return a
     try:
         a = np.asarray(action, float)
     except (TypeError, ValueError):
