@@ -20,6 +20,11 @@ def test_each_convention_gives_flexarms_row(name, tmp_path):
     row = json.loads((out / "row.json").read_text())
     assert row["score"] == pytest.approx(ROBUST, rel=1e-9) and row["controller"] == f"user_controllers.{name}"
     assert {p.name for p in (out / "figures").iterdir()} and not list(FILE.parent.glob("*.png"))
+    from flexarm.benchmark import score
+
+    api = score("performance-v2", f"{FILE}:{name}")  # the API, given the same file, gives the same row
+    assert row["score"] == pytest.approx(api["score"], rel=0, abs=1e-12)
+    assert row["criteria"] == pytest.approx(api["criteria"], rel=0, abs=1e-12)
 
 
 def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
