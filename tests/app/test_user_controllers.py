@@ -43,7 +43,7 @@ def test_a_module_on_the_path_names_a_controller(tmp_path, monkeypatch):
     (f"{FILE}:ThreeTorques", "shape (3,)"),
     (f"{FILE}:NaNAfterASecond", "torque at t = 1.002 s is nan"),
     (f"{FILE}:SuiteNaN", "torque at t = 1.002 s is nan"),
-    (f"{FILE}:NoneTorque", "at t = 0.000 s: TypeError: float() argument must be a string or a real number, not 'NoneType'"),
+    (f"{FILE}:NoneTorque", "its torque at t = 0.000 s is None, not one number"),
     (f"{FILE}:RaisesMidRun", "at t = 0.502 s: ZeroDivisionError: the user's own bug"),
     (f"{FILE}:DeclaredNaN", "torque at t = 0.202 s is nan"),
     (".relative:called", "no module .relative"),

@@ -17,7 +17,7 @@ import numpy as np
 
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import build, goal_reference
-from flexarm.control.law import CalledController, Controller, SuiteController
+from flexarm.control.law import CalledController, Controller, SuiteController, TorqueError
 from flexarm.errors import SolverError
 from flexarm.names import is_user_controller
 from flexarm.presets import PLANTS
@@ -183,6 +183,8 @@ class UserController(Controller):
             tau = ask()
         except SolverError:  # a solver's failure: the board's status, as for flexarm's own
             raise
+        except TorqueError as exc:  # the convention's answer is not one torque: named as a torque, not a crash
+            raise ValueError(f"controller {self.name!r}: its torque at t = {t:.3f} s is {exc}") from None
         except Exception as exc:
             raise ValueError(f"controller {self.name!r} at t = {t:.3f} s: {type(exc).__name__}: {exc}") from None
         if not torque:

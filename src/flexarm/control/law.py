@@ -235,6 +235,20 @@ class Controller:
         return {"controller": self.name, "solver": self.solver}
 
 
+class TorqueError(ValueError):
+    """A controller of another convention answered with something that is not one torque (its shape, its type)."""
+
+
+def one_torque(tau) -> float:
+    """``tau`` (a number, or an array of one) as one float, or TorqueError naming what it is."""
+    try:
+        if tau is not None and np.ndim(tau) <= 1 and np.size(tau) == 1:
+            return float(np.asarray(tau, dtype=float).reshape(()))
+    except (TypeError, ValueError):
+        pass
+    raise TorqueError(f"{tau!r}, not one number")
+
+
 class CalledController(Controller):
     """A controller of the convention ``reset()``, ``tau = c(t, x)`` in the protocol: sample k is asked
     at t = k dt."""
@@ -249,10 +263,10 @@ class CalledController(Controller):
         self.c.reset()
 
     def control(self, k: int, y) -> float:
-        return float(self.c(k * self.dt, y))
+        return one_torque(self.c(k * self.dt, y))
 
     def __call__(self, t: float, x) -> float:
-        return float(self.c(t, x))
+        return one_torque(self.c(t, x))
 
 
 class SuiteController(Controller):
@@ -277,6 +291,5 @@ class SuiteController(Controller):
     def __call__(self, t: float, x) -> float:
         u = np.asarray(self.c.get_control_output(np.asarray(x, float), t), dtype=float)
         if u.shape != (2,):
-            raise ValueError(f"get_control_output returned torques of shape {u.shape}; the suite's convention is "
-                             "both joints' torques, shape (2,)")
+            raise TorqueError(f"torques of shape {u.shape}, where the suite's convention is both joints', shape (2,)")
         return float(u[self.joint])
