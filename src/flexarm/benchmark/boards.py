@@ -92,9 +92,8 @@ def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: f
     times = call_times(controller, dt, xs) if trace.info["solve_time"] == "amortized" else trace.solve_time
     taus = np.zeros((len(time_), 2))
     taus[:, params.actuated - 1] = us
-    # the suite scores its CSV, which keeps the first n rows (its simulator records n torques for n + 1 states)
-    c = performance.criteria(time_[:-1], xs[:-1], taus[:-1], params.l1, params.l2)
-    return {"criteria": c, "score": performance.score(c, float(time_[-2])), "time": time_, "xs": xs, "taus": taus,
+    c, score = performance.scored_run(time_, xs, taus, params.l1, params.l2)
+    return {"criteria": c, "score": score, "time": time_, "xs": xs, "taus": taus,
             "trace": trace, "call_times": times}
 
 

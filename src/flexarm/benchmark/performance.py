@@ -64,6 +64,13 @@ def criteria(time, xs, taus, l1: float, l2: float) -> dict:
     }
 
 
+def scored_run(time, xs, taus, l1: float, l2: float) -> tuple[dict, float]:
+    """The criteria and score of a whole run of n + 1 samples as the suite scores it: on its record, the first
+    n rows (its simulator records n torques, its CSV keeps that many rows of each)."""
+    c = criteria(time[:-1], xs[:-1], taus[:-1], l1, l2)
+    return c, score(c, float(time[-2]))
+
+
 def score(c: dict, t_final: float) -> float:
     """Score v2 = success · (1 − (1/n) Σ tanh(π w_i c_i / n_i)) over the n criteria of nonzero weight;
     success: a swing-up time before the end of the run."""
@@ -103,13 +110,17 @@ def benchmark_criteria(trace, l1: float, l2: float, actuated: int = 1) -> dict:
         return {**{v: (np.inf if v == "swingup_time" else 0.0) for v in CRITERIA_NAMES.values()},
                 "success": False, "score": 0.0}
     whole = n == len(trace.time)
-    n -= whole  # a whole run as the suite scores it: the first n of its n + 1 samples
     taus = np.zeros((n, 2))
     taus[:, actuated - 1] = trace.us[:n, 0]
-    board = criteria(trace.time[:n], trace.xs[:n], taus, l1, l2)
+    if whole:  # as the suite scores it: its record, the first n of the n + 1 samples
+        board, value = scored_run(trace.time, trace.xs, taus, l1, l2)
+        end = trace.time[-2]
+    else:
+        board = criteria(trace.time[:n], trace.xs[:n], taus, l1, l2)
+        value, end = 0.0, trace.time[n - 1]
     c = {name: board[key] for key, name in CRITERIA_NAMES.items()}
-    c["success"] = trace.stopped_at < 0 and whole and board["swingup_time"] < trace.time[n - 1]
-    c["score"] = score(board, float(trace.time[n - 1])) if c["success"] else 0.0
+    c["success"] = trace.stopped_at < 0 and whole and board["swingup_time"] < end
+    c["score"] = value if c["success"] else 0.0
     if not c["success"]:
         c["swingup_time"] = np.inf
     return c

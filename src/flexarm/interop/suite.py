@@ -20,7 +20,7 @@ import numpy as np
 
 from flexarm.benchmark.controllers import make_controller
 from flexarm.benchmark.robustness_v2 import steps
-from flexarm.control.designs import CONTROLLERS, NAMED
+from flexarm.control.designs import CONTROLLERS, NAMED, ChampionDesign
 from flexarm.control.designs.nmpc import HandOver
 from flexarm.presets import BENCHMARK_PLANTS, PLANTS, TRACKING_WEIGHTS
 
@@ -94,7 +94,7 @@ def _numbers(name: str, preset: str) -> dict:
     the baseline: P3's tracking weights)."""
     if name in NAMED:
         design = NAMED[name]
-        design = design.for_preset(preset) if hasattr(design, "for_preset") else design
+        design = design.for_preset(preset) if isinstance(design, ChampionDesign) else design
         return json.loads(json.dumps(dataclasses.asdict(design), default=float))
     Q, R = TRACKING_WEIGHTS
     return {"Q_diagonal": list(Q), "R": R}
