@@ -6,8 +6,8 @@ Run: pip install -e '.[bench]' && python bench/bench_newton.py   (``--c-only``: 
 First the table of issue #14: flexarm against ``reference/newton_p1.c`` (built here with the system's
 ``cc -O3 -march=native``, with and without ``-ffast-math``, when there is one, skipped with a line saying so
 otherwise; each ratio is to the faster build), which must reach the same optimal cost; the work split into its passes, one whole direction, the whole solve and
-``solve_plan(P1)``, medians of many repetitions, the two sides interleaved so that their ratio holds on
-a noisy machine. :func:`c_reference_rows` returns that table for other scripts. Then iterations, final
+``solve_plan(P1)``, medians of many repetitions, every side timed in turn in each round so that their ratio
+holds on a noisy machine. :func:`c_reference_rows` returns that table for other scripts. Then iterations, final
 cost and wall time for the other solvers, flexarm's time per kernel, and the compile time (a fresh cache
 vs a second process reusing it).
 """
@@ -108,20 +108,18 @@ class CReference:
         return self.rollout(xs, us, 1.0)
 
 
-def _paired(fa, fb, repeats):
-    """Medians [s] of fa and fb, timed alternately (a noisy machine slows both alike), after a warm call."""
-    fa()
-    fb()
-    ta, tb = [], []
+def _interleaved(fns, repeats):
+    """Medians [s] of each of ``fns``, timed in turn within every round after a warm call of each: a
+    noisy machine's slow spells (this VM's come and go for seconds) then slow every side alike."""
+    for f in fns:
+        f()
+    times = [[] for _ in fns]
     for _ in range(repeats):
-        t = time.perf_counter()
-        fa()
-        t1 = time.perf_counter()
-        fb()
-        t2 = time.perf_counter()
-        ta.append(t1 - t)
-        tb.append(t2 - t1)
-    return statistics.median(ta), statistics.median(tb)
+        for f, ts in zip(fns, times):
+            t = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t)
+    return [statistics.median(ts) for ts in times]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -198,21 +196,21 @@ def _timed_rows(problem, refs: dict[str, CReference], repeats: int) -> list[Row]
     first = solve_newton(problem, dataclasses.replace(PLAIN, max_iter=1, keep_iterates=True)).history[0]
     xs, us = first.xs, np.ascontiguousarray(first.us[: T - 1])
     us_c = np.ascontiguousarray(us[:, 0])
-    work = _Workspace(T, False)
+    kernel = problem.model.kernel_params
+    work = _Workspace(T, False, kernel[2])
     damping = _Damping(1.0)
     xs_try, us_try = np.empty_like(xs), np.empty_like(us)
-    lq, _ = _direction(problem, xs, us, False, work, damping)
-    kernel = problem.model.kernel_params
+    lq, _, _ = _direction(problem, xs, us, False, work, damping)
     Qs, Rs = problem.weights
     vmax, rho = problem.soft_bound
 
     def fx_backward():
         newton_backward(xs, us, problem.reference.xs, problem.reference.us, Qs, Rs, problem.cost.Q_T, vmax, rho, 0.0,
-                        problem.bound, *kernel, work.As, work.Bs, work.q, work.r, work.qT, work.lq.K, work.lq.sigma,
+                        problem.bound, *kernel, work.jac, work.q, work.r, work.qT, work.lq.K, work.lq.sigma,
                         work.lq.P, work.lq.p, None)
 
     def fx_direction():
-        d, _ = _direction(problem, xs, us, False, work, damping)
+        d, _, _ = _direction(problem, xs, us, False, work, damping)
         trial_cost(problem, xs, us, d, 1.0, xs_try, us_try)
 
     for ref in refs.values():
@@ -220,7 +218,8 @@ def _timed_rows(problem, refs: dict[str, CReference], repeats: int) -> list[Row]
     pairs = [  # (work, flexarm, C, target, share of the repeats)
         ("backward pass with linearization and cost gradients", fx_backward, lambda r: r.backward(xs, us_c), None, 1),
         ("forward pass: Δu and the slope",
-         lambda: newton_forward(work.As, work.Bs, lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs, lq.dus),
+         lambda: newton_forward(work.jac, kernel[1], kernel[2], lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs,
+                                lq.dus),
          lambda r: r.forward(), None, 1),
         ("one rollout (closed-loop update and its cost)",
          lambda: trial_cost(problem, xs, us, lq, 1.0, xs_try, us_try), lambda r: r.rollout(xs, us_c, 1.0), None, 1),
@@ -232,9 +231,8 @@ def _timed_rows(problem, refs: dict[str, CReference], repeats: int) -> list[Row]
     ]
     rows = []
     for name, fa, fb, target, share in pairs:
-        times = {label: _paired(fa, lambda r=ref: fb(r), max(5, repeats // share)) for label, ref in refs.items()}
-        rows.append(Row(name, statistics.median(ta for ta, _ in times.values()) * 1e3,
-                        {label: tb * 1e3 for label, (_, tb) in times.items()}, target))
+        ta, *tb = _interleaved([fa, *(lambda r=ref: fb(r) for ref in refs.values())], max(5, repeats // share))
+        rows.append(Row(name, ta * 1e3, {label: t * 1e3 for label, t in zip(refs, tb)}, target))
     return rows
 
 

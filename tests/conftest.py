@@ -52,7 +52,7 @@ def random_params(rng, benchmark_terms: bool = False) -> ArmParams:
 def slope_and_derivative(problem, xs, us, eps):
     """(Newton's Armijo slope at the feasible (xs, us), the central difference of the true cost along
     the closed-loop update): the two must agree."""
-    lq, slope = _direction(problem, xs, us, exact=False)
+    lq, slope, _ = _direction(problem, xs, us, exact=False)
     T = problem.T
     xs_try, us_try = np.empty((T, 4)), np.empty((T - 1, 1))
     phi = lambda g: trial_cost(problem, xs, us, lq, g, xs_try, us_try)

@@ -255,7 +255,7 @@ def test_levenberg_marquardt_gives_a_descent_direction_where_the_exact_step_is_n
     with pytest.raises(NotConvexError):
         _direction(problem, xs, us, exact=True)
     damping = _Damping(1e-3)
-    lq, slope = _direction(problem, xs, us, exact=True, damping=damping)
+    lq, slope, _ = _direction(problem, xs, us, exact=True, damping=damping)
     assert damping.mu > 0
     T = problem.T
     xs_try, us_try = np.empty((T, 4)), np.empty((T - 1, 1))

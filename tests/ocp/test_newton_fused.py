@@ -126,13 +126,14 @@ def test_damped_exact_steps_far_from_the_optimum():
 
 
 def test_one_fused_direction_equals_the_passes(p1):
-    """At P1's first iterate: the LQ solution (gains, feed-forward, cost-to-go at t = 0, Δu) and the slope."""
+    """At P1's first iterate: the LQ solution (gains, feed-forward, cost-to-go at t = 0, Δu), the slope and
+    Σ‖Δu‖²."""
     first = solve_newton(p1, dataclasses.replace(PLAIN, max_iter=1, keep_iterates=True)).history[0]
     xs, us = first.xs, first.us[:-1]
     for exact in (False, True):
-        a, sa = _direction(p1, xs, us, exact)
-        b, sb = _direction(by_passes(p1), xs, us, exact)
-        assert sa == pytest.approx(sb, rel=1e-12)
+        a, sa, da = _direction(p1, xs, us, exact)
+        b, sb, db = _direction(by_passes(p1), xs, us, exact)
+        assert sa == pytest.approx(sb, rel=1e-12) and da == pytest.approx(db, rel=1e-12)
         assert a.P.shape == (1, 4, 4) and a.dxs.shape == (1, 4)  # the fused walk keeps t = 0 only
         for name in ("K", "sigma", "P", "p", "dus"):
             x, y = getattr(a, name), getattr(b, name)[: len(getattr(a, name))]

@@ -32,9 +32,21 @@ def f_scalar(x1, x2, x3, x4, u, p, w=None):
 def step_scalar(x1, x2, x3, x4, u, p, dt, method, w=None):
     """x⁺ = F(x, u) as a 4-tuple: one forward Euler or RK4 step of dt [s], the only one, with the input u
     on the actuated joint and the external torques w = (w1, w2) [N m] (None: none, as in ``f_scalar``)."""
-    # numba-inlined with the Euler step written here: an Euler loop then holds the step in registers (the
-    # P1 rollout 1.4x its C before, 1.2-1.3x after); RK4's four accels stay one call
     if method == EULER:
+        return step_by(x1, x2, x3, x4, u, p, dt, None, w)
+    return step_by(x1, x2, x3, x4, u, p, dt, True, w)
+
+
+@njit(**FAST, inline="always")
+def step_by(x1, x2, x3, x4, u, p, dt, rk4, w=None):
+    """``step_scalar`` with the integrator chosen at compile time: ``rk4`` None is forward Euler, True RK4.
+
+    A loop over steps that takes its ``rk4`` from its caller (``integrator_marker``) is compiled for one
+    integrator, with no call of the other in it: the P1 rollout took 14 % less time than with the integrator's
+    code chosen per step. Numba-inlined with the Euler step written here, so that an Euler loop holds the step in
+    registers (1.4x its C before, 1.2-1.3x after); RK4's four accels stay one call.
+    """
+    if rk4 is None:
         k1 = f_scalar(x1, x2, x3, x4, u, p, w)
         return x1 + dt * k1[0], x2 + dt * k1[1], x3 + dt * k1[2], x4 + dt * k1[3]
     return rk4_scalar(x1, x2, x3, x4, u, p, dt, w)

@@ -23,3 +23,14 @@ FAST = {"cache": True, "error_model": "numpy"}
 def stage(W, t):
     """Index of stage t in a per-stage array whose leading dimension 1 means constant."""
     return np.int64(t) if W.shape[0] > 1 else np.int64(0)  # one type, whatever t's integer type
+
+
+@njit(cache=True, inline="always")
+def weights_at(Qs, Rs, t):
+    """Stage t's Q (as 4 rows of 4) and R from per-stage weight arrays (``stage``), as scalars: a kernel reads
+    constant weights once before its loop, where the loop's stores (which might alias them) would have the
+    compiler reload them at every stage (~5 % of a P1 pass)."""
+    tq, tr = stage(Qs, t), stage(Rs, t)
+    return ((Qs[tq, 0, 0], Qs[tq, 0, 1], Qs[tq, 0, 2], Qs[tq, 0, 3]), (Qs[tq, 1, 0], Qs[tq, 1, 1], Qs[tq, 1, 2], Qs[tq, 1, 3]),
+            (Qs[tq, 2, 0], Qs[tq, 2, 1], Qs[tq, 2, 2], Qs[tq, 2, 3]), (Qs[tq, 3, 0], Qs[tq, 3, 1], Qs[tq, 3, 2], Qs[tq, 3, 3]),
+            Rs[tr, 0, 0])

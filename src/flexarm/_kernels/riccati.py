@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac
-from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
+from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage, weights_at
 from flexarm.physics._generated import accel_jac, accel_jac_smooth
 
 
@@ -130,10 +130,10 @@ def lq_forward(A, B, c, K, sig, dx0, dx, du):
 
 @njit(**FAST)
 def newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
-                    As, Bs, q, r, qT, K, sig, P, pv, hess=None):
+                    jac, q, r, qT, K, sig, P, pv, hess=None):
     """The Newton direction's backward pass in one walk down the trajectory: at each stage t, from the
-    last, the linearization A_t, B_t at (xs[t], us[t]) (written to As, Bs), the cost gradients
-    q_t = Q_t(x_t − x̄_t), r_t = R_t(u_t − ū_t) (to q, r; q_T to qT), and the Riccati update of
+    last, the linearization A_t, B_t at (xs[t], us[t]) (written to jac, as ``jacobian_width`` says), the
+    cost gradients q_t = Q_t(x_t − x̄_t), r_t = R_t(u_t − ū_t) (to q, r; q_T to qT), and the Riccati update of
     ``lq_backward`` with S = 0, c = 0 (K, sig, P, pv), all on numbers still in registers.
 
     The soft velocity bound (vmax, rho; vmax = inf: none) adds its slope to q and its Gauss-Newton
@@ -150,17 +150,22 @@ def newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p,
     """
     if coulomb_free(p):  # the Euler Jacobian compiled without Coulomb friction's arctans
         return _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
-                                As, Bs, q, r, qT, K, sig, P, pv, hess, None)
+                                jac, q, r, qT, K, sig, P, pv, hess, None)
     return _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
-                            As, Bs, q, r, qT, K, sig, P, pv, hess, (0.0, 0.0))
+                            jac, q, r, qT, K, sig, P, pv, hess, (0.0, 0.0))
 
 
 @njit(**FAST)
 def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p, dt, method,
-                     As, Bs, q, r, qT, K, sig, P, pv, hess, coulomb):
+                     jac, q, r, qT, K, sig, P, pv, hess, coulomb):
     N = us.shape[0]
     keep = P.shape[0] > 1  # P, pv along the horizon, or (1, ...) for P_0, p_0 alone
     buf = np.zeros((7, NX, NZ))  # step_jac's RK4 scratch
+    A, B = np.empty((NX, NX)), np.empty((NX, NU))
+    # Constant weights are read once: the stores of the loop might alias them, so the compiler reloads them
+    # at every stage otherwise (~5 % of a P1 pass).
+    varying = Qs.shape[0] > 1 or Rs.shape[0] > 1
+    (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), (g30, g31, g32, g33), rr = weights_at(Qs, Rs, 0)
     if hess is not None:
         H = np.zeros((NZ, NZ))
     # The last stage: P_N = Q_T (+ the velocity bound's curvature), p_N = q_T.
@@ -182,35 +187,43 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
         # Linearization at stage t.
         if method == EULER:
             if coulomb is None:
-                jac = accel_jac_smooth(x1, x2, x3, x4, u, p)
+                j = accel_jac_smooth(x1, x2, x3, x4, u, p)
             else:
-                jac = accel_jac(x1, x2, x3, x4, u, p)
-            a, b = euler_jac(jac, dt)
-            for i in range(NX):
-                As[t, i, 0], As[t, i, 1], As[t, i, 2], As[t, i, 3] = a[i]
-                Bs[t, i, 0] = b[i]
+                j = accel_jac(x1, x2, x3, x4, u, p)
+            a, b = euler_jac(j, dt)
+            (_, _, a02, _), (_, _, _, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = a
+            _, _, b2, b3 = b
+            a00 = a01 = a03 = a10 = a11 = a12 = b0 = b1 = 0.0  # unused: rows 0, 1 are folded below
+            jac[t, 0], jac[t, 1], jac[t, 2], jac[t, 3], jac[t, 4] = a20, a21, a22, a23, b2
+            jac[t, 5], jac[t, 6], jac[t, 7], jac[t, 8], jac[t, 9] = a30, a31, a32, a33, b3
         else:
-            step_jac(xs[t], u, p, dt, method, As[t], Bs[t], buf)
-        a00, a01, a02, a03 = As[t, 0, 0], As[t, 0, 1], As[t, 0, 2], As[t, 0, 3]
-        a10, a11, a12, a13 = As[t, 1, 0], As[t, 1, 1], As[t, 1, 2], As[t, 1, 3]
-        a20, a21, a22, a23 = As[t, 2, 0], As[t, 2, 1], As[t, 2, 2], As[t, 2, 3]
-        a30, a31, a32, a33 = As[t, 3, 0], As[t, 3, 1], As[t, 3, 2], As[t, 3, 3]
-        b0, b1, b2, b3 = Bs[t, 0, 0], Bs[t, 1, 0], Bs[t, 2, 0], Bs[t, 3, 0]
+            step_jac(xs[t], u, p, dt, method, A, B, buf)
+            a00, a01, a02, a03 = A[0, 0], A[0, 1], A[0, 2], A[0, 3]
+            a10, a11, a12, a13 = A[1, 0], A[1, 1], A[1, 2], A[1, 3]
+            a20, a21, a22, a23 = A[2, 0], A[2, 1], A[2, 2], A[2, 3]
+            a30, a31, a32, a33 = A[3, 0], A[3, 1], A[3, 2], A[3, 3]
+            b0, b1, b2, b3 = B[0, 0], B[1, 0], B[2, 0], B[3, 0]
+            for i in range(NX):
+                for k in range(NX):
+                    jac[t, NX * i + k] = A[i, k]
+                jac[t, NX * NX + i] = B[i, 0]
         # Cost gradients at stage t.
-        tq, tr = stage(Qs, t), stage(Rs, t)
+        if varying:
+            (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), (g30, g31, g32, g33), rr = \
+                weights_at(Qs, Rs, t)
         e0, e1, e2, e3 = x1 - xs_ref[t, 0], x2 - xs_ref[t, 1], x3 - xs_ref[t, 2], x4 - xs_ref[t, 3]
-        for i in range(NX):
-            q[t, i] = Qs[tq, i, 0] * e0 + Qs[tq, i, 1] * e1 + Qs[tq, i, 2] * e2 + Qs[tq, i, 3] * e3
-        q[t, 2] += _soft_slope(x3, vmax, rho)
-        q[t, 3] += _soft_slope(x4, vmax, rho)
-        r[t, 0] = Rs[tr, 0, 0] * (u - us_ref[t, 0])
+        q[t, 0] = g00 * e0 + g01 * e1 + g02 * e2 + g03 * e3
+        q[t, 1] = g10 * e0 + g11 * e1 + g12 * e2 + g13 * e3
+        q[t, 2] = g20 * e0 + g21 * e1 + g22 * e2 + g23 * e3 + _soft_slope(x3, vmax, rho)
+        q[t, 3] = g30 * e0 + g31 * e1 + g32 * e2 + g33 * e3 + _soft_slope(x4, vmax, rho)
+        r[t, 0] = rr * (u - us_ref[t, 0])
         # Q_xx, Q_ux, Q_uu before the value function: the cost's (+ the curvature's, DDP).
-        h00, h01, h02, h03 = Qs[tq, 0, 0], Qs[tq, 0, 1], Qs[tq, 0, 2], Qs[tq, 0, 3]
-        h11, h12, h13 = Qs[tq, 1, 1], Qs[tq, 1, 2], Qs[tq, 1, 3]
-        h22 = Qs[tq, 2, 2] + _soft_curvature(x3, vmax, rho)
-        h23 = Qs[tq, 2, 3]
-        h33 = Qs[tq, 3, 3] + _soft_curvature(x4, vmax, rho)
-        quu = Rs[tr, 0, 0] + mu
+        h00, h01, h02, h03 = g00, g01, g02, g03
+        h11, h12, h13 = g11, g12, g13
+        h22 = g22 + _soft_curvature(x3, vmax, rho)
+        h23 = g23
+        h33 = g33 + _soft_curvature(x4, vmax, rho)
+        quu = rr + mu
         qux0 = qux1 = qux2 = qux3 = 0.0
         if hess is not None:
             step_hess(xs[t], u, p, dt, method, hess)
@@ -223,7 +236,6 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
             quu += H[4, 4]
             qux0, qux1, qux2, qux3 = H[0, 4], H[1, 4], H[2, 4], H[3, 4]
         if method == EULER:  # A's rows 0, 1 are (1, 0, dt, 0), (0, 1, 0, dt), B's are 0: folded, the same sums
-            a02, a13 = As[t, 0, 2], As[t, 1, 3]
             pa00 = p00 + p02 * a20 + p03 * a30
             pa01 = p01 + p02 * a21 + p03 * a31
             pa02 = p00 * a02 + p02 * a22 + p03 * a32
@@ -332,28 +344,44 @@ def _store(P, pv, t, p00, p01, p02, p03, p11, p12, p13, p22, p23, p33, v0, v1, v
     pv[t, 0], pv[t, 1], pv[t, 2], pv[t, 3] = v0, v1, v2, v3
 
 
+def jacobian_width(method: int) -> int:
+    """Numbers a stage's Jacobians take in ``newton_backward``'s ``jac`` (N, width): on Euler the 10 that
+    vary, (a20, a21, a22, a23, b2, a30, a31, a32, a33, b3), rows 0 and 1 of A being (1, 0, dt, 0) and
+    (0, 1, 0, dt) and B's zero (half the memory traffic of A and B whole); on RK4 A (row-major) then B."""
+    return 10 if method == EULER else NX * NX + NX
+
+
 @njit(**FAST)
-def newton_forward(As, Bs, K, sig, q, r, qT, dxs, dus):
-    """The LQ policy forward from Δx_0 = 0 (``lq_forward`` with c = 0) and, in the same walk, the
-    Armijo slope Σ q_tᵀΔx_t + r_tΔu_t + q_Tᵀ Δx_N (``linear_cost``). Returns the slope. dxs (N+1, 4)
+def newton_forward(jac, dt, method, K, sig, q, r, qT, dxs, dus):
+    """The LQ policy forward from Δx_0 = 0 (``lq_forward`` with c = 0) on the Jacobians ``jac`` that
+    ``newton_backward`` stored and, in the same walk, the Armijo slope Σ q_tᵀΔx_t + r_tΔu_t + q_Tᵀ Δx_N
+    (``linear_cost``) and Newton's stopping measure Σ Δu_t². Returns (slope, Σ Δu_t²). dxs (N+1, 4)
     receives Δx_t, or is (1, 4) for Δx_0 = 0 alone (Newton needs only Δu and the slope)."""
     N = dus.shape[0]
     keep = dxs.shape[0] > 1
     d0 = d1 = d2 = d3 = 0.0
     dxs[0, 0], dxs[0, 1], dxs[0, 2], dxs[0, 3] = d0, d1, d2, d3
-    slope = 0.0
+    slope = descent = 0.0
     for t in range(N):
         du = sig[t, 0] + K[t, 0, 0] * d0 + K[t, 0, 1] * d1 + K[t, 0, 2] * d2 + K[t, 0, 3] * d3
         dus[t, 0] = du
+        descent += du * du
         slope = slope + q[t, 0] * d0 + q[t, 1] * d1 + q[t, 2] * d2 + q[t, 3] * d3 + r[t, 0] * du
-        n0 = As[t, 0, 0] * d0 + As[t, 0, 1] * d1 + As[t, 0, 2] * d2 + As[t, 0, 3] * d3 + Bs[t, 0, 0] * du
-        n1 = As[t, 1, 0] * d0 + As[t, 1, 1] * d1 + As[t, 1, 2] * d2 + As[t, 1, 3] * d3 + Bs[t, 1, 0] * du
-        n2 = As[t, 2, 0] * d0 + As[t, 2, 1] * d1 + As[t, 2, 2] * d2 + As[t, 2, 3] * d3 + Bs[t, 2, 0] * du
-        n3 = As[t, 3, 0] * d0 + As[t, 3, 1] * d1 + As[t, 3, 2] * d2 + As[t, 3, 3] * d3 + Bs[t, 3, 0] * du
+        J = jac[t]
+        if method == EULER:  # rows 0, 1 folded: 1·d0 + 0·d1 + dt·d2 + 0·d3 + 0·du is d0 + dt·d2, to the bit
+            n0 = d0 + dt * d2
+            n1 = d1 + dt * d3
+            n2 = J[0] * d0 + J[1] * d1 + J[2] * d2 + J[3] * d3 + J[4] * du
+            n3 = J[5] * d0 + J[6] * d1 + J[7] * d2 + J[8] * d3 + J[9] * du
+        else:
+            n0 = J[0] * d0 + J[1] * d1 + J[2] * d2 + J[3] * d3 + J[16] * du
+            n1 = J[4] * d0 + J[5] * d1 + J[6] * d2 + J[7] * d3 + J[17] * du
+            n2 = J[8] * d0 + J[9] * d1 + J[10] * d2 + J[11] * d3 + J[18] * du
+            n3 = J[12] * d0 + J[13] * d1 + J[14] * d2 + J[15] * d3 + J[19] * du
         d0, d1, d2, d3 = n0, n1, n2, n3
         if keep:
             dxs[t + 1, 0], dxs[t + 1, 1], dxs[t + 1, 2], dxs[t + 1, 3] = d0, d1, d2, d3
-    return slope + qT[0] * d0 + qT[1] * d1 + qT[2] * d2 + qT[3] * d3
+    return slope + qT[0] * d0 + qT[1] * d1 + qT[2] * d2 + qT[3] * d3, descent
 
 
 @njit(cache=True)

@@ -4,27 +4,28 @@ along a trajectory. Each is a compiled loop over time of the one-state kernels i
 import numpy as np
 from numba import njit
 
-from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_hess, step_jac, step_scalar
-from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, stage
+from flexarm._kernels.dynamics import coulomb_free, euler_jac, step_by, step_hess, step_jac, step_scalar
+from flexarm._kernels.layout import EULER, FAST, NU, NX, NZ, weights_at
 from flexarm.physics._generated import accel_and_jac_smooth, accel_jac, accel_jac_smooth
 
 
 @njit(cache=True)
 def rollout(x0, us, p, dt, method):
     """Open-loop rollout: us (N, 1) from x0 (4,) gives xs (N+1, 4)."""
-    if coulomb_free(p):  # the loop compiled for the arm's terms: no branch inside it
-        return _rollout(x0, us, p, dt, method, None)
-    return _rollout(x0, us, p, dt, method, (0.0, 0.0))
+    # the loop compiled for the arm's terms and its integrator: no branch inside it
+    if method == EULER:
+        return _rollout(x0, us, p, dt, None, None) if coulomb_free(p) else _rollout(x0, us, p, dt, None, (0.0, 0.0))
+    return _rollout(x0, us, p, dt, True, None) if coulomb_free(p) else _rollout(x0, us, p, dt, True, (0.0, 0.0))
 
 
 @njit(cache=True)
-def _rollout(x0, us, p, dt, method, w):
+def _rollout(x0, us, p, dt, rk4, w):
     N = us.shape[0]
     xs = np.empty((N + 1, NX))
     x1, x2, x3, x4 = x0[0], x0[1], x0[2], x0[3]
     xs[0] = x0
     for t in range(N):
-        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, us[t, 0], p, dt, method, w)
+        x1, x2, x3, x4 = step_by(x1, x2, x3, x4, us[t, 0], p, dt, rk4, w)
         xs[t + 1, 0], xs[t + 1, 1], xs[t + 1, 2], xs[t + 1, 3] = x1, x2, x3, x4
     return xs
 
@@ -150,36 +151,39 @@ def closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_m
     """``closed_loop_rollout`` and the ``tracking_cost`` of the new trajectory in one walk: each stage's
     cost is added as its state and input are made. Returns (the first sample whose state is not finite
     or -1, J: inf after a blow-up)."""
-    if coulomb_free(p):
-        return _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref,
-                                 Qs, Rs, QT, vmax, rho, None)
-    return _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref,
-                             Qs, Rs, QT, vmax, rho, (0.0, 0.0))
+    args = (xs, us, K, sigma, gamma, p, dt, xs_new, us_new, u_max, xs_ref, us_ref, Qs, Rs, QT, vmax, rho)
+    if method == EULER:  # compiled for the integrator and the arm's terms, as _rollout
+        return _closed_loop_cost(*args, None, None) if coulomb_free(p) else _closed_loop_cost(*args, None, (0.0, 0.0))
+    return _closed_loop_cost(*args, True, None) if coulomb_free(p) else _closed_loop_cost(*args, True, (0.0, 0.0))
 
 
 @njit(**FAST)
-def _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, method, xs_new, us_new, u_max, xs_ref, us_ref, Qs, Rs, QT,
-                      vmax, rho, w):
+def _closed_loop_cost(xs, us, K, sigma, gamma, p, dt, xs_new, us_new, u_max, xs_ref, us_ref, Qs, Rs, QT,
+                      vmax, rho, rk4, w):
     N = us.shape[0]
     x1, x2, x3, x4 = xs[0, 0], xs[0, 1], xs[0, 2], xs[0, 3]
     xs_new[0] = xs[0]
     J = 0.0
+    varying = Qs.shape[0] > 1 or Rs.shape[0] > 1
+    (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), (g30, g31, g32, g33), rr = weights_at(Qs, Rs, 0)
     for t in range(N):
         v = (us[t, 0] + gamma * sigma[t, 0] + K[t, 0, 0] * (x1 - xs[t, 0]) + K[t, 0, 1] * (x2 - xs[t, 1])
              + K[t, 0, 2] * (x3 - xs[t, 2]) + K[t, 0, 3] * (x4 - xs[t, 3]))
         v = min(max(v, -u_max), u_max)
         us_new[t, 0] = v
-        tq, tr = stage(Qs, t), stage(Rs, t)
+        if varying:
+            (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), (g30, g31, g32, g33), rr = \
+                weights_at(Qs, Rs, t)
         du = v - us_ref[t, 0]
         e0, e1, e2, e3 = x1 - xs_ref[t, 0], x2 - xs_ref[t, 1], x3 - xs_ref[t, 2], x4 - xs_ref[t, 3]
-        acc = Rs[tr, 0, 0] * du * du
-        acc += e0 * Qs[tq, 0, 0] * e0 + e0 * Qs[tq, 0, 1] * e1 + e0 * Qs[tq, 0, 2] * e2 + e0 * Qs[tq, 0, 3] * e3
-        acc += e1 * Qs[tq, 1, 0] * e0 + e1 * Qs[tq, 1, 1] * e1 + e1 * Qs[tq, 1, 2] * e2 + e1 * Qs[tq, 1, 3] * e3
-        acc += e2 * Qs[tq, 2, 0] * e0 + e2 * Qs[tq, 2, 1] * e1 + e2 * Qs[tq, 2, 2] * e2 + e2 * Qs[tq, 2, 3] * e3
-        acc += e3 * Qs[tq, 3, 0] * e0 + e3 * Qs[tq, 3, 1] * e1 + e3 * Qs[tq, 3, 2] * e2 + e3 * Qs[tq, 3, 3] * e3
+        acc = rr * du * du
+        acc += e0 * g00 * e0 + e0 * g01 * e1 + e0 * g02 * e2 + e0 * g03 * e3
+        acc += e1 * g10 * e0 + e1 * g11 * e1 + e1 * g12 * e2 + e1 * g13 * e3
+        acc += e2 * g20 * e0 + e2 * g21 * e1 + e2 * g22 * e2 + e2 * g23 * e3
+        acc += e3 * g30 * e0 + e3 * g31 * e1 + e3 * g32 * e2 + e3 * g33 * e3
         acc += _soft_penalty(x3, vmax, rho) + _soft_penalty(x4, vmax, rho)
         J += 0.5 * acc
-        x1, x2, x3, x4 = step_scalar(x1, x2, x3, x4, v, p, dt, method, w)
+        x1, x2, x3, x4 = step_by(x1, x2, x3, x4, v, p, dt, rk4, w)
         xs_new[t + 1, 0], xs_new[t + 1, 1], xs_new[t + 1, 2], xs_new[t + 1, 3] = x1, x2, x3, x4
         if not np.isfinite(x1 + x2 + x3 + x4):
             xs_new[t + 2:] = np.nan

@@ -35,7 +35,7 @@ import numpy as np
 
 from flexarm.names import Hessian
 from flexarm import _kernels as _k
-from flexarm._kernels.riccati import newton_backward, newton_forward
+from flexarm._kernels.riccati import jacobian_width, newton_backward, newton_forward
 from flexarm._kernels.trajectories import closed_loop_cost
 from flexarm.ocp.linesearch import ArmijoOptions, armijo
 from flexarm.ocp.lq import LQSolution, NotConvexError, solve_lq
@@ -91,10 +91,16 @@ class NewtonOptions:
 class _Workspace:
     """Arrays reused across iterations: fresh multi-megabyte arrays cost page faults at every call."""
 
-    def __init__(self, T: int, exact: bool, fused: bool = True):
+    def __init__(self, T: int, exact: bool, method: int | None = None):
+        """``method``: the model's integrator code for the fused direction's kernels (its Jacobians go
+        into ``jac``, see ``jacobian_width``), or None for the direction by passes (As, Bs)."""
         N = T - 1
+        fused = method is not None
         M = 1 if fused else T  # the fused direction keeps P, p and Δx at t = 0 only: it needs no more
-        self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
+        if fused:
+            self.jac = np.empty((N, jacobian_width(method)))
+        else:
+            self.As, self.Bs = np.empty((N, 4, 4)), np.empty((N, 4, 1))
         self.q, self.r, self.qT = np.empty((N, 4)), np.empty((N, 1)), np.empty(4)
         self.hess = np.empty((4, 5, 5)) if exact else None  # the fused sweep's per-stage ∂²F/∂z²
         self.exact = exact
@@ -106,7 +112,7 @@ class _Workspace:
     def F_zz(self) -> np.ndarray | None:
         """(N, 4, 5, 5) for the unfused exact sweep (made on first use: the fused one needs none)."""
         if self.exact and self._F_zz is None:
-            self._F_zz = np.empty((self.As.shape[0], 4, 5, 5))
+            self._F_zz = np.empty((self.lq.K.shape[0], 4, 5, 5))
         return self._F_zz
 
 
@@ -136,8 +142,8 @@ class _Damping:
 
 
 def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None = None,
-               damping: _Damping | None = None) -> tuple[LQSolution, float]:
-    """The Newton direction at the feasible (xs, us[:T-1]) and the slope ∇J·Δu.
+               damping: _Damping | None = None) -> tuple[LQSolution, float, float]:
+    """The Newton direction at the feasible (xs, us[:T-1]), the slope ∇J·Δu and Σ_t ‖Δu_t‖².
 
     Parameters
     ----------
@@ -162,10 +168,10 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     kernel = getattr(problem.model, "kernel_params", None)
     if kernel is None:
         return _direction_by_passes(problem, xs, us, exact, work, damping)
-    work = work if work is not None else _Workspace(problem.T, exact)
-    if work.lq.P.shape[0] != 1:
-        raise ValueError("the fused direction takes a _Workspace made with fused=True")
     p, dt, method = kernel
+    work = work if work is not None else _Workspace(problem.T, exact, method)
+    if work.lq.P.shape[0] != 1:
+        raise ValueError("the fused direction takes a _Workspace made with the model's method")
     u = us[: problem.T - 1]
     ref, lq = problem.reference, work.lq
     Qs, Rs = problem.weights
@@ -173,18 +179,18 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     while True:
         mu = 0.0 if damping is None else damping.mu
         bad = newton_backward(xs, u, ref.xs, ref.us, Qs, Rs, problem.cost.Q_T, vmax, rho, mu, problem.bound, p, dt,
-                              method, work.As, work.Bs, work.q, work.r, work.qT, lq.K, lq.sigma, lq.P, lq.p,
+                              method, work.jac, work.q, work.r, work.qT, lq.K, lq.sigma, lq.P, lq.p,
                               work.hess if exact else None)
         if bad < 0:
             break
         if damping is None or not damping.increase():
             raise NotConvexError(bad)
-    slope = newton_forward(work.As, work.Bs, lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs, lq.dus)
-    return lq, slope
+    slope, descent = newton_forward(work.jac, dt, method, lq.K, lq.sigma, work.q, work.r, work.qT, lq.dxs, lq.dus)
+    return lq, slope, descent
 
 
 def _direction_by_passes(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None,
-                         damping: _Damping | None) -> tuple[LQSolution, float]:
+                         damping: _Damping | None) -> tuple[LQSolution, float, float]:
     """:func:`_direction` for a model without compiled kernels: one pass each (linearization, gradients,
     the LQ solve, the slope)."""
     model = problem.model
@@ -216,7 +222,9 @@ def _direction_by_passes(problem: OCProblem, xs, us, exact: bool, work: _Workspa
             if damping is None or not damping.increase():
                 raise
     slope = _k.linear_cost(q, r, q_T, lq.dxs, lq.dus)
-    return lq, slope
+    # Not `dus @ dus`: that is OpenBLAS's threaded dot at this length, whose spinning workers then
+    # slowed the compiled passes beside them 4-fold on a busy 2-core machine (80 against 19 ms a solve).
+    return lq, slope, float(np.square(lq.dus).sum())
 
 
 def _dynamics_curvature(model, xs, u, out: np.ndarray | None) -> np.ndarray:
@@ -264,8 +272,9 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     else:  # the inputs clipped and rolled out: the closed-loop update with no gains, without its zero arrays
         us_new = np.clip(us_guess, -problem.bound, problem.bound)
         xs_new = model.rollout(problem.x0, us_new)
-        finite = np.isfinite(xs_new).all(axis=1)
-        bad = -1 if finite.all() else int(np.argmin(finite))
+        bad = -1  # a state that is not finite makes every later one so (sin(±inf) is nan): the last row tells
+        if not np.isfinite(xs_new[-1]).all():
+            bad = int(np.argmin(np.isfinite(xs_new).all(axis=1)))
         if bad >= 0:  # as the closed-loop update leaves a blow-up
             xs_new[bad + 1:], us_new[bad:] = np.nan, np.nan
     return xs_new, us_new, bad
@@ -341,20 +350,18 @@ def solve_newton(problem: OCProblem, options: NewtonOptions | None = None, guess
     history: list[IterationRecord] = []
     lq = None
     exact = options.hessian == "exact"
-    work = _Workspace(T, exact, fused=getattr(problem.model, "kernel_params", None) is not None)
+    kernel = getattr(problem.model, "kernel_params", None)
+    work = _Workspace(T, exact, None if kernel is None else kernel[2])
     damping = _Damping(float(np.abs(problem.weights[1]).max()))
     mus = info["mu"]  # the Levenberg–Marquardt μ of each direction
     status, message = Status.MAX_ITERATIONS, f"no convergence in {options.max_iter} directions"
     for it in range(options.max_iter):
         try:
-            lq, slope = _direction(problem, xs, us, exact, work, damping)
+            lq, slope, descent = _direction(problem, xs, us, exact, work, damping)
         except NotConvexError as exc:
             return _finish(problem, xs, us, None, cost, Status.DIVERGED,
                            f"{exc} at iteration {it}, even with μ = {damping.mu:.3g}", it, history, info, started)
         mus.append(damping.mu)
-        # Not `dus @ dus`: that is OpenBLAS's threaded dot at this length, whose spinning workers then
-        # slowed the compiled passes beside them 4-fold on a busy 2-core machine (80 against 19 ms a solve).
-        descent = float(np.square(lq.dus).sum())
         converged = descent < options.tol and damping.mu == 0.0
 
         def phi(gamma):

@@ -82,7 +82,10 @@ def blend(start, end, n_before: int, n_transition: int, n_after: int, shape: str
     start, end = np.atleast_1d(np.asarray(start, float)), np.atleast_1d(np.asarray(end, float))
     s = SHAPES[shape](np.linspace(0.0, 1.0, n_transition))
     weights = np.concatenate([np.zeros(n_before), s, np.ones(n_after)])
-    return start + (end - start) * weights[:, None]
+    out = np.empty((weights.shape[0], start.shape[0]))
+    for j in range(start.shape[0]):  # a column at a time: numpy broadcasts over a last axis of 4 at ~5 ns a number
+        out[:, j] = start[j] + (end[j] - start[j]) * weights
+    return out
 
 
 def point_to_point(start: Equilibrium, end: Equilibrium, n_before: int = 7500, n_transition: int = 5000,

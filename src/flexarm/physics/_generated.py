@@ -84,47 +84,42 @@ def accel_jac(x1, x2, x3, x4, u, p):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def accel_jac_smooth(x1, x2, x3, x4, u, p):
-    """accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans)."""
+    """accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans), in the structured form of structured_jacobian."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
-    w0 = b**2
-    w1 = cos(x2)
-    w2 = b*w1
-    w3 = a + 2*w2
-    w4 = c*(a - c) + h*w3 - w0*w1**2
-    w5 = 1/w4
-    w6 = c + w2
-    w7 = x1 + x2
-    w8 = cos(w7)
-    w9 = e*w8
-    w10 = c + h
-    w11 = d*cos(x1) + w9
-    w12 = 2*x3
-    w13 = w12 + x4
-    w14 = e*w8 - w13*w2*x4
-    w15 = x3**2
-    w16 = w15*w2 + w9
-    w17 = e*sin(w7)
-    w18 = sin(x2)
-    w19 = b*w18
-    w20 = -act2*u + f2*x4 + w15*w19 + w17
-    w21 = w19*w20
-    w22 = w19*x4
-    w23 = -act1*u + d*sin(x1) + f1*x3 - w13*w22 + w17
-    w24 = (2*b*h*w18 - 2*w0*w1*w18)/w4**2
-    w25 = w12*w19
-    w26 = f1 - 2*w22
-    w27 = -w13*w19 - w22
+    w0_0 = cos(x2)
+    inv = 1/(-b**2*w0_0**2 + c*(a - c) + h*(a + 2*b*w0_0))
+    r1 = act1*u + b*x4*(2*x3 + x4)*sin(x2) - d*sin(x1) - e*sin(x1 + x2) - f1*x3
+    r2 = act2*u - b*x3**2*sin(x2) - e*sin(x1 + x2) - f2*x4
+    qdd1 = inv*(r1*(c + h) + r2*(-b*cos(x2) - c))
+    w4_0 = b*cos(x2)
+    qdd2 = inv*(r1*(-c - w4_0) + r2*(a + 2*w4_0))
+    w5_0 = b*cos(x2)
+    w5_1 = -c - w5_0
+    w5_2 = e*cos(x1 + x2)
+    w5_3 = c + h
+    w5_4 = -d*cos(x1) - w5_2
+    w5_5 = sin(x2)
+    w5_6 = b*qdd1*w5_5 - w5_0*x3**2 - w5_2
+    w5_7 = b*w5_5
+    w5_8 = 2*x3
+    w5_9 = w5_8 + x4
+    w5_10 = 2*qdd1*w5_7 + qdd2*w5_7 + w5_0*w5_9*x4 - w5_2
+    w5_11 = w5_7*x4
+    w5_12 = -f1 + 2*w5_11
+    w5_13 = w5_7*w5_8
+    w5_14 = w5_11 + w5_7*w5_9
+    w5_15 = a + 2*w5_0
     return (
-        w5*(-w10*w11 + w6*w9),
-        w24*(-w10*w23 + w20*w6) + w5*(-w10*w14 + w16*w6 - w21),
-        w5*(-w10*w26 + w25*w6),
-        w5*(f2*w6 - w10*w27),
-        w5*(act1*w10 - act2*w6),
-        w5*(w11*w6 - w3*w9),
-        w24*(-w20*w3 + w23*w6) + w5*(w14*w6 - w16*w3 - w19*w23 + 2*w21),
-        w5*(-w25*w3 + w26*w6),
-        w5*(-f2*w3 + w27*w6),
-        w5*(-act1*w6 + act2*w3),
+        inv*(-w5_1*w5_2 + w5_3*w5_4),
+        inv*(w5_1*w5_6 + w5_10*w5_3),
+        inv*(-w5_1*w5_13 + w5_12*w5_3),
+        inv*(-f2*w5_1 + w5_14*w5_3),
+        inv*(act1*w5_3 + act2*w5_1),
+        inv*(w5_1*w5_4 - w5_15*w5_2),
+        inv*(w5_1*w5_10 + w5_15*w5_6),
+        inv*(w5_1*w5_12 - w5_13*w5_15),
+        inv*(-f2*w5_15 + w5_1*w5_14),
+        inv*(act1*w5_1 + act2*w5_15),
     )
 
 
