@@ -32,7 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 import creference  # noqa: E402
 from baseline_numpy import NumpyArm, newton as numpy_newton  # noqa: E402
-from creference import pointer  # noqa: E402
+from creference import in_turn, pointer  # noqa: E402
 
 from flexarm import _kernels as K  # noqa: E402
 from flexarm._kernels.riccati import newton_backward, newton_forward  # noqa: E402
@@ -106,20 +106,6 @@ class CReference:
         self.backward(xs, us)
         self.forward()
         return self.rollout(xs, us, 1.0)
-
-
-def _interleaved(fns, repeats):
-    """Medians [s] of each of ``fns``, timed in turn within every round after a warm call of each: a
-    noisy machine's slow spells (this VM's come and go for seconds) then slow every side alike."""
-    for f in fns:
-        f()
-    times = [[] for _ in fns]
-    for _ in range(repeats):
-        for f, ts in zip(fns, times):
-            t = time.perf_counter()
-            f()
-            ts.append(time.perf_counter() - t)
-    return [statistics.median(ts) for ts in times]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -231,7 +217,7 @@ def _timed_rows(problem, refs: dict[str, CReference], repeats: int) -> list[Row]
     ]
     rows = []
     for name, fa, fb, target, share in pairs:
-        ta, *tb = _interleaved([fa, *(lambda r=ref: fb(r) for ref in refs.values())], max(5, repeats // share))
+        ta, *tb = in_turn([fa, *(lambda r=ref: fb(r) for ref in refs.values())], max(5, repeats // share))
         rows.append(Row(name, ta * 1e3, {label: t * 1e3 for label, t in zip(refs, tb)}, target))
     return rows
 

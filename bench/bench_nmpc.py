@@ -17,11 +17,9 @@ import argparse
 import ctypes
 import dataclasses
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +27,7 @@ from numba import njit
 
 sys.path.insert(0, str(Path(__file__).parent))
 import creference  # noqa: E402
-from creference import pointer  # noqa: E402
+from creference import in_turn, pointer  # noqa: E402
 
 from flexarm._kernels.layout import RK4  # noqa: E402
 from flexarm._kernels.nmpc import nmpc_control  # noqa: E402
@@ -107,20 +105,6 @@ def controllers():
                                                                30001, start=start)}
 
 
-def paired(fa, fb, runs):
-    """Medians [s] of fa and fb over ``runs`` interleaved pairs, after one warm pair."""
-    fa(), fb()
-    ta, tb = [], []
-    for _ in range(runs):
-        t0 = time.perf_counter()
-        fa()
-        t1 = time.perf_counter()
-        fb()
-        ta.append(t1 - t0)
-        tb.append(time.perf_counter() - t1)
-    return statistics.median(ta), statistics.median(tb)
-
-
 def c_rows(cs, states, runs):
     """The per-call rows against the C builds, and the linearization rows; prints the checks."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -142,13 +126,12 @@ def c_rows(cs, states, runs):
             diff = np.abs(fx - cref).max()
             if diff != 0.0:
                 raise ValueError(f"{label}: the C of the same arithmetic differs from flexarm by {diff:.1e} N m")
-            cols = []
-            for _, (lib, _) in timed.items():
-                ref = CNMPC(lib, c)
-                ta, tb = paired(lambda: replay(c, ys, fx), lambda: ref.replay(ys, cref), runs)
-                cols.append((ta, tb, np.abs(fx - cref).max()))
-            fx_us = statistics.median(ta for ta, _, _ in cols) / len(ys) * 1e6
-            best = min(tb for _, tb, _ in cols) / len(ys) * 1e6
+            refs = [(CNMPC(lib, c), np.empty(len(ys))) for lib, _ in timed.values()]
+            ta, *tbs = in_turn([lambda: replay(c, ys, fx), *(lambda r=r, o=o: r.replay(ys, o) for r, o in refs)],
+                               runs)
+            cols = [(ta, tb, np.abs(fx - o).max()) for tb, (_, o) in zip(tbs, refs)]
+            fx_us = ta / len(ys) * 1e6
+            best = min(tbs) / len(ys) * 1e6
             print(f"{'one call, ' + label:<56} | {fx_us:>6.1f} µs | "
                   + " | ".join(f"{tb / len(ys) * 1e6:>6.1f} µs {d:5.0e}" for _, tb, d in cols)
                   + f" | {fx_us / best:.2f}×")
@@ -164,16 +147,14 @@ def c_rows(cs, states, runs):
             def fx_lin():  # reps times in one compiled loop, as the C loops in C
                 _linearize_reps(reps, xs, us, c.p, dt, A, B)
 
-            cols = []
-            for _, (lib, _) in timed.items():
-                args = (reps, pointer(c.p), _D(dt), N, pointer(xs), pointer(np.ascontiguousarray(us[:, 0])),
-                        pointer(Ac), pointer(Bc))
-                ta, tb = paired(fx_lin, lambda lib=lib, args=args: lib.fx_rk4_linearize_reps(*args), runs)
-                cols.append((ta, tb))
-            fx_ns = statistics.median(ta for ta, _ in cols) / (reps * N) * 1e9
-            best = min(tb for _, tb in cols) / (reps * N) * 1e9
+            u0 = np.ascontiguousarray(us[:, 0])
+            args = (reps, pointer(c.p), _D(dt), N, pointer(xs), pointer(u0), pointer(Ac), pointer(Bc))
+            ta, *tbs = in_turn([fx_lin, *(lambda lib=lib: lib.fx_rk4_linearize_reps(*args)
+                                          for lib, _ in timed.values())], runs)
+            fx_ns = ta / (reps * N) * 1e9
+            best = min(tbs) / (reps * N) * 1e9
             print(f"{'RK4 linearization, per stage, ' + label:<56} | {fx_ns:>6.0f} ns | "
-                  + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for _, tb in cols) + f" | {fx_ns / best:.2f}×")
+                  + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for tb in tbs) + f" | {fx_ns / best:.2f}×")
 
 
 def row(times) -> str:
@@ -184,7 +165,7 @@ def row(times) -> str:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3, help="interleaved runs of each comparison (default 3)")
+    ap.add_argument("--runs", type=int, default=3, help="rounds of each comparison, every side timed in turn (default 3)")
     ap.add_argument("--calls", type=int, default=6000, help="states of the run replayed against C (default 6000)")
     args = ap.parse_args()
     pr = PLANTS[PRESET]

@@ -10,7 +10,9 @@ from __future__ import annotations
 import ctypes
 import os
 import shutil
+import statistics
 import subprocess
+import time
 from pathlib import Path
 
 REFERENCE = Path(__file__).parent / "reference"
@@ -37,3 +39,18 @@ def pointer(a) -> ctypes.c_void_p:
     """The data pointer of a C-contiguous numpy array."""
     assert a.flags.c_contiguous
     return a.ctypes.data_as(ctypes.c_void_p)
+
+
+def in_turn(fns, repeats: int) -> list[float]:
+    """Medians [s] of each of ``fns``, timed in turn within every round, after a warm call of each: this
+    VM's slow spells (seconds long, up to 2x) then slow every side alike, where timing one side's pairs after
+    another's put them in different spells."""
+    for f in fns:
+        f()
+    times = [[] for _ in fns]
+    for _ in range(repeats):
+        for f, ts in zip(fns, times):
+            t = time.perf_counter()
+            f()
+            ts.append(time.perf_counter() - t)
+    return [statistics.median(ts) for ts in times]
