@@ -105,18 +105,20 @@ def controllers():
                                                                30001, start=start)}
 
 
-def c_rows(cs, states, runs):
-    """The per-call rows against the C builds, and the linearization rows; prints the checks."""
+def c_rows(cs, states, runs) -> list[tuple]:
+    """The per-call rows against the C builds, and the linearization rows: printed, with the checks, and
+    returned as run_all.py's rows (work, flexarm, reference, ratio, target, met); none without a C compiler."""
+    out = []
     with tempfile.TemporaryDirectory() as tmp:
         same, how = creference.build(SOURCE, tmp, creference.SAME_ARITHMETIC)
         if same is None:
             print(how)
-            return
+            return out
         built = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
         print("C references: " + "; ".join([how] + [h for _, h in built.values()]))
         timed = {label: b for label, b in built.items() if b[0] is not None}  # a build that failed said why
         if not timed:
-            return
+            return out
         print(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{k:>15}" for k in timed) + " | ratio to the faster")
         for label, c in cs.items():
             ys = states
@@ -135,6 +137,10 @@ def c_rows(cs, states, runs):
             print(f"{'one call, ' + label:<56} | {fx_us:>6.1f} µs | "
                   + " | ".join(f"{tb / len(ys) * 1e6:>6.1f} µs {d:5.0e}" for _, tb, d in cols)
                   + f" | {fx_us / best:.2f}×")
+            shipped = label.startswith("nmpc-global")  # its own grid: also within 60 µs
+            out.append((f"one NMPC call, {label} (mean over a global-board run's states)", f"{fx_us:.1f} µs",
+                        f"C {best:.1f} µs", f"{fx_us / best:.2f}×", "≤ 1.5× C" + (", ≤ 60 µs" if shipped else ""),
+                        fx_us / best <= 1.5 and (fx_us <= 60.0 or not shipped)))
         print("  (µs: the mean call over the run's states; beside each C its largest torque difference [N m]; the "
               "-ffp-contract=off build gave flexarm's torques to the bit)")
         for label, c in cs.items():
@@ -155,6 +161,9 @@ def c_rows(cs, states, runs):
             best = min(tbs) / (reps * N) * 1e9
             print(f"{'RK4 linearization, per stage, ' + label:<56} | {fx_ns:>6.0f} ns | "
                   + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for tb in tbs) + f" | {fx_ns / best:.2f}×")
+            out.append((f"RK4 linearization, one stage, {label}", f"{fx_ns:.0f} ns", f"C {best:.0f} ns",
+                        f"{fx_ns / best:.2f}×", "≤ 1.3× C", fx_ns / best <= 1.3))
+    return out
 
 
 def row(times) -> str:

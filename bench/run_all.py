@@ -1,5 +1,5 @@
-"""Every row of issue #14's speed table in one run, each beside its reference measured in the same run,
-as the README's speed table (Markdown).
+"""Every row of the README's speed table in one run (issue #14's, and the NMPC's against its C), each beside
+its reference measured in the same run, as Markdown.
 
 Run: pip install -e '.[bench]' && python bench/run_all.py [--quick]
 (about 5 min; --quick skips the whole `flexarm robustness --controller all`). The Newton rows need a C
@@ -19,10 +19,13 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_cli  # noqa: E402
 import bench_mpc  # noqa: E402
 import bench_newton  # noqa: E402
+import bench_nmpc  # noqa: E402
+import numpy as np  # noqa: E402
 
-from flexarm.app.pipeline import campaign_controllers
-from flexarm.ocp.plans import solve_plan# noqa: E402
-from flexarm.ocp.plans import P2# noqa: E402
+from flexarm.app.pipeline import campaign_controllers  # noqa: E402
+from flexarm.benchmark.global_policy import GlobalPolicy, run_global  # noqa: E402
+from flexarm.ocp.plans import P2, solve_plan  # noqa: E402
+from flexarm.presets import PLANTS  # noqa: E402
 from flexarm.robustness.campaign import RobustnessConfig, run_campaign  # noqa: E402
 
 
@@ -30,9 +33,17 @@ def newton_rows():
     comparison = bench_newton.c_reference_rows(repeats=100)
     for note in comparison.notes:
         print(note)
-    return [(r.work, f"{r.flexarm_ms:.2f} ms", f"C {r.reference_ms:.2f} ms", f"{r.flexarm_ms / r.reference_ms:.2f}×",
-             "—" if r.target is None else f"≤ {r.target}× C",
-             None if r.target is None else r.flexarm_ms / r.reference_ms <= r.target) for r in comparison.rows]
+    return [(r.work, f"{r.flexarm_ms:.2f} ms", f"C {min(r.reference_ms.values()):.2f} ms (the faster build)",
+             f"{r.ratio:.2f}×", "—" if r.target is None else f"≤ {r.target}× C", r.met) for r in comparison.rows]
+
+
+def nmpc_rows():
+    """bench_nmpc.py's rows against its C: the NMPC's call at its shipped grid and at 300 stages, and the RK4
+    linearization, replaying the first 6000 states of a global-board run."""
+    pr = PLANTS[bench_nmpc.PRESET]
+    cs = bench_nmpc.controllers()
+    states = run_global(GlobalPolicy(), next(iter(cs.values())), pr.params, pr.dt, pr.integrator)["xs"]
+    return bench_nmpc.c_rows(cs, np.ascontiguousarray(states[:6000]), 3)
 
 
 def campaign_rows():
@@ -82,7 +93,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true", help="skip the whole `flexarm robustness --controller all`")
     args = parser.parse_args(argv)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at the start")
-    rows = newton_rows() + bench_mpc.mpc_rows() + campaign_rows()
+    rows = newton_rows() + nmpc_rows() + bench_mpc.mpc_rows() + campaign_rows()
     if not args.quick:
         rows += robustness_all_row()
     rows += cli_rows()

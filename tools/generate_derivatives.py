@@ -69,9 +69,10 @@ INV, R1, R2, Q1, Q2 = sp.symbols("inv r1 r2 qdd1 qdd2", real=True)
 
 def structured_jacobian(M, C, F, G, det, tau):
     """d[θ̈1, θ̈2]/d[x1..x4, u] as M θ̈ = r(x, u) differentiates: dθ̈/dz = M⁻¹ (∂r/∂z − (∂M/∂z) θ̈), in
-    terms of inv = 1/det M, r and θ̈ = (qdd1, qdd2) computed first (``emit_staged``). The same numbers as
-    differentiating θ̈'s closed form, in fewer operations (one division, no 1/det²): a P1 backward
-    pass took ~13 % less time. Returns (the definitions of inv, qdd1, qdd2 in order, the 10 entries)."""
+    terms of inv = 1/det M, r = (r1, r2) and θ̈ = (qdd1, qdd2) computed first (``emit_staged``). The numbers
+    of differentiating θ̈'s closed form to round-off (1e-14 relative), in fewer operations (one division,
+    no 1/det²): a P1 backward pass took ~13 % less time. Returns (the definitions of inv, r1, r2, qdd1,
+    qdd2 in order, the 10 entries)."""
     adj = sp.Matrix([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]])
     r = sp.Matrix(tau) - C - F - G
     qdd = INV * (adj * sp.Matrix([R1, R2]))
@@ -217,8 +218,9 @@ def main():
             emit_staged("accel_jac_smooth", "accel_jac without Coulomb friction (cf1 = cf2 = 0: no arctans), "
                         "in the structured form of structured_jacobian.", z,
                         *structured_jacobian(M, C, F.subs({cf1: 0, cf2: 0}), G, det, (act1 * U, act2 * U))),
-            emit("accel_and_jac_smooth", "accel and accel_jac_smooth at once (12 values), their common terms (the "
-                 "sines and cosines) computed once: an RK4 stage's linearization needs both.", z,
+            emit("accel_and_jac_smooth", "accel and its Jacobian at once (12 values; the Jacobian in the closed "
+                 "form, accel_jac_smooth's to round-off), their common terms (the sines and cosines) computed once: "
+                 "an RK4 stage's linearization needs both.", z,
                  qdd_step + jac_smooth, True),
             emit("accel_hess", "Hessians of the accelerations w.r.t. (x, u), 2×5×5 flattened.", z, hess, False),
             emit("accel_torques", "Angular accelerations (θ̈1, θ̈2) with the torques tau1, tau2 on joints 1, 2.",

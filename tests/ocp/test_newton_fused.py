@@ -10,7 +10,8 @@ import pytest
 from flexarm import ArmParams
 from flexarm.ocp.plans import build_problem
 from flexarm.ocp.plans import P1
-from flexarm.ocp.newton import NewtonOptions, _direction, solve_newton
+from flexarm.ocp.cost import TrackingCost
+from flexarm.ocp.newton import NewtonOptions, _direction, solve_newton, trial_cost
 from flexarm.ocp.problem import OCProblem
 from test_newton import short_swing_up
 
@@ -138,3 +139,24 @@ def test_one_fused_direction_equals_the_passes(p1):
         for name in ("K", "sigma", "P", "p", "dus"):
             x, y = getattr(a, name), getattr(b, name)[: len(getattr(a, name))]
             assert np.abs(x - y).max() <= 1e-12 * np.abs(y).max(), name
+
+
+def test_time_varying_weights_are_read_at_each_stage(p1):
+    """Per-stage Q (with R constant, then per-stage too): the fused walks read stage t's weights where the
+    constant ones are read once, and give the passes' direction, slope, Σ‖Δu‖² and trial cost."""
+    first = solve_newton(p1, dataclasses.replace(PLAIN, max_iter=1, keep_iterates=True)).history[0]
+    xs, us = first.xs, first.us[:-1]
+    scale = 1.0 + np.random.default_rng(1).random(p1.T - 1)
+    Qs = p1.cost.Q[None] * scale[:, None, None]
+    for R in (p1.cost.R, p1.cost.R[None] * scale[::-1, None, None]):
+        problem = dataclasses.replace(p1, cost=TrackingCost(Qs, R, p1.cost.Q_T))
+        a, sa, da = _direction(problem, xs, us, False)
+        b, sb, db = _direction(by_passes(problem), xs, us, False)
+        assert sa == pytest.approx(sb, rel=1e-12) and da == pytest.approx(db, rel=1e-12)
+        for name in ("K", "sigma", "dus"):
+            x, y = getattr(a, name), getattr(b, name)
+            assert np.abs(x - y).max() <= 1e-12 * np.abs(y).max(), name
+        tries = [np.empty_like(xs), np.empty_like(us)], [np.empty_like(xs), np.empty_like(us)]
+        ja = trial_cost(problem, xs, us, a, 0.5, *tries[0])
+        jb = trial_cost(by_passes(problem), xs, us, a, 0.5, *tries[1])
+        assert ja == pytest.approx(jb, rel=1e-12) and ja != pytest.approx(trial_cost(p1, xs, us, a, 0.5, *tries[1]))

@@ -41,8 +41,8 @@ def step_scalar(x1, x2, x3, x4, u, p, dt, method, w=None):
 def step_by(x1, x2, x3, x4, u, p, dt, rk4, w=None):
     """``step_scalar`` with the integrator chosen at compile time: ``rk4`` None is forward Euler, True RK4.
 
-    A loop over steps that takes its ``rk4`` from its caller (``integrator_marker``) is compiled for one
-    integrator, with no call of the other in it: the P1 rollout took 14 % less time than with the integrator's
+    A loop over steps that takes its ``rk4`` from its caller (as ``trajectories.rollout`` passes None or True
+    down for the model's method) is compiled for one integrator, with no call of the other in it: the P1 rollout took 14 % less time than with the integrator's
     code chosen per step. Numba-inlined with the Euler step written here, so that an Euler loop holds the step in
     registers (1.4x its C before, 1.2-1.3x after); RK4's four accels stay one call.
     """

@@ -187,10 +187,10 @@ def _newton_backward(xs, us, xs_ref, us_ref, Qs, Rs, QT, vmax, rho, mu, u_max, p
         # Linearization at stage t.
         if method == EULER:
             if coulomb is None:
-                j = accel_jac_smooth(x1, x2, x3, x4, u, p)
+                jz = accel_jac_smooth(x1, x2, x3, x4, u, p)
             else:
-                j = accel_jac(x1, x2, x3, x4, u, p)
-            a, b = euler_jac(j, dt)
+                jz = accel_jac(x1, x2, x3, x4, u, p)
+            a, b = euler_jac(jz, dt)
             (_, _, a02, _), (_, _, _, a13), (a20, a21, a22, a23), (a30, a31, a32, a33) = a
             _, _, b2, b3 = b
             a00 = a01 = a03 = a10 = a11 = a12 = b0 = b1 = 0.0  # unused: rows 0, 1 are folded below
@@ -368,7 +368,7 @@ def newton_forward(jac, dt, method, K, sig, q, r, qT, dxs, dus):
         descent += du * du
         slope = slope + q[t, 0] * d0 + q[t, 1] * d1 + q[t, 2] * d2 + q[t, 3] * d3 + r[t, 0] * du
         J = jac[t]
-        if method == EULER:  # rows 0, 1 folded: 1·d0 + 0·d1 + dt·d2 + 0·d3 + 0·du is d0 + dt·d2, to the bit
+        if method == EULER:  # rows 0, 1 folded: 1·d0 + 0·d1 + dt·d2 + 0·d3 + 0·du is d0 + dt·d2 (finite numbers)
             n0 = d0 + dt * d2
             n1 = d1 + dt * d3
             n2 = J[0] * d0 + J[1] * d1 + J[2] * d2 + J[3] * d3 + J[4] * du

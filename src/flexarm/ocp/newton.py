@@ -162,16 +162,16 @@ def _direction(problem: OCProblem, xs, us, exact: bool, work: _Workspace | None 
     On a :class:`~flexarm.model.discretize.DiscreteModel` (which has ``kernel_params``) the direction
     takes two compiled walks down the trajectory: the backward one linearizes each stage, takes its cost
     gradients and updates the Riccati recursion while the numbers are in registers; the forward one
-    rolls out Δx, Δu and sums the slope. Any other SolverModel (a test double) gets the same arithmetic
-    as separate passes: ``linearize_into``, the cost's gradients, :func:`solve_lq`, the slope.
+    rolls out Δx, Δu and sums the slope and Σ‖Δu_t‖². Any other SolverModel (a test double) gets the same
+    arithmetic as separate passes: ``linearize_into``, the cost's gradients, :func:`solve_lq`, the slope.
     """
     kernel = getattr(problem.model, "kernel_params", None)
     if kernel is None:
         return _direction_by_passes(problem, xs, us, exact, work, damping)
     p, dt, method = kernel
     work = work if work is not None else _Workspace(problem.T, exact, method)
-    if work.lq.P.shape[0] != 1:
-        raise ValueError("the fused direction takes a _Workspace made with the model's method")
+    if work.lq.P.shape[0] != 1 or work.jac.shape != (problem.T - 1, jacobian_width(method)):
+        raise ValueError("the fused direction takes a _Workspace made for this horizon with the model's method")
     u = us[: problem.T - 1]
     ref, lq = problem.reference, work.lq
     Qs, Rs = problem.weights
@@ -196,6 +196,8 @@ def _direction_by_passes(problem: OCProblem, xs, us, exact: bool, work: _Workspa
     model = problem.model
     u = us[: problem.T - 1]
     N = u.shape[0]
+    if work is not None and not hasattr(work, "As"):
+        raise ValueError("the direction by passes takes a _Workspace made with method None")
     As, Bs = (np.empty((N, 4, 4)), np.empty((N, 4, 1))) if work is None else (work.As, work.Bs)
     model.linearize_into(xs, u, As, Bs)
     q, r, q_T = problem.gradients(xs, u)
@@ -272,9 +274,10 @@ def feasible_guess(problem: OCProblem, xs_guess, us_guess, mode: str) -> tuple[n
     else:  # the inputs clipped and rolled out: the closed-loop update with no gains, without its zero arrays
         us_new = np.clip(us_guess, -problem.bound, problem.bound)
         xs_new = model.rollout(problem.x0, us_new)
-        bad = -1  # a state that is not finite makes every later one so (sin(±inf) is nan): the last row tells
-        if not np.isfinite(xs_new[-1]).all():
-            bad = int(np.argmin(np.isfinite(xs_new).all(axis=1)))
+        # A DiscreteModel's step x⁺ = x + dt (…) keeps a state that is not finite so: its last row tells. Any
+        # other model (one might saturate its state) has every row looked at.
+        rows = xs_new[-1:] if getattr(model, "kernel_params", None) is not None else xs_new
+        bad = -1 if np.isfinite(rows).all() else int(np.argmin(np.isfinite(xs_new).all(axis=1)))
         if bad >= 0:  # as the closed-loop update leaves a blow-up
             xs_new[bad + 1:], us_new[bad:] = np.nan, np.nan
     return xs_new, us_new, bad

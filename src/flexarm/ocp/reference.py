@@ -79,7 +79,7 @@ def blend(start, end, n_before: int, n_transition: int, n_after: int, shape: str
     _check_counts(n_before=n_before, n_transition=n_transition, n_after=n_after)
     if shape not in SHAPES:
         raise ValueError(f"unknown transition shape {shape!r}; expected one of {sorted(SHAPES)}")
-    start, end = np.atleast_1d(np.asarray(start, float)), np.atleast_1d(np.asarray(end, float))
+    start, end = np.broadcast_arrays(np.atleast_1d(np.asarray(start, float)), np.atleast_1d(np.asarray(end, float)))
     s = SHAPES[shape](np.linspace(0.0, 1.0, n_transition))
     weights = np.concatenate([np.zeros(n_before), s, np.ones(n_after)])
     out = np.empty((weights.shape[0], start.shape[0]))

@@ -125,7 +125,7 @@ def accel_jac_smooth(x1, x2, x3, x4, u, p):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def accel_and_jac_smooth(x1, x2, x3, x4, u, p):
-    """accel and accel_jac_smooth at once (12 values), their common terms (the sines and cosines) computed once: an RK4 stage's linearization needs both."""
+    """accel and its Jacobian at once (12 values; the Jacobian in the closed form, accel_jac_smooth's to round-off), their common terms (the sines and cosines) computed once: an RK4 stage's linearization needs both."""
     a, b, c, d, e, f1, f2, h, act1, act2 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[10], p[11]
     w0 = b**2
     w1 = cos(x2)
