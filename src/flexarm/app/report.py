@@ -414,7 +414,7 @@ GALLERY = {"champion": BOARDS, "tvlqr-robust": BOARDS, "tvlqr-rate": BOARDS,
            "tvlqr-nmpc": ("performance-v2", "global")}
 """The board controllers the report shows beside the baseline, the champion first, and their boards: the champion
 and the specialists of each board (tvlqr-margin and tvlqr-smooth, which the champion outscores on every board, are
-left to ``flexarm benchmark``, as are robustness v2 of the NMPCs and of tvlqr-nmpc, 16–131 s each)."""
+left to ``flexarm benchmark``, as are robustness v2 of the NMPCs and of tvlqr-nmpc, 16–100 s each)."""
 
 
 GLOBAL_GIF = ("nmpc-global", 20.0)
@@ -768,7 +768,7 @@ class _Page:
         first, *rest = self.gallery  # the champion, then the baseline and the specialists
         shown = {first: self.gallery[first], "tvlqr-baseline": self.boards, **{n: self.gallery[n] for n in rest}}
         for name, by_board in shown.items():
-            cells = [by_board[b]["score"] if b in by_board else "not run here (16–131 s; see the README)"
+            cells = [by_board[b]["score"] if b in by_board else "not run here (16–100 s; see the README)"
                      for b in boards]
             p99 = max((r["step_time_us"]["p99"] or 0.0) for r in by_board.values())
             rows.append([f"flexarm {name}", *cells, p99])
