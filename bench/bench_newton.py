@@ -299,7 +299,7 @@ def compile_times():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--c-only", action="store_true", help="only the comparison with the C reference")
-    parser.add_argument("--repeats", type=int, default=200, help="timed pairs per pass (default 200)")
+    parser.add_argument("--repeats", type=creference.positive, default=200, help="timed pairs per pass (default 200)")
     args = parser.parse_args(argv)
     print(f"P1 (T = {P1.T}): flexarm beside the C reference, medians of interleaved repetitions")
     for line in c_reference_rows(args.repeats).lines():

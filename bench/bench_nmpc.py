@@ -166,6 +166,12 @@ def c_rows(cs, states, runs) -> list[tuple]:
     return out
 
 
+def global_states(cs) -> np.ndarray:
+    """The states of a global-board run (seed 333) of the first of ``cs``: what the benches replay."""
+    pr = PLANTS[PRESET]
+    return run_global(GlobalPolicy(), next(iter(cs.values())), pr.params, pr.dt, pr.integrator)["xs"]
+
+
 def row(times) -> str:
     us = np.asarray(times) * 1e6
     return (f"median {np.median(us):7.1f} µs  p99 {np.percentile(us, 99):7.1f} µs  max {us.max():8.1f} µs  "
@@ -174,12 +180,12 @@ def row(times) -> str:
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--runs", type=int, default=3, help="rounds of each comparison, every side timed in turn (default 3)")
-    ap.add_argument("--calls", type=int, default=6000, help="states of the run replayed against C (default 6000)")
+    ap.add_argument("--runs", type=creference.positive, default=3, help="rounds of each comparison, every side timed in turn (default 3)")
+    ap.add_argument("--calls", type=creference.positive, default=6000, help="states of the run replayed against C (default 6000)")
     args = ap.parse_args()
     pr = PLANTS[PRESET]
     cs = controllers()
-    states = run_global(GlobalPolicy(), next(iter(cs.values())), pr.params, pr.dt, pr.integrator)["xs"]
+    states = global_states(cs)
     print(f"load {os.getloadavg()[0]:.2f}; {len(states) - 1} calls a global-board run")
     c_rows(cs, np.ascontiguousarray(states[: args.calls]), args.runs)
     print("per call through make_controller(...)(t, x), the whole run's states:")

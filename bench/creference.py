@@ -7,6 +7,7 @@ checks that the two compute the same numbers.
 """
 from __future__ import annotations
 
+import argparse
 import ctypes
 import os
 import shutil
@@ -54,3 +55,14 @@ def in_turn(fns, repeats: int) -> list[float]:
             f()
             ts.append(time.perf_counter() - t)
     return [statistics.median(ts) for ts in times]
+
+
+def positive(text: str) -> int:
+    """An argparse type: a whole number of at least 1 (a count of rounds or calls)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
+    return n

@@ -23,9 +23,7 @@ import bench_nmpc  # noqa: E402
 import numpy as np  # noqa: E402
 
 from flexarm.app.pipeline import campaign_controllers  # noqa: E402
-from flexarm.benchmark.global_policy import GlobalPolicy, run_global  # noqa: E402
 from flexarm.ocp.plans import P2, solve_plan  # noqa: E402
-from flexarm.presets import PLANTS  # noqa: E402
 from flexarm.robustness.campaign import RobustnessConfig, run_campaign  # noqa: E402
 
 
@@ -40,10 +38,8 @@ def newton_rows():
 def nmpc_rows():
     """bench_nmpc.py's rows against its C: the NMPC's call at its shipped grid and at 300 stages, and the RK4
     linearization, replaying the first 6000 states of a global-board run."""
-    pr = PLANTS[bench_nmpc.PRESET]
     cs = bench_nmpc.controllers()
-    states = run_global(GlobalPolicy(), next(iter(cs.values())), pr.params, pr.dt, pr.integrator)["xs"]
-    return bench_nmpc.c_rows(cs, np.ascontiguousarray(states[:6000]), 3)
+    return bench_nmpc.c_rows(cs, np.ascontiguousarray(bench_nmpc.global_states(cs)[:6000]), 3)
 
 
 def campaign_rows():
