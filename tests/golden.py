@@ -181,18 +181,19 @@ BOARD_ROWS = {
     }),
     ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7155000000003227, {'uptime': 42.93000000001936, 'n_swingups': 16}),
     ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    # the champion (issue 23), 2026-12-21
+    # the champion (issue 23); its pendubot's delay identified online since 2026-12-21 (before: performance v2
+    # 0.6986191353476582, the global board 0.8207666666670635, robustness v2 the same score; git log -p has them)
     ('robustness-v2', 'champion', 'dp-c1.1'): (0.969047619047619, {'model': 0.8142857142857143, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('performance-v2', 'champion', 'dp-c1.1'): (0.6986191353476582, {
-        'swingup_time': 1.278,
-        'energy': 7.693305532947667,
-        'max_tau': 2.918655641692946,
-        'integ_tau': 1.4973188023189516,
-        'tau_cost': 2.6775083062977245,
-        'tau_smoothness': 0.00542291144783531,
-        'velocity_cost': 48.02956522422948,
+    ('performance-v2', 'champion', 'dp-c1.1'): (0.7003630293777015, {
+        'swingup_time': 1.264,
+        'energy': 7.687936209029672,
+        'max_tau': 2.9528332083359516,
+        'integ_tau': 1.4772590008839148,
+        'tau_cost': 2.6715027815031167,
+        'tau_smoothness': 0.005206002990977541,
+        'velocity_cost': 48.184269581442294,
     }),
-    ('global', 'champion', 'dp-c1.1'): (0.8207666666670635, {'uptime': 49.24600000002381, 'n_swingups': 16}),
+    ('global', 'champion', 'dp-c1.1'): (0.821600000000397, {'uptime': 49.296000000023824, 'n_swingups': 16}),
     ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213029325173251, {
         'swingup_time': 1.498,
         'energy': 12.144007805838411,

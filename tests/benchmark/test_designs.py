@@ -132,7 +132,7 @@ def test_the_champion_is_one_design_per_arm_chosen_by_the_preset():
     c = make_controller("champion", "dp-c1.1")
     law = c.law()
     assert c.name == "champion" and isinstance(law, HandOverLaw) and np.isfinite(law.nmpc.recovery.threshold)
-    assert c.tvlqr.estimator is not None and c.tvlqr.pred == CHAMPION.pendubot.tvlqr.pred > 0  # delay compensated
+    assert c.tvlqr.estimator.max_delay == CHAMPION.pendubot.tvlqr.max_delay > 0  # its delay identified
     acro = make_controller("champion", "dp-acrobot-c1.1")
     assert acro.threshold == CHAMPION.acrobot.threshold != c.threshold
 
@@ -179,7 +179,7 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
                                                    nmpc="nmpc-recover", threshold=0.6)
         else:
             assert again == dataclasses.replace(base, Q_top=base.Q_top or base.Q_track, R_top=top)
-    shipped = {"alpha": 0.3029, "pred": 7, "R_track": 85.33, "R_top": 173.2}  # the champion is in its space
+    shipped = {"alpha": 0.2181, "identify_delay": True, "R_track": 150.7, "R_top": 197.0}  # the champion is in its space
     assert tuning.propose(optuna.trial.FixedTrial(shipped), designs.DESIGNS["tvlqr-rate"], "champion",
                           name="champion") == designs.CHAMPION.pendubot
     assert tuning.objective_value({"robustness": 0.96, "performance": 0.705}, "targets") == pytest.approx(0.2)
@@ -228,3 +228,13 @@ def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
     best, history = tuning.search(6, "targets", space="champion", finalists=6)
     at_target = [h for h in history if h["final_robustness"] >= 0.95]
     assert at_target and best.tvlqr.alpha == max(at_target, key=lambda h: h["performance"])["alpha"]
+
+    def trades(design, preset, boards):  # at the targets, robustness grows with alpha faster than performance falls
+        alpha = design.tvlqr.alpha
+        if boards and boards[0].n_var == 21:
+            return {"performance": 0.70 + 1e-6 * (1 - alpha), "robustness": 0.95 + 0.02 * alpha}
+        return {"performance": 0.70 + 1e-6 * (1 - alpha), "robustness": 0.96}
+
+    monkeypatch.setattr(tuning, "evaluate", trades)
+    best, history = tuning.search(6, "targets", space="champion", finalists=6)
+    assert best.tvlqr.alpha == max(h["alpha"] for h in history)  # the most margin, not the sixth digit

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from flexarm.presets import PLANTS
-from flexarm._kernels.estimator import estimate
+from flexarm._kernels.estimator import estimate, estimator_work
+from flexarm.control.law import Estimator
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize
 
@@ -22,10 +23,11 @@ def run():
     return xs, cmd
 
 
-def track(xs, cmd, alpha, pred, measured):
-    xhat, z, out = np.zeros(4), np.zeros(4), []
+def track(xs, cmd, alpha, pred, measured, max_delay=0):
+    est = Estimator(P, alpha, pred, max_delay)
+    ws, z, out = estimator_work(max_delay), np.zeros(4), []
     for t in range(len(cmd)):
-        estimate(measured[t], t, cmd, xhat, P, PENDUBOT.dt, 1, alpha, pred, z)
+        estimate(measured[t], t, cmd, ws, est.args, PENDUBOT.dt, 1, z)
         out.append(z.copy())
     return np.array(out)
 
@@ -61,3 +63,27 @@ def test_the_filter_reduces_velocity_noise(run):
     err_est = np.std(z[50:, 2:] - xs[50:-1, 2:])
     assert err_est < 0.4 * err_meas
     assert np.array_equal(z[:, :2], noisy[:, :2])  # the angles are taken as measured
+
+
+@pytest.mark.parametrize("d", [0, 3, 9])
+def test_an_unknown_delay_is_identified_and_compensated(run, d):
+    xs, cmd = run
+    delayed = np.array([xs[max(t - d, 0)] for t in range(len(cmd))])
+    z = track(xs, cmd, 1.0, 0, delayed, max_delay=12)
+    # once the commands have told the candidates apart (within 30 samples here), the estimate is the state
+    assert np.allclose(z[30:], xs[30:-1], atol=1e-10)
+
+
+def test_velocity_noise_does_not_move_the_identified_delay(run):
+    """Only the angles are read: with noisy velocities and no delay, the estimate is the fixed-delay-0 one."""
+    xs, cmd = run
+    noisy = xs[:-1].copy()
+    noisy[:, 2:] += np.random.default_rng(2).normal(0, 0.5, (len(cmd), 2))
+    assert np.array_equal(track(xs, cmd, 0.3, 0, noisy, max_delay=12), track(xs, cmd, 0.3, 0, noisy))
+
+
+def test_an_estimator_refuses_a_fixed_and_an_identified_delay_together():
+    with pytest.raises(ValueError, match="not both"):
+        Estimator(P, 1.0, 3, 10)
+    with pytest.raises(ValueError, match="max_delay"):
+        Estimator(P, 1.0, 0, -1)

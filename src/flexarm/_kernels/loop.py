@@ -5,7 +5,7 @@ constrained MPC's law, of the NMPC's or of a hand-over from a gain law to the NM
 import numpy as np
 from numba import njit, prange
 
-from flexarm._kernels.estimator import estimate
+from flexarm._kernels.estimator import estimate, estimator_work
 from flexarm._kernels.goal import first_within, wrap
 from flexarm._kernels.mpc import qp_mpc_step, qp_work
 from flexarm._kernels.nmpc import nmpc_work, window_from_plan
@@ -34,10 +34,11 @@ def apply_command(v, limit, t, xs, us, cmd, u_ref_t, delay, torque_limit, lag, s
 
 
 @njit(cache=True)
-def gain_command(y, t, cmd, xhat, z, xs_ref, us_ref, K, p_nom, dt, method, alpha, pred):
+def gain_command(y, t, cmd, ews, z, xs_ref, us_ref, K, est, dt, method):
     """A gain law's command at sample t, before its clip: ū_t + K_t (x̂_t − x̄_t), x̂ the estimate of y
-    (:func:`flexarm._kernels.estimator.estimate`, into z) from the commands so far (cmd)."""
-    estimate(y, t, cmd, xhat, p_nom, dt, method, alpha, pred, z)
+    (:func:`flexarm._kernels.estimator.estimate` with settings est and state ews, into z) from the commands
+    so far (cmd)."""
+    estimate(y, t, cmd, ews, est, dt, method, z)
     v = us_ref[t, 0]
     for j in range(4):
         v += K[t, 0, j] * (z[j] - xs_ref[t, j])
@@ -55,20 +56,20 @@ def record_run(r, xs, bad, goal, eps, final, diverged_at, reached):
 
 
 @njit(cache=True)
-def run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+def run_gains(xs_ref, us_ref, K, cmd_limit, est, x0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
                delay, mdelay, pushes, seed, dt, method, substeps, max_speed, xs, us):
     """One closed-loop run of u = clip(ū + K (x̂ − x̄), ±cmd_limit), x̂ the estimate of
-    :func:`flexarm.control.estimator.estimate` (the measurement y itself when alpha = 1, pred = 0) on the
-    nominal parameters p_nom; fills xs (T, 4), us (T-1, 1). Returns the first diverged sample or -1."""
+    :func:`flexarm._kernels.estimator.estimate` with the settings est (the measurement y itself at the
+    neutral ones); fills xs (T, 4), us (T-1, 1). Returns the first diverged sample or -1."""
     N = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
     cmd = np.empty(N)
-    y, xhat, z = np.empty(4), np.empty(4), np.empty(4)
+    y, z, ews = np.empty(4), np.empty(4), estimator_work(est[3])
     tau_prev = np.zeros(1)
     xs[0] = x0
     for t in range(N):
         measure(xs, t, mdelay, sig_meas, rng, y)
-        v = gain_command(y, t, cmd, xhat, z, xs_ref, us_ref, K, p_nom, dt, method, alpha, pred)
+        v = gain_command(y, t, cmd, ews, z, xs_ref, us_ref, K, est, dt, method)
         bad = apply_command(v, cmd_limit, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes, sig_proc, p,
                      dt, method, substeps, max_speed, rng, tau_prev)
         if bad >= 0:
@@ -77,7 +78,7 @@ def run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, x0, p, sig_meas,
 
 
 @njit(cache=True, parallel=True)
-def batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
+def batch_gains(xs_ref, us_ref, K, cmd_limit, est, X0, p, sig_meas, sig_proc, sig_tau, lag, torque_limit,
               delay, mdelay, pushes, seed, dt, method, substeps, max_speed, goal, eps, final, diverged_at, reached):
     """R closed-loop runs of one gain schedule, threads sharing the runs. Writes each run's final state
     (R, 4), first diverged sample (R,) and whether a sample after t = 0 was within eps of goal (the
@@ -87,8 +88,8 @@ def batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_mea
     ----------
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
     cmd_limit : the controller's own bound on its command [N m] (inf: none)
-    p_nom, alpha, pred : the law's estimator (its ``args``): nominal parameters, velocity filter gain,
-        assumed measurement delay [samples]
+    est : the law's estimator's settings (its ``args``: nominal parameters, velocity filter gain, delay
+        compensated, largest delay identified, the identification's discount)
     X0 : (R, 4) start of each run
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
         :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)
@@ -100,7 +101,7 @@ def batch_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0, p, sig_mea
     for r in prange(R):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = run_gains(xs_ref, us_ref, K, cmd_limit, p_nom, alpha, pred, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
+        bad = run_gains(xs_ref, us_ref, K, cmd_limit, est, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                          delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)
         record_run(r, xs, bad, goal, eps, final, diverged_at, reached)
 
@@ -195,7 +196,7 @@ def batch_nmpc(plan_xs, plan_us, plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_
 
 
 @njit(cache=True)
-def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us, plan_K,
+def run_handover(xs_ref, us_plan, K, cmd_limit, est, threshold, limit_all, plan_xs, plan_us, plan_K,
                  K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower, iterations, recovery,
                  us_ref, x0, p,
                  sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
@@ -208,7 +209,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
     T = us.shape[0]
     rng = np.array([seed], dtype=np.uint64)
     cmd = np.empty(T)
-    y, xhat, z = np.empty(4), np.empty(4), np.empty(4)
+    y, z, ews = np.empty(4), np.empty(4), estimator_work(est[3])
     tau_prev = np.zeros(1)
     xw, uw, Kw = np.empty((horizon + 1, 4)), np.empty((horizon, 1)), np.empty((horizon, 1, 4))
     first = np.zeros(1, np.bool_)
@@ -226,7 +227,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
             v = recovery_control(y, t, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT, p_nom, dt_nom,
                                  method_nom, u_max, steps, first_lower, iterations, xw, uw, Kw, w, recovery, rw)
         else:
-            v = gain_command(y, t, cmd, xhat, z, xs_ref, us_plan, K, p_est, dt_nom, method_nom, alpha, pred)
+            v = gain_command(y, t, cmd, ews, z, xs_ref, us_plan, K, est, dt_nom, method_nom)
             v = min(max(v, -cmd_limit), cmd_limit)
         bad = apply_command(v, limit_all, t, xs, us, cmd, us_ref[t, 0], delay, torque_limit, lag, sig_tau, pushes,
                             sig_proc, p, dt, method, substeps, max_speed, rng, tau_prev)
@@ -236,7 +237,7 @@ def run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, l
 
 
 @njit(cache=True, parallel=True)
-def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
+def batch_handover(xs_ref, us_plan, K, cmd_limit, est, threshold, limit_all, plan_xs, plan_us,
                    plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright, first_lower,
                    iterations, recovery, us_ref, X0, p,
                    sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed, dt, method, substeps, max_speed,
@@ -247,7 +248,7 @@ def batch_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold,
     for r in prange(R_):
         xs = np.empty((T, 4))
         us = np.empty((T - 1, 1))
-        bad = run_handover(xs_ref, us_plan, K, cmd_limit, p_est, alpha, pred, threshold, limit_all, plan_xs, plan_us,
+        bad = run_handover(xs_ref, us_plan, K, cmd_limit, est, threshold, limit_all, plan_xs, plan_us,
                            plan_K, K_top, m, horizon, Q, R, QT, p_nom, dt_nom, method_nom, u_max, limit, steps, upright,
                            first_lower, iterations, recovery, us_ref, X0[r], p[r], sig_meas[r], sig_proc[r], sig_tau[r], lag[r], torque_limit[r],
                            delay[r], mdelay[r], pushes[r], seed[r], dt, method, substeps, max_speed, xs, us)

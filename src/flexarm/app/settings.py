@@ -249,12 +249,12 @@ class Tune(_Settings):
                                "0.70) / 0.01 and (robustness - 0.95) / 0.05)", "robustness")
     space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
                        "tvlqr-margin), rate (those, the plan's torque-rate weight, its final weight's scale, its "
-                       "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator "
-                       "and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover; robustness on "
+                       "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator, "
+                       "its delay fixed or identified, and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover; robustness on "
                        "seeds 3 and 4)", "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
     finalists: int = arg("score the best N trials again on robustness v2's full grid (seed 3) and keep the best of "
-                         "them (targets: the best performance of those at robustness >= 0.95 there); 0: the "
+                         "them (targets: of those at robustness >= 0.95 there, the one most above both targets); 0: the "
                          "search's best as it is", 0, low=0)
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)

@@ -35,8 +35,12 @@ BASES = {"margin": "tvlqr-margin", "rate": "tvlqr-rate", "champion": "tvlqr-rate
 TUNING_SEEDS = {"margin": (1,), "rate": (1,), "champion": (3, 4)}
 """The seeds of the reduced grid a space's search scores robustness v2 on (the mean): none of the seeds the
 designs are reported on (0 and 2; 1-8 and 333 on the global board) but the margin spaces' 1."""
-STARTS = {"champion": ({"alpha": 0.58019, "pred": 10, "R_track": 96.903, "R_top": 60.63},)}
-"""Trials a space's search scores after its base: the champion's, tvlqr-robust's estimator on tvlqr-rate's weights."""
+STARTS = {"champion": ({"alpha": 0.58019, "identify_delay": False, "pred": 10, "R_track": 96.903, "R_top": 60.63},
+                      {"alpha": 0.3029, "identify_delay": True, "R_track": 85.33, "R_top": 173.2})}
+"""Trials a space's search scores after its base: the champion's, tvlqr-robust's estimator on tvlqr-rate's weights,
+and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
+MAX_DELAY = 25
+"""The largest measurement delay [samples] a champion-space design that identifies its delay looks for: 50 ms."""
 HANDOVER = {"nmpc": "nmpc-recover", "threshold": 0.6}
 """The champion space's hand-over: to nmpc-recover once an angle is 0.6 rad off the plan."""
 
@@ -46,11 +50,13 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
     'rate' space also the plan's torque-rate weight, the scale of its final weight and its guess's amplitude,
     its horizon any length between the margin space's three; in the 'champion' space a hand-over
     (:class:`~flexarm.control.designs.HandOverDesign`) whose TV-LQR is the base's plan with the trial's
-    estimator and tracking weights. Named ``name`` (the base's by default)."""
+    estimator (a fixed delay, or one identified up to :data:`MAX_DELAY`) and tracking weights. Named ``name`` (the base's by default)."""
     name = name or base.name
     if space == "champion":
+        identify = trial.suggest_categorical("identify_delay", [False, True])
         tvlqr = dataclasses.replace(base, name=name, alpha=trial.suggest_float("alpha", 0.2, 1.0),
-                                    pred=trial.suggest_int("pred", 0, 12),
+                                    pred=0 if identify else trial.suggest_int("pred", 0, 12),
+                                    max_delay=MAX_DELAY if identify else 0,
                                     R_track=trial.suggest_float("R_track", 30.0, 300.0, log=True),
                                     R_top=trial.suggest_float("R_top", 20.0, 200.0, log=True))
         return designs.HandOverDesign(name=name, tvlqr=tvlqr, **HANDOVER)
@@ -87,7 +93,8 @@ def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
 def base_params(base: designs.MarginDesign, space: str) -> dict:
     """The trial parameters that :func:`propose` turns into ``base`` (a search's trial 0)."""
     if space == "champion":
-        return {"alpha": base.alpha, "pred": base.pred, "R_track": base.R_track,
+        delay = {"identify_delay": True} if base.max_delay > 0 else {"identify_delay": False, "pred": base.pred}
+        return {"alpha": base.alpha, **delay, "R_track": base.R_track,
                 "R_top": base.R_track if base.R_top is None else base.R_top}
     top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
     params = {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
@@ -136,6 +143,13 @@ def _timed_evaluate(job) -> tuple[dict, float]:
 
 TARGETS = {"performance": 0.70, "robustness": 0.95}
 """The champion's targets on performance v2 and robustness v2 (the 'targets' objective's)."""
+
+
+def target_margin(performance: float, robustness: float) -> float:
+    """How far a design is above both targets, summed in the 'targets' objective's units: the finalists' choice
+    once the robustness target is met on the full grid (their performances often differ in the sixth digit only,
+    where the full grid's robustness does not)."""
+    return ((performance - TARGETS["performance"]) / 0.01 + (robustness - TARGETS["robustness"]) / 0.05)
 FINAL_SEED = 3
 """The seed of the full grid a search's finalists are scored on (a design seed: not one the rows are reported on)."""
 
@@ -156,8 +170,8 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     ``finalists`` > 0: the best that many trials by the objective are scored again with robustness v2 on the full
     grid, seed :data:`FINAL_SEED` (their history rows get ``final_robustness`` and ``final_value``), and the best
     of them by the objective with that score is kept, as the margin designs were chosen by hand before; for the
-    'targets' objective, of those that meet the robustness target there the one with the best performance (the
-    champion's choice). The trial kept is marked ``chosen`` in the history."""
+    'targets' objective, of those that meet the robustness target there the one most above both targets
+    (:func:`target_margin`, the champion's choice). The trial kept is marked ``chosen`` in the history."""
     import optuna
 
     if objective not in OBJECTIVES:
@@ -216,8 +230,8 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         final = [h for h in history if "final_value" in h]
         chosen = max(final, key=lambda h: h["final_value"])
         meet = [h for h in final if h["final_robustness"] >= TARGETS["robustness"]]
-        if objective == "targets" and meet:  # the robustness target is met on the full grid: the best performance
-            chosen = max(meet, key=lambda h: h["performance"])
+        if objective == "targets" and meet:  # the robustness target is met on the full grid: the most margin
+            chosen = max(meet, key=lambda h: target_margin(h["performance"], h["final_robustness"]))
     chosen["chosen"] = True
     best = propose(optuna.trial.FixedTrial(params[chosen["trial"]]), base, space, name=name)
     return best, history

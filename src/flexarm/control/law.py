@@ -22,8 +22,9 @@ import numpy as np
 @dataclass(frozen=True)
 class Estimator:
     """The state a law acts on (:func:`flexarm._kernels.estimator.estimate`): the measurement's velocities
-    blended with the nominal model's prediction by ``alpha``, and the measurement carried ``pred`` samples
-    forward. The neutral setting (alpha 1, pred 0) is the measurement itself."""
+    blended with the nominal model's prediction by ``alpha``, and the measurement carried forward by the
+    delay ``pred`` or, with ``max_delay`` > 0, by the delay identified online from the measured angles.
+    The neutral setting (alpha 1, pred 0, max_delay 0) is the measurement itself."""
 
     p_nom: np.ndarray = field(default_factory=lambda: np.zeros(12))
     """The nominal model's parameter vector (12,)."""
@@ -31,11 +32,29 @@ class Estimator:
     """The velocity filter's gain in (0, 1] (1: the measured velocity as it is)."""
     pred: int = 0
     """The measurement delay compensated [samples] (0: none)."""
+    max_delay: int = 0
+    """The largest measurement delay identified online [samples] (0: none; ``pred`` is then the delay)."""
+    memory: float = 50.0
+    """The identification's memory [samples]: a sample's misfit is discounted by exp(−1/memory) a sample."""
+
+    def __post_init__(self):
+        if not 0 < self.alpha <= 1:
+            raise ValueError(f"an estimator's alpha must be in (0, 1], got {self.alpha!r}")
+        for name in ("pred", "max_delay"):
+            v = getattr(self, name)
+            if int(v) != v or v < 0:
+                raise ValueError(f"an estimator's {name} must be an integer >= 0, got {v!r}")
+        if self.pred > 0 and self.max_delay > 0:
+            raise ValueError(f"an estimator compensates a fixed delay (pred = {self.pred}) or identifies one "
+                             f"(max_delay = {self.max_delay}), not both")
+        if not self.memory > 0:
+            raise ValueError(f"an estimator's memory must be > 0 samples, got {self.memory!r}")
 
     @property
     def args(self) -> tuple:
-        """(p_nom, alpha, pred), as the compiled kernels take them."""
-        return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred))
+        """(p_nom, alpha, pred, max_delay, forget): the ``est`` the compiled kernels take."""
+        return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred), int(self.max_delay),
+                math.exp(-1.0 / self.memory))
 
 
 NO_ESTIMATOR = Estimator()

@@ -88,9 +88,9 @@ def simulate(controller, x0, plant: Plant | None = None, tolerance=DEFAULT_TOLER
     if law is not None and law.samples < T:
         raise ValueError(f"{controller.name}'s law covers {law.samples} samples, fewer than the run's {T}")
     if isinstance(law, GainLaw):
-        gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, *law.estimator.args)
+        gain_args = (law.xs_ref[:T], law.us_ref[:T], law.gains[:T - 1], law.limit, law.estimator.args)
         # a two-sample run first: the kernel's loading (or compiling) is no part of the controller's time
-        run_gains(law.xs_ref[:2], law.us_ref[:2], law.gains[:1], law.limit, *law.estimator.args, x0, *args,
+        run_gains(law.xs_ref[:2], law.us_ref[:2], law.gains[:1], law.limit, law.estimator.args, x0, *args,
                    xs[:2].copy(), us[:1].copy())
         t0 = _time.perf_counter()
         bad = run_gains(*gain_args, x0, *args, xs, us)
@@ -118,14 +118,14 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArra
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
               a.dt, a.method, a.substeps, a.max_speed, np.asarray(goal, float), np.asarray(eps, float))
     if isinstance(law, GainLaw):
-        batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, *law.estimator.args, *plants, final, stopped, reached)
+        batch_gains(law.xs_ref, law.us_ref, law.gains, law.limit, law.estimator.args, *plants, final, stopped, reached)
     elif isinstance(law, QPLaw):
         batch_qp(law.xs_ref, law.us_ref, *law.args, *plants, final, stopped, reached)
     elif isinstance(law, NMPCLaw):
         batch_nmpc(*law.args, np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     else:
         g = law.gain
-        batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, *g.estimator.args, float(law.threshold), float(law.limit),
+        batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, g.estimator.args, float(law.threshold), float(law.limit),
                        *law.nmpc.args,
                        np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
     return final, stopped, reached

@@ -32,8 +32,8 @@ CONTROLLERS = {
                     "over its next 20 samples and tracks it (flexarm.control.recovery), then hands the plan's rest to "
                     "nmpc-global's window; compiled into the runner",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
-    "champion": "one design per arm for all three boards: on the pendubot tvlqr-rate's plan tracked with 14 ms of "
-                "delay compensated, handing over to nmpc-recover once an angle is 0.6 rad off the plan; on the "
+    "champion": "one design per arm for all three boards: on the pendubot tvlqr-rate's plan tracked with the "
+                "measurement delay identified online and compensated, handing over to nmpc-recover once an angle is 0.6 rad off the plan; on the "
                 "acrobot tvlqr-acrobot's, handing over 2 rad off it",
 }
 """The board controllers (``flexarm benchmark --list``)."""

@@ -53,6 +53,9 @@ class MarginDesign:
     """The velocity filter's gain of the estimator (1: the measured velocity as it is)."""
     pred: int = 0
     """The measurement delay the estimator compensates [samples] (0: none)."""
+    max_delay: int = 0
+    """The largest measurement delay the estimator identifies online and compensates [samples] (0: none;
+    in place of ``pred``)."""
     rate: float = 0.0
     """The plan's torque-rate weight W: ½ W Σ (u_t − u_{t−1})² added to its cost
     (:func:`flexarm.ocp.rate.refine_rate`; 0: none), for the boards' torque smoothness."""
@@ -96,7 +99,7 @@ DESIGNS = {
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
 
-TRACKING_FIELDS = ("Q_track", "R_track", "Q_top", "R_top", "alpha", "pred")
+TRACKING_FIELDS = ("Q_track", "R_track", "Q_top", "R_top", "alpha", "pred", "max_delay")
 """The fields of a design its plan does not read (its feedback's and estimator's)."""
 
 
@@ -137,5 +140,6 @@ def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
     problem, sol = planned if planned is not None else plan(design, preset)
     return schedule(problem.model, sol.xs, sol.us, design.Q_track, design.R_track, n_steps,
                     PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred,
+                    max_delay=design.max_delay,
                     top=None if design.Q_top is None and design.R_top is None else
                     (design.Q_top or design.Q_track, design.R_track if design.R_top is None else design.R_top))

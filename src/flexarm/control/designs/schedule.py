@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexarm._kernels.estimator import estimate
+from flexarm._kernels.estimator import estimate, estimator_work
 from flexarm.control.law import NO_ESTIMATOR, Estimator, GainLaw
 from flexarm.control.tracker import Tracker
 from flexarm.control.tvlqr import TVLQR
@@ -26,9 +26,9 @@ def goal_reference(n_steps: int) -> tuple[np.ndarray, np.ndarray]:
 @dataclass
 class GainScheduleController(Tracker):
     """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then
-    the goal (ū = 0) with the stationary LQR gain. x̂_t is the measurement itself, or with ``alpha`` < 1 or
-    ``pred`` > 0 the estimate of :mod:`flexarm._kernels.estimator` on the nominal model. Built by
-    :func:`build`."""
+    the goal (ū = 0) with the stationary LQR gain. x̂_t is the measurement itself, or with ``alpha`` < 1,
+    ``pred`` > 0 or ``max_delay`` > 0 the estimate of :mod:`flexarm._kernels.estimator` on the nominal
+    model. Built by :func:`build`."""
 
     model: object
     xs_ref: np.ndarray
@@ -41,19 +41,23 @@ class GainScheduleController(Tracker):
     """The velocity filter's gain (1: none)."""
     pred: int = 0
     """The measurement delay compensated [samples] (0: none)."""
+    max_delay: int = 0
+    """The largest measurement delay identified online [samples] (0: none)."""
 
     def __post_init__(self):
         self.dt, self._method = self.model.dt, self.model.integrator.code
         self.estimator = NO_ESTIMATOR
-        if self.alpha < 1.0 or self.pred > 0:
-            self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred))
+        if self.alpha < 1.0 or self.pred > 0 or self.max_delay > 0:
+            self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred),
+                                       int(self.max_delay))
         self.reset()
 
     def law(self) -> GainLaw:
         return GainLaw(self.xs_ref, self.us_ref, self.gains, self.limit, self.estimator)
 
     def reset(self) -> None:
-        self._cmd, self._xhat, self._z = np.zeros(len(self.gains) + 1), np.zeros(4), np.zeros(4)
+        self._cmd, self._z = np.zeros(len(self.gains) + 1), np.zeros(4)
+        self._ews = estimator_work(self.estimator.max_delay)
 
     def control(self, t: int, y) -> float:
         """The command at sample t (calls come once per sample, in order, after :meth:`reset`)."""
@@ -61,8 +65,7 @@ class GainScheduleController(Tracker):
         if t >= len(self._cmd):  # a run longer than the schedule: the top's LQR goes on, and so does the log
             self._cmd = np.concatenate([self._cmd, np.zeros(max(t + 1, len(self._cmd)))])
         if self.estimator is not NO_ESTIMATOR:
-            p, alpha, pred = self.estimator.args
-            estimate(y, t, self._cmd, self._xhat, p, self.dt, self._method, alpha, pred, self._z)
+            estimate(y, t, self._cmd, self._ews, self.estimator.args, self.dt, self._method, self._z)
             y = self._z
         k = min(t, len(self.gains) - 1)
         u = float(self.us_ref[k, 0] + self.gains[k, 0] @ (y - self.xs_ref[k]))
@@ -73,7 +76,7 @@ class GainScheduleController(Tracker):
 
     def describe(self) -> dict:
         return {"controller": self.name, "solver": self.solver, "command_limit": self.command_limit,
-                "alpha": self.alpha, "pred": self.pred}
+                "alpha": self.alpha, "pred": self.pred, "max_delay": self.max_delay}
 
 
 
@@ -90,10 +93,11 @@ def stationary_lqr(model, goal, Q, R, stages: int = 20000) -> tuple[np.ndarray, 
 
 
 def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str, Q_T=None, alpha: float = 1.0,
-             pred: int = 0, top=None) -> GainScheduleController:
+             pred: int = 0, top=None, max_delay: int = 0) -> GainScheduleController:
     """TV-LQR with weights Q, R (diagonals) along the plan (xs, us), then the stationary LQR at the goal
     for the rest of ``n_steps``. ``Q_T``: the TV-LQR's final weight (None: the stationary LQR's cost-to-go,
-    so that the gains run smoothly into the top's). ``alpha``, ``pred``: the law's estimator (none by default).
+    so that the gains run smoothly into the top's). ``alpha``, ``pred``, ``max_delay``: the law's estimator (none by
+    default).
     ``top``: (Q, R) of the top's LQR (None: the tracking's)."""
 
     Q, R = np.diag(np.asarray(Q, float)), float(R)
@@ -108,4 +112,4 @@ def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str,
     K, xs, us = K[:n_steps], xs[:n_steps + 1], us[:n_steps + 1]
     return GainScheduleController(model=model, xs_ref=np.ascontiguousarray(xs), us_ref=np.ascontiguousarray(us),
                                   gains=np.ascontiguousarray(K), command_limit=command_limit, name=name, alpha=alpha,
-                                  pred=pred)
+                                  pred=pred, max_delay=max_delay)
