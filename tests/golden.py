@@ -181,30 +181,31 @@ BOARD_ROWS = {
     }),
     ('global', 'tvlqr-nmpc', 'dp-c1.1'): (0.7155000000003227, {'uptime': 42.93000000001936, 'n_swingups': 16}),
     ('robustness-v2', 'tvlqr-nmpc', 'dp-c1.1'): (0.9706349206349206, {'model': 0.8714285714285714, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    # the champion (issue 23); its pendubot's delay identified online since 2026-12-21 (before: performance v2
-    # 0.6986191353476582, the global board 0.8207666666670635, robustness v2 the same score; git log -p has them)
-    ('robustness-v2', 'champion', 'dp-c1.1'): (0.969047619047619, {'model': 0.8142857142857143, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('performance-v2', 'champion', 'dp-c1.1'): (0.7003630293777015, {
+    # the champion (issue 23); its delay identified online since 2026-12-21 (before, pendubot: robustness v2
+    # 0.969047619047619, performance v2 0.6986191353476582, global 0.8207666666670635; acrobot: 0.789047619047619,
+    # 0.5213029325173251, 0.17563333333343406; git log -p tests/golden.py has their criteria)
+    ('robustness-v2', 'champion', 'dp-c1.1'): (0.9634920634920635, {'model': 0.8285714285714286, 'velocity_noise': 0.9523809523809523, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('performance-v2', 'champion', 'dp-c1.1'): (0.7003629633169962, {
         'swingup_time': 1.264,
-        'energy': 7.687936209029672,
+        'energy': 7.6879362086845076,
         'max_tau': 2.9528332083359516,
-        'integ_tau': 1.4772590008839148,
-        'tau_cost': 2.6715027815031167,
-        'tau_smoothness': 0.005206002990977541,
-        'velocity_cost': 48.184269581442294,
+        'integ_tau': 1.4772637569035558,
+        'tau_cost': 2.671502789992297,
+        'tau_smoothness': 0.005206013755265246,
+        'velocity_cost': 48.18426956856024,
     }),
-    ('global', 'champion', 'dp-c1.1'): (0.821600000000397, {'uptime': 49.296000000023824, 'n_swingups': 16}),
-    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5213029325173251, {
-        'swingup_time': 1.498,
-        'energy': 12.144007805838411,
-        'max_tau': 2.74357896199056,
-        'integ_tau': 1.3738900611377247,
-        'tau_cost': 2.008226740539284,
-        'tau_smoothness': 0.01448750083904894,
-        'velocity_cost': 169.13504121792505,
+    ('global', 'champion', 'dp-c1.1'): (0.8217333333337303, {'uptime': 49.30400000002382, 'n_swingups': 16}),
+    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.5597369416429544, {
+        'swingup_time': 1.484,
+        'energy': 12.217933258751403,
+        'max_tau': 2.7819857226124367,
+        'integ_tau': 1.3578679882330462,
+        'tau_cost': 2.0492337029834986,
+        'tau_smoothness': 0.007141959676062957,
+        'velocity_cost': 172.79654666934113,
     }),
-    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.789047619047619, {'model': 0.719047619047619, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 0.8095238095238095, 'perturbations': 0.92}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.17563333333343406, {'uptime': 10.538000000006043, 'n_swingups': 34}),
+    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.8365079365079365, {'model': 0.7333333333333333, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.16320000000007961, {'uptime': 9.792000000004776, 'n_swingups': 33}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

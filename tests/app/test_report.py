@@ -351,7 +351,7 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
     gallery = page[page.index("Controller gallery"):]
     assert list(g)[0] == "champion" and gallery.index("flexarm champion") < gallery.index("flexarm tvlqr-baseline")
     champion = {b: g["champion"][b]["score"] for b in ("robustness-v2", "performance-v2", "global")}
-    assert champion == pytest.approx({"robustness-v2": 0.969, "performance-v2": 0.7004, "global": 0.8216}, abs=5e-4)
+    assert champion == pytest.approx({"robustness-v2": 0.9635, "performance-v2": 0.7004, "global": 0.8217}, abs=5e-4)
     assert g["tvlqr-robust"]["robustness-v2"]["score"] > 0.913  # AR-EAPO, the published best
     assert g["tvlqr-robust"]["performance-v2"]["score"] > 0.526  # DP's TV-LQR
     assert g["tvlqr-rate"]["performance-v2"]["score"] >= 0.70  # above History SAC's 0.682, the published best

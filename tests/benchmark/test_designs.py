@@ -179,7 +179,7 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
                                                    nmpc="nmpc-recover", threshold=0.6)
         else:
             assert again == dataclasses.replace(base, Q_top=base.Q_top or base.Q_track, R_top=top)
-    shipped = {"alpha": 0.2181, "identify_delay": True, "R_track": 150.7, "R_top": 197.0}  # the champion is in its space
+    shipped = {"alpha": 0.8411, "identify_delay": True, "R_track": 234.9, "R_top": 195.7}  # the champion is in its space
     assert tuning.propose(optuna.trial.FixedTrial(shipped), designs.DESIGNS["tvlqr-rate"], "champion",
                           name="champion") == designs.CHAMPION.pendubot
     assert tuning.objective_value({"robustness": 0.96, "performance": 0.705}, "targets") == pytest.approx(0.2)

@@ -87,3 +87,18 @@ def test_an_estimator_refuses_a_fixed_and_an_identified_delay_together():
         Estimator(P, 1.0, 3, 10)
     with pytest.raises(ValueError, match="max_delay"):
         Estimator(P, 1.0, 0, -1)
+
+
+def test_the_identified_delay_is_held_after_its_window(run):
+    """Identified over the first 100 samples (3 here), the delay is held after them though the data say 6."""
+    xs, cmd = run
+    d_at = lambda t: 3 if t < 100 else 6  # noqa: E731
+    y = np.array([xs[max(t - d_at(t), 0)] for t in range(len(cmd))])
+    est = Estimator(P, 1.0, 0, 12, identify_for=100)
+    ws, z, out = estimator_work(12), np.zeros(4), []
+    for t in range(len(cmd)):
+        estimate(y[t], t, cmd, ws, est.args, PENDUBOT.dt, 1, z)
+        out.append(z.copy())
+    out = np.array(out)
+    assert np.allclose(out[30:100], xs[30:100], atol=1e-10) and ws[8] == 3
+    assert np.array_equal(out[100:], track(xs, cmd, 1.0, 3, y)[100:])  # compensating 3, as a fixed delay of 3

@@ -11,10 +11,12 @@ Three parts, each off at its neutral setting:
   read off the measured angles' second difference through the nominal model, τ̂_t, and matched against
   the commands given d = 0 … max_delay samples before; the delay compensated is the d whose squared
   misfit, discounted by ``forget`` a sample, is least (a switch only once it is under half the current
-  one's, so that noise shared by every candidate does not move it). Only the angles are read: the
-  boards' measurement noise is on the velocities.
+  one's, so that noise shared by every candidate does not move it; a sample no candidate explains, a push,
+  is skipped). Only the angles are read: the boards' measurement noise is on the velocities. The delay is
+  identified over a run's first ``until`` samples, where a swing-up's commands tell the candidates apart,
+  and held after them: a delay is the hardware's, and identified all along it is set off by pushes.
 
-The estimator's settings travel as one tuple, ``est`` = (p_nom, alpha, pred, max_delay, forget)
+The estimator's settings travel as one tuple, ``est`` = (p_nom, alpha, pred, max_delay, forget, until)
 (:attr:`flexarm.control.law.Estimator.args`), its state in one array (:func:`estimator_work`). The same
 compiled function serves the batched kernels and the controller called sample by sample.
 """
@@ -25,6 +27,9 @@ from flexarm import _kernels as _k
 
 _SWITCH = 0.5
 """A candidate delay replaces the current one once its misfit is under this fraction of the current's."""
+_EXPLAINED = 0.05
+"""[N m] A sample whose torque no candidate delay's command explains to within this (a push, torque noise, a
+model that is not the arm's) says nothing about the delay: the misfits are left as they are."""
 
 
 @njit(cache=True)
@@ -41,13 +46,14 @@ def _command(cmd, k):
 
 
 @njit(cache=True)
-def identify_delay(y, t, cmd, ws, p, dt, max_delay, forget):
-    """The measurement delay [samples] to compensate at sample t, the state ws updated with y."""
+def identify_delay(y, t, cmd, ws, p, dt, max_delay, forget, until):
+    """The measurement delay [samples] to compensate at sample t, the state ws updated with y; identified
+    over the samples before ``until``, then held."""
     mis = ws[9:]
     if t == 0:
         mis[:] = 0.0
         ws[8] = 0.0
-    elif t >= 2:
+    elif 2 <= t < until:
         # the accelerations between the last three measurements, and the torque that explains them best
         e1 = (y[0] - 2.0 * ws[4] + ws[6]) / (dt * dt)
         e2 = (y[1] - 2.0 * ws[5] + ws[7]) / (dt * dt)
@@ -56,15 +62,20 @@ def identify_delay(y, t, cmd, ws, p, dt, max_delay, forget):
         _, _, h1, h2 = _k.f_scalar(ws[4], ws[5], v1, v2, 1.0, p)
         g1, g2 = h1 - f1, h2 - f2
         tau = (g1 * (e1 - f1) + g2 * (e2 - f2)) / (g1 * g1 + g2 * g2)
-        best = 0
+        closest = np.inf
         for d in range(max_delay + 1):
             # the torque over the two steps, were the measurement d samples old
             u = 0.5 * (_command(cmd, t - 1 - d) + _command(cmd, t - 2 - d))
-            mis[d] = forget * mis[d] + (tau - u) * (tau - u)
-            if mis[d] < mis[best]:
-                best = d
-        if mis[best] < _SWITCH * mis[int(ws[8])]:
-            ws[8] = best
+            closest = min(closest, abs(tau - u))
+        if closest <= _EXPLAINED:
+            best = 0
+            for d in range(max_delay + 1):
+                u = 0.5 * (_command(cmd, t - 1 - d) + _command(cmd, t - 2 - d))
+                mis[d] = forget * mis[d] + (tau - u) * (tau - u)
+                if mis[d] < mis[best]:
+                    best = d
+            if mis[best] < _SWITCH * mis[int(ws[8])]:
+                ws[8] = best
     ws[6], ws[7] = ws[4], ws[5]
     ws[4], ws[5] = y[0], y[1]
     return int(ws[8])
@@ -79,14 +90,14 @@ def estimate(y, t, cmd, ws, est, dt, method, out):
     y : (4,) the measurement at t;  t : the sample;  cmd : (≥ t,) the commands given at 0 … t−1 [N m]
     ws : the estimator's state (:func:`estimator_work`), updated in place; its first four numbers are the
         filtered estimate of the measured state (its value at t − 1 on entry)
-    est : (p_nom, alpha, pred, max_delay, forget): the nominal model's parameter vector, the velocity
-        filter's gain in (0, 1], the assumed measurement delay [samples], the largest delay identified
-        (0: none, pred stands) and the misfit's discount a sample
+    est : (p_nom, alpha, pred, max_delay, forget, until): the nominal model's parameter vector, the
+        velocity filter's gain in (0, 1], the assumed measurement delay [samples], the largest delay
+        identified (0: none, pred stands), the misfit's discount a sample and the samples it is identified over
     dt, method : the nominal model's step [s] and integrator (0 Euler, 1 RK4)
     """
-    p, alpha, pred, max_delay, forget = est
+    p, alpha, pred, max_delay, forget, until = est
     if max_delay > 0:
-        pred = identify_delay(y, t, cmd, ws, p, dt, max_delay, forget)
+        pred = identify_delay(y, t, cmd, ws, p, dt, max_delay, forget, until)
     if t == 0 or alpha >= 1.0:
         for i in range(4):
             ws[i] = y[i]

@@ -89,7 +89,7 @@ def batch_gains(xs_ref, us_ref, K, cmd_limit, est, X0, p, sig_meas, sig_proc, si
     xs_ref, us_ref : (T, 4), (T, 1) the trajectory tracked;  K : (T-1, 1, 4) the gain schedule
     cmd_limit : the controller's own bound on its command [N m] (inf: none)
     est : the law's estimator's settings (its ``args``: nominal parameters, velocity filter gain, delay
-        compensated, largest delay identified, the identification's discount)
+        compensated, largest delay identified, the identification's discount and length)
     X0 : (R, 4) start of each run
     p, sig_meas, sig_proc, sig_tau, lag, torque_limit, delay, mdelay, pushes, seed : per run, as the fields of
         :class:`~flexarm.sim.plant.PlantArrays` of the same names ((R, 7), (R, 4), (R, 4), (R,), ...)

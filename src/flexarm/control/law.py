@@ -36,6 +36,8 @@ class Estimator:
     """The largest measurement delay identified online [samples] (0: none; ``pred`` is then the delay)."""
     memory: float = 50.0
     """The identification's memory [samples]: a sample's misfit is discounted by exp(−1/memory) a sample."""
+    identify_for: int = 250
+    """The samples of a run the delay is identified over, from its start; it is held after them."""
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1:
@@ -49,12 +51,14 @@ class Estimator:
                              f"(max_delay = {self.max_delay}), not both")
         if not self.memory > 0:
             raise ValueError(f"an estimator's memory must be > 0 samples, got {self.memory!r}")
+        if int(self.identify_for) != self.identify_for or self.identify_for < 2:
+            raise ValueError(f"an estimator identifies its delay over >= 2 samples, got {self.identify_for!r}")
 
     @property
     def args(self) -> tuple:
-        """(p_nom, alpha, pred, max_delay, forget): the ``est`` the compiled kernels take."""
+        """(p_nom, alpha, pred, max_delay, forget, identify_for): the ``est`` the compiled kernels take."""
         return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred), int(self.max_delay),
-                math.exp(-1.0 / self.memory))
+                math.exp(-1.0 / self.memory), int(self.identify_for))
 
 
 NO_ESTIMATOR = Estimator()

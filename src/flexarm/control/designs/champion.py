@@ -1,8 +1,7 @@
 """The champion: one board controller per arm, the same design on all three boards of its arm.
 
 It is a hand-over (:class:`~flexarm.control.designs.nmpc.HandOver`): a TV-LQR along a swing-up plan with an
-estimator that compensates a measurement delay (identified online on the pendubot, assumed on the acrobot),
-handing over to the NMPC with a planned recovery once an
+estimator that identifies the measurement delay online and compensates it, handing over to the NMPC with a planned recovery once an
 angle is off the plan. It reads the time and the measured state only; which arm it is built for is the
 preset's (the actuated joint), never the board's.
 """
@@ -23,17 +22,19 @@ class ChampionDesign:
     # tvlqr-rate's plan; its estimator and gains searched on performance v2 and robustness v2's reduced grid,
     # seeds 3 and 4, and kept as the finalist at robustness >= 0.95 on the full grid (seed 3) with the most margin
     # over both targets: `flexarm tune --space champion --objective targets --trials 30 --finalists 6` gives
-    # these numbers to 4 significant digits (its trial 15; the full grid, seed 3: 0.9611). The measurement delay
-    # is identified online (up to 50 ms), not assumed: robustness v2's delays are compensated, and performance
-    # v2, which has none, is tracked as with no compensation (a fixed 14 ms cost it 0.0017 there)
+    # these numbers to 4 significant digits (its trial 20; the full grid, seeds 3 and 4: 0.9556). The measurement
+    # delay is identified online (up to 50 ms), not assumed: robustness v2's delays are compensated, and
+    # performance v2, which has none, is tracked as with no compensation (a fixed 14 ms cost it 0.0017 there)
     pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
-        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.2181,
-                                                             max_delay=25, R_track=150.7, R_top=197.0)))
+        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.8411,
+                                                             max_delay=25, R_track=234.9, R_top=195.7)))
     # the acrobot's NMPC swings up from few states: it takes over only once an angle is 2 rad off the plan
-    # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike)
+    # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike); the
+    # delay identified as on the pendubot, in place of tvlqr-acrobot's fixed 7 samples (seed 3: 0.829 against
+    # 0.784; performance v2 0.560 against 0.521; the global board, seed 11: 0.188 against 0.161)
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
-        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion"),
-        threshold=2.0))
+        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion", pred=0,
+                                                             max_delay=25), threshold=2.0))
 
     def for_preset(self, preset: str) -> HandOverDesign:
         """The arm's design for the plant ``preset``."""
