@@ -227,7 +227,8 @@ def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
     monkeypatch.setattr(tuning, "evaluate", meets)
     best, history = tuning.search(6, "targets", space="champion", finalists=6)
     at_target = [h for h in history if h["final_robustness"] >= 0.95]
-    assert at_target and best.tvlqr.alpha == max(at_target, key=lambda h: h["performance"])["alpha"]
+    most = max(at_target, key=lambda h: tuning.target_margin(h["performance"], h["final_robustness"]))
+    assert at_target and best.tvlqr.alpha == most["alpha"]
 
     def trades(design, preset, boards):  # at the targets, robustness grows with alpha faster than performance falls
         alpha = design.tvlqr.alpha

@@ -102,3 +102,58 @@ def test_the_identified_delay_is_held_after_its_window(run):
     out = np.array(out)
     assert np.allclose(out[30:100], xs[30:100], atol=1e-10) and ws[8] == 3
     assert np.array_equal(out[100:], track(xs, cmd, 1.0, 3, y)[100:])  # compensating 3, as a fixed delay of 3
+
+
+def test_the_acrobots_delay_is_identified_too():
+    """The torque on joint 2 (the acrobot's motor) is read off the angles as the pendubot's on joint 1."""
+    acro = PLANTS["dp-acrobot-c1.1"]
+    model = discretize(TwoLinkArm(acro.params), acro.dt, "rk4")
+    cmd = np.random.default_rng(4).uniform(-1, 1, 300)
+    xs = model.rollout(np.array([0.2, 0.1, 0.0, 0.0]), cmd[:, None])
+    delayed = np.array([xs[max(t - 6, 0)] for t in range(len(cmd))])
+    est = Estimator(acro.params.joint_params().vector(), 1.0, 0, 12)
+    ws, z, out = estimator_work(12), np.zeros(4), []
+    for t in range(len(cmd)):
+        estimate(delayed[t], t, cmd, ws, est.args, acro.dt, 1, z)
+        out.append(z.copy())
+    assert ws[8] == 6 and np.allclose(np.array(out)[30:], xs[30:-1], atol=1e-10)
+
+
+def test_the_compiled_law_identifies_as_the_controller_called_per_sample():
+    """A board design with its delay identified, on a plant with a measurement delay and velocity noise: the
+    compiled run and the same controller asked once per sample give the same run."""
+    from dataclasses import replace
+
+    from flexarm.control.designs import DESIGNS, build_design
+    from flexarm.control.law import Controller
+    from flexarm.sim.loop import simulate
+    from flexarm.sim.plant import Plant
+
+    ctrl = build_design(replace(DESIGNS["tvlqr-rate"], alpha=0.5, max_delay=12), "dp-c1.1", 1500)
+
+    class PerSample(Controller):  # the same controller, declaring no compiled law
+        name, dt, model = "per-sample", ctrl.dt, ctrl.model
+
+        def reset(self):
+            ctrl.reset()
+
+        def control(self, t, y):
+            return ctrl.control(t, y)
+
+        def reference(self):
+            return ctrl.reference()
+
+    plant = Plant(params=PENDUBOT.params, dt=PENDUBOT.dt, integrator="rk4", torque_limit=6.0, measurement_delay=5,
+                  measurement_noise=(0.0, 0.0, 0.2, 0.2), seed=3)
+    fast, slow = simulate(ctrl, np.zeros(4), plant), simulate(PerSample(), np.zeros(4), plant)
+    assert fast.info["solve_time"] == "amortized" and slow.info["solve_time"] == "per step"
+    np.testing.assert_allclose(fast.xs, slow.xs, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kw, match", [({"identify_for": 2}, "identify_for"), ({"pred": float("inf")}, "pred"),
+                                       ({"max_delay": 1.5}, "max_delay"), ({"memory": float("nan")}, "memory")])
+def test_an_estimator_refuses_a_bad_setting(kw, match):
+    with pytest.raises(ValueError, match=match):
+        Estimator(P, **kw)
+    with pytest.raises(ValueError, match="actuated joint"):
+        Estimator(np.zeros(12), max_delay=5)

@@ -41,8 +41,15 @@ def estimator_work(max_delay):
 
 @njit(cache=True)
 def _command(cmd, k):
-    """The command given at sample k (0 before the start, when the arm was at rest)."""
+    """The command given at sample k (0 before the start, when the arm was at rest; a plant with an input delay
+    applies its own torque then, which the identification takes for a misfit)."""
     return cmd[k] if k >= 0 else 0.0
+
+
+@njit(cache=True)
+def _lagged(cmd, t, d):
+    """The torque over the two steps before sample t, were the measurement d samples old."""
+    return 0.5 * (_command(cmd, t - 1 - d) + _command(cmd, t - 2 - d))
 
 
 @njit(cache=True)
@@ -62,15 +69,15 @@ def identify_delay(y, t, cmd, ws, p, dt, max_delay, forget, until):
         _, _, h1, h2 = _k.f_scalar(ws[4], ws[5], v1, v2, 1.0, p)
         g1, g2 = h1 - f1, h2 - f2
         tau = (g1 * (e1 - f1) + g2 * (e2 - f2)) / (g1 * g1 + g2 * g2)
-        closest = np.inf
+        explained = False
         for d in range(max_delay + 1):
-            # the torque over the two steps, were the measurement d samples old
-            u = 0.5 * (_command(cmd, t - 1 - d) + _command(cmd, t - 2 - d))
-            closest = min(closest, abs(tau - u))
-        if closest <= _EXPLAINED:
+            if abs(tau - _lagged(cmd, t, d)) <= _EXPLAINED:
+                explained = True
+                break
+        if explained:
             best = 0
             for d in range(max_delay + 1):
-                u = 0.5 * (_command(cmd, t - 1 - d) + _command(cmd, t - 2 - d))
+                u = _lagged(cmd, t, d)
                 mis[d] = forget * mis[d] + (tau - u) * (tau - u)
                 if mis[d] < mis[best]:
                     best = d

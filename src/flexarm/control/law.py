@@ -42,17 +42,19 @@ class Estimator:
     def __post_init__(self):
         if not 0 < self.alpha <= 1:
             raise ValueError(f"an estimator's alpha must be in (0, 1], got {self.alpha!r}")
-        for name in ("pred", "max_delay"):
+        for name, low in (("pred", 0), ("max_delay", 0), ("identify_for", 3)):
             v = getattr(self, name)
-            if int(v) != v or v < 0:
-                raise ValueError(f"an estimator's {name} must be an integer >= 0, got {v!r}")
+            if not (isinstance(v, (int, np.integer)) or (isinstance(v, float) and v.is_integer())) or v < low:
+                raise ValueError(f"an estimator's {name} must be an integer >= {low}, got {v!r}")
         if self.pred > 0 and self.max_delay > 0:
             raise ValueError(f"an estimator compensates a fixed delay (pred = {self.pred}) or identifies one "
                              f"(max_delay = {self.max_delay}), not both")
         if not self.memory > 0:
             raise ValueError(f"an estimator's memory must be > 0 samples, got {self.memory!r}")
-        if int(self.identify_for) != self.identify_for or self.identify_for < 2:
-            raise ValueError(f"an estimator identifies its delay over >= 2 samples, got {self.identify_for!r}")
+        p = np.asarray(self.p_nom, float)
+        if self.max_delay > 0 and (p.shape != (12,) or not np.all(np.isfinite(p)) or not np.any(p[10:12])):
+            raise ValueError("an estimator that identifies its delay needs the nominal model's parameter vector "
+                             f"(12,) with an actuated joint, got {self.p_nom!r}")
 
     @property
     def args(self) -> tuple:

@@ -22,16 +22,18 @@ class ChampionDesign:
     # tvlqr-rate's plan; its estimator and gains searched on performance v2 and robustness v2's reduced grid,
     # seeds 3 and 4, and kept as the finalist at robustness >= 0.95 on the full grid (seed 3) with the most margin
     # over both targets: `flexarm tune --space champion --objective targets --trials 30 --finalists 6` gives
-    # these numbers to 4 significant digits (its trial 20; the full grid, seeds 3 and 4: 0.9556). The measurement
-    # delay is identified online (up to 50 ms), not assumed: robustness v2's delays are compensated, and
-    # performance v2, which has none, is tracked as with no compensation (a fixed 14 ms cost it 0.0017 there)
+    # these numbers to 4 significant digits (its trial 20; the full grid, seed 3: 0.9556, and seed 4 the same).
+    # The measurement delay is identified online (up to 50 ms), not assumed: robustness v2's delays are
+    # compensated, and performance v2, which has none, is tracked as with no compensation (a fixed 14 ms cost
+    # it 0.0017 there)
     pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.8411,
                                                              max_delay=25, R_track=234.9, R_top=195.7)))
     # the acrobot's NMPC swings up from few states: it takes over only once an angle is 2 rad off the plan
     # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike); the
     # delay identified as on the pendubot, in place of tvlqr-acrobot's fixed 7 samples (seed 3: 0.829 against
-    # 0.784; performance v2 0.560 against 0.521; the global board, seed 11: 0.188 against 0.161)
+    # 0.784; performance v2 0.560 against 0.521; the global board, seed 11: 0.188 against 0.161, though on the
+    # check seed 333 0.163 against 0.176)
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion", pred=0,
                                                              max_delay=25), threshold=2.0))
