@@ -184,6 +184,10 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
                           name="champion") == designs.CHAMPION.pendubot
     assert tuning.objective_value({"robustness": 0.96, "performance": 0.705}, "targets") == pytest.approx(0.2)
     assert tuning.objective_value({"robustness": 0.99, "performance": 0.699}, "targets") == pytest.approx(-0.1)
+    assert tuning.objective_value({"robustness": 0.85, "performance": 0.68}, "targets", 2) == pytest.approx(1.0)
+    acro = designs.DESIGNS[tuning.base_name("champion", "dp-acrobot-c1.1")]  # the acrobot's own plan, at 2 rad
+    again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(acro, "champion", 2)), acro, "champion", arm=2)
+    assert again == designs.HandOverDesign(name=acro.name, tvlqr=acro, nmpc="nmpc-recover", threshold=2.0)
     rate = designs.DESIGNS["tvlqr-rate"]
     params = {**tuning.base_params(rate, "rate"), "rate": 1e3, "Q_T_scale": 2.0}
     d = tuning.propose(optuna.trial.FixedTrial(params), rate, "rate")

@@ -537,7 +537,7 @@ def tune(s, clock) -> int:
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
         write_json(out / "best.json", {"design": {"kind": type(best).__name__, **dataclasses.asdict(best)},
-                                       "space": s.space, "base": tuning.BASES[s.space],
+                                       "space": s.space, "base": tuning.base_name(s.space, s.preset),
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,

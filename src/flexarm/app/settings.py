@@ -250,11 +250,12 @@ class Tune(_Settings):
     space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
                        "tvlqr-margin), rate (those, the plan's torque-rate weight, its final weight's scale, its "
                        "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator, "
-                       "its delay fixed or identified, and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover; robustness on "
-                       "seeds 3 and 4)", "margin")
+                       "its delay fixed or identified, and torque weights on tvlqr-rate's plan, handing over to "
+                       "nmpc-recover at 0.6 rad; on an acrobot preset the state weights too, on tvlqr-acrobot-rate's "
+                       "plan, at 2 rad; robustness on seeds 3 and 4)", "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
     finalists: int = arg("score the best N trials again on robustness v2's full grid (seed 3) and keep the best of "
-                         "them (targets: of those at robustness >= 0.95 there, the one most above both targets); 0: the "
+                         "them (targets: of those at the arm's robustness target there, the one most above both targets); 0: the "
                          "search's best as it is", 0, low=0)
     preset: str = arg("the benchmark plant", "dp-c1.1")
     seed: int = arg("seed of the sampler", 0, low=0)

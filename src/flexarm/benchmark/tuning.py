@@ -31,7 +31,10 @@ how far each is above the champion's target in units of its spread over designs.
 SPACES = get_args(Space)
 """The search spaces (:data:`flexarm.names.Space` says what each holds; :func:`propose` proposes in them)."""
 BASES = {"margin": "tvlqr-margin", "rate": "tvlqr-rate", "champion": "tvlqr-rate"}
-"""The design a space's search starts from (its trial 0)."""
+"""The design a space's search starts from (its trial 0); the champion space's on the acrobot is
+:data:`ACROBOT_CHAMPION_BASE` (:func:`base_name`)."""
+ACROBOT_CHAMPION_BASE = "tvlqr-acrobot-rate"
+"""The champion space's base on the acrobot: the acrobot's plan searched for performance v2."""
 TUNING_SEEDS = {"margin": (1,), "rate": (1,), "champion": (3, 4)}
 """The seeds of the reduced grid a space's search scores robustness v2 on (the mean): none of the seeds the
 designs are reported on (0 and 2; 1-8 and 333 on the global board) but the margin spaces' 1."""
@@ -41,25 +44,38 @@ STARTS = {"champion": ({"alpha": 0.58019, "identify_delay": False, "pred": 10, "
 and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
 MAX_DELAY = 25
 """The largest measurement delay [samples] a champion-space design that identifies its delay looks for: 50 ms."""
-HANDOVER = {"nmpc": "nmpc-recover", "threshold": 0.6}
-"""The champion space's hand-over: to nmpc-recover once an angle is 0.6 rad off the plan."""
+HANDOVER = {1: {"nmpc": "nmpc-recover", "threshold": 0.6}, 2: {"nmpc": "nmpc-recover", "threshold": 2.0}}
+"""The champion space's hand-over by the actuated joint: to nmpc-recover once an angle is 0.6 rad off the plan on
+the pendubot, 2 rad on the acrobot (whose NMPC swings up from fewer states)."""
 
 
-def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str | None = None):
+def base_name(space: str, preset: str) -> str:
+    """The name of the design a search in ``space`` on ``preset`` starts from."""
+    if space == "champion" and PLANTS[preset].params.actuated == 2:
+        return ACROBOT_CHAMPION_BASE
+    return BASES[space]
+
+
+def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str | None = None, arm: int = 1):
     """The design a trial proposes: every free number of the plan, the feedback and the estimator; in the
     'rate' space also the plan's torque-rate weight, the scale of its final weight and its guess's amplitude,
     its horizon any length between the margin space's three; in the 'champion' space a hand-over
-    (:class:`~flexarm.control.designs.HandOverDesign`) whose TV-LQR is the base's plan with the trial's
-    estimator (a fixed delay, or one identified up to :data:`MAX_DELAY`) and tracking weights. Named ``name`` (the base's by default)."""
+    (:class:`~flexarm.control.designs.HandOverDesign`, :data:`HANDOVER`'s for the ``arm``, the actuated joint)
+    whose TV-LQR is the base's plan with the trial's estimator (a fixed delay, or one identified up to
+    :data:`MAX_DELAY`) and torque weights, on the acrobot its state weights too, in the margin space's ranges
+    (its base's were searched for performance alone). Named ``name`` (the base's by default)."""
     name = name or base.name
     if space == "champion":
         identify = trial.suggest_categorical("identify_delay", [False, True])
-        tvlqr = dataclasses.replace(base, name=name, alpha=trial.suggest_float("alpha", 0.2, 1.0),
-                                    pred=0 if identify else trial.suggest_int("pred", 0, 12),
-                                    max_delay=MAX_DELAY if identify else 0,
-                                    R_track=trial.suggest_float("R_track", 30.0, 300.0, log=True),
-                                    R_top=trial.suggest_float("R_top", 20.0, 200.0, log=True))
-        return designs.HandOverDesign(name=name, tvlqr=tvlqr, **HANDOVER)
+        if arm == 1:
+            feedback = {"alpha": trial.suggest_float("alpha", 0.2, 1.0),
+                        "pred": 0 if identify else trial.suggest_int("pred", 0, 12),
+                        "R_track": trial.suggest_float("R_track", 30.0, 300.0, log=True),
+                        "R_top": trial.suggest_float("R_top", 20.0, 200.0, log=True)}
+        else:
+            feedback = _feedback_numbers(trial) | {"pred": 0 if identify else trial.suggest_int("pred", 0, 12)}
+        tvlqr = dataclasses.replace(base, name=name, max_delay=MAX_DELAY if identify else 0, **feedback)
+        return designs.HandOverDesign(name=name, tvlqr=tvlqr, **HANDOVER[arm])
     qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
     qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
     ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
@@ -82,6 +98,17 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
         **(_rate_numbers(trial, base) if space == "rate" else {}))
 
 
+def _feedback_numbers(trial) -> dict:
+    """The acrobot champion space's tracking weights and velocity filter, in the margin space's ranges."""
+    qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
+    qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
+    ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
+    tv = trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True)
+    return {"Q_track": (qa, qa, qv, qv), "R_track": trial.suggest_float("R_track", 0.1, 100.0, log=True),
+            "Q_top": (ta, ta, tv, tv), "R_top": trial.suggest_float("R_top", 0.1, 100.0, log=True),
+            "alpha": trial.suggest_float("alpha", 0.05, 1.0)}
+
+
 def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
     """The 'rate' space's numbers beyond the margin's (the base's Q_T scaled as a whole)."""
     scale = trial.suggest_float("Q_T_scale", 0.1, 10.0, log=True)
@@ -90,13 +117,14 @@ def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
             "guess_amplitude": trial.suggest_float("guess_amplitude", 0.5, 1.5)}
 
 
-def base_params(base: designs.MarginDesign, space: str) -> dict:
+def base_params(base: designs.MarginDesign, space: str, arm: int = 1) -> dict:
     """The trial parameters that :func:`propose` turns into ``base`` (a search's trial 0)."""
+    top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
     if space == "champion":
         delay = {"identify_delay": True} if base.max_delay > 0 else {"identify_delay": False, "pred": base.pred}
-        return {"alpha": base.alpha, **delay, "R_track": base.R_track,
-                "R_top": base.R_track if base.R_top is None else base.R_top}
-    top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
+        weights = {} if arm == 1 else {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2],
+                                       "Q_top_angle": top[0], "Q_top_velocity": top[2]}
+        return {"alpha": base.alpha, **delay, "R_track": base.R_track, "R_top": r_top, **weights}
     params = {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
               "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha, "pred": base.pred,
               "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top, "Q_angle": base.Q[0],
@@ -126,12 +154,12 @@ def evaluate(design, preset: str, boards: tuple[RobustnessV2, ...] = (TUNING_GRI
             **{f"r_{k}": float(np.mean([r["criteria"][k] for r in rows])) for k in rows[0]["criteria"]}}
 
 
-def objective_value(scores: dict, objective: str) -> float:
+def objective_value(scores: dict, objective: str, arm: int = 1) -> float:
     if objective in ("robustness", "performance"):
         return scores[objective]
     if objective == "targets":
-        return min((scores["performance"] - TARGETS["performance"]) / 0.01,
-                   (scores["robustness"] - TARGETS["robustness"]) / 0.05)
+        return min((scores["performance"] - TARGETS[arm]["performance"]) / 0.01,
+                   (scores["robustness"] - TARGETS[arm]["robustness"]) / 0.05)
     return min(scores["robustness"] / 0.93, scores["performance"] / 0.70)
 
 
@@ -141,15 +169,16 @@ def _timed_evaluate(job) -> tuple[dict, float]:
     return evaluate(*job), time.perf_counter() - t0
 
 
-TARGETS = {"performance": 0.70, "robustness": 0.95}
-"""The champion's targets on performance v2 and robustness v2 (the 'targets' objective's)."""
+TARGETS = {1: {"performance": 0.70, "robustness": 0.95}, 2: {"performance": 0.67, "robustness": 0.80}}
+"""The champion's targets on performance v2 and robustness v2 (the 'targets' objective's), by the actuated joint."""
 
 
-def target_margin(performance: float, robustness: float) -> float:
+def target_margin(performance: float, robustness: float, arm: int = 1) -> float:
     """How far a design is above both targets, summed in the 'targets' objective's units: the finalists' choice
     once the robustness target is met on the full grid (their performances often differ in the sixth digit only,
     where the full grid's robustness does not)."""
-    return ((performance - TARGETS["performance"]) / 0.01 + (robustness - TARGETS["robustness"]) / 0.05)
+    goal = TARGETS[arm]
+    return (performance - goal["performance"]) / 0.01 + (robustness - goal["robustness"]) / 0.05
 FINAL_SEED = 3
 """The seed of the full grid a search's finalists are scored on (a design seed: not one the rows are reported on)."""
 
@@ -159,7 +188,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
            batch: int = 8, space: str = "margin", name: str = "tuned",
            finalists: int = 0) -> tuple[designs.MarginDesign, list[dict]]:
     """Run ``trials`` trials of TPE over ``space`` (:data:`SPACES`) from ``base`` (the space's
-    :data:`BASES` design by default, which trial 0 scores); returns the best design, named ``name``, and the
+    :func:`base_name` design by default, which trial 0 scores); returns the best design, named ``name``, and the
     history, one dict per trial (its parameters, scores, value, time).
 
     With a Dask ``scheduler`` ('tcp://host:port' or a Client) the trials run on its workers ``batch``
@@ -182,27 +211,25 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         raise ValueError("the name of the design found is empty")
     if int(finalists) != finalists or finalists < 0:
         raise ValueError(f"finalists must be an integer >= 0, got {finalists!r}")
-    if space == "champion" and PLANTS[preset].params.actuated != 1:
-        raise ValueError(f"the champion space is the pendubot's (tvlqr-rate's plan, handing over at 0.6 rad); preset "
-                         f"{preset!r} is an acrobot")
-    base = base or designs.DESIGNS[BASES[space]]
+    arm = PLANTS[preset].params.actuated
+    base = base or designs.DESIGNS[base_name(space, preset)]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
-    study.enqueue_trial(base_params(base, space))
-    for start in STARTS.get(space, ()):
+    study.enqueue_trial(base_params(base, space, arm))
+    for start in STARTS.get(space, ()) if arm == 1 else ():
         study.enqueue_trial(start)
     history = []
     board = () if objective == "performance" else tuning_boards(space)
 
     def record(trial, scores, seconds):
-        value = objective_value(scores, objective)
+        value = objective_value(scores, objective, arm)
         history.append({"trial": trial.number, **trial.params, **scores, "value": value, "seconds": seconds})
         if progress is not None:
             progress(history[-1])
         return value
 
     if scheduler is None:
-        study.optimize(lambda trial: record(trial, *_timed_evaluate((propose(trial, base, space), preset, board))),
+        study.optimize(lambda trial: record(trial, *_timed_evaluate((propose(trial, base, space, arm=arm), preset, board))),
                        n_trials=trials)
     else:
         from flexarm.robustness.campaign import Executor
@@ -213,7 +240,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         try:
             while len(history) < trials:
                 asked = [study.ask() for _ in range(min(batch, trials - len(history)))]
-                jobs = [(propose(t, base, space), preset, board) for t in asked]
+                jobs = [(propose(t, base, space, arm=arm), preset, board) for t in asked]
                 for trial, (scores, seconds) in zip(asked, exe.map(_timed_evaluate, jobs, threaded=False)):
                     study.tell(trial, record(trial, scores, seconds))
         finally:
@@ -223,17 +250,17 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     if finalists > 0 and objective != "performance":
         full = (RobustnessV2(seed=FINAL_SEED),)
         for h in sorted(history, key=lambda h: -h["value"])[:finalists]:
-            scores = evaluate(propose(optuna.trial.FixedTrial(params[h["trial"]]), base, space), preset, full)
-            h.update(final_robustness=scores["robustness"], final_value=objective_value(scores, objective))
+            scores = evaluate(propose(optuna.trial.FixedTrial(params[h["trial"]]), base, space, arm=arm), preset, full)
+            h.update(final_robustness=scores["robustness"], final_value=objective_value(scores, objective, arm))
             if progress is not None:
                 progress(h)
         final = [h for h in history if "final_value" in h]
         chosen = max(final, key=lambda h: h["final_value"])
-        meet = [h for h in final if h["final_robustness"] >= TARGETS["robustness"]]
+        meet = [h for h in final if h["final_robustness"] >= TARGETS[arm]["robustness"]]
         if objective == "targets" and meet:  # the robustness target is met on the full grid: the most margin
-            chosen = max(meet, key=lambda h: target_margin(h["performance"], h["final_robustness"]))
+            chosen = max(meet, key=lambda h: target_margin(h["performance"], h["final_robustness"], arm))
     chosen["chosen"] = True
-    best = propose(optuna.trial.FixedTrial(params[chosen["trial"]]), base, space, name=name)
+    best = propose(optuna.trial.FixedTrial(params[chosen["trial"]]), base, space, name=name, arm=arm)
     return best, history
 
 

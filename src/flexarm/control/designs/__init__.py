@@ -25,6 +25,8 @@ CONTROLLERS = {
                   "again for performance v2",
     "tvlqr-acrobot": "the same design as a search on the acrobot's boards chose it for robustness (for "
                      "--preset dp-acrobot-c1.1)",
+    "tvlqr-acrobot-rate": "tvlqr-rate's design searched again on the acrobot for performance v2 (for --preset "
+                          "dp-acrobot-c1.1)",
     "nmpc-global": "real-time-iteration NMPC (flexarm's Newton step, 0.6 s window of 30 stages, box on the torque) "
                    "towards the nearest upright, warm-started along tvlqr-robust's plan; swings up again after a "
                    "reset. Compiled into the runner",

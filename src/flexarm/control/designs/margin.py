@@ -95,6 +95,16 @@ DESIGNS = {
         Q_track=(729.4838133274168, 729.4838133274168, 43.02876600823109, 43.02876600823109),
         R_track=0.9214155875783057, Q_top=(59.2521026664891, 59.2521026664891, 40.33936722483789, 40.33936722483789),
         R_top=10.9246310341958, alpha=0.20161097626323005, pred=7),
+    # `flexarm tune --space rate --preset dp-acrobot-c1.1 --objective performance --trials 60 --name
+    # tvlqr-acrobot-rate` (sampler seed 0, from tvlqr-rate's numbers): its best trial, 20, at full precision;
+    # performance v2 0.668 on the acrobot (robustness v2 0.615 on seeds 0 and 2). The acrobot champion's plan
+    "tvlqr-acrobot-rate": MarginDesign(
+        name="tvlqr-acrobot-rate", horizon=3.3699964912887848, u_plan=2.9526530829021884,
+        Q=(0.12579850700648773, 0.12579850700648773, 0.010772431199747141, 0.010772431199747141), R=2.1368090779436524,
+        Q_T=(66139.32416103805, 66139.32416103805, 6613.932416103804, 6613.932416103804),
+        Q_track=(514.9909065675603, 514.9909065675603, 1.7751078326414205, 1.7751078326414205),
+        R_track=0.5353688313445172, Q_top=(86.64891372474321, 86.64891372474321, 781.1721732183338, 781.1721732183338),
+        R_top=0.5916917019564941, alpha=0.7307533671228196, rate=8893.70823881977, guess_amplitude=0.6442683995296756),
 }
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
