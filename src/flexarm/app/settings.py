@@ -246,7 +246,7 @@ class Tune(_Settings):
     trials: int = arg("trials of the search (about 3 s each)", 60, low=1)
     objective: Objective = arg("robustness or performance (that v2 board's score), balanced (the lower of "
                                "robustness / 0.93 and performance / 0.70), or targets (the lower of (performance - "
-                               "0.70) / 0.01 and (robustness - 0.95) / 0.05)", "robustness")
+                               "0.70) / 0.01 and (robustness - 0.95) / 0.05; on an acrobot 0.67 and 0.80)", "robustness")
     space: Space = arg("the numbers searched: margin (the plan's, the feedback's and the estimator's, from "
                        "tvlqr-margin), rate (those, the plan's torque-rate weight, its final weight's scale, its "
                        "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator, "

@@ -27,7 +27,8 @@ OBJECTIVES = get_args(Objective)
 """'robustness': robustness v2's overall score; 'performance': performance v2's (robustness is not run);
 'balanced': the lower of robustness / 0.93 and performance / 0.70 (an earlier issue's targets), so neither is
 given up for the other; 'targets': the lower of (performance − 0.70) / 0.01 and (robustness − 0.95) / 0.05,
-how far each is above the champion's target in units of its spread over designs."""
+how far each is above the champion's target in units of its spread over designs (on the acrobot 0.67 and 0.80:
+:data:`TARGETS`)."""
 SPACES = get_args(Space)
 """The search spaces (:data:`flexarm.names.Space` says what each holds; :func:`propose` proposes in them)."""
 BASES = {"margin": "tvlqr-margin", "rate": "tvlqr-rate", "champion": "tvlqr-rate"}
@@ -76,10 +77,7 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
             feedback = _feedback_numbers(trial) | {"pred": 0 if identify else trial.suggest_int("pred", 0, 12)}
         tvlqr = dataclasses.replace(base, name=name, max_delay=MAX_DELAY if identify else 0, **feedback)
         return designs.HandOverDesign(name=name, tvlqr=tvlqr, **HANDOVER[arm])
-    qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
-    qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
-    ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
-    tv = trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True)
+    qa, qv, ta, tv = _state_weights(trial)
     return dataclasses.replace(
         base,
         name=name,
@@ -98,12 +96,18 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
         **(_rate_numbers(trial, base) if space == "rate" else {}))
 
 
+def _state_weights(trial) -> tuple[float, float, float, float]:
+    """The tracking's and the top's state weights on the angles and the velocities (the margin space's, in this
+    order: a search's samples depend on it)."""
+    return (trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True),
+            trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True),
+            trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True),
+            trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True))
+
+
 def _feedback_numbers(trial) -> dict:
     """The acrobot champion space's tracking weights and velocity filter, in the margin space's ranges."""
-    qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
-    qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
-    ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
-    tv = trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True)
+    qa, qv, ta, tv = _state_weights(trial)
     return {"Q_track": (qa, qa, qv, qv), "R_track": trial.suggest_float("R_track", 0.1, 100.0, log=True),
             "Q_top": (ta, ta, tv, tv), "R_top": trial.suggest_float("R_top", 0.1, 100.0, log=True),
             "alpha": trial.suggest_float("alpha", 0.05, 1.0)}
@@ -179,6 +183,8 @@ def target_margin(performance: float, robustness: float, arm: int = 1) -> float:
     where the full grid's robustness does not)."""
     goal = TARGETS[arm]
     return (performance - goal["performance"]) / 0.01 + (robustness - goal["robustness"]) / 0.05
+
+
 FINAL_SEED = 3
 """The seed of the full grid a search's finalists are scored on (a design seed: not one the rows are reported on)."""
 
