@@ -39,9 +39,10 @@ ACROBOT_CHAMPION_BASE = "tvlqr-acrobot-rate"
 TUNING_SEEDS = {"margin": (1,), "rate": (1,), "champion": (3, 4)}
 """The seeds of the reduced grid a space's search scores robustness v2 on (the mean): none of the seeds the
 designs are reported on (0 and 2; 1-8 and 333 on the global board) but the margin spaces' 1."""
-STARTS = {"champion": ({"alpha": 0.58019, "identify_delay": False, "pred": 10, "R_track": 96.903, "R_top": 60.63},
-                      {"alpha": 0.3029, "identify_delay": True, "R_track": 85.33, "R_top": 173.2})}
-"""Trials a space's search scores after its base: the champion's, tvlqr-robust's estimator on tvlqr-rate's weights,
+STARTS = {("champion", 1): ({"alpha": 0.58019, "identify_delay": False, "pred": 10, "R_track": 96.903, "R_top": 60.63},
+                           {"alpha": 0.3029, "identify_delay": True, "R_track": 85.33, "R_top": 173.2})}
+"""Trials a space's search scores after its base, by (space, actuated joint): the pendubot champion's,
+tvlqr-robust's estimator on tvlqr-rate's weights,
 and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
 MAX_DELAY = 25
 """The largest measurement delay [samples] a champion-space design that identifies its delay looks for: 50 ms."""
@@ -222,7 +223,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
     study.enqueue_trial(base_params(base, space, arm))
-    for start in STARTS.get(space, ()) if arm == 1 else ():
+    for start in STARTS.get((space, arm), ()):
         study.enqueue_trial(start)
     history = []
     board = () if objective == "performance" else tuning_boards(space)

@@ -50,6 +50,7 @@ class GainScheduleController(Tracker):
         if self.alpha < 1.0 or self.pred > 0 or self.max_delay > 0:
             self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred),
                                        int(self.max_delay))
+        self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
 
     def law(self) -> GainLaw:
@@ -65,7 +66,7 @@ class GainScheduleController(Tracker):
         if t >= len(self._cmd):  # a run longer than the schedule: the top's LQR goes on, and so does the log
             self._cmd = np.concatenate([self._cmd, np.zeros(max(t + 1, len(self._cmd)))])
         if self.estimator is not NO_ESTIMATOR:
-            estimate(y, t, self._cmd, self._ews, self.estimator.args, self.dt, self._method, self._z)
+            estimate(y, t, self._cmd, self._ews, self._est, self.dt, self._method, self._z)
             y = self._z
         k = min(t, len(self.gains) - 1)
         u = float(self.us_ref[k, 0] + self.gains[k, 0] @ (y - self.xs_ref[k]))
