@@ -3,7 +3,7 @@ constrained MPC's law, of the NMPC's or of a hand-over from a gain law to the NM
 :mod:`flexarm._kernels.plant`; :mod:`flexarm.sim.loop` dispatches to them on the law a controller declares.
 """
 import numpy as np
-from numba import njit, prange
+from numba import get_num_threads, njit, prange
 
 from flexarm._kernels.estimator import estimate, estimator_work
 from flexarm._kernels.goal import first_within, wrap
@@ -11,6 +11,11 @@ from flexarm._kernels.mpc import qp_mpc_step, qp_work
 from flexarm._kernels.nmpc import nmpc_work, window_from_plan
 from flexarm._kernels.recovery import recovery_control, recovery_work
 from flexarm._kernels.plant import advance, measure
+
+
+def batch_threads() -> int:
+    """The threads a batch kernel's runs are shared among (numba's, as set now)."""
+    return get_num_threads()
 
 
 @njit(cache=True)

@@ -12,8 +12,8 @@ import time as _time
 
 import numpy as np
 
-from flexarm._kernels.loop import (apply_command, batch_gains, batch_handover, batch_nmpc, batch_qp, record_run,
-                                   run_gains, stop_run)
+from flexarm._kernels.loop import (apply_command, batch_gains, batch_handover, batch_nmpc, batch_qp, batch_threads,
+                                   record_run, run_gains, stop_run)
 from flexarm._kernels.plant import measure
 from flexarm.control.law import GainLaw, HandOverLaw, NMPCLaw, QPLaw
 from flexarm.errors import SolverError
@@ -114,6 +114,8 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArra
         raise ValueError("an NMPC's runs need the inputs of a reference (us_ref) no longer than its law covers "
                          f"({law.samples} samples)")
     R = X0.shape[0]
+    order = dealt(R, batch_threads())
+    X0, a = np.ascontiguousarray(X0[order]), a.select(order)
     final, stopped, reached = np.empty((R, 4)), np.empty(R, np.int64), np.empty(R, np.bool_)
     plants = (X0, a.p, a.sig_meas, a.sig_proc, a.sig_tau, a.lag, a.torque_limit, a.delay, a.mdelay, a.pushes, a.seed,
               a.dt, a.method, a.substeps, a.max_speed, np.asarray(goal, float), np.asarray(eps, float))
@@ -128,7 +130,15 @@ def run_law_batch(law: GainLaw | QPLaw | NMPCLaw | HandOverLaw, X0, a: PlantArra
         batch_handover(g.xs_ref, g.us_ref, g.gains, g.limit, g.estimator.args, float(law.threshold), float(law.limit),
                        *law.nmpc.args,
                        np.ascontiguousarray(us_ref, float), *plants, final, stopped, reached)
-    return final, stopped, reached
+    back = np.argsort(order)
+    return final[back], stopped[back], reached[back]
+
+
+def dealt(R: int, threads: int) -> np.ndarray:
+    """The order of R runs dealt round the threads: a kernel's threads take contiguous blocks of its runs,
+    and a board's costly runs are contiguous (a criterion's hard end, where a hand-over's NMPC runs), so
+    in the board's order one thread took them all; dealt, each block has every threads-th run."""
+    return np.concatenate([np.arange(k, R, threads) for k in range(max(threads, 1))])
 
 
 def run_batch(controller, X0, a: PlantArrays, goal, eps, reference=None) -> tuple:
