@@ -377,6 +377,14 @@ def test_version_flag(capsys):
     assert main(["--version"]) == 0 and capsys.readouterr().out.startswith("flexarm ")
 
 
+def test_python_dash_m_runs_the_command():
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "flexarm", "plan", "nope"], capture_output=True, text=True)
+    assert done.returncode == 2 and "nope" in done.stderr and "Traceback" not in done.stderr
+
+
 def test_the_package_says_what_it_is():
     from importlib.metadata import metadata
 
