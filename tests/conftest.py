@@ -1,3 +1,14 @@
+import os
+import platform
+
+# Pin OpenBLAS's kernels before numpy loads it: it picks them by the CPU (a Zen 5 gets its Haswell kernels, an
+# AVX-512 Intel its SkylakeX ones), whose small solves differ in the last bits, and a spinning arm's global
+# board turns those bits into a different row (tests/golden.py). Haswell's need AVX2 and FMA.
+if platform.machine() == "x86_64" and "OPENBLAS_CORETYPE" not in os.environ:
+    with open("/proc/cpuinfo") as cpuinfo:
+        if {"avx2", "fma"} <= set(cpuinfo.read().split()):
+            os.environ["OPENBLAS_CORETYPE"] = "Haswell"
+
 import pytest
 
 import numpy as np

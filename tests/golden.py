@@ -17,6 +17,10 @@ BOARD_ROWS = {
     # first n of its n + 1 samples, as the suite's CSV keeps them): git log -p tests/golden.py has the old ones
     # every global row moved on 2026-12-21, when the board took the suite's newest reset schedule (its commit
     # 1e8544e; 531c97e's before) and stopped scoring the state at t = 60 s: git log -p tests/golden.py has the old ones
+    # the rows are OpenBLAS's Haswell kernels' (tests/conftest.py pins them): five global rows, of arms that spin
+    # (the TV-LQR designs') or seldom stay up (the acrobot's), moved on 2026-12-21 from the SkylakeX kernels' that
+    # an AVX-512 Intel machine gets, by up to 0.017 (the acrobot champion's on dp-acrobot-v3: 0.1632 to 0.1461);
+    # every other row is the same to 1e-9 with either
     ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539217523532686, {
         'swingup_time': 1.738,
         'energy': 12.533871694077668,
@@ -70,7 +74,7 @@ BOARD_ROWS = {
         'delay': 1.0,
         'perturbations': 0.96,
     }),
-    ('global', 'tvlqr-robust', 'dp-c1.1'): (0.18136666666672874, {'uptime': 10.882000000003725, 'n_swingups': 56}),
+    ('global', 'tvlqr-robust', 'dp-c1.1'): (0.18160000000006235, {'uptime': 10.896000000003742, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-smooth', 'dp-c1.1'): (0.696927224191797, {
         'swingup_time': 1.198,
         'energy': 7.681872094177121,
@@ -106,7 +110,7 @@ BOARD_ROWS = {
         'delay': 0.47619047619047616,
         'perturbations': 0.96,
     }),
-    ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17976666666672877, {'uptime': 10.786000000003726, 'n_swingups': 56}),
+    ('global', 'tvlqr-rate', 'dp-c1.1'): (0.17970000000006256, {'uptime': 10.782000000003753, 'n_swingups': 56}),
     ('performance-v2', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.5426553449736389, {
         'swingup_time': 1.478,
         'energy': 12.450221223519286,
@@ -124,7 +128,7 @@ BOARD_ROWS = {
         'delay': 0.23809523809523808,
         'perturbations': 0.94,
     }),
-    ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06516666666667113, {'uptime': 3.9100000000002684, 'n_swingups': 47}),
+    ('global', 'tvlqr-baseline', 'dp-acrobot-c1.1'): (0.06636666666667483, {'uptime': 3.9820000000004896, 'n_swingups': 50}),
     ('performance-v2', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.5213029325173254, {
         'swingup_time': 1.498,
         'energy': 12.144007805838392,
@@ -142,7 +146,7 @@ BOARD_ROWS = {
         'delay': 0.8095238095238095,
         'perturbations': 0.94,
     }),
-    ('global', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.0677333333333444, {'uptime': 4.064000000000664, 'n_swingups': 51}),
+    ('global', 'tvlqr-acrobot', 'dp-acrobot-c1.1'): (0.06320000000000649, {'uptime': 3.792000000000389, 'n_swingups': 45}),
     # nmpc-global changed on purpose in issue 22 (its shooting grid, 30 stages of 10 samples, and its line
     # search, the first step length that lowers the cost), and with it tvlqr-nmpc's global and robustness v2
     # rows; at one stage a sample they were 0.35475667772148467 (performance v2), 0.754266666667012 (global)
@@ -205,7 +209,7 @@ BOARD_ROWS = {
         'velocity_cost': 172.79654666934113,
     }),
     ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.8365079365079365, {'model': 0.7333333333333333, 'velocity_noise': 0.2857142857142857, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.16320000000007961, {'uptime': 9.792000000004776, 'n_swingups': 33}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.14606666666672813, {'uptime': 8.764000000003687, 'n_swingups': 31}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

@@ -21,3 +21,21 @@ def test_the_row_is_todays(board, controller, preset, tmp_path, capsys):
     score, criteria = BOARD_ROWS[board, controller, preset]
     assert row["score"] == pytest.approx(score, rel=1e-9, abs=1e-12)
     assert row["criteria"] == pytest.approx(criteria, rel=1e-9, abs=1e-12)
+
+
+def test_the_blas_kernels_are_pinned():
+    """tests/conftest.py's pin reached numpy's OpenBLAS (the rows above are its Haswell kernels')."""
+    import ctypes
+    import os
+    from pathlib import Path
+
+    import numpy as np
+
+    if os.environ.get("OPENBLAS_CORETYPE") != "Haswell":
+        pytest.skip("no pin on this machine (not x86-64 with AVX2 and FMA, or OPENBLAS_CORETYPE set by the user)")
+    libs = sorted((Path(np.__file__).parent.parent / "numpy.libs").glob("libscipy_openblas64_*.so"))
+    if not libs:
+        pytest.skip("numpy is not built with its bundled OpenBLAS here")
+    corename = ctypes.CDLL(str(libs[0])).scipy_openblas_get_corename64_
+    corename.restype = ctypes.c_char_p
+    assert corename() == b"Haswell"

@@ -33,7 +33,7 @@ class ChampionDesign:
     # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike); the
     # delay identified as on the pendubot, in place of tvlqr-acrobot's fixed 7 samples (seed 3: 0.829 against
     # 0.784; performance v2 0.560 against 0.521; the global board, seed 11: 0.188 against 0.161, though on the
-    # check seed 333 0.163 against 0.176)
+    # check seed 333 0.163 against 0.176, with an AVX-512 Intel's OpenBLAS kernels; 0.146 with its Haswell kernels)
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion", pred=0,
                                                              max_delay=25), threshold=2.0))
