@@ -145,22 +145,28 @@ def _rounded(value, digits=4):
 
 
 @pytest.mark.slow  # the plan solved twice, three boards each
-def test_the_champions_rows_hold_with_its_numbers_at_four_digits():
-    """A flat optimum, not a sharp one: every number of the pendubot champion's design rounded to four
-    significant digits moves none of its rows by more than 0.01 (performance v2, the global board, a
-    reduced robustness v2 on the design seed 3)."""
+@pytest.mark.parametrize("preset, global_preset, global_seeds", [
+    ("dp-c1.1", "dp-c1.1", (333,)),
+    # one draw of the acrobot's global board moves by 0.03 with the last bits of its plan (the OpenBLAS kernels'
+    # alone: tests/golden.py), so its mean over the design seeds 11-18 is what is held there
+    ("dp-acrobot-c1.1", "dp-acrobot-v3", tuple(range(11, 19)))])
+def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_preset, global_seeds):
+    """A flat optimum, not a sharp one: every number of each arm's champion design (its plan's included) rounded
+    to four significant digits moves none of its rows by more than 0.01 (performance v2, the global board on the
+    arm's global plant, a reduced robustness v2 on the design seed 3)."""
     from flexarm.control.designs import CHAMPION, build_handover
 
-    shipped = CHAMPION.pendubot
+    shipped = CHAMPION.for_preset(preset)
     tv = shipped.tvlqr
     rounded = dataclasses.replace(shipped, threshold=_rounded(shipped.threshold), tvlqr=dataclasses.replace(
         tv, **{f.name: _rounded(getattr(tv, f.name)) for f in dataclasses.fields(tv) if f.name != "name"}))
     assert rounded != shipped  # some number had more digits
 
     def rows(design):
-        return (score("performance-v2", build_handover(design, "dp-c1.1", 5001))["score"],
-                score("global", build_handover(design, "dp-c1.1", 30001))["score"],
-                score("robustness-v2", build_handover(design, "dp-c1.1", 5001), grid=(7, 3, 10), seed=3)["score"])
+        on_global = build_handover(design, global_preset, 30001)
+        return (score("performance-v2", build_handover(design, preset, 5001), preset)["score"],
+                np.mean([score("global", on_global, global_preset, seed=seed)["score"] for seed in global_seeds]),
+                score("robustness-v2", build_handover(design, preset, 5001), preset, grid=(7, 3, 10), seed=3)["score"])
 
     for a, b in zip(rows(shipped), rows(rounded)):
         assert abs(a - b) <= 0.01
@@ -188,6 +194,10 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     acro = designs.DESIGNS[tuning.base_name("champion", "dp-acrobot-c1.1")]  # the acrobot's own plan, at 2 rad
     again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(acro, "champion", 2)), acro, "champion", arm=2)
     assert again == designs.HandOverDesign(name=acro.name, tvlqr=acro, nmpc="nmpc-recover", threshold=2.0)
+    found = {"identify_delay": True, "Q_track_angle": 333.7, "Q_track_velocity": 10.38, "Q_top_angle": 135.4,
+             "Q_top_velocity": 19.99, "R_track": 0.1428, "R_top": 50.33, "alpha": 0.1781}  # so is the acrobot's
+    assert tuning.propose(optuna.trial.FixedTrial(found), acro, "champion", name="champion",
+                          arm=2) == designs.CHAMPION.acrobot
     rate = designs.DESIGNS["tvlqr-rate"]
     params = {**tuning.base_params(rate, "rate"), "rate": 1e3, "Q_T_scale": 2.0}
     d = tuning.propose(optuna.trial.FixedTrial(params), rate, "rate")

@@ -29,14 +29,18 @@ class ChampionDesign:
     pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.8411,
                                                              max_delay=25, R_track=234.9, R_top=195.7)))
-    # the acrobot's NMPC swings up from few states: it takes over only once an angle is 2 rad off the plan
-    # (robustness v2, seed 3: 0.636 at 0.6 rad, 0.731 at 1.2, 0.784 at 2; the global board, seed 11, alike); the
-    # delay identified as on the pendubot, in place of tvlqr-acrobot's fixed 7 samples (seed 3: 0.829 against
-    # 0.784; performance v2 0.560 against 0.521; the global board, seed 11: 0.188 against 0.161, though on the
-    # check seed 333 0.163 against 0.176, with an AVX-512 Intel's OpenBLAS kernels; 0.146 with its Haswell kernels)
+    # tvlqr-acrobot-rate's plan (the acrobot's searched for performance v2); its estimator and state and torque weights
+    # searched as the pendubot's, handing over to nmpc-recover only once an angle is 2 rad off the plan (the acrobot's
+    # NMPC swings up from few states): `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets
+    # --trials 30 --finalists 6` gives these numbers to 4 significant digits (its trial 29; the full grid, seed 3:
+    # 0.813). Its performance v2 is the plan's in nearly every trial (0.6676, under the 0.67 target), so the search's
+    # lower margin was that one's; a search for robustness alone from these numbers found none better (seed 3: 0.782-
+    # 0.812 over its six finalists, these the best). The champion before, tvlqr-acrobot's plan with its delay
+    # identified: robustness v2 0.837, performance v2 0.560, the global board on dp-acrobot-v3 0.146
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
-        name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-acrobot"], name="champion", pred=0,
-                                                             max_delay=25), threshold=2.0))
+        name="champion", nmpc="nmpc-recover", threshold=2.0, tvlqr=replace(
+            DESIGNS["tvlqr-acrobot-rate"], name="champion", pred=0, max_delay=25, alpha=0.1781,
+            Q_track=(333.7, 333.7, 10.38, 10.38), R_track=0.1428, Q_top=(135.4, 135.4, 19.99, 19.99), R_top=50.33)))
 
     def for_preset(self, preset: str) -> HandOverDesign:
         """The arm's design for the plant ``preset``."""
