@@ -9,7 +9,7 @@ from flexarm.app.cli import main
 from flexarm.presets import PLANTS
 from flexarm.benchmark import make_controller
 from flexarm.benchmark import performance
-from flexarm.benchmark.boards import run_performance_v2, run_robustness_v2
+from flexarm.benchmark.boards import run_performance_v2, run_robustness_v2, step_time
 from flexarm.control.designs import build
 from flexarm.benchmark.robustness_v2 import RobustnessV2, steps
 from flexarm.sim.sweep import build_runs
@@ -208,3 +208,14 @@ def test_performance_v2_runs_its_10_s_whatever_the_schedule_was_built_for():
     assert row["score"] == pytest.approx(BOARD_ROWS["performance-v2", "tvlqr-robust", "dp-c1.1"][0], rel=1e-12)
     with pytest.raises(ValueError, match="reference of 101 samples; the board's run takes 5001"):
         score("performance-v2", build("tvlqr-robust", "dp-c1.1", 100))
+
+
+def test_a_rows_step_time_counts_the_calls_over_the_sample():
+    """Median, p99 and max [µs] of the calls, and how many of them took longer than the sample; none timed: None."""
+    st = step_time([0.001, 0.0030, 0.0005, 0.002], 0.002)  # the one at exactly the sample is within it
+    assert st["median"] == pytest.approx(1500.0) and st["max"] == pytest.approx(3000.0)
+    assert st["over_budget"] == 1 and st["calls"] == 4 and st["budget"] == pytest.approx(2000.0)
+    assert st["p99"] == pytest.approx(np.percentile([1000.0, 3000.0, 500.0, 2000.0], 99))
+    assert st["within_budget"] is False  # p99 over the sample
+    assert step_time([], 0.002) | {"budget": None} == {"median": None, "p99": None, "max": None, "over_budget": None,
+                                                         "calls": 0, "budget": None, "within_budget": None}

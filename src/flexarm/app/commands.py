@@ -476,7 +476,8 @@ def benchmark(s, clock) -> int:
         print(f"  {c:<16} {v:.4g}")
     st = row["step_time_us"]
     if st["median"] is not None:
-        print(f"  step time median {st['median']:.0f} µs, p99 {st['p99']:.0f} µs of the {st['budget']:.0f} µs sample"
+        print(f"  step time median {st['median']:.0f} µs, p99 {st['p99']:.0f} µs, max {st['max']:.0f} µs of the "
+              f"{st['budget']:.0f} µs sample; {st['over_budget']} of {st['calls']} calls over it"
               + ("" if st["within_budget"] else ": OVER the real-time budget"))
     if s.compare:
         print("published rows:")

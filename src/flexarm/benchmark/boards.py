@@ -65,12 +65,16 @@ def call_times(controller, dt: float, xs) -> np.ndarray:
 
 
 def step_time(times, dt: float) -> dict:
-    """A row's real-time figures: median and p99 of the calls [µs] against the sample time."""
+    """A row's real-time figures: median, p99 and max of the calls [µs] against the sample time, the number of
+    calls longer than the sample (over_budget) and of calls timed (calls)."""
     times = np.asarray(times, float)
     if times.size == 0:
-        return {"median": None, "p99": None, "budget": dt * 1e6, "within_budget": None}
+        return {"median": None, "p99": None, "max": None, "over_budget": None, "calls": 0, "budget": dt * 1e6,
+                "within_budget": None}
     p99 = float(np.percentile(times, 99) * 1e6)
-    return {"median": float(np.median(times) * 1e6), "p99": p99, "budget": dt * 1e6, "within_budget": p99 < dt * 1e6}
+    return {"median": float(np.median(times) * 1e6), "p99": p99, "max": float(times.max() * 1e6),
+            "over_budget": int(np.count_nonzero(times > dt)), "calls": int(times.size), "budget": dt * 1e6,
+            "within_budget": p99 < dt * 1e6}
 
 
 def run_performance_v2(controller, params: ArmParams, torque_limit: float, dt: float, integrator: str) -> dict:

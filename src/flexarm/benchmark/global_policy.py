@@ -49,10 +49,7 @@ from flexarm.benchmark.robustness_v2 import steps
 from flexarm.model.discretize import Integrator
 from flexarm.errors import SolverError
 from flexarm.physics.params import ArmParams
-from flexarm._kernels.global_board import run_global_nmpc
 from flexarm._kernels.plant import plant_step
-from flexarm.control.law import Controller, NMPCLaw
-from flexarm.sim.loop import timed_calls
 
 CRITERIA = ("uptime", "n_swingups")
 
@@ -196,17 +193,10 @@ def run_global(board: GlobalPolicy, controller, params: ArmParams, dt: float, in
     if x0 is not None:
         xs[0] = x0
     resetting = np.zeros(N + 1, bool)
-    law = controller.law() if isinstance(controller, Controller) else None
-    if isinstance(law, NMPCLaw):  # the whole run in one compiled loop; a harness's calls then timed apart
-        end = run_global_nmpc(*law.args, states, times, board.reset_length, tuple(map(float, board.gains)),
-                              board.pid_dt, limit, t_all, p, dt, method, act, xs, taus, resetting)
-        status, message, end = ("completed", "", N) if end < 0 else ("diverged", f"diverged at t = {t_all[end]:.3f} s",
-                                                                     end)
-        called = np.flatnonzero(~resetting[:end])  # the board's calls, made again to be timed
-        calls = timed_calls(controller, t_all[called], xs[called])
-    else:
-        status, message, end, calls = _run_per_sample(board, controller, states, times, p, method, act, limit, t_all,
-                                                      dt, xs, taus, resetting)
+    # one call a sample, each timed as the harness makes it: a compiled law's run followed by its calls replayed
+    # to time them (the same bits) took twice as long
+    status, message, end, calls = _run_per_sample(board, controller, states, times, p, method, act, limit, t_all, dt,
+                                                  xs, taus, resetting)
     taus[N], resetting[N] = taus[N - 1], resetting[N - 1]
     if end < N:  # what was not simulated is not up
         xs[end + 1:] = np.nan
