@@ -199,19 +199,20 @@ BOARD_ROWS = {
         'velocity_cost': 48.18426956856024,
     }),
     ('global', 'champion', 'dp-c1.1'): (0.8217333333337303, {'uptime': 49.30400000002382, 'n_swingups': 16}),
-    # the acrobot's champion took tvlqr-acrobot-rate's plan on 2026-12-21 (before: robustness v2 0.8365079365079365,
-    # performance v2 0.5597369416429544, global on dp-acrobot-v3 0.14606666666672813; git log -p has their criteria)
-    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.667595369184149, {
+    # the acrobot's champion took tvlqr-acrobot-rate's plan and the estimator's correction by the angles on 2026-12-21
+    # (before: robustness v2 0.8365079365079365, performance v2 0.5597369416429544, global on dp-acrobot-v3
+    # 0.14606666666672813; git log -p has their criteria)
+    ('performance-v2', 'champion', 'dp-acrobot-c1.1'): (0.6675956336221325, {
         'swingup_time': 1.446,
-        'energy': 7.661272318558996,
+        'energy': 7.661272322249992,
         'max_tau': 1.4121535448563465,
-        'integ_tau': 0.9529368339620382,
-        'tau_cost': 0.7698431952100743,
-        'tau_smoothness': 0.002175436271702142,
-        'velocity_cost': 169.31962582731902,
+        'integ_tau': 0.9529133552220769,
+        'tau_cost': 0.7698431910670096,
+        'tau_smoothness': 0.0021753940003035087,
+        'velocity_cost': 169.31962587833297,
     }),
-    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.796031746031746, {'model': 0.5380952380952381, 'velocity_noise': 0.23809523809523808, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.18120000000009873, {'uptime': 10.872000000005924, 'n_swingups': 35}),
+    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.9158730158730158, {'model': 0.5952380952380952, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 0.9}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.2024666666667665, {'uptime': 12.14800000000599, 'n_swingups': 36}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

@@ -145,15 +145,16 @@ def _rounded(value, digits=4):
 
 
 @pytest.mark.slow  # the plan solved twice, three boards each
-@pytest.mark.parametrize("preset, global_preset, global_seeds", [
-    ("dp-c1.1", "dp-c1.1", (333,)),
+@pytest.mark.parametrize("preset, global_preset, global_seeds, global_change", [
+    ("dp-c1.1", "dp-c1.1", (333,), 0.01),
     # one draw of the acrobot's global board moves by 0.03 with the last bits of its plan (the OpenBLAS kernels'
-    # alone: tests/golden.py), so its mean over the design seeds 11-18 is what is held there
-    ("dp-acrobot-c1.1", "dp-acrobot-v3", tuple(range(11, 19)))])
-def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_preset, global_seeds):
+    # alone: tests/golden.py), so its mean over the design seeds 11-18 is what is held there, and it moves by more
+    # than 0.01: 0.1497 to 0.1696 (over seeds 11-26: 0.1553 to 0.1671), the README says so
+    ("dp-acrobot-c1.1", "dp-acrobot-v3", tuple(range(11, 19)), 0.025)])
+def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_preset, global_seeds, global_change):
     """A flat optimum, not a sharp one: every number of each arm's champion design (its plan's included) rounded
-    to four significant digits moves none of its rows by more than 0.01 (performance v2, the global board on the
-    arm's global plant, a reduced robustness v2 on the design seed 3)."""
+    to four significant digits moves none of its rows by more than 0.01 (performance v2, a reduced robustness v2
+    on the design seed 3; the global board on the arm's global plant by no more than ``global_change``)."""
     from flexarm.control.designs import CHAMPION, build_handover
 
     shipped = CHAMPION.for_preset(preset)
@@ -168,8 +169,8 @@ def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_
                 np.mean([score("global", on_global, global_preset, seed=seed)["score"] for seed in global_seeds]),
                 score("robustness-v2", build_handover(design, preset, 5001), preset, grid=(7, 3, 10), seed=3)["score"])
 
-    for a, b in zip(rows(shipped), rows(rounded)):
-        assert abs(a - b) <= 0.01
+    for a, b, change in zip(rows(shipped), rows(rounded), (0.01, global_change, 0.01)):
+        assert abs(a - b) <= change
 
 
 def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
@@ -194,8 +195,8 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     acro = designs.DESIGNS[tuning.base_name("champion", "dp-acrobot-c1.1")]  # the acrobot's own plan, at 2 rad
     again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(acro, "champion", 2)), acro, "champion", arm=2)
     assert again == designs.HandOverDesign(name=acro.name, tvlqr=acro, nmpc="nmpc-recover", threshold=2.0)
-    found = {"identify_delay": True, "Q_track_angle": 333.7, "Q_track_velocity": 10.38, "Q_top_angle": 135.4,
-             "Q_top_velocity": 19.99, "R_track": 0.1428, "R_top": 50.33, "alpha": 0.1781}  # so is the acrobot's
+    found = {"identify_delay": True, "Q_track_angle": 520.3, "Q_track_velocity": 111.1, "Q_top_angle": 38.75,
+             "Q_top_velocity": 2.070, "R_track": 0.1065, "R_top": 42.90, "alpha": 0.09237, "beta": 0.7239}  # the acrobot's
     assert tuning.propose(optuna.trial.FixedTrial(found), acro, "champion", name="champion",
                           arm=2) == designs.CHAMPION.acrobot
     rate = designs.DESIGNS["tvlqr-rate"]

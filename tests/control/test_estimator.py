@@ -23,8 +23,8 @@ def run():
     return xs, cmd
 
 
-def track(xs, cmd, alpha, pred, measured, max_delay=0):
-    est = Estimator(P, alpha, pred, max_delay)
+def track(xs, cmd, alpha, pred, measured, max_delay=0, beta=0.0):
+    est = Estimator(P, alpha, pred, max_delay, beta=beta)
     ws, z, out = estimator_work(max_delay), np.zeros(4), []
     for t in range(len(cmd)):
         estimate(measured[t], t, cmd, ws, est.args, PENDUBOT.dt, 1, z)
@@ -38,10 +38,26 @@ def test_neutral_settings_pass_the_measurement_through(run):
     assert np.array_equal(track(xs, cmd, 1.0, 0, y), y)
 
 
-@pytest.mark.parametrize("alpha", [0.05, 0.3, 0.9])
-def test_the_filter_is_exact_on_the_nominal_model(run, alpha):
+@pytest.mark.parametrize("alpha, beta", [(0.05, 0.0), (0.3, 0.0), (0.9, 0.0), (0.3, 0.5), (0.05, 1.0), (1.0, 1.0)])
+def test_the_filter_is_exact_on_the_nominal_model(run, alpha, beta):
     xs, cmd = run
-    assert np.allclose(track(xs, cmd, alpha, 0, xs[:-1]), xs[:-1], atol=1e-10)
+    assert np.allclose(track(xs, cmd, alpha, 0, xs[:-1], beta=beta), xs[:-1], atol=1e-10)
+
+
+def test_the_angles_innovation_corrects_the_velocities_as_written(run):
+    """v̂_t = v_pred + α (v_meas − v_pred) + β (θ_meas − θ_pred) / dt, (θ_pred, v_pred) the nominal model's step
+    from the last estimate, on a measurement the model does not explain (its plain form, step by step)."""
+    xs, cmd = run
+    model = discretize(TwoLinkArm(PENDUBOT.params), PENDUBOT.dt, "rk4")
+    measured = xs[:-1] + np.random.default_rng(2).normal(0, 0.05, (len(cmd), 4))
+    alpha, beta, dt = 0.2, 0.7, PENDUBOT.dt
+    z = track(xs, cmd, alpha, 0, measured, beta=beta)
+    want = measured[0].copy()
+    for t in range(1, 40):
+        pred = model.rollout(want, cmd[t - 1:t, None])[1]
+        want = np.concatenate([measured[t, :2], pred[2:] + alpha * (measured[t, 2:] - pred[2:])
+                               + beta * (measured[t, :2] - pred[:2]) / dt])
+        np.testing.assert_allclose(z[t], want, rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("d", [1, 4, 10])
@@ -72,6 +88,17 @@ def test_an_unknown_delay_is_identified_and_compensated(run, d):
     z = track(xs, cmd, 1.0, 0, delayed, max_delay=12)
     # once the commands have told the candidates apart (within 30 samples here), the estimate is the state
     assert np.allclose(z[30:], xs[30:-1], atol=1e-10)
+
+
+def test_the_angles_innovation_takes_the_velocity_noise_out(run):
+    """The board's noise is on the velocities: at β = 1 the measured angles' innovation over a step carries the
+    velocity the model's prediction missed, and the estimate is nearly the state whatever the velocity noise."""
+    xs, cmd = run
+    noisy = xs[:-1].copy()
+    noisy[:, 2:] += np.random.default_rng(1).normal(0, 0.3, (len(cmd), 2))
+    filtered, corrected = track(xs, cmd, 0.15, 0, noisy), track(xs, cmd, 0.05, 0, noisy, beta=1.0)
+    err = [np.std(z[50:, 2:] - xs[50:-1, 2:]) for z in (noisy, filtered, corrected)]
+    assert err[2] < 0.2 * err[1] < 0.2 * 0.4 * err[0]
 
 
 def test_velocity_noise_does_not_move_the_identified_delay(run):
@@ -151,7 +178,8 @@ def test_the_compiled_law_identifies_as_the_controller_called_per_sample():
 
 
 @pytest.mark.parametrize("kw, match", [({"identify_for": 2}, "identify_for"), ({"pred": float("inf")}, "pred"),
-                                       ({"max_delay": 1.5}, "max_delay"), ({"memory": float("nan")}, "memory")])
+                                       ({"max_delay": 1.5}, "max_delay"), ({"memory": float("nan")}, "memory"),
+                                       ({"beta": -0.1}, "beta"), ({"beta": 1.5}, "beta")])
 def test_an_estimator_refuses_a_bad_setting(kw, match):
     with pytest.raises(ValueError, match=match):
         Estimator(P, **kw)

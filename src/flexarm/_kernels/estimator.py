@@ -3,8 +3,10 @@
 Three parts, each off at its neutral setting:
 
 * a velocity filter: the measured angles are taken as they are (the boards' noise is on the velocities),
-  the velocities blended, v̂_t = v_pred + α (v_meas − v_pred), where v_pred is the nominal model's step
-  from the previous estimate under the command applied then (α = 1: the measurement itself);
+  the velocities blended, v̂_t = v_pred + α (v_meas − v_pred) + β (θ_meas − θ_pred) / dt, where (θ_pred,
+  v_pred) is the nominal model's step from the previous estimate under the command applied then: the
+  measured angles' innovation over the step corrects the velocities the model predicted (α = 1, β = 0: the
+  measurement itself);
 * delay compensation: the measurement is assumed ``pred`` samples old, and the estimate is carried that
   many samples forward through the commands given since (pred = 0: none);
 * delay identification (``max_delay`` > 0, in place of a fixed ``pred``): the torque that moved the arm is
@@ -16,7 +18,7 @@ Three parts, each off at its neutral setting:
   identified over a run's first ``until`` samples, where a swing-up's commands tell the candidates apart,
   and held after them: a delay is the hardware's, and identified all along it is set off by pushes.
 
-The estimator's settings travel as one tuple, ``est`` = (p_nom, alpha, pred, max_delay, forget, until)
+The estimator's settings travel as one tuple, ``est`` = (p_nom, alpha, pred, max_delay, forget, until, beta)
 (:attr:`flexarm.control.law.Estimator.args`), its state in one array (:func:`estimator_work`). The same
 compiled function serves the batched kernels and the controller called sample by sample.
 """
@@ -97,15 +99,16 @@ def estimate(y, t, cmd, ws, est, dt, method, out):
     y : (4,) the measurement at t;  t : the sample;  cmd : (≥ t,) the commands given at 0 … t−1 [N m]
     ws : the estimator's state (:func:`estimator_work`), updated in place; its first four numbers are the
         filtered estimate of the measured state (its value at t − 1 on entry)
-    est : (p_nom, alpha, pred, max_delay, forget, until): the nominal model's parameter vector, the
+    est : (p_nom, alpha, pred, max_delay, forget, until, beta): the nominal model's parameter vector, the
         velocity filter's gain in (0, 1], the assumed measurement delay [samples], the largest delay
-        identified (0: none, pred stands), the misfit's discount a sample and the samples it is identified over
+        identified (0: none, pred stands), the misfit's discount a sample, the samples it is identified over,
+        and the angle innovation's gain on the velocities in [0, 1]
     dt, method : the nominal model's step [s] and integrator (0 Euler, 1 RK4)
     """
-    p, alpha, pred, max_delay, forget, until = est
+    p, alpha, pred, max_delay, forget, until, beta = est
     if max_delay > 0:
         pred = identify_delay(y, t, cmd, ws, p, dt, max_delay, forget, until)
-    if t == 0 or alpha >= 1.0:
+    if t == 0 or (alpha >= 1.0 and beta == 0.0):
         for i in range(4):
             ws[i] = y[i]
     else:
@@ -114,6 +117,9 @@ def estimate(y, t, cmd, ws, est, dt, method, out):
         ws[0], ws[1] = y[0], y[1]
         ws[2] = x3 + alpha * (y[2] - x3)
         ws[3] = x4 + alpha * (y[3] - x4)
+        if beta != 0.0:
+            ws[2] += beta * (y[0] - x1) / dt
+            ws[3] += beta * (y[1] - x2) / dt
     x1, x2, x3, x4 = ws[0], ws[1], ws[2], ws[3]
     for j in range(pred):
         u = _command(cmd, t - pred + j)

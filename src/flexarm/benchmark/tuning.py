@@ -64,8 +64,8 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
     its horizon any length between the margin space's three; in the 'champion' space a hand-over
     (:class:`~flexarm.control.designs.HandOverDesign`, :data:`HANDOVER`'s for the ``arm``, the actuated joint)
     whose TV-LQR is the base's plan with the trial's estimator (a fixed delay, or one identified up to
-    :data:`MAX_DELAY`) and torque weights, on the acrobot its state weights too, in the margin space's ranges
-    (its base's were searched for performance alone). Named ``name`` (the base's by default)."""
+    :data:`MAX_DELAY`) and torque weights, on the acrobot its state weights (in the margin space's ranges: its
+    base's were searched for performance alone) and the estimator's correction by the angles (beta) too. Named ``name`` (the base's by default)."""
     name = name or base.name
     if space == "champion":
         identify = trial.suggest_categorical("identify_delay", [False, True])
@@ -107,11 +107,12 @@ def _state_weights(trial) -> tuple[float, float, float, float]:
 
 
 def _feedback_numbers(trial) -> dict:
-    """The acrobot champion space's tracking weights and velocity filter, in the margin space's ranges."""
+    """The acrobot champion space's tracking weights and velocity filter, in the margin space's ranges, and the
+    filter's correction by the measured angles (beta)."""
     qa, qv, ta, tv = _state_weights(trial)
     return {"Q_track": (qa, qa, qv, qv), "R_track": trial.suggest_float("R_track", 0.1, 100.0, log=True),
             "Q_top": (ta, ta, tv, tv), "R_top": trial.suggest_float("R_top", 0.1, 100.0, log=True),
-            "alpha": trial.suggest_float("alpha", 0.05, 1.0)}
+            "alpha": trial.suggest_float("alpha", 0.05, 1.0), "beta": trial.suggest_float("beta", 0.0, 1.0)}
 
 
 def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
@@ -128,7 +129,7 @@ def base_params(base: designs.MarginDesign, space: str, arm: int = 1) -> dict:
     if space == "champion":
         delay = {"identify_delay": True} if base.max_delay > 0 else {"identify_delay": False, "pred": base.pred}
         weights = {} if arm == 1 else {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2],
-                                       "Q_top_angle": top[0], "Q_top_velocity": top[2]}
+                                       "Q_top_angle": top[0], "Q_top_velocity": top[2], "beta": base.beta}
         return {"alpha": base.alpha, **delay, "R_track": base.R_track, "R_top": r_top, **weights}
     params = {"Q_track_angle": base.Q_track[0], "Q_track_velocity": base.Q_track[2], "u_plan": base.u_plan,
               "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha, "pred": base.pred,

@@ -24,7 +24,7 @@ class Estimator:
     """The state a law acts on (:func:`flexarm._kernels.estimator.estimate`): the measurement's velocities
     blended with the nominal model's prediction by ``alpha``, and the measurement carried forward by the
     delay ``pred`` or, with ``max_delay`` > 0, by the delay identified online from the measured angles.
-    The neutral setting (alpha 1, pred 0, max_delay 0) is the measurement itself."""
+    The neutral setting (alpha 1, beta 0, pred 0, max_delay 0) is the measurement itself."""
 
     p_nom: np.ndarray = field(default_factory=lambda: np.zeros(12))
     """The nominal model's parameter vector (12,)."""
@@ -38,10 +38,15 @@ class Estimator:
     """The identification's memory [samples]: a sample's misfit is discounted by exp(−1/memory) a sample."""
     identify_for: int = 250
     """The samples of a run the delay is identified over, from its start; it is held after them."""
+    beta: float = 0.0
+    """The gain in [0, 1] of the measured angles' innovation over a step (divided by the step) on the
+    velocities the model predicted (0: none)."""
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1:
             raise ValueError(f"an estimator's alpha must be in (0, 1], got {self.alpha!r}")
+        if not 0 <= self.beta <= 1:
+            raise ValueError(f"an estimator's beta must be in [0, 1], got {self.beta!r}")
         for name, low in (("pred", 0), ("max_delay", 0), ("identify_for", 3)):
             v = getattr(self, name)
             if not (isinstance(v, (int, np.integer)) or (isinstance(v, float) and v.is_integer())) or v < low:
@@ -58,9 +63,9 @@ class Estimator:
 
     @property
     def args(self) -> tuple:
-        """(p_nom, alpha, pred, max_delay, forget, identify_for): the ``est`` the compiled kernels take."""
+        """(p_nom, alpha, pred, max_delay, forget, identify_for, beta): the ``est`` the compiled kernels take."""
         return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred), int(self.max_delay),
-                math.exp(-1.0 / self.memory), int(self.identify_for))
+                math.exp(-1.0 / self.memory), int(self.identify_for), float(self.beta))
 
 
 NO_ESTIMATOR = Estimator()

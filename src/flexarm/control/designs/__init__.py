@@ -36,7 +36,8 @@ CONTROLLERS = {
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
     "champion": "one design per arm for all three boards: on the pendubot tvlqr-rate's plan tracked with the "
                 "measurement delay identified online and compensated, handing over to nmpc-recover once an angle is 0.6 rad off the plan; on the "
-                "acrobot tvlqr-acrobot-rate's, its delay identified too, handing over 2 rad off it",
+                "acrobot tvlqr-acrobot-rate's, its delay identified too and its velocities corrected by the measured angles, "
+                "handing over 2 rad off it",
 }
 """The board controllers (``flexarm benchmark --list``)."""
 

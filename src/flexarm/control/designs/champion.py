@@ -29,18 +29,16 @@ class ChampionDesign:
     pendubot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.8411,
                                                              max_delay=25, R_track=234.9, R_top=195.7)))
-    # tvlqr-acrobot-rate's plan (the acrobot's searched for performance v2); its estimator and state and torque weights
-    # searched as the pendubot's, handing over to nmpc-recover only once an angle is 2 rad off the plan (the acrobot's
-    # NMPC swings up from few states): `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets
-    # --trials 30 --finalists 6` gives these numbers to 4 significant digits (its trial 29; the full grid, seed 3:
-    # 0.813). Its performance v2 is the plan's in nearly every trial (0.6676, under the 0.67 target), so the search's
-    # lower margin was that one's; a search for robustness alone from these numbers found none better (seed 3: 0.782-
-    # 0.812 over its six finalists, these the best). The champion before, tvlqr-acrobot's plan with its delay
-    # identified: robustness v2 0.837, performance v2 0.560, the global board on dp-acrobot-v3 0.146
+    # tvlqr-acrobot-rate's plan (the acrobot's searched for performance v2); its estimator (the velocities corrected
+    # by the measured angles' innovation too: beta) and state and torque weights searched as the pendubot's, handing
+    # over to nmpc-recover only once an angle is 2 rad off the plan (the acrobot's NMPC swings up from few states):
+    # `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets --trials 30 --finalists 6` gives
+    # these numbers to 4 significant digits (its trial 29; the full grid, seed 3: 0.905). Its performance v2 is the
+    # plan's in nearly every trial (0.6676, under the 0.67 target), so the finalists' robustness chose among them
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
         name="champion", nmpc="nmpc-recover", threshold=2.0, tvlqr=replace(
-            DESIGNS["tvlqr-acrobot-rate"], name="champion", pred=0, max_delay=25, alpha=0.1781,
-            Q_track=(333.7, 333.7, 10.38, 10.38), R_track=0.1428, Q_top=(135.4, 135.4, 19.99, 19.99), R_top=50.33)))
+            DESIGNS["tvlqr-acrobot-rate"], name="champion", pred=0, max_delay=25, alpha=0.09237, beta=0.7239,
+            Q_track=(520.3, 520.3, 111.1, 111.1), R_track=0.1065, Q_top=(38.75, 38.75, 2.070, 2.070), R_top=42.90)))
 
     def for_preset(self, preset: str) -> HandOverDesign:
         """The arm's design for the plant ``preset``."""

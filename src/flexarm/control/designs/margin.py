@@ -51,6 +51,8 @@ class MarginDesign:
     """The top LQR's torque weight, None: ``R_track``."""
     alpha: float = 1.0
     """The velocity filter's gain of the estimator (1: the measured velocity as it is)."""
+    beta: float = 0.0
+    """The estimator's gain of the measured angles' innovation on the velocities (0: none)."""
     pred: int = 0
     """The measurement delay the estimator compensates [samples] (0: none)."""
     max_delay: int = 0
@@ -109,7 +111,7 @@ DESIGNS = {
 """The designs selectable by name (``flexarm benchmark --controller``)."""
 
 
-TRACKING_FIELDS = ("Q_track", "R_track", "Q_top", "R_top", "alpha", "pred", "max_delay")
+TRACKING_FIELDS = ("Q_track", "R_track", "Q_top", "R_top", "alpha", "beta", "pred", "max_delay")
 """The fields of a design its plan does not read (its feedback's and estimator's)."""
 
 
@@ -150,6 +152,6 @@ def build(design: MarginDesign, preset: str, n_steps: int, planned=None):
     problem, sol = planned if planned is not None else plan(design, preset)
     return schedule(problem.model, sol.xs, sol.us, design.Q_track, design.R_track, n_steps,
                     PLANTS[preset].torque_limit, design.name, alpha=design.alpha, pred=design.pred,
-                    max_delay=design.max_delay,
+                    max_delay=design.max_delay, beta=design.beta,
                     top=None if design.Q_top is None and design.R_top is None else
                     (design.Q_top or design.Q_track, design.R_track if design.R_top is None else design.R_top))

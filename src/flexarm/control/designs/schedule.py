@@ -27,7 +27,7 @@ def goal_reference(n_steps: int) -> tuple[np.ndarray, np.ndarray]:
 class GainScheduleController(Tracker):
     """u_t = clip(ū_t + K_t (x̂_t − x̄_t), ±command_limit) over a board's N steps: the plan's samples, then
     the goal (ū = 0) with the stationary LQR gain. x̂_t is the measurement itself, or with ``alpha`` < 1,
-    ``pred`` > 0 or ``max_delay`` > 0 the estimate of :mod:`flexarm._kernels.estimator` on the nominal
+    ``beta`` > 0, ``pred`` > 0 or ``max_delay`` > 0 the estimate of :mod:`flexarm._kernels.estimator` on the nominal
     model. Built by :func:`build`."""
 
     model: object
@@ -43,13 +43,15 @@ class GainScheduleController(Tracker):
     """The measurement delay compensated [samples] (0: none)."""
     max_delay: int = 0
     """The largest measurement delay identified online [samples] (0: none)."""
+    beta: float = 0.0
+    """The measured angles' innovation's gain on the velocities (0: none)."""
 
     def __post_init__(self):
         self.dt, self._method = self.model.dt, self.model.integrator.code
         self.estimator = NO_ESTIMATOR
-        if self.alpha < 1.0 or self.pred > 0 or self.max_delay > 0:
+        if self.alpha < 1.0 or self.beta > 0.0 or self.pred > 0 or self.max_delay > 0:
             self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred),
-                                       int(self.max_delay))
+                                       int(self.max_delay), beta=float(self.beta))
         self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
 
@@ -77,7 +79,7 @@ class GainScheduleController(Tracker):
 
     def describe(self) -> dict:
         return {"controller": self.name, "solver": self.solver, "command_limit": self.command_limit,
-                "alpha": self.alpha, "pred": self.pred, "max_delay": self.max_delay}
+                "alpha": self.alpha, "beta": self.beta, "pred": self.pred, "max_delay": self.max_delay}
 
 
 
@@ -94,11 +96,11 @@ def stationary_lqr(model, goal, Q, R, stages: int = 20000) -> tuple[np.ndarray, 
 
 
 def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str, Q_T=None, alpha: float = 1.0,
-             pred: int = 0, top=None, max_delay: int = 0) -> GainScheduleController:
+             pred: int = 0, top=None, max_delay: int = 0, beta: float = 0.0) -> GainScheduleController:
     """TV-LQR with weights Q, R (diagonals) along the plan (xs, us), then the stationary LQR at the goal
     for the rest of ``n_steps``. ``Q_T``: the TV-LQR's final weight (None: the stationary LQR's cost-to-go,
-    so that the gains run smoothly into the top's). ``alpha``, ``pred``, ``max_delay``: the law's estimator (none by
-    default).
+    so that the gains run smoothly into the top's). ``alpha``, ``beta``, ``pred``, ``max_delay``: the law's estimator (none
+    by default).
     ``top``: (Q, R) of the top's LQR (None: the tracking's)."""
 
     Q, R = np.diag(np.asarray(Q, float)), float(R)
@@ -113,4 +115,4 @@ def schedule(model, xs, us, Q, R, n_steps: int, command_limit: float, name: str,
     K, xs, us = K[:n_steps], xs[:n_steps + 1], us[:n_steps + 1]
     return GainScheduleController(model=model, xs_ref=np.ascontiguousarray(xs), us_ref=np.ascontiguousarray(us),
                                   gains=np.ascontiguousarray(K), command_limit=command_limit, name=name, alpha=alpha,
-                                  pred=pred, max_delay=max_delay)
+                                  pred=pred, max_delay=max_delay, beta=beta)
