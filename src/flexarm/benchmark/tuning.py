@@ -65,7 +65,8 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
     (:class:`~flexarm.control.designs.HandOverDesign`, :data:`HANDOVER`'s for the ``arm``, the actuated joint)
     whose TV-LQR is the base's plan with the trial's estimator (a fixed delay, or one identified up to
     :data:`MAX_DELAY`) and torque weights, on the acrobot its state weights (in the margin space's ranges: its
-    base's were searched for performance alone) and the estimator's correction by the angles (beta) too. Named ``name`` (the base's by default)."""
+    base's were searched for performance alone) and the estimator's correction by the angles (beta) too. Named
+    ``name`` (the base's by default)."""
     name = name or base.name
     if space == "champion":
         identify = trial.suggest_categorical("identify_delay", [False, True])

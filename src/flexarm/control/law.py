@@ -22,8 +22,9 @@ import numpy as np
 @dataclass(frozen=True)
 class Estimator:
     """The state a law acts on (:func:`flexarm._kernels.estimator.estimate`): the measurement's velocities
-    blended with the nominal model's prediction by ``alpha``, and the measurement carried forward by the
-    delay ``pred`` or, with ``max_delay`` > 0, by the delay identified online from the measured angles.
+    blended with the nominal model's prediction by ``alpha`` and corrected by the measured angles' innovation
+    by ``beta``, and the measurement carried forward by the delay ``pred`` or, with ``max_delay`` > 0, by the
+    delay identified online from the measured angles.
     The neutral setting (alpha 1, beta 0, pred 0, max_delay 0) is the measurement itself."""
 
     p_nom: np.ndarray = field(default_factory=lambda: np.zeros(12))
