@@ -36,6 +36,8 @@ def test_neutral_settings_pass_the_measurement_through(run):
     xs, cmd = run
     y = xs[:-1] + 0.1
     assert np.array_equal(track(xs, cmd, 1.0, 0, y), y)
+    assert Estimator(P).neutral and not any(Estimator(P, **kw).neutral for kw in
+                                            ({"alpha": 0.5}, {"beta": 0.1}, {"pred": 1}, {"max_delay": 2}))
 
 
 @pytest.mark.parametrize("alpha, beta", [(0.05, 0.0), (0.3, 0.0), (0.9, 0.0), (0.3, 0.5), (0.05, 1.0), (1.0, 1.0)])

@@ -63,6 +63,11 @@ class Estimator:
                              f"(12,) with an actuated joint, got {self.p_nom!r}")
 
     @property
+    def neutral(self) -> bool:
+        """Whether it passes the measurement through as it is."""
+        return self.alpha == 1.0 and self.beta == 0.0 and self.pred == 0 and self.max_delay == 0
+
+    @property
     def args(self) -> tuple:
         """(p_nom, alpha, pred, max_delay, forget, identify_for, beta): the ``est`` the compiled kernels take."""
         return (np.ascontiguousarray(self.p_nom, float), float(self.alpha), int(self.pred), int(self.max_delay),

@@ -48,10 +48,9 @@ class GainScheduleController(Tracker):
 
     def __post_init__(self):
         self.dt, self._method = self.model.dt, self.model.integrator.code
-        self.estimator = NO_ESTIMATOR
-        if self.alpha < 1.0 or self.beta > 0.0 or self.pred > 0 or self.max_delay > 0:
-            self.estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred),
-                                       int(self.max_delay), beta=float(self.beta))
+        estimator = Estimator(self.model.params.joint_params().vector(), float(self.alpha), int(self.pred),
+                              int(self.max_delay), beta=float(self.beta))
+        self.estimator = NO_ESTIMATOR if estimator.neutral else estimator
         self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
 
