@@ -187,3 +187,28 @@ def test_an_estimator_refuses_a_bad_setting(kw, match):
         Estimator(P, **kw)
     with pytest.raises(ValueError, match="actuated joint"):
         Estimator(np.zeros(12), max_delay=5)
+
+
+def test_a_gain_schedule_loads_its_estimator_before_its_first_call():
+    """numba loads a kernel at its first call (some ms, over the boards' 2 ms sample): the controller makes
+    that call when it is built, so a run's first call finds it loaded; and it starts its run afresh."""
+    import subprocess
+    import sys
+    import textwrap
+
+    probe = textwrap.dedent("""
+        import numpy as np
+        from flexarm.presets import PLANTS
+        from flexarm._kernels.estimator import estimate
+        from flexarm.control.designs.schedule import GOAL, schedule
+        from flexarm.model.arm import TwoLinkArm
+        from flexarm.model.discretize import discretize
+        plant = PLANTS["dp-c1.1"]
+        model = discretize(TwoLinkArm(plant.params), plant.dt, "rk4")
+        before = len(estimate.signatures)
+        c = schedule(model, np.repeat(GOAL[None], 5, 0), np.zeros((5, 1)), (10.0, 10.0, 1.0, 1.0), 1.0, 4, 6.0, "t",
+                     alpha=0.5)
+        print(before, len(estimate.signatures), float(np.abs(c._cmd).max()))
+    """)
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["0", "1", "0.0"]

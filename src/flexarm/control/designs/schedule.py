@@ -53,6 +53,9 @@ class GainScheduleController(Tracker):
         self.estimator = NO_ESTIMATOR if estimator.neutral else estimator
         self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
+        if self.estimator is not NO_ESTIMATOR:  # its kernel loads now, not in a run's first call (some ms)
+            self.control(0, self.xs_ref[0])
+            self.reset()
 
     def law(self) -> GainLaw:
         return GainLaw(self.xs_ref, self.us_ref, self.gains, self.limit, self.estimator)
