@@ -10,9 +10,12 @@ the report's prose and tables is taken from these configs or from the results.
 from __future__ import annotations
 
 import base64
+import concurrent.futures as cf
+import contextlib
 import dataclasses
 import html
 import math
+import multiprocessing as mp
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -209,14 +212,23 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
     int
         0 when every plan converged and every run that must reach its goal did (all but those of
         :func:`may_miss`), else 1. The runs that missed are counted on the output.
+
+    Notes
+    -----
+    The board controllers' gallery, the animation and every other figure are made in one worker process
+    (multiprocessing's spawn) beside the rest: a script that calls this needs the ``if __name__ ==
+    "__main__":`` guard that multiprocessing asks for.
     """
     job = job_config(config_path, params)
     arm, runs = job.arm, dict(job.tracking)
     clock = artifacts.Stopwatch() if clock is None else clock
     progress = _Progress(10 + len(runs), clock)
     figs: dict[str, dict[str, tuple]] = {}
-    with artifacts.output_dir(out, force) as stage:
+    # The gallery needs nothing of the job and the animation only its run: they are made in a process of
+    # their own beside the rest (whose plans, tracking and figures use one core), collected before the report.
+    with artifacts.output_dir(out, force) as stage, _worker() as worker:
         started = time.perf_counter()
+        gallery_run = worker.submit(_timed, run_gallery, stage / "benchmark")
 
         # Task 0: equilibria and an open-loop run.
         p1 = job.plans["p1"]
@@ -286,6 +298,11 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
             f"The swing-up tracked from x0* + {_vec(start)} by TV-LQR and by the MPC variants above: the errors "
             "in θ1 and θ2 and the torque applied, against the optimal torque (dashed).")
 
+        # Task 5: the animation.
+        anim = stage / "animation.gif"
+        anim_run = worker.submit(export, traces["swingup_lqr_small"], arm, anim, fps=ANIMATION_FPS, realtime=1.0,
+                                 size=(420, 320))
+
         # Beyond the report: a torque limit inside the optimizer, on the benchmark pendubot.
         bench_cfg = with_preset(P2, "dp-c1.1")
         bench_problem, bench_sol = solve_plan(bench_cfg)
@@ -318,10 +335,6 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
         progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()),
                  "for the boards")
-        gallery = run_gallery(stage / "benchmark")
-        progress("gallery: " + "; ".join(f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items())
-                                         for c, rows in gallery.items()), "for the gallery")
-
         # Beyond the report: the robustness scorecard of the campaign's controllers on the swing-up.
         rcfg = RobustnessConfig()
         rob = run_robustness(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
@@ -346,19 +359,24 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         progress(f"robustness: {len(rob['runs'])} runs; overall " + ", ".join(
             f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()), "for robustness")
 
-        # Task 5: the animation.
-        anim = stage / "animation.gif"
-        export(traces["swingup_lqr_small"], arm, anim, fps=ANIMATION_FPS, realtime=1.0, size=(420, 320))
-        progress(f"task 5: animation of TV-LQR on the swing-up, δ = {_vec(runs['swingup_lqr_small'].delta)} "
-                 f"({anim.stat().st_size / 1e6:.1f} MB)", "for the animation")
-
-        paths = {}
-        for chapter, group in figs.items():
-            for name, (fig, caption) in group.items():
-                path = stage / "figures" / f"{name}.png"
+        paths, drawn = {}, []
+        for i, (chapter, name, (fig, caption)) in enumerate((c, n, v) for c, g in figs.items() for n, v in g.items()):
+            path = stage / "figures" / f"{name}.png"
+            if i % 2:  # every other figure is the worker's (its gallery is done by now, mostly)
+                drawn.append(worker.submit(save_figure, fig, path))
+            else:
                 save_figure(fig, path)
-                paths.setdefault(chapter, []).append((path, caption))
+            paths.setdefault(chapter, []).append((path, caption))
+        for f in drawn:
+            f.result()
         progress(f"figures: {sum(len(v) for v in paths.values())} written", "to draw the figures")
+        anim_run.result()
+        progress(f"task 5: animation of TV-LQR on the swing-up, δ = {_vec(runs['swingup_lqr_small'].delta)} "
+                 f"({anim.stat().st_size / 1e6:.1f} MB, beside the rest)", "waiting for the animation")
+        gallery, gallery_s = gallery_run.result()
+        progress(f"gallery ({gallery_s:.1f} s, beside the rest): " + "; ".join(
+            f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items()) for c, rows in gallery.items()),
+            "waiting for the gallery")
 
         wall = time.perf_counter() - started
         write_toml(stage / "config.toml", job_toml(dataclasses.replace(job, tracking=runs)))
@@ -419,6 +437,20 @@ left to ``flexarm benchmark``, as are robustness v2 of the NMPCs and of tvlqr-nm
 
 GLOBAL_GIF = ("nmpc-global", 20.0)
 """The gallery's animation: this controller's run of the global board, its first seconds."""
+
+
+@contextlib.contextmanager
+def _worker():
+    """A process of its own that runs the jobs submitted to it in turn while the caller goes on. Leaving waits
+    for them, so that nothing is left writing into the caller's files."""
+    with cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
+        yield pool
+
+
+def _timed(job, *args):
+    """(job(*args), the seconds it took)."""
+    t0 = time.perf_counter()
+    return job(*args), time.perf_counter() - t0
 
 
 def run_gallery(out: Path) -> dict:
