@@ -18,7 +18,10 @@ robustness board's, up to 0.5 rad/s), which set the recovery off again and again
 4. ``handover`` samples before the arrival the NMPC takes over, its window the rest of the plan (a stage
    every ``interval`` samples of it), then the top.
 
-The plan keeps one stage a sample whatever the NMPC's window (its steps are few and its horizon fixed).
+The plan keeps one stage a sample whatever the NMPC's window (its steps are few and its horizon fixed). A plan of
+2, 5 or 10 samples a stage, tracked between its nodes and re-solved once a stage, cut the calls' p99 on the global
+board from 0.95 ms to 0.42, 0.20 and 0.14 ms, but its mean over the design seeds 11-18 from 0.8285 to 0.8245, 0.818
+and 0.799 (with 2, 4 and 5 Gauss-Newton steps a stage, the best of each; more did not close the gap).
 
 Offline, such plans reach the top catchable 0.41–0.60 s after the global board's resets, where the plain
 NMPC takes 0.83–1.43 s (``tools/global_recovery_bound.py``); the damping is what lets a few steps a call
