@@ -19,7 +19,6 @@ import numpy as np
 from flexarm import __version__
 from flexarm.app import config
 from flexarm._io import save_figure, write_csv, write_json, write_toml
-from flexarm.benchmark.performance import benchmark_criteria
 from flexarm.sim.metrics import tracking_metrics
 from flexarm.ocp.solution import Solution
 
@@ -298,6 +297,8 @@ def is_swingup(trace) -> bool:
 
 def criteria_of(trace) -> dict:
     """The benchmark criteria of a trace, with the link lengths and the actuated joint of the plant it ran on."""
+    from flexarm.benchmark.performance import benchmark_criteria  # the boards' modules: not for a plan (0.2 s)
+
     p = trace.info.get("plant", {}).get("params")
     if p is None:
         raise ValueError("the trace does not record its plant's parameters (l1, l2) for the criteria")
