@@ -370,3 +370,22 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
 
     with Image.open(results / "benchmark" / "global.gif") as gif:  # 20 s of the global board at 10 frames/s
         assert gif.n_frames == 200 and "nmpc-global swinging up again after each reset" in page
+
+
+def test_a_failed_job_stops_its_worker_rather_than_wait_for_its_queue():
+    """The main job's worker process (its gallery, animation and half its figures): an error in the job, Ctrl-C
+    included, stops it, so that the error comes out now and nothing is left writing into the results."""
+    import os
+    import time
+
+    from flexarm.app.report import _worker
+
+    started = time.perf_counter()
+    with pytest.raises(RuntimeError, match="the job failed"):
+        with _worker() as worker:
+            pid = worker.submit(os.getpid).result()
+            worker.submit(time.sleep, 120)
+            raise RuntimeError("the job failed")
+    assert time.perf_counter() - started < 60
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)

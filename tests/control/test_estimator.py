@@ -206,9 +206,10 @@ def test_a_gain_schedule_loads_its_estimator_before_its_first_call():
         plant = PLANTS["dp-c1.1"]
         model = discretize(TwoLinkArm(plant.params), plant.dt, "rk4")
         before = len(estimate.signatures)
-        c = schedule(model, np.repeat(GOAL[None], 5, 0), np.zeros((5, 1)), (10.0, 10.0, 1.0, 1.0), 1.0, 4, 6.0, "t",
-                     alpha=0.5)
-        print(before, len(estimate.signatures), float(np.abs(c._cmd).max()))
+        c = schedule(model, np.repeat(GOAL[None], 5, 0), np.full((5, 1), 0.3), (10.0, 10.0, 1.0, 1.0), 1.0, 4, 6.0,
+                     "t", alpha=0.5)
+        loaded = len(estimate.signatures)
+        print(before, loaded, float(np.abs(c._cmd).max()), float(np.abs(c._ews).max()), c.control(0, GOAL))
     """)
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout.split()
-    assert out == ["0", "1", "0.0"]
+    assert out == ["0", "1", "0.0", "0.0", "0.3"]  # the build's call (0.3 N m) left no trace

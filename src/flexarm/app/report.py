@@ -16,6 +16,8 @@ import dataclasses
 import html
 import math
 import multiprocessing as mp
+import os
+import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -225,7 +227,8 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
     progress = _Progress(10 + len(runs), clock)
     figs: dict[str, dict[str, tuple]] = {}
     # The gallery needs nothing of the job and the animation only its run: they are made in a process of
-    # their own beside the rest (whose plans, tracking and figures use one core), collected before the report.
+    # their own beside the rest (much of which, the plans, the tracking and the figures, uses one core), and
+    # collected before the report; the gallery's times are taken while the rest runs (the report says so).
     with artifacts.output_dir(out, force) as stage, _worker() as worker:
         started = time.perf_counter()
         gallery_run = worker.submit(_timed, run_gallery, stage / "benchmark")
@@ -362,21 +365,23 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         paths, drawn = {}, []
         for i, (chapter, name, (fig, caption)) in enumerate((c, n, v) for c, g in figs.items() for n, v in g.items()):
             path = stage / "figures" / f"{name}.png"
-            if i % 2:  # every other figure is the worker's (its gallery is done by now, mostly)
+            if i % 2:  # every other figure is the worker's, after its gallery and animation
                 drawn.append(worker.submit(save_figure, fig, path))
             else:
                 save_figure(fig, path)
             paths.setdefault(chapter, []).append((path, caption))
-        for f in drawn:
-            f.result()
-        progress(f"figures: {sum(len(v) for v in paths.values())} written", "to draw the figures")
-        anim_run.result()
-        progress(f"task 5: animation of TV-LQR on the swing-up, δ = {_vec(runs['swingup_lqr_small'].delta)} "
-                 f"({anim.stat().st_size / 1e6:.1f} MB, beside the rest)", "waiting for the animation")
+        clock.lap("to draw the figures")
+        # the worker's jobs in the order it runs them
         gallery, gallery_s = gallery_run.result()
         progress(f"gallery ({gallery_s:.1f} s, beside the rest): " + "; ".join(
             f"{c} " + ", ".join(f"{b} {r['score']:.3f}" for b, r in rows.items()) for c, rows in gallery.items()),
             "waiting for the gallery")
+        anim_run.result()
+        progress(f"task 5: animation of TV-LQR on the swing-up, δ = {_vec(runs['swingup_lqr_small'].delta)} "
+                 f"({anim.stat().st_size / 1e6:.1f} MB, beside the rest)", "waiting for the animation")
+        for f in drawn:
+            f.result()
+        progress(f"figures: {sum(len(v) for v in paths.values())} written", "to draw the figures")
 
         wall = time.perf_counter() - started
         write_toml(stage / "config.toml", job_toml(dataclasses.replace(job, tracking=runs)))
@@ -442,9 +447,20 @@ GLOBAL_GIF = ("nmpc-global", 20.0)
 @contextlib.contextmanager
 def _worker():
     """A process of its own that runs the jobs submitted to it in turn while the caller goes on. Leaving waits
-    for them, so that nothing is left writing into the caller's files."""
-    with cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as pool:
+    for them; leaving on an error (Ctrl-C included) stops it first, so that nothing is left writing into the
+    caller's files and the error is not kept waiting for the jobs still queued."""
+    # spawn, not fork: the parent's compiled kernels run OpenMP threads, which fork would break
+    pool = cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
+    pid = pool.submit(os.getpid)  # the worker's, to stop it by
+    try:
         yield pool
+    except BaseException:
+        if pid.done() and not pid.cancelled() and pid.exception() is None:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid.result(), signal.SIGTERM)
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _timed(job, *args):
@@ -811,8 +827,8 @@ class _Page:
                        for n in shown)
         return ["<h3>Controller gallery</h3>",
                 "<p>flexarm's board controllers on the three boards of the benchmark pendubot (robustness v2 on "
-                "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample, beside "
-                "the published leaderboard rows. Each controller gets the nominal model, the time and the "
+                "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample (timed while the "
+                "rest of this job ran beside them, in another process), beside the published leaderboard rows. Each controller gets the nominal model, the time and the "
                 "measured state only; the designs were tuned on other seeds (see the README).</p>",
                 _table(["controller", *boards, "p99 step [µs]"], rows, sig=3), f"<ul>{desc}</ul>",
                 f"<p>The global board's first {_num(GLOBAL_GIF[1])} s under <code>{GLOBAL_GIF[0]}</code>: every few "

@@ -53,7 +53,7 @@ class GainScheduleController(Tracker):
         self.estimator = NO_ESTIMATOR if estimator.neutral else estimator
         self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
-        if self.estimator is not NO_ESTIMATOR:  # its kernel loads now, not in a run's first call (some ms)
+        if self.estimator is not NO_ESTIMATOR and len(self.gains):  # its kernel loads now, not in a run's first call
             self.control(0, self.xs_ref[0])
             self.reset()
 
