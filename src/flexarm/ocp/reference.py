@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from flexarm.physics._generated import partial_inverse_dynamics
 from flexarm.model.arm import TwoLinkArm
@@ -117,24 +117,39 @@ def _swingup_segment(theta1, p, dt, xs, us):
 
 
 @njit(cache=True)
-def _search_transition(p, dt, n_min, n_max):
-    """The n in [n_min, n_max] whose swing-up curve ends (last transition sample) with θ2 nearest 0 mod 2π."""
-    best_n, best_err, best_end = n_min, np.inf, 0.0
-    for n in range(n_min, n_max + 1):
-        # One rest sample first: its forward-difference θ̈1 already accelerates link 2.
-        theta1 = np.full(n + 3, np.pi)
-        theta1[0] = 0.0
-        for i in range(n):
+def _end_theta2(p, dt, n):
+    """θ2 at the last transition sample of the swing-up curve of n transition samples: :func:`_swingup_segment`'s
+    recursion on θ2 alone, the curve's θ1 made as it goes (the same numbers, so the same bits)."""
+    th2, w2 = 0.0, 0.0
+    a, b = 0.0, np.pi * 0.0  # θ1 at samples t and t + 1 (one rest sample, then the cubic from τ = 0)
+    for t in range(n):
+        i = t + 1  # the cubic's sample that θ1[t + 2] is
+        if i < n:
             tau = i / (n - 1)
-            theta1[i + 1] = np.pi * (3 * tau * tau - 2 * tau * tau * tau)
-        xs = np.empty((n + 1, 4))
-        us = np.empty(n + 1)
-        _swingup_segment(theta1, p, dt, xs, us)
-        end = xs[n, 1]
-        err = abs(wrap(end))
+            c = np.pi * (3 * tau * tau - 2 * tau * tau * tau)
+        else:
+            c = np.pi
+        w1 = (b - a) / dt
+        al1 = ((c - b) / dt - w1) / dt
+        al2 = partial_inverse_dynamics(a, th2, w1, w2, al1, 0.0, p)[0]
+        th2, w2 = th2 + dt * w2, w2 + dt * al2
+        a, b = b, c
+    return th2
+
+
+@njit(cache=True, parallel=True)
+def _search_transition(p, dt, n_min, n_max):
+    """The n in [n_min, n_max] whose swing-up curve ends (last transition sample) with θ2 nearest 0 mod 2π
+    (the first such n); the curves are made in parallel."""
+    ends = np.empty(n_max - n_min + 1)
+    for j in prange(ends.shape[0]):
+        ends[j] = _end_theta2(p, dt, n_min + j)
+    best, best_err, best_end = n_min, np.inf, 0.0
+    for j in range(ends.shape[0]):
+        err = abs(wrap(ends[j]))
         if err < best_err:
-            best_n, best_err, best_end = n, err, end
-    return best_n, best_end
+            best, best_err, best_end = n_min + j, err, ends[j]
+    return best, best_end
 
 
 def resonant_swing_up(params: ArmParams, dt: float, T: int, amplitude: float = 1.0) -> Reference:
