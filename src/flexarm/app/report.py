@@ -827,9 +827,10 @@ class _Page:
                        for n in shown)
         return ["<h3>Controller gallery</h3>",
                 "<p>flexarm's board controllers on the three boards of the benchmark pendubot (robustness v2 on "
-                "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample (timed while the "
-                "rest of this job ran beside them, in another process), beside the published leaderboard rows. Each controller gets the nominal model, the time and the "
-                "measured state only; the designs were tuned on other seeds (see the README).</p>",
+                "the suite's full grid, seed 0), with the slowest call's p99 [µs] of the 2000 µs sample (timed "
+                "while the rest of this job ran beside them, in another process), beside the published leaderboard "
+                "rows. Each controller gets the nominal model, the time and the measured state only; the designs "
+                "were tuned on other seeds (see the README).</p>",
                 _table(["controller", *boards, "p99 step [µs]"], rows, sig=3), f"<ul>{desc}</ul>",
                 f"<p>The global board's first {_num(GLOBAL_GIF[1])} s under <code>{GLOBAL_GIF[0]}</code>: every few "
                 "seconds the suite's PID drives the arm to a random state for 0.2 s (both joints, 6 N m), then the "

@@ -141,9 +141,11 @@ def _end_theta2(p, dt, n):
 def _search_transition(p, dt, n_min, n_max):
     """The n in [n_min, n_max] whose swing-up curve ends (last transition sample) with θ2 nearest 0 mod 2π
     (the first such n); the curves are made in parallel."""
-    ends = np.empty(n_max - n_min + 1)
-    for j in prange(ends.shape[0]):
-        ends[j] = _end_theta2(p, dt, n_min + j)
+    m = n_max - n_min + 1
+    ends = np.empty(m)
+    for k in prange((m + 1) // 2):  # a short curve and a long one each, so that the threads' shares are equal
+        ends[k] = _end_theta2(p, dt, n_min + k)
+        ends[m - 1 - k] = _end_theta2(p, dt, n_max - k)
     best, best_err, best_end = n_min, np.inf, 0.0
     for j in range(ends.shape[0]):
         err = abs(wrap(ends[j]))
