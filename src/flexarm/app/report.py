@@ -226,11 +226,13 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
     clock = artifacts.Stopwatch() if clock is None else clock
     progress = _Progress(10 + len(runs), clock)
     figs: dict[str, dict[str, tuple]] = {}
-    # The gallery needs nothing of the job and the animation only its run: they are made in a process of
-    # their own beside the rest (much of which, the plans, the tracking and the figures, uses one core), and
-    # collected before the report; the gallery's times are taken while the rest runs (the report says so).
+    # The benchmark pendubot's plan and boards and the gallery need nothing of the job, the animation only its
+    # run: they are made in a process of their own beside the rest (much of which, the plans, the tracking and
+    # the figures, uses one core), and collected before the report; their times are taken while the rest runs
+    # (the report says so).
     with artifacts.output_dir(out, force) as stage, _worker() as worker:
         started = time.perf_counter()
+        pendubot_run = worker.submit(run_pendubot, stage)
         gallery_run = worker.submit(_timed, run_gallery, stage / "benchmark")
 
         # Task 0: equilibria and an open-loop run.
@@ -306,38 +308,6 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         anim_run = worker.submit(export, traces["swingup_lqr_small"], arm, anim, fps=ANIMATION_FPS, realtime=1.0,
                                  size=(420, 320))
 
-        # Beyond the report: a torque limit inside the optimizer, on the benchmark pendubot.
-        bench_cfg = with_preset(P2, "dp-c1.1")
-        bench_problem, bench_sol = solve_plan(bench_cfg)
-        d = stage / "pendubot"
-        d.mkdir()
-        artifacts.write_plan(d, bench_cfg, bench_sol, figures=False)
-        bench_track = dataclasses.replace(P3, problem="swingup", preset="dp-c1.1", delta=(0.0, 0.0, 0.0, 0.0),
-                                          torque_limit=bench_cfg.u_max)
-        bench_trace = run_track(bench_track, bench_problem.model, bench_sol.xs, bench_sol.us)
-        (d / "track").mkdir()
-        bench_summary = artifacts.write_track(d / "track", bench_track, bench_trace, figures=False)
-        on = f"{bench_cfg.integrator}, dt = {_num(bench_cfg.dt * 1e3)} ms"
-        figs["pendubot"] = {
-            "pendubot_optimal_vs_desired": (plotting.optimal_vs_desired(
-                bench_sol, title=f"Benchmark pendubot (dp-c1.1): swing-up with |u| ≤ {_num(bench_cfg.u_max)} N m"),
-                f"The benchmark pendubot's swing-up planned with |u| ≤ {_num(bench_cfg.u_max)} N m inside the "
-                f"optimizer ({on}): the optimal states and torque (solid), the desired curve (dashed)."),
-            "pendubot_tvlqr_tracking": (plotting.tracking(
-                bench_trace, title=f"TV-LQR on the benchmark pendubot ({on}), saturated at "
-                                   f"{_num(bench_track.torque_limit)} N m"),
-                f"TV-LQR tracking that swing-up from rest on the plant that saturates at "
-                f"{_num(bench_track.torque_limit)} N m: real (solid) and optimal (dashed); "
-                f"{bench_trace.status.value}.")}
-        bench_ok = bench_sol.success and bench_trace.ok
-        progress(f"pendubot dp-c1.1: {bench_sol.status.value}, max |u| {np.max(np.abs(bench_sol.us)):.3f} N m, "
-                 f"tracking {bench_trace.status.value}, score {bench_summary['criteria']['score']:.3f}",
-                 "for the pendubot")
-
-        # Beyond the report: the benchmark suite's boards for the TV-LQR baseline on the pendubot.
-        boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
-        progress("boards: " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)" for b, row in boards.items()),
-                 "for the boards")
         # Beyond the report: the robustness scorecard of the campaign's controllers on the swing-up.
         rcfg = RobustnessConfig()
         rob = run_robustness(rcfg, problems["swingup"].model, plans["swingup"].xs, plans["swingup"].us)
@@ -361,6 +331,27 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
                 "the goal (green) or miss it (red)."))
         progress(f"robustness: {len(rob['runs'])} runs; overall " + ", ".join(
             f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()), "for robustness")
+
+        bench = pendubot_run.result()
+        bench_cfg, bench_sol, bench_track, bench_trace, bench_summary, boards = bench
+        on = f"{bench_cfg.integrator}, dt = {_num(bench_cfg.dt * 1e3)} ms"
+        figs["pendubot"] = {
+            "pendubot_optimal_vs_desired": (plotting.optimal_vs_desired(
+                bench_sol, title=f"Benchmark pendubot (dp-c1.1): swing-up with |u| ≤ {_num(bench_cfg.u_max)} N m"),
+                f"The benchmark pendubot's swing-up planned with |u| ≤ {_num(bench_cfg.u_max)} N m inside the "
+                f"optimizer ({on}): the optimal states and torque (solid), the desired curve (dashed)."),
+            "pendubot_tvlqr_tracking": (plotting.tracking(
+                bench_trace, title=f"TV-LQR on the benchmark pendubot ({on}), saturated at "
+                                   f"{_num(bench_track.torque_limit)} N m"),
+                f"TV-LQR tracking that swing-up from rest on the plant that saturates at "
+                f"{_num(bench_track.torque_limit)} N m: real (solid) and optimal (dashed); "
+                f"{bench_trace.status.value}.")}
+        bench_ok = bench_sol.success and bench_trace.ok
+        progress(f"pendubot dp-c1.1 (beside the rest): {bench_sol.status.value}, max |u| "
+                 f"{np.max(np.abs(bench_sol.us)):.3f} N m, tracking {bench_trace.status.value}, score "
+                 f"{bench_summary['criteria']['score']:.3f}", "waiting for the pendubot")
+        progress("boards (beside the rest): " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)"
+                                                          for b, row in boards.items()), "waiting for the boards")
 
         paths, drawn = {}, []
         for i, (chapter, name, (fig, caption)) in enumerate((c, n, v) for c, g in figs.items() for n, v in g.items()):
@@ -421,6 +412,25 @@ def _board_row(board: str, make, path: Path, runs: dict | None = None) -> dict:
     if runs is not None:
         runs[board] = res
     return row
+
+
+def run_pendubot(stage: Path) -> tuple:
+    """Beyond the report, on the benchmark pendubot: its swing-up planned with a torque limit inside the
+    optimizer and tracked by TV-LQR (written to ``stage/pendubot``), and the TV-LQR baseline's rows on the
+    suite's three boards (``stage/benchmark/<board>``): (plan config, solution, track config, trace, track
+    summary, board rows)."""
+    bench_cfg = with_preset(P2, "dp-c1.1")
+    bench_problem, bench_sol = solve_plan(bench_cfg)
+    d = stage / "pendubot"
+    d.mkdir()
+    artifacts.write_plan(d, bench_cfg, bench_sol, figures=False)
+    bench_track = dataclasses.replace(P3, problem="swingup", preset="dp-c1.1", delta=(0.0, 0.0, 0.0, 0.0),
+                                      torque_limit=bench_cfg.u_max)
+    bench_trace = run_track(bench_track, bench_problem.model, bench_sol.xs, bench_sol.us)
+    (d / "track").mkdir()
+    bench_summary = artifacts.write_track(d / "track", bench_track, bench_trace, figures=False)
+    boards = run_boards(stage / "benchmark", (bench_problem, bench_sol))
+    return bench_cfg, bench_sol, bench_track, bench_trace, bench_summary, boards
 
 
 def run_boards(out: Path, plan) -> dict:
