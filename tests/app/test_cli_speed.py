@@ -106,7 +106,9 @@ def test_stopwatch_says_where_the_time_went_only_when_it_was_long():
     clock.parts["to plan"] = 1.5
     clock.parts["to draw the figures"] = 0.01
     line = clock.line()
-    assert line.startswith(f"{clock.total():.1f} s in all (0.8 s to start, 1.5 s to plan, ")
+    total = float(line.split(" s in all")[0])  # read back: the clock runs on between line() and total()
+    assert abs(total - clock.total()) < 0.2
+    assert line.startswith(f"{total:.1f} s in all (0.8 s to start, 1.5 s to plan, ")
     assert "figures" not in line and line.endswith(" s other)")  # a part under 0.05 s is not shown
     quick = Stopwatch()
     with quick.part("to plan"):
