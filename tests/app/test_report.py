@@ -373,7 +373,8 @@ def test_the_controller_gallery_is_in_the_report(results, page, summary):
 
 
 def test_a_failed_job_stops_its_worker_rather_than_wait_for_its_queue():
-    """The main job's worker process (its gallery, animation and half its figures): an error in the job, Ctrl-C
+    """The main job's worker process (the benchmark pendubot, the gallery, the animation and half the figures): an
+    error in the job, Ctrl-C
     included, stops it, so that the error comes out now and nothing is left writing into the results."""
     import os
     import time

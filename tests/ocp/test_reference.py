@@ -31,10 +31,16 @@ def test_the_search_ends_where_the_curve_ends_to_the_bit(arm):
 
 
 @pytest.mark.parametrize("arm", ARMS)
-def test_the_search_picks_the_first_curve_nearest_upright(arm):
+@pytest.mark.parametrize("low, high", [(100, 399), (100, 398), (2, 2), (5, 5), (2, 3)])
+def test_the_search_picks_the_first_curve_nearest_upright(arm, low, high):
     p = ARMS[arm].vector()
-    ends = np.array([curve_end(p, 1e-3, n) for n in range(100, 400)])
+    ends = np.array([curve_end(p, 1e-3, n) for n in range(low, high + 1)])
     errors = np.abs([wrap(e) for e in ends])
-    n, end = _search_transition(p, 1e-3, 100, 399)
-    assert n == 100 + int(np.argmin(errors)) and end == ends[n - 100]
-    assert swing_up(ARMS[arm], n_range=(100, 399)).transition == (7500, 7500 + n - 1)
+    n, end = _search_transition(p, 1e-3, low, high)
+    assert n == low + int(np.argmin(errors)) and end == ends[n - low]
+    assert swing_up(ARMS[arm], n_range=(low, high)).transition == (7500, 7500 + n - 1)
+
+
+def test_a_transition_that_cannot_fit_is_refused_by_name():
+    with pytest.raises(ValueError, match="does not fit in T = 7600"):
+        swing_up(ArmParams(), T=7600, n_rest=7500, n_range=(200, 300))

@@ -217,8 +217,8 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
 
     Notes
     -----
-    The board controllers' gallery, the animation and every other figure are made in one worker process
-    (multiprocessing's spawn) beside the rest: a script that calls this needs the ``if __name__ ==
+    The benchmark pendubot's plan, tracking and boards, the board controllers' gallery, the animation and
+    every other figure are made in one worker process (multiprocessing's spawn) beside the rest: a script that calls this needs the ``if __name__ ==
     "__main__":`` guard that multiprocessing asks for.
     """
     job = job_config(config_path, params)
@@ -228,8 +228,8 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
     figs: dict[str, dict[str, tuple]] = {}
     # The benchmark pendubot's plan and boards and the gallery need nothing of the job, the animation only its
     # run: they are made in a process of their own beside the rest (much of which, the plans, the tracking and
-    # the figures, uses one core), and collected before the report; their times are taken while the rest runs
-    # (the report says so).
+    # the figures, uses one core), and collected before the report; their times are taken while the rest runs,
+    # as the report says.
     with artifacts.output_dir(out, force) as stage, _worker() as worker:
         started = time.perf_counter()
         pendubot_run = worker.submit(run_pendubot, stage)
@@ -332,8 +332,13 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
         progress(f"robustness: {len(rob['runs'])} runs; overall " + ", ".join(
             f"{n} {s['overall']:.2f}" for n, s in rob["scores"].items()), "for robustness")
 
-        bench = pendubot_run.result()
-        bench_cfg, bench_sol, bench_track, bench_trace, bench_summary, boards = bench
+        bench_cfg, bench_sol, bench_track, bench_trace, bench_summary, boards = pendubot_run.result()
+        bench_ok = bench_sol.success and bench_trace.ok
+        progress(f"pendubot dp-c1.1 (beside the rest): {bench_sol.status.value}, max |u| "
+                 f"{np.max(np.abs(bench_sol.us)):.3f} N m, tracking {bench_trace.status.value}, score "
+                 f"{bench_summary['criteria']['score']:.3f}", "waiting for the pendubot")
+        progress("boards (beside the rest): " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)"
+                                                          for b, row in boards.items()), "waiting for the pendubot")
         on = f"{bench_cfg.integrator}, dt = {_num(bench_cfg.dt * 1e3)} ms"
         figs["pendubot"] = {
             "pendubot_optimal_vs_desired": (plotting.optimal_vs_desired(
@@ -346,12 +351,6 @@ def run_all(out, force: bool = False, config_path=None, params=(), clock=None) -
                 f"TV-LQR tracking that swing-up from rest on the plant that saturates at "
                 f"{_num(bench_track.torque_limit)} N m: real (solid) and optimal (dashed); "
                 f"{bench_trace.status.value}.")}
-        bench_ok = bench_sol.success and bench_trace.ok
-        progress(f"pendubot dp-c1.1 (beside the rest): {bench_sol.status.value}, max |u| "
-                 f"{np.max(np.abs(bench_sol.us)):.3f} N m, tracking {bench_trace.status.value}, score "
-                 f"{bench_summary['criteria']['score']:.3f}", "waiting for the pendubot")
-        progress("boards (beside the rest): " + ", ".join(f"{b} {row['score']:.3f} ({row['wall_time_s']:.1f} s)"
-                                                          for b, row in boards.items()), "waiting for the boards")
 
         paths, drawn = {}, []
         for i, (chapter, name, (fig, caption)) in enumerate((c, n, v) for c, g in figs.items() for n, v in g.items()):
@@ -812,7 +811,8 @@ class _Page:
                      "global": "60 s with 15 resets to random states (the suite's draws, seed 333); uptime "
                                "[s] above the line, swing-ups counted; the suite counts a spinning arm's passes "
                                f"too; run {row.get('status')}"}[board]
-            parts += [f"<h3>{board}</h3><p>{where}, {_num(row['wall_time_s'], 3)} s in all.</p>",
+            parts += [f"<h3>{board}</h3><p>{where}, {_num(row['wall_time_s'], 3)} s in all (in the job's second "
+                      "process, beside the rest of it).</p>",
                       _table(["criterion", "flexarm tvlqr-baseline", "published TVLQR"], crit, sig=3),
                       "<p>Published: " + ", ".join(f"{p['controller']} {p['score']}" for p in PUBLISHED[board]) + ".</p>"]
         return parts + self.gallery_section()

@@ -121,7 +121,7 @@ def _end_theta2(p, dt, n):
     """θ2 at the last transition sample of the swing-up curve of n transition samples: :func:`_swingup_segment`'s
     recursion on θ2 alone, the curve's θ1 made as it goes (the same numbers, so the same bits)."""
     th2, w2 = 0.0, 0.0
-    a, b = 0.0, np.pi * 0.0  # θ1 at samples t and t + 1 (one rest sample, then the cubic from τ = 0)
+    a, b = 0.0, 0.0  # θ1 at samples t and t + 1 (one rest sample, then the cubic from τ = 0: π·0)
     for t in range(n):
         i = t + 1  # the cubic's sample that θ1[t + 2] is
         if i < n:
@@ -141,11 +141,12 @@ def _end_theta2(p, dt, n):
 def _search_transition(p, dt, n_min, n_max):
     """The n in [n_min, n_max] whose swing-up curve ends (last transition sample) with θ2 nearest 0 mod 2π
     (the first such n); the curves are made in parallel."""
-    m = n_max - n_min + 1
+    m = max(n_max - n_min + 1, 0)
     ends = np.empty(m)
     for k in prange((m + 1) // 2):  # a short curve and a long one each, so that the threads' shares are equal
         ends[k] = _end_theta2(p, dt, n_min + k)
-        ends[m - 1 - k] = _end_theta2(p, dt, n_max - k)
+        if m - 1 - k != k:
+            ends[m - 1 - k] = _end_theta2(p, dt, n_max - k)
     best, best_err, best_end = n_min, np.inf, 0.0
     for j in range(ends.shape[0]):
         err = abs(wrap(ends[j]))
