@@ -258,6 +258,13 @@ class Controller:
         """:meth:`control` for a harness that counts time: sample k = round(t / dt)."""
         return self.control(int(round(t / self.dt)), x)
 
+    def load_kernels(self, y) -> None:
+        """One call at sample 0 from the state y, then :meth:`reset`. numba loads a compiled kernel at its first
+        call (milliseconds: over a 2 ms sample), so a controller that calls one makes this call when it is built
+        and a run's first call finds it loaded."""
+        self.control(0, y)
+        self.reset()
+
     def law(self) -> Law | None:
         """The law a runner may compile, or None (here): called per sample."""
         return None

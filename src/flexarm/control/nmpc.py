@@ -67,8 +67,7 @@ class SwingUpNMPC(Controller):
         self._first = np.ones(1, np.bool_)
         self._work = nmpc_work(N)
         self.reset()
-        self.control(0, self.plan_xs[0])  # the kernels load now, not in a run's first call (tens of ms)
-        self.reset()
+        self.load_kernels(self.plan_xs[0])  # tens of ms
 
     def law(self) -> NMPCLaw:
         return NMPCLaw(self.plan_xs, self.plan_us, self.plan_K, self.K_top, self.m, self.N, self.Q, self.R, self.QT,

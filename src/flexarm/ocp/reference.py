@@ -99,27 +99,36 @@ def point_to_point(start: Equilibrium, end: Equilibrium, n_before: int = 7500, n
 
 
 @njit(cache=True)
+def _curve_step(a, b, c, th2, w2, p, dt):
+    """One sample of the swing-up curve from θ1 at it and the next two samples (a, b, c) and link 2's (θ2, θ̇2)
+    there: θ̇1 and θ̈1 by forward differences, θ̈2 from the dynamics with no torque on joint 2 and the torque u
+    on joint 1 that gives θ̈1 (the model's partial inverse dynamics). Returns (θ̇1, u, θ2 and θ̇2 at the next
+    sample by forward Euler)."""
+    w1 = (b - a) / dt
+    al1 = ((c - b) / dt - w1) / dt
+    al2, u = partial_inverse_dynamics(a, th2, w1, w2, al1, 0.0, p)
+    return w1, u, th2 + dt * w2, w2 + dt * al2
+
+
+@njit(cache=True)
 def _swingup_segment(theta1, p, dt, xs, us):
-    """Given θ1 over L+1 samples, fill xs (L, 4), us (L,): θ̇1, θ̈1 by forward differences, θ̈2 from the
-    dynamics with no torque on joint 2, integrated by forward Euler from rest, and the torque u on joint 1
-    that gives θ̈1 (the model's partial inverse dynamics)."""
+    """Given θ1 over L+1 samples, fill xs (L, 4), us (L,) from rest by :func:`_curve_step` (θ1 held after its
+    last sample)."""
     L = xs.shape[0]
     th2, w2 = 0.0, 0.0
     for t in range(L):
-        th1 = theta1[t]
-        w1 = (theta1[t + 1] - th1) / dt
-        w1n = (theta1[t + 2] - theta1[t + 1]) / dt if t + 2 < theta1.shape[0] else 0.0
-        al1 = (w1n - w1) / dt
-        al2, u = partial_inverse_dynamics(th1, th2, w1, w2, al1, 0.0, p)
+        th1, nxt = theta1[t], theta1[t + 1]
+        after = theta1[t + 2] if t + 2 < theta1.shape[0] else nxt
+        w1, u, th2_next, w2_next = _curve_step(th1, nxt, after, th2, w2, p, dt)
         xs[t, 0], xs[t, 1], xs[t, 2], xs[t, 3] = th1, th2, w1, w2
         us[t] = u
-        th2, w2 = th2 + dt * w2, w2 + dt * al2
+        th2, w2 = th2_next, w2_next
 
 
 @njit(cache=True)
 def _end_theta2(p, dt, n):
     """θ2 at the last transition sample of the swing-up curve of n transition samples: :func:`_swingup_segment`'s
-    recursion on θ2 alone, the curve's θ1 made as it goes (the same numbers, so the same bits)."""
+    recursion with the curve's θ1 made as it goes and nothing stored (the same numbers, so the same bits)."""
     th2, w2 = 0.0, 0.0
     a, b = 0.0, 0.0  # θ1 at samples t and t + 1 (one rest sample, then the cubic from τ = 0: π·0)
     for t in range(n):
@@ -129,10 +138,7 @@ def _end_theta2(p, dt, n):
             c = np.pi * (3 * tau * tau - 2 * tau * tau * tau)
         else:
             c = np.pi
-        w1 = (b - a) / dt
-        al1 = ((c - b) / dt - w1) / dt
-        al2 = partial_inverse_dynamics(a, th2, w1, w2, al1, 0.0, p)[0]
-        th2, w2 = th2 + dt * w2, w2 + dt * al2
+        _, _, th2, w2 = _curve_step(a, b, c, th2, w2, p, dt)
         a, b = b, c
     return th2
 

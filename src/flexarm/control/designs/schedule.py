@@ -53,9 +53,8 @@ class GainScheduleController(Tracker):
         self.estimator = NO_ESTIMATOR if estimator.neutral else estimator
         self._est = self.estimator.args  # built once: the per-sample call only reads it
         self.reset()
-        if self.estimator is not NO_ESTIMATOR and len(self.gains):  # its kernel loads now, not in a run's first call
-            self.control(0, self.xs_ref[0])
-            self.reset()
+        if self.estimator is not NO_ESTIMATOR and len(self.gains):
+            self.load_kernels(self.xs_ref[0])
 
     def law(self) -> GainLaw:
         return GainLaw(self.xs_ref, self.us_ref, self.gains, self.limit, self.estimator)
