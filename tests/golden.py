@@ -211,8 +211,13 @@ BOARD_ROWS = {
         'tau_smoothness': 0.0021753940003035087,
         'velocity_cost': 169.31962587833297,
     }),
-    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.9158730158730158, {'model': 0.5952380952380952, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 0.9}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.2024666666667665, {'uptime': 12.14800000000599, 'n_swingups': 36}),
+    # it hands over to nmpc-acrobot 1.2 rad off its plan since 2026-12-21 (before, to nmpc-recover at 2 rad: robustness
+    # v2 0.9158730158730158, model 0.5952380952380952, perturbations 0.9; global on dp-acrobot-v3 0.2024666666667665,
+    # uptime 12.14800000000599, 36 swing-ups)
+    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.9626984126984127, {'model': 0.7761904761904762, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.10606666666671073, {'uptime': 6.364000000002644, 'n_swingups': 28}),
+    ('global', 'champion', 'dp-acrobot-c1.1'): (0.6043666666669467, {'uptime': 36.262000000016805, 'n_swingups': 20}),
+    ('global', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.5237000000002355, {'uptime': 31.42200000001413, 'n_swingups': 16}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

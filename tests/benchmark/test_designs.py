@@ -147,10 +147,10 @@ def _rounded(value, digits=4):
 @pytest.mark.slow  # the plan solved twice, three boards each
 @pytest.mark.parametrize("preset, global_preset, global_seeds, global_change", [
     ("dp-c1.1", "dp-c1.1", (333,), 0.01),
-    # one draw of the acrobot's global board moves by 0.03 with the last bits of its plan (the OpenBLAS kernels'
-    # alone: tests/golden.py), so its mean over the design seeds 11-18 is what is held there, and it moves by more
-    # than 0.01: 0.1497 to 0.1696 (over seeds 11-26: 0.1553 to 0.1671), the README says so
-    ("dp-acrobot-c1.1", "dp-acrobot-v3", tuple(range(11, 19)), 0.025)])
+    # one draw of the acrobot's global board moves by up to 0.1 with the last bits of its plan (the OpenBLAS
+    # kernels' alone: tests/golden.py), a mean over eight by 0.025 (seeds 11-18: 0.6213 to 0.5965), so its mean
+    # over the design seeds 11-26 is what is held there (0.6020 to 0.6087)
+    ("dp-acrobot-c1.1", "dp-acrobot-c1.1", tuple(range(11, 27)), 0.01)])
 def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_preset, global_seeds, global_change):
     """A flat optimum, not a sharp one: every number of each arm's champion design (its plan's included) rounded
     to four significant digits moves none of its rows by more than 0.01 (performance v2, a reduced robustness v2
@@ -192,9 +192,9 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     assert tuning.objective_value({"robustness": 0.96, "performance": 0.705}, "targets") == pytest.approx(0.2)
     assert tuning.objective_value({"robustness": 0.99, "performance": 0.699}, "targets") == pytest.approx(-0.1)
     assert tuning.objective_value({"robustness": 0.85, "performance": 0.68}, "targets", 2) == pytest.approx(1.0)
-    acro = designs.DESIGNS[tuning.base_name("champion", "dp-acrobot-c1.1")]  # the acrobot's own plan, at 2 rad
+    acro = designs.DESIGNS[tuning.base_name("champion", "dp-acrobot-c1.1")]  # the acrobot's own plan, at 1.2 rad
     again = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(acro, "champion", 2)), acro, "champion", arm=2)
-    assert again == designs.HandOverDesign(name=acro.name, tvlqr=acro, nmpc="nmpc-recover", threshold=2.0)
+    assert again == designs.HandOverDesign(name=acro.name, tvlqr=acro, nmpc="nmpc-acrobot", threshold=1.2)
     found = {"identify_delay": True, "Q_track_angle": 520.3, "Q_track_velocity": 111.1, "Q_top_angle": 38.75,
              "Q_top_velocity": 2.070, "R_track": 0.1065, "R_top": 42.90, "alpha": 0.09237, "beta": 0.7239}  # the acrobot's
     assert tuning.propose(optuna.trial.FixedTrial(found), acro, "champion", name="champion",

@@ -23,10 +23,10 @@ def nmpc():
     return build("nmpc-global", "dp-c1.1", 30001)
 
 
-def hold(c, x0, seconds):
+def hold(c, x0, seconds, preset=PENDUBOT):
     """The nominal arm under the controller from x0 (no resets: the global board with none)."""
     board = GlobalPolicy(t_final=seconds, n_resets=0)
-    return run_global(board, c, PENDUBOT.params, PENDUBOT.dt, "rk4", x0=np.asarray(x0, float))
+    return run_global(board, c, preset.params, preset.dt, "rk4", x0=np.asarray(x0, float))
 
 
 def test_at_the_top_at_rest_it_stays(nmpc):
@@ -56,6 +56,31 @@ def test_an_iteration_never_raises_the_window_cost(nmpc):
                                nmpc.p, nmpc.dt, nmpc.method, nmpc.u_max, STEPS, xs, us, K, *rest)
         assert after <= before + 1e-9
         assert np.abs(us).max() <= nmpc.u_max + 1e-12 and us.shape == (N, 1)
+
+
+def test_a_window_whose_every_rollout_diverged_starts_again_from_holding_the_top(nmpc):
+    """A diverged window (what a 20 ms stage at a reset's speeds can leave) is not shifted on until its torques
+    turn NaN: the call returns the top's clipped LQR torque and the window is the top's again."""
+    nmpc.reset()
+    nmpc.start_along_plan(10**6)  # the top's window
+    nmpc.xw[5:] = np.nan  # its tail diverged
+    y = UP + np.array([0.02, -0.03, 0.1, -0.2])
+    u = nmpc.control(0, y)
+    assert u == pytest.approx(float(np.clip(nmpc.K_top @ (y - UP), -nmpc.u_max, nmpc.u_max)[0]), abs=1e-12)
+    assert np.isfinite(nmpc.xw).all() and np.isfinite(nmpc.uw).all() and np.isfinite(nmpc.Kw).all()
+    assert np.array_equal(nmpc.xw, np.repeat(UP[None], nmpc.N + 1, 0))
+    assert np.isfinite(nmpc.control(1, y))  # and it goes on from there
+
+
+def test_the_acrobots_nmpc_holds_its_top_where_the_pendubots_weights_leave_it():
+    """nmpc-global's final weight on the acrobot prefers a bent posture over its 0.6 s window and leaves the top
+    from 0.05 rad off it; nmpc-acrobot's, five times heavier, returns there."""
+    acrobot = PLANTS["dp-acrobot-c1.1"]
+    x0 = UP + np.array([0.05, 0.0, 0.0, 0.0])
+    for name, stays in (("nmpc-acrobot", True), ("nmpc-global", False)):
+        c = build(name, "dp-acrobot-c1.1", 1501)
+        x = hold(c, x0, 3.0, acrobot)["xs"][-1]
+        assert (np.abs(x - UP).max() < 1e-2) == stays, (name, x)
 
 
 def test_the_global_design_names_its_start():

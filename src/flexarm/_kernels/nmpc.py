@@ -150,6 +150,18 @@ def first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw)
 
 
 @njit(cache=True)
+def hold_top(y, plan_xs, plan_us, plan_K, K_top, ref, u_max, xw, uw, Kw):
+    """When every rollout of the window diverged (a long stage at the speeds a reset can leave; its torques would
+    turn NaN as it shifts): the window starts again from the top's, at rest under the top's LQR, whose clipped
+    torque at y is returned (0 if y is not finite)."""
+    window_from_plan(plan_xs, plan_us, plan_K, K_top, plan_K.shape[0], 1, ref, xw, uw, Kw)
+    u = 0.0
+    for j in range(4):
+        u += K_top[0, j] * (y[j] - ref[j])
+    return min(max(u, -u_max), u_max) if np.isfinite(u) else 0.0
+
+
+@njit(cache=True)
 def nmpc_work(N):
     """The work arrays of :func:`nmpc_iteration` for a window of N stages, in its order (xs .. zero)."""
     return (np.empty((N + 1, 4)), np.empty((N, 1)), np.empty((N, 1, 4)), np.empty((N, 4, 4)), np.empty((N, 4, 1)),
@@ -172,13 +184,16 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT
         xw[s, 1] += turn1
     ref = np.array([np.pi + whole_turns(y[0] - np.pi), whole_turns(y[1]), 0.0, 0.0])
     xs, us, K = w[0], w[1], w[2]
+    cost = 0.0
     for it in range(iterations):
         if it > 0:  # the next iteration starts from the window the last one made
             xw[:] = xs
             uw[:] = us
             Kw[:] = K
-        nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4], w[5],
-                       w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14], first_lower)
+        cost = nmpc_iteration(y, xw, uw, Kw, ref, Q, R, QT, p, dt * m, method, u_max, steps, xs, us, K, w[3], w[4],
+                              w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14], first_lower)
+    if not np.isfinite(cost):
+        return hold_top(y, plan_xs, plan_us, plan_K, K_top, ref, u_max, xw, uw, Kw)
     if m == 1:
         shift_window(xs, us, K, K_top, ref, xw, uw, Kw)
     else:

@@ -46,9 +46,9 @@ tvlqr-robust's estimator on tvlqr-rate's weights,
 and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
 MAX_DELAY = 25
 """The largest measurement delay [samples] a champion-space design that identifies its delay looks for: 50 ms."""
-HANDOVER = {1: {"nmpc": "nmpc-recover", "threshold": 0.6}, 2: {"nmpc": "nmpc-recover", "threshold": 2.0}}
+HANDOVER = {1: {"nmpc": "nmpc-recover", "threshold": 0.6}, 2: {"nmpc": "nmpc-acrobot", "threshold": 1.2}}
 """The champion space's hand-over by the actuated joint: to nmpc-recover once an angle is 0.6 rad off the plan on
-the pendubot, 2 rad on the acrobot (whose NMPC swings up from fewer states)."""
+the pendubot, to nmpc-acrobot (which holds the acrobot's top) 1.2 rad off it on the acrobot."""
 
 
 def base_name(space: str, preset: str) -> str:

@@ -1,7 +1,7 @@
 """The champion: one board controller per arm, the same design on all three boards of its arm.
 
 It is a hand-over (:class:`~flexarm.control.designs.nmpc.HandOver`): a TV-LQR along a swing-up plan with an
-estimator that identifies the measurement delay online and compensates it, handing over to the NMPC with a planned recovery once an
+estimator that identifies the measurement delay online and compensates it, handing over to the NMPC (on the pendubot with a planned recovery) once an
 angle is off the plan. It reads the time and the measured state only; which arm it is built for is the
 preset's (the actuated joint), never the board's.
 """
@@ -30,13 +30,15 @@ class ChampionDesign:
         name="champion", nmpc="nmpc-recover", tvlqr=replace(DESIGNS["tvlqr-rate"], name="champion", alpha=0.8411,
                                                              max_delay=25, R_track=234.9, R_top=195.7)))
     # tvlqr-acrobot-rate's plan (the acrobot's searched for performance v2); its estimator (the velocities corrected
-    # by the measured angles' innovation too: beta) and state and torque weights searched as the pendubot's, handing
-    # over to nmpc-recover only once an angle is 2 rad off the plan (the acrobot's NMPC swings up from few states):
+    # by the measured angles' innovation too: beta) and state and torque weights searched as the pendubot's:
     # `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets --trials 30 --finalists 6` gives
-    # these numbers to 4 significant digits (its trial 29; the full grid, seed 3: 0.905). Its performance v2 is the
-    # plan's in nearly every trial (0.6676, under the 0.67 target), so the finalists' robustness chose among them
+    # these numbers to 4 significant digits (its trial 29). Its performance v2 is the plan's in nearly every trial
+    # (0.6676, under the 0.67 target), so the finalists' robustness chose among them. It hands over to nmpc-acrobot
+    # (no planned recovery: the acrobot's 0.7 s plans are too short, 0.45 against 0.60 on the global board's seeds
+    # 11-18) once an angle is 1.2 rad off the plan: on those seeds 0.621 against 0.604 at 2 rad, on robustness v2's
+    # full grid with seed 3 0.9627 against 0.9625
     acrobot: HandOverDesign = field(default_factory=lambda: HandOverDesign(
-        name="champion", nmpc="nmpc-recover", threshold=2.0, tvlqr=replace(
+        name="champion", nmpc="nmpc-acrobot", threshold=1.2, tvlqr=replace(
             DESIGNS["tvlqr-acrobot-rate"], name="champion", pred=0, max_delay=25, alpha=0.09237, beta=0.7239,
             Q_track=(520.3, 520.3, 111.1, 111.1), R_track=0.1065, Q_top=(38.75, 38.75, 2.070, 2.070), R_top=42.90)))
 

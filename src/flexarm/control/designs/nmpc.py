@@ -58,7 +58,13 @@ NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 a
                 # 333, 1, 2; seeds 4 and 5 took no part. Its window then took nmpc-global's grid and line search:
                 # over seeds 11-18, 0.8338 against 0.8249 at one stage a sample (0.8295 with the best of the step
                 # lengths), its calls a tenth
-                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True, interval=10, line_search="first")}
+                "nmpc-recover": NMPCDesign(name="nmpc-recover", recovery=True, interval=10, line_search="first"),
+                # nmpc-global's window with a final weight five times heavier: with nmpc-global's, the acrobot's window
+                # prefers a bent posture to the top over 0.6 s and leaves the upright from 0.05 rad off it. Chosen on
+                # the acrobot's global board, seeds 11-18: final weights of 3e4 / 5e4 / 1e5 on the angles (a tenth on
+                # the velocities) gave means of 0.587 / 0.604 / 0.604 (1e4: 0.401, nmpc-global's; 1e6: 0.304)
+                "nmpc-acrobot": NMPCDesign(name="nmpc-acrobot", start="tvlqr-acrobot-rate", Q_T=(5e4, 5e4, 5e3, 5e3),
+                                           interval=10, line_search="first")}
 
 
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
