@@ -11,7 +11,8 @@ to the last bit (the same arithmetic); the -O3 and -ffast-math builds are timed,
 against the faster. Two grids: ``nmpc-global``'s 30 stages of 10 samples and 300 stages of one sample (its
 grid before). Then the RK4 linearization alone, per stage, and the per-call times through
 ``make_controller(...)(t, x)`` (p50, p99, max, calls over the 2 ms sample), idle and with one CPU-bound
-process beside it.
+process beside it, each run followed by the C reference's calls over the same states, each timed in C: a call
+over 2 ms there is the machine's (a process preempted, the VM descheduled), not the work's.
 """
 import argparse
 import ctypes
@@ -72,6 +73,12 @@ class CNMPC:
 
     def replay(self, ys, out):
         self.lib.fx_nmpc_replay(ctypes.byref(self.s), len(ys), pointer(ys), pointer(out))
+
+    def call_times(self, ys) -> np.ndarray:
+        """Each call's seconds over the states ys, timed in C by the monotonic clock."""
+        out, seconds = np.empty(len(ys)), np.empty(len(ys))
+        self.lib.fx_nmpc_replay_timed(ctypes.byref(self.s), len(ys), pointer(ys), pointer(out), pointer(seconds))
+        return seconds
 
 
 @njit
@@ -188,17 +195,26 @@ def main():
     states = global_states(cs)
     print(f"load {os.getloadavg()[0]:.2f}; {len(states) - 1} calls a global-board run")
     c_rows(cs, np.ascontiguousarray(states[: args.calls]), args.runs)
-    print("per call through make_controller(...)(t, x), the whole run's states:")
-    for beside in (False, True):
-        hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if beside else None
-        try:
-            print("with one CPU-bound process beside" if beside else "idle")
-            for label, c in cs.items():
-                for r in range(args.runs):
-                    print(f"  {label:<40} run {r + 1}: {row(call_times(c, pr.dt, states))}")
-        finally:
-            if hog is not None:
-                hog.kill()
+    print("per call through make_controller(...)(t, x), the whole run's states, each run followed by the C "
+          "reference's own calls over the same states, each timed in C (-O3): what the machine does to a call "
+          "that no Python touches")
+    with tempfile.TemporaryDirectory() as tmp:
+        lib, how = creference.build(SOURCE, tmp, creference.FLAVOURS["-O3"])
+        if lib is None:
+            print(f"  ({how})")
+        ys = np.ascontiguousarray(states)
+        for beside in (False, True):
+            hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if beside else None
+            try:
+                print("with one CPU-bound process beside" if beside else "idle")
+                for label, c in cs.items():
+                    for r in range(args.runs):
+                        print(f"  {label:<40} run {r + 1}: {row(call_times(c, pr.dt, states))}")
+                        if lib is not None:
+                            print(f"  {'  its C reference':<40} run {r + 1}: {row(CNMPC(lib, c).call_times(ys))}")
+            finally:
+                if hog is not None:
+                    hog.kill()
 
 
 if __name__ == "__main__":

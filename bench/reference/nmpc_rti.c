@@ -10,7 +10,8 @@
  *     stage Jacobians by the chain rule, no temporaries); the box-constrained Riccati step (diagonal Q, QT,
  *     scalar R; a clamped feed-forward gets K = 0); the line search over the step lengths (the best, or the
  *     first that lowers the cost);
- *   - the window shifted by one sample (the new one moved on by 1/m of a stage, interpolated).
+ *   - the window shifted by one sample (the new one moved on by 1/m of a stage, interpolated), or, when every
+ *     rollout diverged, started again from the top's, the top's LQR torque returned.
  * The Riccati recursion keeps P and p in registers (the 4 x 4 stage unrolled), stores only K and sigma, and
  * the rollouts write into two buffers swapped by pointer, not copied.
  *
@@ -18,6 +19,7 @@
  * through ctypes. Arrays are C-contiguous double, time on the first axis. */
 #include <math.h>  /* nearbyint: half to even, as numpy's round */
 #include <string.h>
+#include <time.h>     /* clock_gettime: the timed replay */
 
 #include "arm_generated.h"
 
@@ -194,6 +196,18 @@ static void window_from_plan(nmpc_t *c, int k) {
     }
 }
 
+/* When every rollout diverged: the window starts again from the top's (at rest at ref under the top's LQR),
+ * whose clipped torque at y is returned (0 if y is not finite). */
+static double hold_top(nmpc_t *c, const double *y, const double *ref) {
+    for (int s = 0; s <= c->N; s++) {
+        memcpy(c->xw + 4 * s, ref, 4 * sizeof(double));
+        if (s < c->N) c->uw[s] = 0.0, memcpy(c->Kw + 4 * s, c->K_top, 4 * sizeof(double));
+    }
+    double u = 0.0;
+    for (int j = 0; j < 4; j++) u += c->K_top[j] * (y[j] - ref[j]);
+    return isfinite(u) ? fmin(fmax(u, -c->u_max), c->u_max) : 0.0;
+}
+
 void fx_nmpc_reset(nmpc_t *c) {
     window_from_plan(c, 0);
     c->first = 1;
@@ -231,6 +245,7 @@ double fx_nmpc_control(nmpc_t *c, const double *y) {
             }
         }
     }
+    if (!isfinite(best)) return hold_top(c, y, ref);
     const double torque = us[0];
     /* the next sample's window: moved on by 1/m of a stage, each node between its neighbours */
     const double f = 1.0 / c->m, g = 1.0 - f;
@@ -251,4 +266,17 @@ double fx_nmpc_control(nmpc_t *c, const double *y) {
 void fx_nmpc_replay(nmpc_t *c, int n, const double *ys, double *torques) {
     fx_nmpc_reset(c);
     for (int i = 0; i < n; i++) torques[i] = fx_nmpc_control(c, ys + 4 * i);
+}
+
+/* The same calls, each timed by the monotonic clock into seconds (n) [s]: the machine's own stalls (a call
+ * preempted or the VM descheduled), which no compiled call avoids, counted beside flexarm's calls. */
+void fx_nmpc_replay_timed(nmpc_t *c, int n, const double *ys, double *torques, double *seconds) {
+    struct timespec a, b;
+    fx_nmpc_reset(c);
+    for (int i = 0; i < n; i++) {
+        clock_gettime(CLOCK_MONOTONIC, &a);
+        torques[i] = fx_nmpc_control(c, ys + 4 * i);
+        clock_gettime(CLOCK_MONOTONIC, &b);
+        seconds[i] = (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+    }
 }
