@@ -83,9 +83,17 @@ def blend(start, end, n_before: int, n_transition: int, n_after: int, shape: str
     s = SHAPES[shape](np.linspace(0.0, 1.0, n_transition))
     weights = np.concatenate([np.zeros(n_before), s, np.ones(n_after)])
     out = np.empty((weights.shape[0], start.shape[0]))
-    for j in range(start.shape[0]):  # a column at a time: numpy broadcasts over a last axis of 4 at ~5 ns a number
-        out[:, j] = start[j] + (end[j] - start[j]) * weights
+    _blend_into(start, end, weights, out)
     return out
+
+
+@njit(cache=True)
+def _blend_into(start, end, weights, out):
+    """out[t] = start + (end − start) weights[t], row by row (numpy's column writes took 0.3 ms for P1's curve)."""
+    for t in range(weights.shape[0]):
+        w = weights[t]
+        for j in range(start.shape[0]):
+            out[t, j] = start[j] + (end[j] - start[j]) * w
 
 
 def point_to_point(start: Equilibrium, end: Equilibrium, n_before: int = 7500, n_transition: int = 5000,
