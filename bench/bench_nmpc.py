@@ -69,7 +69,7 @@ class CNMPC:
         self.s = _NMPC(N=N, m=c.m, T=c.plan_K.shape[0], n_steps=len(STEPS), first_lower=int(c.first_lower), first=1,
                        dt=c.dt * c.m, u_max=c.u_max, R=c.R,
                        **{k: pointer(np.ascontiguousarray(v)) for k, v in self.arrays.items()})
-        lib.fx_nmpc_replay.restype = None
+        lib.fx_nmpc_replay.restype = lib.fx_nmpc_replay_timed.restype = None
 
     def replay(self, ys, out):
         self.lib.fx_nmpc_replay(ctypes.byref(self.s), len(ys), pointer(ys), pointer(out))

@@ -20,7 +20,9 @@ BOARD_ROWS = {
     # the rows are OpenBLAS's Haswell kernels' (tests/conftest.py pins them): five global rows, of arms that spin
     # (the TV-LQR designs') or seldom stay up (the acrobot's), moved on 2026-12-21 from the SkylakeX kernels' that
     # an AVX-512 Intel machine gets, by up to 0.017 (the acrobot champion's on dp-acrobot-v3: 0.1632 to 0.1461);
-    # every other row is the same to 1e-9 with either
+    # every other row is the same to 1e-9 with either (the acrobot's global rows of nmpc-acrobot and of the champion
+    # handing over to it, added later, were not run on SkylakeX's: an acrobot that holds its top after each reset
+    # moves by the plan's last bits as much as one that falls)
     ('performance-v2', 'tvlqr-baseline', 'dp-c1.1'): (0.37539217523532686, {
         'swingup_time': 1.738,
         'energy': 12.533871694077668,
@@ -218,6 +220,8 @@ BOARD_ROWS = {
     ('global', 'champion', 'dp-acrobot-v3'): (0.10606666666671073, {'uptime': 6.364000000002644, 'n_swingups': 28}),
     ('global', 'champion', 'dp-acrobot-c1.1'): (0.6043666666669467, {'uptime': 36.262000000016805, 'n_swingups': 20}),
     ('global', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.5237000000002355, {'uptime': 31.42200000001413, 'n_swingups': 16}),
+    ('performance-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.1211457465266822, {'swingup_time': 2.654, 'energy': 109.315661533559, 'max_tau': 6.0, 'integ_tau': 8.633498751951736, 'tau_cost': 38.81650463869998, 'tau_smoothness': 0.25884127586973404, 'velocity_cost': 839.7843746188107}),
+    ('robustness-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.7238095238095238, {'model': 0.7238095238095238, 'velocity_noise': 0.19047619047619047, 'torque_noise': 1.0, 'torque_response': 0.8571428571428571, 'delay': 0.5714285714285714, 'perturbations': 1.0}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

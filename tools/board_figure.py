@@ -13,10 +13,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BOARDS = ("robustness-v2", "performance-v2", "global")
 ARMS = {"pendubot": ("dp-c1.1",), "acrobot": ("dp-acrobot-c1.1", "dp-acrobot-v3")}
-"""Each arm's presets in BOARD_ROWS, its own first (a row on another is marked with its preset: the suite's
-acrobot global board runs on dp-acrobot-v3)."""
+"""Each arm's presets in BOARD_ROWS, its own first. A row on another preset is drawn only where its own preset has
+none, marked with its preset (the acrobot's global board on 44d3cc5's plant, dp-acrobot-v3, is in the README)."""
 ORDER = ("champion", "tvlqr-baseline", "tvlqr-margin", "tvlqr-robust", "tvlqr-smooth", "tvlqr-rate", "tvlqr-acrobot",
-         "nmpc-global", "nmpc-recover", "tvlqr-nmpc")
+         "nmpc-global", "nmpc-recover", "nmpc-acrobot", "tvlqr-nmpc")
 """The README's order of the controllers; any other comes after them."""
 
 
@@ -36,7 +36,9 @@ def rows():
     ours: dict[str, dict[str, dict[str, tuple[float, str]]]] = {arm: {} for arm in ARMS}
     for (board, controller, preset), (score, _criteria) in golden.BOARD_ROWS.items():
         arm = next(a for a, presets in ARMS.items() if preset in presets)
-        ours[arm].setdefault(controller, {})[board] = (float(score), preset)
+        kept = ours[arm].setdefault(controller, {}).get(board)
+        if kept is None or (preset == ARMS[arm][0] and kept[1] != preset):
+            ours[arm][controller][board] = (float(score), preset)
     theirs = {}
     for arm, table in (("pendubot", published.PUBLISHED), ("acrobot", published.PUBLISHED_ACROBOT)):
         best, tvlqr = {}, {}

@@ -12,7 +12,7 @@ there), and if every recovery were its plan's and the top were then held to the 
 falls again, as the acrobot's NMPC did). A local solver may miss faster plans, so the estimate is a
 feasible time found, not a proven minimum.
 
-Run from the repository root: ``python tools/global_recovery_bound.py`` (the pendubot, about 1 min);
+Run from the repository root: ``python tools/global_recovery_bound.py`` (the pendubot, 1–2 min);
 ``python tools/global_recovery_bound.py --preset dp-acrobot-c1.1 --controller champion --horizons 0.3:3:0.25
 --switches 6`` (the acrobot, whose plans take longer and pump: about 2 min).
 """

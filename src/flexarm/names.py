@@ -23,8 +23,8 @@ Objective = Literal["robustness", "performance", "balanced", "targets"]
 Space = Literal["margin", "rate", "champion"]
 """The numbers ``flexarm tune`` searches: a margin design's, or those with its plan's torque-rate weight, its final
 weight's scale, its guess's amplitude and any horizon (the margin space's is one of three), or the champion's own
-(its TV-LQR's estimator and tracking weights on tvlqr-rate's plan, or on the acrobot tvlqr-acrobot-rate's, handing
-over to nmpc-recover)."""
+(its TV-LQR's estimator and tracking weights on tvlqr-rate's plan, handing over to nmpc-recover, or on the acrobot
+tvlqr-acrobot-rate's, handing over to nmpc-acrobot)."""
 
 
 def is_user_controller(spec: str) -> bool:

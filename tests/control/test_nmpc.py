@@ -1,6 +1,8 @@
 """The real-time-iteration NMPC on cases with a known answer: at the top at rest it does nothing and stays
 there, from a push near the top it returns, it aims at the nearest upright (any turn), and its iteration
 never raises the window's cost."""
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -72,15 +74,20 @@ def test_a_window_whose_every_rollout_diverged_starts_again_from_holding_the_top
     assert np.isfinite(nmpc.control(1, y))  # and it goes on from there
 
 
-def test_the_acrobots_nmpc_holds_its_top_where_the_pendubots_weights_leave_it():
-    """nmpc-global's final weight on the acrobot prefers a bent posture over its 0.6 s window and leaves the top
-    from 0.05 rad off it; nmpc-acrobot's, five times heavier, returns there."""
+def test_the_acrobots_nmpc_holds_its_top_where_the_pendubots_final_weight_leaves_it():
+    """With nmpc-global's final weight the acrobot's window prefers a bent posture over its 0.6 s and leaves the
+    top from 0.05 rad off it; nmpc-acrobot's, five times heavier (all else the same), returns there."""
+    from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc
+    from flexarm.model.angles import wrapped_error
+
     acrobot = PLANTS["dp-acrobot-c1.1"]
+    shipped = NMPC_DESIGNS["nmpc-acrobot"]
+    start = build(shipped.start, "dp-acrobot-c1.1", 5001)  # past its plan's end: its last gain is the top's LQR
     x0 = UP + np.array([0.05, 0.0, 0.0, 0.0])
-    for name, stays in (("nmpc-acrobot", True), ("nmpc-global", False)):
-        c = build(name, "dp-acrobot-c1.1", 1501)
+    for QT, stays in ((shipped.Q_T, True), (NMPC_DESIGNS["nmpc-global"].Q_T, False)):
+        c = build_nmpc(dataclasses.replace(shipped, Q_T=QT), "dp-acrobot-c1.1", 5001, start=start)
         x = hold(c, x0, 3.0, acrobot)["xs"][-1]
-        assert (np.abs(x - UP).max() < 1e-2) == stays, (name, x)
+        assert (np.abs(wrapped_error(x, UP)).max() < 1e-2) == stays, (QT, x)
 
 
 def test_the_global_design_names_its_start():
@@ -185,8 +192,6 @@ def test_the_planned_recovery_runs_compiled_as_the_calls_sample_by_sample(nmpc):
 def test_more_iterations_a_sample_converge_the_window():
     """Several real-time iterations a call, each from the last one's window: from a push off the top the
     first torque settles as they grow (the window converges), and one iteration is the default's."""
-    import dataclasses
-
     from flexarm.control.designs.nmpc import NMPC_DESIGNS, build_nmpc
 
     y = UP + np.array([0.4, -0.5, 1.5, -2.0])

@@ -175,7 +175,8 @@ def nmpc_control(y, first, plan_xs, plan_us, plan_K, K_top, m, upright, Q, R, QT
     """The NMPC's whole work at one sample from the measured y, its window's stages m samples of dt each:
     on a run's first call the window is chosen (:func:`first_window`); the window's angles are moved into the turn the arm is in, one
     real-time iteration is taken towards the nearest upright at rest (``iterations`` of them, each from the
-    last one's window), and the window is shifted by one sample. Returns the torque. ``w``:
+    last one's window), and the window is shifted by one sample (or, when every rollout diverged, started again
+    from the top's: :func:`hold_top`). Returns the torque. ``w``:
     :func:`nmpc_work`; ``first_lower``: :func:`nmpc_iteration`'s."""
     first_window(y, first, plan_xs, plan_us, plan_K, K_top, upright, xw, uw, Kw)
     turn0, turn1 = whole_turns(y[0] - xw[0, 0]), whole_turns(y[1] - xw[0, 1])

@@ -252,7 +252,8 @@ class Tune(_Settings):
                        "guess's amplitude and any horizon in 2.5-4 s, from tvlqr-rate), or champion (the estimator, "
                        "its delay fixed or identified, and torque weights on tvlqr-rate's plan, handing over to "
                        "nmpc-recover at 0.6 rad; on an acrobot preset the state weights and the filter's correction "
-                       "by the angles too, on tvlqr-acrobot-rate's plan, at 2 rad; robustness on seeds 3 and 4)",
+                       "by the angles too, on tvlqr-acrobot-rate's plan, handing over to nmpc-acrobot at 1.2 rad; "
+                       "robustness on seeds 3 and 4)",
                        "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
     finalists: int = arg("score the best N trials again on robustness v2's full grid (seed 3) and keep the best of "

@@ -57,9 +57,11 @@ PUBLISHED_ACROBOT = {
     ],
     # the suite's acrobot global board runs on model 1.0 with its friction, damping and motor inertia kept at its
     # commit 44d3cc5 (leaderboard/acrobot/simulation_v3/sim_parameters.py; dp-acrobot-v3), without them on its
-    # main branch (1e8544e; dp-acrobot-c1.1's plant): which one this row was computed on is not said
+    # main branch (1e8544e; dp-acrobot-c1.1's plant). This row was committed on 2025-03-14 (ce81612), when that file
+    # zeroed them and con_acados_mpc.py did not give the passive joint its 0.5 N m (bend_the_rules); 44d3cc5 set
+    # both, and both were reverted on 2025-05-15 (2f95f41, 8651d2b): the row is dp-acrobot-c1.1's plant's
     "global": [
-        {"controller": "acados MPC", "score": 0.508, "plant": "design C.1, model 1.0 (with its friction at the suite's commit 44d3cc5, without on its main branch)"},
+        {"controller": "acados MPC", "score": 0.508, "plant": "design C.1, model 1.0 without its friction, damping and motor inertia (dp-acrobot-c1.1's plant)"},
     ],
 }
 

@@ -23,8 +23,8 @@ The plan keeps one stage a sample whatever the NMPC's window (its steps are few 
 board from 0.95 ms to 0.42, 0.20 and 0.14 ms, but its mean over the design seeds 11-18 from 0.8285 to 0.8245, 0.818
 and 0.799 (with 2, 4 and 5 Gauss-Newton steps a stage, the best of each; more did not close the gap).
 
-Offline, such plans reach the top catchable 0.41–0.60 s after the global board's resets, where the plain
-NMPC takes 0.83–1.43 s (``tools/global_recovery_bound.py``); the damping is what lets a few steps a call
+Offline, such plans reach the top catchable 0.39–0.56 s after the global board's resets, where the plain
+NMPC takes 0.83–1.58 s (``tools/global_recovery_bound.py``); the damping is what lets a few steps a call
 converge (undamped, 5 of 15 plans ended catchable, damped 14 of 15).
 
 The whole per-sample work, the phases included, is one compiled call

@@ -31,8 +31,9 @@ class ChampionDesign:
                                                              max_delay=25, R_track=234.9, R_top=195.7)))
     # tvlqr-acrobot-rate's plan (the acrobot's searched for performance v2); its estimator (the velocities corrected
     # by the measured angles' innovation too: beta) and state and torque weights searched as the pendubot's:
-    # `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets --trials 30 --finalists 6` gives
-    # these numbers to 4 significant digits (its trial 29). Its performance v2 is the plan's in nearly every trial
+    # `flexarm tune --space champion --preset dp-acrobot-c1.1 --objective targets --trials 30 --finalists 6` gave
+    # these numbers to 4 significant digits (its trial 29) when its hand-over was to nmpc-recover at 2 rad; with
+    # today's it picks its trial 26 (rows within 0.005 on both boards it searches: README). Its performance v2 is the plan's in nearly every trial
     # (0.6676, under the 0.67 target), so the finalists' robustness chose among them. It hands over to nmpc-acrobot
     # (no planned recovery: the acrobot's 0.7 s plans are too short, 0.45 against 0.60 on the global board's seeds
     # 11-18) once an angle is 1.2 rad off the plan: on those seeds 0.621 against 0.604 at 2 rad, on robustness v2's
