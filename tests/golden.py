@@ -215,13 +215,16 @@ BOARD_ROWS = {
     }),
     # it hands over to nmpc-acrobot 1.2 rad off its plan since 2026-12-21 (before, to nmpc-recover at 2 rad: robustness
     # v2 0.9158730158730158, model 0.5952380952380952, perturbations 0.9; global on dp-acrobot-v3 0.2024666666667665,
-    # uptime 12.14800000000599, 36 swing-ups)
-    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.9626984126984127, {'model': 0.7761904761904762, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
-    ('global', 'champion', 'dp-acrobot-v3'): (0.10606666666671073, {'uptime': 6.364000000002644, 'n_swingups': 28}),
-    ('global', 'champion', 'dp-acrobot-c1.1'): (0.6043666666669467, {'uptime': 36.262000000016805, 'n_swingups': 20}),
-    ('global', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.5237000000002355, {'uptime': 31.42200000001413, 'n_swingups': 16}),
-    ('performance-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.1211457465266822, {'swingup_time': 2.654, 'energy': 109.315661533559, 'max_tau': 6.0, 'integ_tau': 8.633498751951736, 'tau_cost': 38.81650463869998, 'tau_smoothness': 0.25884127586973404, 'velocity_cost': 839.7843746188107}),
-    ('robustness-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.7238095238095238, {'model': 0.7238095238095238, 'velocity_noise': 0.19047619047619047, 'torque_noise': 1.0, 'torque_response': 0.8571428571428571, 'delay': 0.5714285714285714, 'perturbations': 1.0}),
+    # uptime 12.14800000000599, 36 swing-ups); nmpc-acrobot took two iterations a sample the same day (before, with
+    # one: the champion's robustness v2 0.9626984126984127, model 0.7761904761904762; its global 0.6043666666669467 on
+    # dp-acrobot-c1.1 and 0.10606666666671073 on dp-acrobot-v3; nmpc-acrobot's global 0.5237000000002355, performance
+    # v2 0.1211457465266822, robustness v2 0.7238095238095238)
+    ('robustness-v2', 'champion', 'dp-acrobot-c1.1'): (0.9634920634920635, {'model': 0.780952380952381, 'velocity_noise': 1.0, 'torque_noise': 1.0, 'torque_response': 1.0, 'delay': 1.0, 'perturbations': 1.0}),
+    ('global', 'champion', 'dp-acrobot-v3'): (0.12160000000005171, {'uptime': 7.296000000003103, 'n_swingups': 26}),
+    ('global', 'champion', 'dp-acrobot-c1.1'): (0.5298000000002347, {'uptime': 31.788000000014083, 'n_swingups': 20}),
+    ('global', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.6028333333336025, {'uptime': 36.170000000016145, 'n_swingups': 15}),
+    ('performance-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.0, {'swingup_time': 9.998, 'energy': 368.89506633188233, 'max_tau': 6.0, 'integ_tau': 33.05715459588803, 'tau_cost': 151.7265825341106, 'tau_smoothness': 0.5729535324593619, 'velocity_cost': 2720.1684454870883}),
+    ('robustness-v2', 'nmpc-acrobot', 'dp-acrobot-c1.1'): (0.7330158730158729, {'model': 0.6761904761904762, 'velocity_noise': 0.14285714285714285, 'torque_noise': 0.9523809523809523, 'torque_response': 1.0, 'delay': 0.6666666666666666, 'perturbations': 0.96}),
 }
 """(board, controller, preset) -> (score, criteria), to 1e-9."""
 

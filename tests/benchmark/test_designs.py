@@ -148,9 +148,8 @@ def _rounded(value, digits=4):
 @pytest.mark.parametrize("preset, global_preset, global_seeds, global_change", [
     ("dp-c1.1", "dp-c1.1", (333,), 0.01),
     # one draw of the acrobot's global board moves by up to 0.1 with the last bits of its plan (the OpenBLAS
-    # kernels' alone: tests/golden.py), a mean over eight by 0.025 (seeds 11-18: 0.6213 to 0.5965), so its mean
-    # over seeds 11-26 (the design seeds 11-18 and 19-26, none of the check seeds) is what is held there (0.6020 to
-    # 0.6087)
+    # kernels' alone: tests/golden.py), a mean over eight by several hundredths, so its mean over seeds 11-26 (the
+    # design seeds 11-18 and 19-26, none of the check seeds) is what is held there (0.6232 to 0.6171)
     ("dp-acrobot-c1.1", "dp-acrobot-c1.1", tuple(range(11, 27)), 0.01)])
 def test_the_champions_rows_hold_with_its_numbers_at_four_digits(preset, global_preset, global_seeds, global_change):
     """A flat optimum, not a sharp one: every number of each arm's champion design (its plan's included) rounded

@@ -33,8 +33,9 @@ CONTROLLERS = {
     "nmpc-recover": "nmpc-global that, after a surprise (a reset, a push), plans a 0.7 s recovery to upright at rest "
                     "over its next 20 samples and tracks it (flexarm.control.recovery), then hands the plan's rest to "
                     "nmpc-global's window; compiled into the runner",
-    "nmpc-acrobot": "nmpc-global with a final weight five times heavier, which holds the acrobot's top, warm-started "
-                    "along tvlqr-acrobot-rate's plan (for --preset dp-acrobot-c1.1)",
+    "nmpc-acrobot": "nmpc-global with a final weight five times heavier, which holds the acrobot's top, and two "
+                    "real-time iterations a sample, warm-started along tvlqr-acrobot-rate's plan (for --preset "
+                    "dp-acrobot-c1.1)",
     "tvlqr-nmpc": "tvlqr-robust along its plan, handing over to nmpc-global once an angle is 0.6 rad off the plan",
     "champion": "one design per arm for all three boards: on the pendubot tvlqr-rate's plan tracked with the "
                 "measurement delay identified online and compensated, handing over to nmpc-recover once an angle is 0.6 rad off the plan; on the "

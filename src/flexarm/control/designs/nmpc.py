@@ -64,9 +64,10 @@ NMPC_DESIGNS = {# its shooting grid (30 stages of 20 ms) was chosen among 1, 5 a
                 # the acrobot's global board, seeds 11-18: final weights of 3e4 / 5e4 / 1e5 on the angles (a tenth on
                 # the velocities) gave means of 0.587 / 0.604 / 0.604 (1e4: 0.401, nmpc-global's; 1e6: 0.304). Its
                 # window, 0.6 s, is at the edge of a plateau: over seeds 11-26, 0.4 / 0.5 / 0.6 / 0.7 / 0.8 s gave
-                # 0.211 / 0.599 / 0.602 / 0.510 / 0.487
+                # 0.211 / 0.599 / 0.602 / 0.510 / 0.487. Two real-time iterations a sample, each from the window the
+                # last one made, over seeds 11-42 (the champion's hand-over at 1.2 rad): 0.624 against 0.592 for one
                 "nmpc-acrobot": NMPCDesign(name="nmpc-acrobot", start="tvlqr-acrobot-rate", Q_T=(5e4, 5e4, 5e3, 5e3),
-                                           interval=10, line_search="first")}
+                                           interval=10, line_search="first", iterations=2)}
 
 
 def build_nmpc(design: NMPCDesign, preset: str, n_steps: int, start=None):
