@@ -30,7 +30,8 @@ from flexarm.ocp.cost import TrackingCost
 from flexarm.ocp.newton import NewtonOptions, solve_newton
 from flexarm.ocp.problem import OCProblem
 from flexarm.ocp.reference import Reference
-from flexarm.presets import PLANTS
+from flexarm.control.designs import CONTROLLERS
+from flexarm.presets import BENCHMARK_PLANTS, PLANTS
 
 CATCHABLE = np.array([0.2, 0.2, 2.0, 2.0])
 """How close to upright at rest a plan must end [rad, rad, rad/s, rad/s]."""
@@ -67,18 +68,31 @@ def fastest_plan(model, x0, l1, l2, u_max, horizons, switches) -> float:
 
 
 def horizon_grid(text: str) -> np.ndarray:
-    first, last, step = (float(v) for v in text.split(":"))
+    """FIRST:LAST:STEP [s] as the horizons tried; refused unless 0 < FIRST <= LAST and STEP > 0."""
+    try:
+        first, last, step = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected FIRST:LAST:STEP in seconds, got {text!r}") from None
+    if not (0 < first <= last < np.inf and 0 < step < np.inf):
+        raise argparse.ArgumentTypeError(f"expected 0 < FIRST <= LAST and STEP > 0, got {text!r}")
     return np.arange(first, last + 1e-9, step)
+
+
+def whole(text: str) -> int:
+    """A whole number >= 0 (a guess's most sign switches, the board's seed)."""
+    if not text.isdigit():
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text!r}")
+    return int(text)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--preset", default="dp-c1.1")
-    parser.add_argument("--controller", default="nmpc-global")
-    parser.add_argument("--seed", type=int, default=333, help="the board's numpy seed")
+    parser.add_argument("--preset", default="dp-c1.1", choices=BENCHMARK_PLANTS)
+    parser.add_argument("--controller", default="nmpc-global", choices=sorted(CONTROLLERS))
+    parser.add_argument("--seed", type=whole, default=333, help="the board's numpy seed (a whole number >= 0)")
     parser.add_argument("--horizons", type=horizon_grid, default="0.1:1.2:0.05",
                         help="the plans' horizons tried, FIRST:LAST:STEP [s]")
-    parser.add_argument("--switches", type=int, default=1, help="most sign switches of a bang-bang guess")
+    parser.add_argument("--switches", type=whole, default=1, help="most sign switches of a bang-bang guess")
     args = parser.parse_args()
     preset = PLANTS[args.preset]
     p, dt = preset.params, preset.dt
