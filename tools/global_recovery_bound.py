@@ -2,7 +2,8 @@
 controller: it knows each reset's end state, and it does not run in real time.
 
 Runs a board controller (``nmpc-global`` by default) on the global board (the suite's draws, seed 333 by
-default), takes the state at the end of each reset, and searches, by box-constrained Newton (|u| within the
+default), takes the state at the run's start (the first swing-up is a recovery too) and at the end of each
+reset, and searches, by box-constrained Newton (|u| within the
 preset's limit) from bang-bang guesses towards the nearest uprights, the shortest horizon whose plan arrives
 catchable (within 0.2 rad and 2 rad/s of upright at rest) with the tip above the line from its first
 crossing on. Prints, per reset, the controller's time to the first sample up and its time up before the next
@@ -101,7 +102,8 @@ def main():
     up = performance.tip_up(xs, p.l1, p.l2)
     # plans are made without Coulomb friction, as the designs make theirs (Newton does not converge through it)
     model = discretize(TwoLinkArm(dataclasses.replace(p, cf1=0.0, cf2=0.0)), dt, preset.integrator)
-    ends = np.flatnonzero(resetting[:-1] & ~resetting[1:]) + 1
+    # the run's start counts as a reset's end: the first swing-up from rest is a recovery too
+    ends = np.r_[0, np.flatnonzero(resetting[:-1] & ~resetting[1:]) + 1]
     starts = np.r_[np.flatnonzero(~resetting[:-1] & resetting[1:]) + 1, len(up)]
     faster = held = 0.0
     for end in ends:
@@ -114,7 +116,8 @@ def main():
         if np.isfinite(plan):
             faster += max(0.0, first - plan)
             held += max(0.0, (nxt - end) * dt - plan - kept)
-        print(f"reset ending at {res['time'][end]:5.2f} s: {args.controller} up after {first:.2f} s and up "
+        what = f"reset ending at {res['time'][end]:5.2f} s" if end else "the start        "
+        print(f"{what}: {args.controller} up after {first:.2f} s and up "
               f"{kept:.2f} of the {(nxt - end) * dt:.2f} s to the next reset; a plan up after {plan:.2f} s")
     uptime = row["criteria"]["uptime"]
     print(f"{args.controller} scores {row['score']:.3f}; with every recovery as fast as its plan: "

@@ -203,6 +203,12 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     params = {**tuning.base_params(rate, "rate"), "rate": 1e3, "Q_T_scale": 2.0}
     d = tuning.propose(optuna.trial.FixedTrial(params), rate, "rate")
     assert d.rate == 1e3 and d.Q_T == tuple(2.0 * q for q in rate.Q_T)
+    smooth = designs.DESIGNS["tvlqr-smooth"]  # another base, without a rate weight: it starts at the space's least
+    d = tuning.propose(optuna.trial.FixedTrial(tuning.base_params(smooth, "rate")), smooth, "rate")
+    assert d == dataclasses.replace(smooth, Q_top=smooth.Q_top, rate=tuning.RATE_RANGE[0])
+    assert tuning.base_name("rate", "dp-c1.1", "tvlqr-smooth") == "tvlqr-smooth"
+    with pytest.raises(ValueError, match="'champion' is not a TV-LQR design"):
+        tuning.base_name("rate", "dp-c1.1", "champion")
     best, history = tuning.search(1, "performance", space="rate", name="my-design")
     assert best.name == "my-design" and best.rate == rate.rate and len(history) == 1
     assert history[0]["performance"] == pytest.approx(0.7003, abs=1e-4)  # tvlqr-rate's row: trial 0 is the base

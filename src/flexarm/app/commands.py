@@ -515,8 +515,10 @@ def tune(s, clock) -> int:
     from flexarm.app import artifacts
     from flexarm.presets import check_benchmark_plant
     from flexarm.benchmark import tuning
+    from flexarm.control import designs
 
     check_benchmark_plant(s.preset)
+    base = tuning.base_name(s.space, s.preset, s.base)
     with _output_dir(s) as out:
         t0 = time.perf_counter()
 
@@ -530,15 +532,15 @@ def tune(s, clock) -> int:
 
         with clock.part("for the search"):
             best, history = tuning.search(s.trials, s.objective, s.preset, s.seed, progress=show,
-                                          scheduler=s.scheduler, batch=s.batch or 8, space=s.space, name=s.name,
-                                          finalists=s.finalists)
+                                          base=designs.DESIGNS[base], scheduler=s.scheduler, batch=s.batch or 8,
+                                          space=s.space, name=s.name, finalists=s.finalists)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(seed) for seed in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
         write_json(out / "best.json", {"design": {"kind": type(best).__name__, **dataclasses.asdict(best)},
-                                       "space": s.space, "base": tuning.base_name(s.space, s.preset),
+                                       "space": s.space, "base": base,
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,

@@ -256,6 +256,8 @@ class Tune(_Settings):
                        "robustness on seeds 3 and 4)",
                        "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
+    base: str | None = arg("the TV-LQR design the search starts from (its trial 0; default: the space's, above); "
+                           "in the rate space a base without a rate weight starts at its least, 100", metavar="DESIGN")
     finalists: int = arg("score the best N trials again on robustness v2's full grid (seed 3) and keep the best of "
                          "them (targets: of those at the arm's robustness target there, the one most above both targets); 0: the "
                          "search's best as it is", 0, low=0)

@@ -44,6 +44,8 @@ STARTS = {("champion", 1): ({"alpha": 0.58019, "identify_delay": False, "pred": 
 """Trials a space's search scores after its base, by (space, actuated joint): the pendubot champion's,
 tvlqr-robust's estimator on tvlqr-rate's weights,
 and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
+RATE_RANGE = (1e2, 1e6)
+"""The 'rate' space's torque-rate weights (log-uniform)."""
 MAX_DELAY = 25
 """The largest measurement delay [samples] a champion-space design that identifies its delay looks for: 50 ms."""
 HANDOVER = {1: {"nmpc": "nmpc-recover", "threshold": 0.6}, 2: {"nmpc": "nmpc-acrobot", "threshold": 1.2}}
@@ -51,8 +53,14 @@ HANDOVER = {1: {"nmpc": "nmpc-recover", "threshold": 0.6}, 2: {"nmpc": "nmpc-acr
 the pendubot, to nmpc-acrobot (which holds the acrobot's top) 1.2 rad off it on the acrobot."""
 
 
-def base_name(space: str, preset: str) -> str:
-    """The name of the design a search in ``space`` on ``preset`` starts from."""
+def base_name(space: str, preset: str, base: str | None = None) -> str:
+    """The name of the design a search in ``space`` on ``preset`` starts from: ``base`` if given (a TV-LQR design
+    of :data:`~flexarm.control.designs.DESIGNS`, else ValueError naming it), else the space's."""
+    if base is not None:
+        if base not in designs.DESIGNS:
+            raise ValueError(f"--base {base!r} is not a TV-LQR design a search can start from; expected one of "
+                             f"{sorted(designs.DESIGNS)}")
+        return base
     if space == "champion" and PLANTS[preset].params.actuated == 2:
         return ACROBOT_CHAMPION_BASE
     return BASES[space]
@@ -119,7 +127,7 @@ def _feedback_numbers(trial) -> dict:
 def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
     """The 'rate' space's numbers beyond the margin's (the base's Q_T scaled as a whole)."""
     scale = trial.suggest_float("Q_T_scale", 0.1, 10.0, log=True)
-    return {"rate": trial.suggest_float("rate", 1e2, 1e6, log=True),
+    return {"rate": trial.suggest_float("rate", *RATE_RANGE, log=True),
             "Q_T": tuple(scale * q for q in base.Q_T),
             "guess_amplitude": trial.suggest_float("guess_amplitude", 0.5, 1.5)}
 
@@ -136,8 +144,8 @@ def base_params(base: designs.MarginDesign, space: str, arm: int = 1) -> dict:
               "R": base.R, "Q_velocity": base.Q[2], "R_track": base.R_track, "alpha": base.alpha, "pred": base.pred,
               "Q_top_angle": top[0], "Q_top_velocity": top[2], "R_top": r_top, "Q_angle": base.Q[0],
               "horizon": base.horizon}
-    if space == "rate":
-        params.update(Q_T_scale=1.0, rate=base.rate, guess_amplitude=base.guess_amplitude)
+    if space == "rate":  # a base without a rate weight starts at the space's least
+        params.update(Q_T_scale=1.0, rate=max(base.rate, RATE_RANGE[0]), guess_amplitude=base.guess_amplitude)
     return params
 
 
