@@ -28,9 +28,10 @@ tvlqr-acrobot-rate's, handing over to nmpc-acrobot)."""
 
 
 def is_user_controller(spec: str) -> bool:
-    """Whether a controller's name is a user's, ``path/to/file.py:NAME`` or ``package.module:NAME``, rather than
-    one of flexarm's (whose names have no colon)."""
-    return ":" in spec
+    """Whether a controller's name is a user's, ``path/to/file.py:NAME``, ``package.module:NAME`` or a design file
+    ``path/to/best.json`` (what ``flexarm tune`` writes), rather than one of flexarm's (whose names have no colon
+    and no .json)."""
+    return ":" in spec or spec.endswith(".json")
 
 
 Criterion = Literal["model", "velocity_noise", "torque_noise", "torque_response", "delay", "perturbations"]

@@ -188,6 +188,8 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("track tvlqr --solution {d}/bad.toml", "not an .npz archive"),  # once called a pickle by numpy
     ("tune --batch 0", "--batch must be >= 1"),
     ("tune --base nmpc-global", "--base 'nmpc-global' is not a TV-LQR design a search can start from"),
+    ("benchmark performance-v2 --controller {d}/nothing.json", "design file '{d}/nothing.json' cannot be read"),
+    ("benchmark global --controller {d}/bad.toml.json", "cannot be read"),
     ("robustness --controller mpc-qp --set u_max=1", "unknown setting"),
     ("simulate --set dt=2 --duration 1", "gives 0 steps"),
     ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),

@@ -2,6 +2,7 @@
 reduced robustness board in CI with the design's estimator (sampled and batched runs agree)."""
 import dataclasses
 import json
+import re
 
 import numpy as np
 import pytest
@@ -260,3 +261,38 @@ def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
     monkeypatch.setattr(tuning, "evaluate", trades)
     best, history = tuning.search(6, "targets", space="champion", finalists=6)
     assert best.tvlqr.alpha == max(h["alpha"] for h in history)  # the most margin, not the sixth digit
+
+
+def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
+    """best.json's design (as `flexarm tune` writes it) reads back into the same design, a hand-over's TV-LQR
+    table included, and runs on a board as the named design does, to the bit; a file that is not one is refused
+    in one line naming the file and the cause."""
+    from flexarm.benchmark.controllers import is_user_controller, load_controller, user_label
+
+    def written(name, design, **extra):
+        path = tmp_path / name
+        path.write_text(json.dumps({"design": {"kind": type(design).__name__, **dataclasses.asdict(design)}, **extra}))
+        return str(path)
+
+    rate = designs.DESIGNS["tvlqr-rate"]
+    spec = written("best.json", rate, space="rate")
+    assert is_user_controller(spec) and designs.load_design(spec) == rate and user_label(spec) == "tvlqr-rate"
+    handover = designs.HandOverDesign(name="mine", tvlqr=dataclasses.replace(rate, alpha=0.5), nmpc="nmpc-recover")
+    assert designs.load_design(written("handover.json", handover)) == handover
+    assert designs.load_design(written("nmpc.json", designs.NMPC_DESIGNS["nmpc-acrobot"])) == designs.NMPC_DESIGNS["nmpc-acrobot"]
+    n = steps(10.0, 0.002)
+    ours = board_row("performance-v2", load_controller(spec, "dp-c1.1", n), "dp-c1.1")[0]
+    assert ours["score"] == board_row("performance-v2", build("tvlqr-rate", "dp-c1.1", n), "dp-c1.1")[0]["score"]
+    bad = {"kind.json": {"kind": "Champion"}, "field.json": {"kind": "MarginDesign", "horizn": 3.0},
+           "value.json": {"kind": "MarginDesign", "Q": [1.0, 1.0]}, "count.json": {"kind": "NMPCDesign", "horizon": 2.5},
+           "name.json": {"kind": "HandOverDesign", "nmpc": "nmpc-fast"}, "array.json": [1, 2]}
+    for name, data in bad.items():
+        (tmp_path / name).write_text(json.dumps(data))
+    (tmp_path / "text.json").write_text("{design")
+    for name, message in [("kind.json", "kind 'Champion' is not one of"), ("field.json", "horizn not a field of MarginDesign"),
+                          ("value.json", "Q = [1.0, 1.0] is not a value of its kind"),
+                          ("count.json", "horizon = 2.5 is not a value of its kind"),
+                          ("name.json", "nmpc 'nmpc-fast' is not one of"), ("array.json", "expected a JSON object"),
+                          ("text.json", "is not JSON"), ("missing.json", "cannot be read")]:
+        with pytest.raises(ValueError, match=re.escape(message)):
+            designs.load_design(str(tmp_path / name))

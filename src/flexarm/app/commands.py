@@ -335,7 +335,8 @@ def robustness(s, clock) -> int:
     if s.controller:
         if s.controller not in get_args(CampaignChoice) and not is_user_controller(s.controller):
             raise ConfigError(f"--controller {s.controller!r} is not a campaign controller; expected one of "
-                              f"{list(get_args(CampaignChoice))}, or path/to/file.py:NAME or package.module:NAME")
+                              f"{list(get_args(CampaignChoice))}, or path/to/file.py:NAME, package.module:NAME or "
+                              "path/to/best.json")
         flags["controllers"] = CONTROLLERS if s.controller == "all" else (_spec_from_here(s.controller),)
         written["controllers"] = "--controller"
     cfg = config.load(QUICK if s.quick else RobustnessConfig(), s.config, "robustness", s.set, flags=flags,
@@ -403,8 +404,10 @@ def _labelled(res: dict, names) -> dict:
 
 
 def _spec_from_here(spec: str) -> str:
-    """A user's ``file.py:NAME`` with the file's absolute path (a worker process, or the config.toml read again
-    from elsewhere, finds the same file); any other name as it is."""
+    """A user's ``file.py:NAME`` or design file with the file's absolute path (a worker process, or the config.toml
+    read again from elsewhere, finds the same file); any other name as it is."""
+    if spec.endswith(".json"):
+        return str(Path(spec).resolve())
     where, sep, name = spec.rpartition(":")
     return f"{Path(where).resolve()}{sep}{name}" if where.endswith(".py") else spec
 
@@ -429,7 +432,7 @@ def benchmark(s, clock) -> int:
 
     if s.controller not in CONTROLLERS and not is_user_controller(s.controller):
         raise ConfigError(f"unknown controller {s.controller!r}; expected one of {sorted(CONTROLLERS)}, or "
-                          "path/to/file.py:NAME or package.module:NAME")
+                          "path/to/file.py:NAME, package.module:NAME or path/to/best.json")
     check_benchmark_plant(s.preset)
     board = robustness_board(s.board, s.grid, s.seed if s.board == "robustness-v2" else None, s.strict)
     preset = PLANTS[s.preset]

@@ -157,7 +157,7 @@ class TrackConfig:
 
         if self.controller not in BOARD and not is_user_controller(self.controller):
             raise ValueError(f"controller must be one of {list(CONTROLLERS)} or a board controller "
-                             f"{sorted(BOARD)}, or yours (path/to/file.py:NAME, package.module:NAME), got "
+                             f"{sorted(BOARD)}, or yours (path/to/file.py:NAME, package.module:NAME, path/to/best.json), got "
                              f"{self.controller!r}")
         if self.solution is not None or self.params is not None or self.problem != "swingup" or self.preset is None:
             raise ValueError(f"the board controller {self.controller!r} plans its own swing-up on a preset's arm: "

@@ -87,7 +87,8 @@ class Track(_Files):
     """track an optimal trajectory by TV-LQR or MPC, or run a board controller, on a (perturbed) plant"""
 
     controller: str = arg("tvlqr or mpc (tracking the plan), or a board controller of 'flexarm benchmark --list' "
-                          "or yours, path/to/file.py:NAME or package.module:NAME (its own swing-up from rest hanging + "
+                          "or yours, path/to/file.py:NAME, package.module:NAME or a design file path/to/best.json (its own "
+                          "swing-up from rest hanging + "
                           "--delta, 10 s)", MISSING)
     problem: Problem | None = arg("solve this plan first (default swingup; --param and --preset change its arm)",
                                   group="plan", sets="problem")
@@ -145,7 +146,7 @@ class Robustness(_Files):
         f"one of {', '.join(get_args(CampaignChoice))} (mpc: N = 5 with the TV-LQR terminal cost; mpc-report: the "
         "report's Q_T; mpc-qp: constrained, |u| ≤ 1.2 max|u*| (compiled active-set QP); mpc-osqp: the same MPC by "
         "OSQP, its cross-check (slow); all: every one but mpc-osqp), or yours: path/to/file.py:NAME or "
-        "package.module:NAME, called once per sample along the plan")
+        "package.module:NAME, called once per sample along the plan, or a design file path/to/best.json (flexarm tune's)")
     criteria: str | None = arg("comma-separated: model,velocity_noise,torque_noise,torque_response,delay,"
                                "perturbations,region", sets="criteria")
     quick: bool = arg("the reduced fixed-seed campaign the tests run", False)
@@ -202,7 +203,7 @@ class Benchmark(_Settings):
     board: Board | None = arg("the board", positional=True)
     controller: str = arg("a board controller (--list), or yours: path/to/file.py:NAME or package.module:NAME (an "
                           "object or a factory; flexarm's protocol, the suite's get_control_output(x, t), or reset() "
-                          "with tau = c(t, x))", "tvlqr-baseline")
+                          "with tau = c(t, x)), or a design file path/to/best.json (what flexarm tune found)", "tvlqr-baseline")
     preset: str = arg("the benchmark plant (see 'flexarm presets')", "dp-c1.1")
     grid: tuple[int, int, int] | None = arg("robustness-v2's grid (default the suite's 21,10,50; its reduced one: "
                                             "7,3,10)", metavar="N_VAR,REPS,N_PERTURBATIONS")

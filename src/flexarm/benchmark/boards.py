@@ -182,7 +182,7 @@ def score(board: str, controller, preset: str = "dp-c1.1", grid: tuple[int, int,
           seed: int | None = None, strict: bool = False) -> dict:
     """The leaderboard row (as ``flexarm benchmark`` writes it to row.json) of ``controller`` on ``board``
     (one of :data:`BOARDS`) for the plant ``preset``. ``controller``: the name of a board controller (``flexarm
-    benchmark --list``) or of a user's (``path/to/file.py:NAME``, ``package.module:NAME``), or any object with ``reset()`` and
+    benchmark --list``) or of a user's (``path/to/file.py:NAME``, ``package.module:NAME``, a design file ``best.json``), or any object with ``reset()`` and
     ``tau = controller(t, x)`` (t [s]; x = [q1, q2, q̇1, q̇2], q1 from hanging down, q2 relative; tau [N m]
     on the actuated joint), one of the suite's convention (``get_control_output(x, t)``, both joints'
     torques, ``init()``), or a flexarm board controller; a torque that is not one finite number raises

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from flexarm.benchmark.robustness_v2 import steps
-from flexarm.control.designs import build, goal_reference
+from flexarm.control.designs import build, build_design, goal_reference, load_design
 from flexarm.control.law import CalledController, Controller, SuiteController, TorqueError
 from flexarm.errors import SolverError
 from flexarm.names import is_user_controller
@@ -26,7 +26,7 @@ from flexarm.presets import PLANTS
 def board_controller(name: str, preset: str, n_steps: int):
     """The board controller ``name`` on plant ``preset`` over ``n_steps`` steps, with the reference a run of it
     is judged against: its own (its plan, then the goal) or, for one called per sample, the goal. ``name`` may
-    be a user's (``path/to/file.py:NAME``, ``package.module:NAME``: :func:`load_controller`)."""
+    be a user's (``path/to/file.py:NAME``, ``package.module:NAME``, ``path/to/best.json``: :func:`load_controller`)."""
     c = load_controller(name, preset, n_steps) if is_user_controller(name) else build(name, preset, n_steps)
     reference = c.reference()
     return c, goal_reference(n_steps) if reference is None else reference
@@ -43,14 +43,18 @@ def make_controller(name: str, preset: str = "dp-c1.1", t_final: float = 10.0):
 
 
 def user_label(spec: str) -> str:
-    """The name rows, tables and figures give a user's controller: ``<file stem or module>.NAME``."""
+    """The name rows, tables and figures give a user's controller: ``<file stem or module>.NAME``, or a design
+    file's design's own name (the ``--name`` of the search that wrote it)."""
+    if spec.endswith(".json"):
+        return load_design(spec).name
     where, _, name = spec.rpartition(":")
     return f"{Path(where).stem if where.endswith('.py') else where}.{name}"
 
 
 def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
     """The user's controller ``spec`` = ``path/to/file.py:NAME`` or ``package.module:NAME`` in the protocol,
-    NAME a controller object or a factory called with no arguments. What it declares says its convention, in
+    NAME a controller object or a factory called with no arguments; or ``path/to/best.json``, a design's numbers
+    (:func:`~flexarm.control.designs.load_design`), built as flexarm's designs are. What it declares says its convention, in
     this order: flexarm's protocol (a :class:`~flexarm.control.law.Controller`, or ``control(k, y)`` with
     ``law()``), the suite's (``get_control_output(x, t)``, both joints' torques), or ``reset()`` with
     ``tau = c(t, x)``. It is asked once, hanging at rest at t = 0, and reset: a torque that is not one finite
@@ -62,9 +66,12 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
         One line naming the cause: no such file or module, no such name, an object of none of the
         conventions, a factory that fails, or a first torque of the wrong shape or not finite.
     """
+    if spec.endswith(".json"):  # a design's numbers (flexarm tune's best.json): flexarm's own controller
+        return build_design(load_design(spec), preset, n_steps)
     where, _, name = spec.rpartition(":")
     if not where or not name:
-        raise ValueError(f"controller {spec!r}: expected path/to/file.py:NAME or package.module:NAME")
+        raise ValueError(f"controller {spec!r}: expected path/to/file.py:NAME, package.module:NAME or "
+                         "path/to/best.json")
     module = _import(where, spec)
     if not hasattr(module, name):
         raise ValueError(f"controller {spec!r}: {where} has no name {name!r}")

@@ -105,7 +105,7 @@ class RobustnessConfig:
         bad = sorted(c for c in set(self.controllers) - set(CONTROLLERS) - set(CROSS_CHECKS) if not is_user_controller(c))
         if bad:
             raise ValueError(f"unknown controller(s) {bad}; expected some of {list(CONTROLLERS + CROSS_CHECKS)}, or "
-                             "a user's: path/to/file.py:NAME or package.module:NAME")
+                             "a user's: path/to/file.py:NAME, package.module:NAME or path/to/best.json")
         twice = sorted({c for c in self.criteria if self.criteria.count(c) > 1})
         if twice:
             raise ValueError(f"criteria {twice} given twice; give each once")
