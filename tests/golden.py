@@ -6,7 +6,10 @@ board's of a planned design by up to 1e-3, performance v2's by up to 5e-7). One 
 pins a number by name and a number is changed in one place."""
 
 P1_COST = 2245.5771658
-"""P1's optimal cost (rel 1e-9)."""
+"""P1's optimal cost (rel 1e-9: a solve to tol 1e-12); a solve to the default tolerance stops at
+:data:`P1_SOLVE_COST`, 1.5e-8 above it, so a test of one holds this to 1e-6."""
+P1_SOLVE_COST = 2245.577198993842
+"""P1's cost as ``solve_plan(nominal_plan("p1"))`` (the default tolerance) gives it (rel 1e-9)."""
 P2_COST = 1.4945162558e7
 """P2's optimal cost, the report's swing-up (rel 1e-6: the figure kept to 11 digits)."""
 ACROBOT_SWINGUP_COST = 4440.798372

@@ -23,7 +23,7 @@ import dataclasses
 import numpy as np
 
 from flexarm.benchmark import performance
-from flexarm.benchmark.boards import board_row
+from flexarm.benchmark.boards import T_FINAL, board_row
 from flexarm.benchmark.controllers import make_controller
 from flexarm.model.arm import TwoLinkArm
 from flexarm.model.discretize import discretize
@@ -97,7 +97,8 @@ def main():
     args = parser.parse_args()
     preset = PLANTS[args.preset]
     p, dt = preset.params, preset.dt
-    row, res = board_row("global", make_controller(args.controller, preset=args.preset), args.preset, seed=args.seed)
+    controller = make_controller(args.controller, preset=args.preset, t_final=T_FINAL["global"])  # built for 60 s
+    row, res = board_row("global", controller, args.preset, seed=args.seed)
     xs, resetting = res["xs"], res["resetting"]
     up = performance.tip_up(xs, p.l1, p.l2)
     # plans are made without Coulomb friction, as the designs make theirs (Newton does not converge through it)

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from golden import P1_COST, P2_COST
+from golden import P1_COST, P1_SOLVE_COST, P2_COST
 
 from flexarm import ArmParams, TwoLinkArm
 from flexarm.ocp.cost import TrackingCost
@@ -61,7 +61,7 @@ def test_p1_converges_to_the_pinned_optimum(p1):
     problem, sol = p1
     assert sol.status is Status.CONVERGED and sol.success
     assert sol.nit <= 30
-    assert sol.cost == pytest.approx(P1_COST, rel=1e-6)
+    assert sol.cost == pytest.approx(P1_COST, rel=1e-6) and sol.cost == pytest.approx(P1_SOLVE_COST, rel=1e-9)
     # Ends near the target equilibrium (30°, −30°, 0, 0).
     assert np.allclose(sol.xs[-1], [np.deg2rad(30), -np.deg2rad(30), 0, 0], atol=5e-3)
 
