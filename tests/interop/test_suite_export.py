@@ -1,6 +1,7 @@
 """`flexarm export suite`: the entry imports against a stand-in for the suite's base class and a leaderboard
 folder's sim_parameters, and stepped by a loop written as the suite's simulator steps it gives flexarm's own
 performance v2 row; the plant of a folder picks the preset; refusals are one line."""
+import dataclasses
 import importlib.util
 import json
 import sys
@@ -13,6 +14,9 @@ import pytest
 from flexarm._kernels.plant import plant_step
 from flexarm.app.cli import main
 from flexarm.benchmark import performance
+from flexarm.benchmark.boards import board_row
+from flexarm.benchmark.robustness_v2 import steps
+from flexarm.control import designs
 from flexarm.interop.suite import preset_of
 from flexarm.presets import PLANTS
 from golden import BOARD_ROWS
@@ -54,7 +58,8 @@ def test_the_exported_entry_gives_flexarms_performance_row(suite_folder, tmp_pat
         "con_flexarm_tvlqr_rate.py", "readmes/flexarm_tvlqr_rate.md", "flexarm_tvlqr_rate/design.json",
         "flexarm_tvlqr_rate/plan.csv", "README.md"}
     design = json.loads((out / "flexarm_tvlqr_rate" / "design.json").read_text())
-    assert design["design"] == "tvlqr-rate" and design["numbers"]["u_plan"] > 0
+    assert design["controller"] == "tvlqr-rate" and design["arm"] == "pendubot"
+    assert designs.load_design(str(out / "flexarm_tvlqr_rate" / "design.json")) == designs.DESIGNS["tvlqr-rate"]
     plan = np.loadtxt(out / "flexarm_tvlqr_rate" / "plan.csv", delimiter=",", skiprows=1)
     assert plan.shape == (5001, 7) and plan[-1, 0] == pytest.approx(10.0)  # a 10 s run, as the suite saves one
     assert np.all(plan[:, 6] == 0) and np.max(np.abs(plan[:, 5])) <= 6.0
@@ -86,6 +91,24 @@ def test_the_exported_entry_gives_flexarms_performance_row(suite_folder, tmp_pat
     c = performance.criteria(T, X, U, pr.params.l1, pr.params.l2)
     ours = BOARD_ROWS["performance-v2", "tvlqr-rate", "dp-c1.1"][0]
     assert performance.score(c, T[-1]) == pytest.approx(ours, abs=1e-9)
+
+
+def test_the_champions_design_file_holds_all_its_numbers_and_runs_as_the_champion(tmp_path):
+    """The acrobot champion's design.json writes out its hand-over's parts, the NMPC's numbers too (its NMPC is
+    known by name in flexarm): read back, it is the champion's design to the last field and builds the same
+    controller (its performance v2 row to the bit)."""
+    out = tmp_path / "entry"
+    assert main(["export", "suite", "champion", "--arm", "acrobot", "--out", str(out)]) == 0
+    path = out / "flexarm_champion" / "design.json"
+    table = json.loads(path.read_text())["design"]
+    assert table["kind"] == "HandOverDesign" and table["nmpc"]["Q_T"] == [5e4, 5e4, 5e3, 5e3]
+    loaded = designs.load_design(str(path))
+    acrobot = designs.CHAMPION.acrobot
+    assert loaded == dataclasses.replace(acrobot, nmpc=designs.NMPC_DESIGNS[acrobot.nmpc])
+    n = steps(10.0, 0.002)
+    rows = [board_row("performance-v2", designs.build_design(d, "dp-acrobot-c1.1", n), "dp-acrobot-c1.1")[0]["score"]
+            for d in (loaded, acrobot)]
+    assert rows[0] == rows[1]
 
 
 def test_a_folders_plant_picks_the_preset():

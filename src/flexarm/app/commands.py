@@ -542,7 +542,7 @@ def tune(s, clock) -> int:
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
-        write_json(out / "best.json", {"design": {"kind": type(best).__name__, **dataclasses.asdict(best)},
+        write_json(out / "best.json", {"design": designs.design_table(best),
                                        "space": s.space, "base": base,
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,

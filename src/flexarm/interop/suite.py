@@ -11,7 +11,6 @@ the folder's ``sim_parameters.py`` describes (:func:`preset_of`) and for its run
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import re
 from pathlib import Path
@@ -20,7 +19,7 @@ import numpy as np
 
 from flexarm.benchmark.controllers import make_controller
 from flexarm.benchmark.robustness_v2 import steps
-from flexarm.control.designs import CONTROLLERS, NAMED, ChampionDesign
+from flexarm.control.designs import CONTROLLERS, NAMED, ChampionDesign, design_table
 from flexarm.control.designs.nmpc import HandOver
 from flexarm.presets import BENCHMARK_PLANTS, PLANTS, TRACKING_WEIGHTS
 
@@ -90,14 +89,15 @@ def slug(name: str) -> str:
 
 
 def _numbers(name: str, preset: str) -> dict:
-    """The numbers of a design for the arm of ``preset``, as its dataclass holds them (the champion: its arm's;
-    the baseline: P3's tracking weights)."""
+    """design.json's table of the design ``name`` for the arm of ``preset``: a design file's (the champion: its
+    arm's hand-over, its TV-LQR's and NMPC's numbers written out), which ``--controller design.json`` runs; the
+    baseline, which is no design: P3's tracking weights."""
     if name in NAMED:
         design = NAMED[name]
         design = design.for_preset(preset) if isinstance(design, ChampionDesign) else design
-        return json.loads(json.dumps(dataclasses.asdict(design), default=float))
+        return {"design": design_table(design, numbers=True)}
     Q, R = TRACKING_WEIGHTS
-    return {"Q_diagonal": list(Q), "R": R}
+    return {"numbers": {"Q_diagonal": list(Q), "R": R}}
 
 
 CON_FILE = '''"""flexarm's `{name}` as an entry of the double_pendulum suite's {arm} leaderboard.
@@ -143,7 +143,7 @@ What this directory holds, for a pull request to the double_pendulum suite:
 |---|---|
 | `con_flexarm_{slug}.py` | `leaderboard/{arm}/<folder>/` for each folder of {folders} |
 | `readmes/flexarm_{slug}.md` | `leaderboard/{arm}/<folder>/readmes/` beside it |
-| `flexarm_{slug}/design.json`{plan_row} | the design's numbers{plan_what}: for the reviewers, nothing loads them |
+| `flexarm_{slug}/design.json`{plan_row} | the design's numbers{plan_what}: for the reviewers (the entry builds the design by its name; `flexarm benchmark BOARD --controller flexarm_{slug}/design.json` runs the numbers as they are written) |
 
 The entry needs flexarm installed beside the suite (`pip install .` in flexarm's source tree). To score it with the suite's own
 code: in `leaderboard/{arm}/simulation_v2` (performance v2) and `simulation_v3` (the global board),
@@ -183,8 +183,8 @@ def export_suite(name: str, arm: str, out: Path, username: str = "flexarm") -> l
     write(out / f"con_flexarm_{s}.py", CON_FILE.format(name=name, arm=arm, version=__version__, slug=s,
                                                       description=json.dumps(short),
                                                       username=json.dumps(username)))
-    write(data / "design.json", json.dumps({"design": name, "arm": arm, "flexarm": __version__,
-                                            "numbers": _numbers(name, preset)}, indent=2) + "\n")
+    write(data / "design.json", json.dumps({"controller": name, "arm": arm, "flexarm": __version__,
+                                            **_numbers(name, preset)}, indent=2) + "\n")
     controller = make_controller(name, preset=preset)
     reference = controller.reference()
     if reference is None and isinstance(controller, HandOver):  # the plan its tracker follows until it hands over

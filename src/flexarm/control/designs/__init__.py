@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from flexarm.control.designs.champion import CHAMPION, ChampionDesign, build_champion
-from flexarm.control.designs.files import load_design
+from flexarm.control.designs.files import design_table, load_design
 from flexarm.control.designs.margin import DESIGNS, MarginDesign, plan
 from flexarm.control.designs.margin import build as build_margin
 from flexarm.control.designs.nmpc import (HANDOVER_DESIGNS, NMPC_DESIGNS, HandOverDesign, NMPCDesign, build_handover,
@@ -80,4 +80,4 @@ def build(name: str, preset: str, n_steps: int, plan=None) -> GainScheduleContro
 
 __all__ = ["CHAMPION", "CONTROLLERS", "ChampionDesign", "DESIGNS", "GOAL", "HANDOVER_DESIGNS", "NAMED", "NMPC_DESIGNS", "GainScheduleController",
            "HandOverDesign", "MarginDesign", "NMPCDesign", "build", "build_champion", "build_design", "build_handover", "build_margin", "build_named",
-           "build_nmpc", "goal_reference", "load_design", "plan", "schedule"]
+           "build_nmpc", "design_table", "goal_reference", "load_design", "plan", "schedule"]

@@ -13,6 +13,15 @@ KINDS = {cls.__name__: cls for cls in (MarginDesign, HandOverDesign, NMPCDesign)
 """The kinds of design a file may hold, by the name its ``kind`` gives."""
 
 
+def design_table(design, numbers: bool = False) -> dict:
+    """The table a design file holds for ``design``: its ``kind`` and fields (JSON's types); with ``numbers``, a
+    hand-over's named parts written out as their numbers too (nothing left to a name)."""
+    if numbers and isinstance(design, HandOverDesign):
+        design = dataclasses.replace(design, tvlqr=DESIGNS.get(design.tvlqr, design.tvlqr),
+                                     nmpc=NMPC_DESIGNS.get(design.nmpc, design.nmpc))
+    return json.loads(json.dumps({"kind": type(design).__name__, **dataclasses.asdict(design)}, default=float))
+
+
 def load_design(path: str):
     """The design in the JSON file ``path``: its top-level ``design`` table (best.json's) or the file itself, with
     ``kind`` one of :data:`KINDS` and the kind's fields (a hand-over's ``tvlqr`` a design name or a MarginDesign's
@@ -39,8 +48,9 @@ def _design(table: dict, path: str):
     unknown = sorted(set(table) - fields)
     if unknown:
         raise ValueError(f"design file {path!r}: {', '.join(unknown)} not a field of {kind} (its fields: {sorted(fields)})")
-    if cls is HandOverDesign and isinstance(table.get("tvlqr"), dict):
-        table["tvlqr"] = _design({"kind": "MarginDesign", **table["tvlqr"]}, path)
+    for key, kind in (("tvlqr", "MarginDesign"), ("nmpc", "NMPCDesign")):  # a hand-over's parts, by their numbers
+        if cls is HandOverDesign and isinstance(table.get(key), dict):
+            table[key] = _design({**table[key], "kind": kind}, path)
     defaults = cls()
     values = {k: _value(k, v, getattr(defaults, k), path) for k, v in table.items()}
     for key, names in (("tvlqr", DESIGNS), ("start", DESIGNS), ("nmpc", NMPC_DESIGNS)):
@@ -65,6 +75,8 @@ def _value(key: str, value, default, path: str):
         ok = value is None or number(value) or weights(value)
     elif key == "tvlqr":
         ok = isinstance(value, (str, MarginDesign))
+    elif key == "nmpc":
+        ok = isinstance(value, (str, NMPCDesign))
     elif isinstance(default, bool):
         ok = isinstance(value, bool)
     elif isinstance(default, int):  # a count of samples or iterations

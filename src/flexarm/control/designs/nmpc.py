@@ -125,7 +125,8 @@ class HandOverDesign:
     name: str = "tvlqr-nmpc"
     tvlqr: str | MarginDesign = "tvlqr-robust"
     """The TV-LQR's design: a named one, or its numbers."""
-    nmpc: str = "nmpc-global"
+    nmpc: str | NMPCDesign = "nmpc-global"
+    """The NMPC's design: a named one, or its numbers."""
     threshold: float = 0.6
     """The angle error from the plan [rad] at which the NMPC takes over."""
 
@@ -135,5 +136,6 @@ HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
 
 def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
     tvlqr = build(design.tvlqr if isinstance(design.tvlqr, MarginDesign) else DESIGNS[design.tvlqr], preset, n_steps)
-    return HandOver(tvlqr, build_nmpc(NMPC_DESIGNS[design.nmpc], preset, n_steps, start=tvlqr), design.threshold,
+    nmpc = design.nmpc if isinstance(design.nmpc, NMPCDesign) else NMPC_DESIGNS[design.nmpc]
+    return HandOver(tvlqr, build_nmpc(nmpc, preset, n_steps, start=tvlqr), design.threshold,
                     design.name)
