@@ -204,6 +204,15 @@ BOARD_ROWS = {
         'velocity_cost': 48.18426956856024,
     }),
     ('global', 'champion', 'dp-c1.1'): (0.8217333333337303, {'uptime': 49.30400000002382, 'n_swingups': 16}),
+    ('performance-v2', 'tvlqr-acrobot-rate', 'dp-acrobot-c1.1'): (0.6675779600252156, {
+        'swingup_time': 1.446,
+        'energy': 7.661272319393869,
+        'max_tau': 1.4121535448563465,
+        'integ_tau': 0.9533784815018506,
+        'tau_cost': 0.7698432969357962,
+        'tau_smoothness': 0.0021782195035237486,
+        'velocity_cost': 169.31962575439812,
+    }),
     # the acrobot's champion took tvlqr-acrobot-rate's plan and the estimator's correction by the angles on 2026-12-21
     # (before: robustness v2 0.8365079365079365, performance v2 0.5597369416429544, global on dp-acrobot-v3
     # 0.14606666666672813; git log -p has their criteria)

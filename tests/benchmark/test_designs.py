@@ -296,3 +296,16 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
                           ("text.json", "is not JSON"), ("missing.json", "cannot be read")]:
         with pytest.raises(ValueError, match=re.escape(message)):
             designs.load_design(str(tmp_path / name))
+
+
+@pytest.mark.slow  # 80 + 60 trials of a search, about 4 min
+@pytest.mark.parametrize("recorded, shipped, preset", [
+    (dict(trials=80, objective="performance"), "tvlqr-smooth", "dp-c1.1"),
+    (dict(trials=60, objective="performance", space="rate"), "tvlqr-acrobot-rate", "dp-acrobot-c1.1")])
+def test_a_recorded_search_finds_its_shipped_designs_row_again(recorded, shipped, preset):
+    """The searches the designs' comments record, rerun, give the shipped design's row on the board they score
+    within 0.005 (their numbers may differ: the spaces' ranges moved since, and many designs tie there)."""
+    best, history = tuning.search(preset=preset, name=shipped, **recorded)
+    assert best.name == shipped and len(history) == recorded["trials"]
+    assert max(h["performance"] for h in history) == pytest.approx(BOARD_ROWS[("performance-v2", shipped, preset)][0],
+                                                                    abs=0.005)
