@@ -101,7 +101,7 @@ def main():
     row, res = board_row("global", controller, args.preset, seed=args.seed)
     xs, resetting = res["xs"], res["resetting"]
     up = performance.tip_up(xs, p.l1, p.l2)
-    # plans are made without Coulomb friction, as the designs make theirs (Newton does not converge through it)
+    # plans are made without Coulomb friction, as the designs make theirs (the designs plan without it)
     model = discretize(TwoLinkArm(dataclasses.replace(p, cf1=0.0, cf2=0.0)), dt, preset.integrator)
     # the run's start counts as a reset's end: the first swing-up from rest is a recovery too
     ends = np.r_[0, np.flatnonzero(resetting[:-1] & ~resetting[1:]) + 1]

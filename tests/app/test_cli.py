@@ -83,3 +83,24 @@ def test_a_robustness_config_with_the_old_names_is_refused_naming_the_new(tmp_pa
         assert not (tmp_path / "r").exists()
     assert main(["robustness", "--quick", "--criteria", "pushes", "--out", str(tmp_path / "r")]) == 2
     assert "pushes is now perturbations" in capsys.readouterr().err
+
+
+def test_tune_writes_a_design_file_that_benchmark_runs(tmp_path):
+    """best.json names the search's base and holds the design found under its --name, in the file format that
+    --controller reads back: here trial 0, tvlqr-smooth with the rate space's least rate weight."""
+    import dataclasses
+
+    from flexarm.benchmark import tuning
+    from flexarm.control import designs
+
+    out = tmp_path / "tune"
+    assert main(["tune", "--space", "rate", "--base", "tvlqr-smooth", "--objective", "performance", "--trials", "1",
+                 "--name", "mine", "--out", str(out)]) == 0
+    best = json.loads((out / "best.json").read_text())
+    assert best["base"] == "tvlqr-smooth" and best["space"] == "rate" and len(best["holdout"]) == 2
+    smooth = designs.DESIGNS["tvlqr-smooth"]
+    assert designs.load_design(str(out / "best.json")) == dataclasses.replace(smooth, name="mine",
+                                                                             rate=tuning.RATE_RANGE[0])
+    assert main(["benchmark", "performance-v2", "--controller", str(out / "best.json"), "--out", str(tmp_path / "b")]) == 0
+    row = json.loads((tmp_path / "b" / "row.json").read_text())
+    assert row["controller"] == "mine" and row["score"] == pytest.approx(best["best_value"], abs=1e-12)

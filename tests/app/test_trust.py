@@ -150,6 +150,7 @@ def p1_files(tmp_path_factory):
     with np.load(d / "p1" / "solution.npz") as z:  # every array a solution has, one of them pickled
         np.savez(d / "pickled.npz", **{**{k: z[k] for k in z.files}, "meta": np.array([{"a": 1}], dtype=object)})
     (d / "bad.toml").write_text("[plan\nx = 1\n")
+    (d / "bad.json").write_text("{design")
     (d / "typo.toml").write_text("[plan]\ntoll = 1\n")
     (d / "booleanT.toml").write_text("[plan]\nT = true\n")
     (d / "adir").mkdir()
@@ -189,7 +190,9 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("tune --batch 0", "--batch must be >= 1"),
     ("tune --base nmpc-global", "--base 'nmpc-global' is not a TV-LQR design a search can start from"),
     ("benchmark performance-v2 --controller {d}/nothing.json", "design file '{d}/nothing.json' cannot be read"),
-    ("benchmark global --controller {d}/bad.toml.json", "cannot be read"),
+    ("benchmark global --controller {d}/bad.json", "design file '{d}/bad.json' is not JSON"),
+    ("track {d}/nothing.json", "design file '{d}/nothing.json' cannot be read"),
+    ("robustness --quick --controller {d}/bad.json", "is not JSON"),
     ("robustness --controller mpc-qp --set u_max=1", "unknown setting"),
     ("simulate --set dt=2 --duration 1", "gives 0 steps"),
     ("plan p1 --tol 1e-4 --set newton.tol=1e-3", "given both by a flag and by --set"),

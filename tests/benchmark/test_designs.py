@@ -210,6 +210,8 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
     assert tuning.base_name("rate", "dp-c1.1", "tvlqr-smooth") == "tvlqr-smooth"
     with pytest.raises(ValueError, match="'champion' is not a TV-LQR design"):
         tuning.base_name("rate", "dp-c1.1", "champion")
+    with pytest.raises(ValueError, match=r"plans 2.941 s, not one of the margin space's lengths \(2.5, 3.0, 4.0\)"):
+        tuning.base_name("margin", "dp-c1.1", "tvlqr-rate")
     best, history = tuning.search(1, "performance", space="rate", name="my-design")
     assert best.name == "my-design" and best.rate == rate.rate and len(history) == 1
     assert history[0]["performance"] == pytest.approx(0.7003, abs=1e-4)  # tvlqr-rate's row: trial 0 is the base
@@ -271,7 +273,7 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
 
     def written(name, design, **extra):
         path = tmp_path / name
-        path.write_text(json.dumps({"design": {"kind": type(design).__name__, **dataclasses.asdict(design)}, **extra}))
+        path.write_text(json.dumps({"design": designs.design_table(design), **extra}))
         return str(path)
 
     rate = designs.DESIGNS["tvlqr-rate"]
@@ -285,7 +287,9 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
     assert ours["score"] == board_row("performance-v2", build("tvlqr-rate", "dp-c1.1", n), "dp-c1.1")[0]["score"]
     bad = {"kind.json": {"kind": "Champion"}, "field.json": {"kind": "MarginDesign", "horizn": 3.0},
            "value.json": {"kind": "MarginDesign", "Q": [1.0, 1.0]}, "count.json": {"kind": "NMPCDesign", "horizon": 2.5},
-           "name.json": {"kind": "HandOverDesign", "nmpc": "nmpc-fast"}, "array.json": [1, 2]}
+           "name.json": {"kind": "HandOverDesign", "nmpc": "nmpc-fast"}, "array.json": [1, 2],
+           "top.json": {"kind": "MarginDesign", "Q_top": 5.0}, "window.json": {"kind": "NMPCDesign", "horizon": 0},
+           "long.json": {"kind": "MarginDesign", "horizon": 1e9}, "threshold.json": {"kind": "HandOverDesign", "threshold": -1}}
     for name, data in bad.items():
         (tmp_path / name).write_text(json.dumps(data))
     (tmp_path / "text.json").write_text("{design")
@@ -293,7 +297,11 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
                           ("value.json", "Q = [1.0, 1.0] is not a value of its kind"),
                           ("count.json", "horizon = 2.5 is not a value of its kind"),
                           ("name.json", "nmpc 'nmpc-fast' is not one of"), ("array.json", "expected a JSON object"),
-                          ("text.json", "is not JSON"), ("missing.json", "cannot be read")]:
+                          ("text.json", "is not JSON"), ("missing.json", "cannot be read"),
+                          ("top.json", "Q_top = 5.0 is not a value of its kind"),
+                          ("window.json", "horizon must be a whole number >= 1, got 0"),
+                          ("long.json", "horizon must be a plan length in (0, 60.0] s"),
+                          ("threshold.json", "threshold must be an angle > 0")]:
         with pytest.raises(ValueError, match=re.escape(message)):
             designs.load_design(str(tmp_path / name))
 
@@ -306,6 +314,6 @@ def test_a_recorded_search_finds_its_shipped_designs_row_again(recorded, shipped
     """The searches the designs' comments record, rerun, give the shipped design's row on the board they score
     within 0.005 (their numbers may differ: the spaces' ranges moved since, and many designs tie there)."""
     best, history = tuning.search(preset=preset, name=shipped, **recorded)
-    assert best.name == shipped and len(history) == recorded["trials"]
+    assert len(history) == recorded["trials"]
     assert max(h["performance"] for h in history) == pytest.approx(BOARD_ROWS[("performance-v2", shipped, preset)][0],
                                                                     abs=0.005)

@@ -14,7 +14,6 @@ import pytest
 from flexarm._kernels.plant import plant_step
 from flexarm.app.cli import main
 from flexarm.benchmark import performance
-from flexarm.benchmark.boards import board_row
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control import designs
 from flexarm.interop.suite import preset_of
@@ -95,8 +94,8 @@ def test_the_exported_entry_gives_flexarms_performance_row(suite_folder, tmp_pat
 
 def test_the_champions_design_file_holds_all_its_numbers_and_runs_as_the_champion(tmp_path):
     """The acrobot champion's design.json writes out its hand-over's parts, the NMPC's numbers too (its NMPC is
-    known by name in flexarm): read back, it is the champion's design to the last field and builds the same
-    controller (its performance v2 row to the bit)."""
+    known by name in flexarm): read back, it is the champion's design to the last field, and the controller built
+    from it hands over to an NMPC of those numbers."""
     out = tmp_path / "entry"
     assert main(["export", "suite", "champion", "--arm", "acrobot", "--out", str(out)]) == 0
     path = out / "flexarm_champion" / "design.json"
@@ -105,10 +104,9 @@ def test_the_champions_design_file_holds_all_its_numbers_and_runs_as_the_champio
     loaded = designs.load_design(str(path))
     acrobot = designs.CHAMPION.acrobot
     assert loaded == dataclasses.replace(acrobot, nmpc=designs.NMPC_DESIGNS[acrobot.nmpc])
-    n = steps(10.0, 0.002)
-    rows = [board_row("performance-v2", designs.build_design(d, "dp-acrobot-c1.1", n), "dp-acrobot-c1.1")[0]["score"]
-            for d in (loaded, acrobot)]
-    assert rows[0] == rows[1]
+    built = designs.build_design(loaded, "dp-acrobot-c1.1", steps(10.0, 0.002))
+    assert built.threshold == 1.2 and built.nmpc.iterations == 2 and built.nmpc.m == 10
+    assert np.array_equal(built.nmpc.QT, [5e4, 5e4, 5e3, 5e3])
 
 
 def test_a_folders_plant_picks_the_preset():

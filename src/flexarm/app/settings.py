@@ -176,7 +176,8 @@ class Animate(_Settings):
                             metavar="FILE", path="in")
     problem: Problem = arg("plan and track it first", "swingup", group="run")
     controller: str | None = arg("tvlqr (default) or mpc (tracking the plan), or a board controller of 'flexarm "
-                                 "benchmark --list' or yours, path/to/file.py:NAME (its own swing-up)")
+                                 "benchmark --list' or yours, path/to/file.py:NAME, package.module:NAME or a design file "
+                                 "path/to/best.json (its own swing-up)")
     delta: State | None = arg("initial perturbation (default P3's; a board controller's: none)")
     preset: str | None = arg("plant preset")
     param: tuple[str, ...] = arg(f"override one arm parameter ({PARAMS})", (), metavar="NAME=VALUE")

@@ -2,7 +2,8 @@
 :data:`flexarm.control.designs.CONTROLLERS`) callable as the suite's controllers are called,
 ``c.reset(); tau = c(t, x)`` with x = [q1, q2, q̇1, q̇2] (q1 from hanging down, q2 relative to link 1) and
 tau the torque on the actuated joint [N m]; :func:`board_controller` builds one with the reference a
-run of it is judged against; :func:`load_controller` brings in a user's, from a file or a module.
+run of it is judged against; :func:`load_controller` brings in a user's, from a file, a module or a design
+file (what ``flexarm tune`` writes).
 """
 from __future__ import annotations
 
@@ -58,16 +59,23 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
     this order: flexarm's protocol (a :class:`~flexarm.control.law.Controller`, or ``control(k, y)`` with
     ``law()``), the suite's (``get_control_output(x, t)``, both joints' torques), or ``reset()`` with
     ``tau = c(t, x)``. It is asked once, hanging at rest at t = 0, and reset: a torque that is not one finite
-    number fails here, not in the board's first run. Named ``<file stem or module>.NAME`` (rows, figures).
+    number fails here, not in the board's first run. Named ``<file stem or module>.NAME`` (rows, figures); a
+    design file's controller by its design's name.
 
     Raises
     ------
     ValueError
         One line naming the cause: no such file or module, no such name, an object of none of the
-        conventions, a factory that fails, or a first torque of the wrong shape or not finite.
+        conventions, a factory that fails, or a first torque of the wrong shape or not finite; for a design
+        file, what :func:`~flexarm.control.designs.load_design` refuses or the design's build does (its plan
+        does not converge, a size it refuses), naming the file.
     """
     if spec.endswith(".json"):  # a design's numbers (flexarm tune's best.json): flexarm's own controller
-        return build_design(load_design(spec), preset, n_steps)
+        design = load_design(spec)
+        try:
+            return build_design(design, preset, n_steps)
+        except ValueError as exc:  # the design's own refusal (a plan that does not converge, a bad size)
+            raise ValueError(f"design file {spec!r}: {exc}") from None
     where, _, name = spec.rpartition(":")
     if not where or not name:
         raise ValueError(f"controller {spec!r}: expected path/to/file.py:NAME, package.module:NAME or "

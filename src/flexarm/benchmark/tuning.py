@@ -44,6 +44,8 @@ STARTS = {("champion", 1): ({"alpha": 0.58019, "identify_delay": False, "pred": 
 """Trials a space's search scores after its base, by (space, actuated joint): the pendubot champion's,
 tvlqr-robust's estimator on tvlqr-rate's weights,
 and the numbers of the champion with a fixed delay (pred 7) with its delay identified instead."""
+MARGIN_HORIZONS = (2.5, 3.0, 4.0)
+"""The plan's lengths [s] the margin space chooses among (the rate space: any between the first and the last)."""
 RATE_RANGE = (1e2, 1e6)
 """The 'rate' space's torque-rate weights (log-uniform)."""
 MAX_DELAY = 25
@@ -60,6 +62,10 @@ def base_name(space: str, preset: str, base: str | None = None) -> str:
         if base not in designs.DESIGNS:
             raise ValueError(f"--base {base!r} is not a TV-LQR design a search can start from; expected one of "
                              f"{sorted(designs.DESIGNS)}")
+        horizon = designs.DESIGNS[base].horizon
+        if space == "margin" and horizon not in MARGIN_HORIZONS:
+            raise ValueError(f"--base {base!r} plans {horizon} s, not one of the margin space's lengths "
+                             f"{MARGIN_HORIZONS}: search from it in the rate space (--space rate), whose lengths are any")
         return base
     if space == "champion" and PLANTS[preset].params.actuated == 2:
         return ACROBOT_CHAMPION_BASE
@@ -95,8 +101,8 @@ def propose(trial, base: designs.MarginDesign, space: str = "margin", name: str 
         R=trial.suggest_float("R", 0.5, 50.0, log=True),
         Q=(trial.suggest_float("Q_angle", 0.1, 10.0, log=True),) * 2
           + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2,
-        horizon=(trial.suggest_float("horizon", 2.5, 4.0) if space == "rate"
-                 else trial.suggest_categorical("horizon", [2.5, 3.0, 4.0])),
+        horizon=(trial.suggest_float("horizon", MARGIN_HORIZONS[0], MARGIN_HORIZONS[-1]) if space == "rate"
+                 else trial.suggest_categorical("horizon", list(MARGIN_HORIZONS))),
         Q_track=(qa, qa, qv, qv),
         R_track=trial.suggest_float("R_track", 0.1, 100.0, log=True),
         Q_top=(ta, ta, tv, tv),

@@ -90,8 +90,9 @@ def slug(name: str) -> str:
 
 def _numbers(name: str, preset: str) -> dict:
     """design.json's table of the design ``name`` for the arm of ``preset``: a design file's (the champion: its
-    arm's hand-over, its TV-LQR's and NMPC's numbers written out), which ``--controller design.json`` runs; the
-    baseline, which is no design: P3's tracking weights."""
+    arm's hand-over, its TV-LQR's and NMPC's numbers written out; the NMPC's ``start``, a design's name, is not read
+    in a hand-over, whose TV-LQR starts it), which ``--controller design.json`` runs; the baseline, which is no
+    design: P3's tracking weights."""
     if name in NAMED:
         design = NAMED[name]
         design = design.for_preset(preset) if isinstance(design, ChampionDesign) else design
@@ -143,7 +144,7 @@ What this directory holds, for a pull request to the double_pendulum suite:
 |---|---|
 | `con_flexarm_{slug}.py` | `leaderboard/{arm}/<folder>/` for each folder of {folders} |
 | `readmes/flexarm_{slug}.md` | `leaderboard/{arm}/<folder>/readmes/` beside it |
-| `flexarm_{slug}/design.json`{plan_row} | the design's numbers{plan_what}: for the reviewers (the entry builds the design by its name; `flexarm benchmark BOARD --controller flexarm_{slug}/design.json` runs the numbers as they are written) |
+| `flexarm_{slug}/design.json`{plan_row} | the design's numbers{plan_what}: for the reviewers (the entry builds the design by its name){runs_file} |
 
 The entry needs flexarm installed beside the suite (`pip install .` in flexarm's source tree). To score it with the suite's own
 code: in `leaderboard/{arm}/simulation_v2` (performance v2) and `simulation_v3` (the global board),
@@ -206,7 +207,9 @@ def export_suite(name: str, arm: str, out: Path, username: str = "flexarm") -> l
         plan_line=" and the plan it tracks on the nominal plant in `flexarm_{}/plan.csv`".format(s) if plan else ""))
     write(out / "README.md", PR_README.format(
         name=name, arm=arm, slug=s, folders=", ".join(FOLDERS), preset=preset,
-        plan_row=f", `flexarm_{s}/plan.csv`" if plan else "", plan_what=" and its plan" if plan else ""))
+        plan_row=f", `flexarm_{s}/plan.csv`" if plan else "", plan_what=" and its plan" if plan else "",
+        runs_file=f"; `flexarm benchmark BOARD --controller flexarm_{s}/design.json --preset {preset}` runs the numbers "
+                  "as they are written" if name in NAMED else ""))
     return written
 
 

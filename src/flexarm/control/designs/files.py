@@ -51,8 +51,8 @@ def _design(table: dict, path: str):
     for key, kind in (("tvlqr", "MarginDesign"), ("nmpc", "NMPCDesign")):  # a hand-over's parts, by their numbers
         if cls is HandOverDesign and isinstance(table.get(key), dict):
             table[key] = _design({**table[key], "kind": kind}, path)
-    defaults = cls()
-    values = {k: _value(k, v, getattr(defaults, k), path) for k, v in table.items()}
+    defaults, types = cls(), {f.name: str(f.type) for f in dataclasses.fields(cls)}
+    values = {k: _value(k, v, getattr(defaults, k), types[k], path) for k, v in table.items()}
     for key, names in (("tvlqr", DESIGNS), ("start", DESIGNS), ("nmpc", NMPC_DESIGNS)):
         if isinstance(values.get(key), str) and values[key] not in names:
             raise ValueError(f"design file {path!r}: {key} {values[key]!r} is not one of {sorted(names)}")
@@ -62,9 +62,9 @@ def _design(table: dict, path: str):
         raise ValueError(f"design file {path!r}: {exc}") from None
 
 
-def _value(key: str, value, default, path: str):
+def _value(key: str, value, default, annotation: str, path: str):
     """``value`` as the field whose default is ``default`` takes it (JSON's arrays as tuples), or ValueError. A
-    field whose default is None (the top's weights: the tracking's) takes None or a value of either kind."""
+    field whose default is None (the top's weights: the tracking's) takes None or what its annotation names."""
     def number(v):
         return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -72,7 +72,7 @@ def _value(key: str, value, default, path: str):
         return isinstance(v, list) and len(v) == 4 and all(number(x) for x in v)
 
     if default is None:
-        ok = value is None or number(value) or weights(value)
+        ok = value is None or (weights(value) if annotation.startswith("tuple") else number(value))
     elif key == "tvlqr":
         ok = isinstance(value, (str, MarginDesign))
     elif key == "nmpc":

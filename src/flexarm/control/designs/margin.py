@@ -64,8 +64,18 @@ class MarginDesign:
     guess_amplitude: float = 1.0
     """The amplitude [N m] of the resonant initial guess the plan starts from."""
 
+    def __post_init__(self):
+        # the plan's other numbers are checked where they are used (the problem, the estimator); its length here,
+        # before it sizes any array
+        if not 0 < self.horizon <= MAX_HORIZON:
+            raise ValueError(f"horizon must be a plan length in (0, {MAX_HORIZON}] s, got {self.horizon!r}")
+
     def describe(self) -> dict:
         return asdict(self)
+
+
+MAX_HORIZON = 60.0
+"""The longest plan a design may ask for [s]: the longest board's run."""
 
 
 DESIGNS = {
@@ -82,8 +92,9 @@ DESIGNS = {
         R_track=83.21, Q_top=(85.711, 85.711, 109.29, 109.29), R_top=40.043, alpha=0.597, pred=2),
     # tvlqr-smooth's design with the plan's torque rate weighed (``rate``), searched for performance v2 by optuna's
     # TPE over tuning.propose's space plus the rate (200 trials, seed 0), then around the best with Q_T's scale,
-    # the horizon and the guess's amplitude (150 trials, seed 1); a script beside `flexarm tune`, whose space has
-    # no rate. Many designs of that search score 0.7000-0.7003.
+    # the horizon and the guess's amplitude (150 trials, seed 1); a script beside `flexarm tune`, whose space had
+    # no rate then. Many designs of that search score 0.7000-0.7003. Its row is found again by `flexarm tune --space
+    # rate --base tvlqr-smooth --objective performance --trials 350` (other numbers, 0.70030)
     "tvlqr-rate": MarginDesign(
         name="tvlqr-rate", horizon=2.941, u_plan=3.942, Q=(1.8164, 1.8164, 0.81318, 0.81318), R=17.058,
         Q_T=(18591.0, 18591.0, 1859.1, 1859.1), Q_track=(1915.0, 1915.0, 50.092, 50.092), R_track=96.903,
@@ -128,8 +139,9 @@ def plan(design: MarginDesign, preset: str):
 def _plan(design: MarginDesign, preset: str):
     pr = PLANTS[preset]
     T = int(round(design.horizon / pr.dt)) + 1
-    # planned (and so modelled by the controllers built on the plan) without the arm's Coulomb friction, whose
-    # arctan(100 v) Newton's method does not converge through (dp-acrobot-v3's: 150 directions, no convergence)
+    # planned (and so modelled by the controllers built on the plan) without the arm's Coulomb friction: the
+    # acrobot champion's plan through dp-acrobot-v3's arctan(100 v) converges, but the design built on it scores no
+    # better on that plant's global board (README: what limits the acrobot's global board)
     model = discretize(TwoLinkArm(replace(pr.params, cf1=0.0, cf2=0.0)), pr.dt, pr.integrator)
     cost = TrackingCost(np.diag(design.Q), np.array([[design.R]]), np.diag(design.Q_T))
     problem = OCProblem(model, resonant_swing_up(pr.params, pr.dt, T, design.guess_amplitude), cost, name=design.name,

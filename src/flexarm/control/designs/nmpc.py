@@ -42,6 +42,14 @@ class NMPCDesign:
     def __post_init__(self):
         if self.line_search not in ("best", "first"):
             raise ValueError(f"line_search must be 'best' or 'first', got {self.line_search!r}")
+        for name in ("horizon", "interval", "iterations"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+        if self.horizon % self.interval:
+            raise ValueError(f"interval ({self.interval}) must divide the horizon ({self.horizon} samples)")
+        if not all(len(w) == 4 and all(v >= 0 for v in w) for w in (self.Q, self.Q_T)) or not self.R > 0:
+            raise ValueError(f"Q and Q_T must be 4 weights >= 0 and R > 0, got {self.Q}, {self.Q_T}, {self.R!r}")
 
     def describe(self) -> dict:
         return asdict(self)
@@ -129,6 +137,10 @@ class HandOverDesign:
     """The NMPC's design: a named one, or its numbers."""
     threshold: float = 0.6
     """The angle error from the plan [rad] at which the NMPC takes over."""
+
+    def __post_init__(self):
+        if not 0 < self.threshold < float("inf"):
+            raise ValueError(f"threshold must be an angle > 0 [rad], got {self.threshold!r}")
 
 
 HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
