@@ -185,10 +185,10 @@ static int box_lq_step(nmpc_t *c, const double *xs, const double *us, const doub
 
 /* The plan's window of N stages of m samples from sample k (past the plan's T stages: upright at rest under
  * the top's LQR). */
-static void window_from_plan(nmpc_t *c, int k) {
+static void window_from_plan(nmpc_t *c, int k, const double *upright) {
     for (int s = 0; s <= c->N; s++) {
         const int i = k + s * c->m;
-        memcpy(c->xw + 4 * s, i < c->T ? c->plan_xs + 4 * i : c->upright, 4 * sizeof(double));
+        memcpy(c->xw + 4 * s, i < c->T ? c->plan_xs + 4 * i : upright, 4 * sizeof(double));
         if (s < c->N) {
             c->uw[s] = i < c->T ? c->plan_us[i] : 0.0;
             memcpy(c->Kw + 4 * s, i < c->T ? c->plan_K + 4 * i : c->K_top, 4 * sizeof(double));
@@ -199,17 +199,14 @@ static void window_from_plan(nmpc_t *c, int k) {
 /* When every rollout diverged: the window starts again from the top's (at rest at ref under the top's LQR),
  * whose clipped torque at y is returned (0 if y is not finite). */
 static double hold_top(nmpc_t *c, const double *y, const double *ref) {
-    for (int s = 0; s <= c->N; s++) {
-        memcpy(c->xw + 4 * s, ref, 4 * sizeof(double));
-        if (s < c->N) c->uw[s] = 0.0, memcpy(c->Kw + 4 * s, c->K_top, 4 * sizeof(double));
-    }
+    window_from_plan(c, c->T, ref);  /* past the plan's end: the top at rest under its LQR */
     double u = 0.0;
     for (int j = 0; j < 4; j++) u += c->K_top[j] * (y[j] - ref[j]);
     return isfinite(u) ? fmin(fmax(u, -c->u_max), c->u_max) : 0.0;
 }
 
 void fx_nmpc_reset(nmpc_t *c) {
-    window_from_plan(c, 0);
+    window_from_plan(c, 0, c->upright);
     c->first = 1;
 }
 
@@ -220,7 +217,7 @@ double fx_nmpc_control(nmpc_t *c, const double *y) {
         c->first = 0;
         double far = 0.0;
         for (int i = 0; i < 4; i++) far = fmax(far, fabs(y[i] - c->plan_xs[i]));
-        if (far > 0.1) window_from_plan(c, c->T);
+        if (far > 0.1) window_from_plan(c, c->T, c->upright);
     }
     const double two_pi = 2 * M_PI;
     const double turn0 = two_pi * nearbyint((y[0] - c->xw[0]) / two_pi), turn1 = two_pi * nearbyint((y[1] - c->xw[1]) / two_pi);
