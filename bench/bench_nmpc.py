@@ -112,64 +112,75 @@ def controllers():
                                                                30001, start=start)}
 
 
-def c_rows(cs, states, runs) -> list[tuple]:
-    """The per-call rows against the C builds, and the linearization rows: printed, with the checks, and
-    returned as run_all.py's rows (work, flexarm, reference, ratio, target, met); none without a C compiler."""
-    out = []
+def c_builds(tmp: str) -> dict:
+    """The C reference built into ``tmp``: label → (library or None, how), the same-arithmetic build under
+    "same" and each of creference.FLAVOURS (once a run: the rows and the timed calls share them)."""
+    return {"same": creference.build(SOURCE, tmp, creference.SAME_ARITHMETIC),
+            **{label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}}
+
+
+def c_rows(cs, states, runs, builds=None) -> list[tuple]:
+    """The per-call rows against the C builds (``c_builds``'; built here if None), and the linearization rows:
+    printed, with the checks, and returned as run_all.py's rows (work, flexarm, reference, ratio, target, met);
+    none without a C compiler."""
     with tempfile.TemporaryDirectory() as tmp:
-        same, how = creference.build(SOURCE, tmp, creference.SAME_ARITHMETIC)
-        if same is None:
-            print(how)
-            return out
-        built = {label: creference.build(SOURCE, tmp, extra) for label, extra in creference.FLAVOURS.items()}
-        print("C references: " + "; ".join([how] + [h for _, h in built.values()]))
-        timed = {label: b for label, b in built.items() if b[0] is not None}  # a build that failed said why
-        if not timed:
-            return out
-        print(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{k:>15}" for k in timed) + " | ratio to the faster")
-        for label, c in cs.items():
-            ys = states
-            fx, cref = np.empty(len(ys)), np.empty(len(ys))
-            replay(c, ys, fx)
-            CNMPC(same, c).replay(ys, cref)
-            diff = np.abs(fx - cref).max()
-            if diff != 0.0:
-                raise ValueError(f"{label}: the C of the same arithmetic differs from flexarm by {diff:.1e} N m")
-            refs = [(CNMPC(lib, c), np.empty(len(ys))) for lib, _ in timed.values()]
-            ta, *tbs = in_turn([lambda: replay(c, ys, fx), *(lambda r=r, o=o: r.replay(ys, o) for r, o in refs)],
-                               runs)
-            cols = [(ta, tb, np.abs(fx - o).max()) for tb, (_, o) in zip(tbs, refs)]
-            fx_us = ta / len(ys) * 1e6
-            best = min(tbs) / len(ys) * 1e6
-            print(f"{'one call, ' + label:<56} | {fx_us:>6.1f} µs | "
-                  + " | ".join(f"{tb / len(ys) * 1e6:>6.1f} µs {d:5.0e}" for _, tb, d in cols)
-                  + f" | {fx_us / best:.2f}×")
-            shipped = label.startswith("nmpc-global")  # its own grid: also within 60 µs
-            out.append((f"one NMPC call, {label} (mean over a global-board run's states)", f"{fx_us:.1f} µs",
-                        f"C {best:.1f} µs", f"{fx_us / best:.2f}×", "≤ 1.5× C" + (", ≤ 60 µs" if shipped else ""),
-                        fx_us / best <= 1.5 and (fx_us <= 60.0 or not shipped)))
-        print("  (µs: the mean call over the run's states; beside each C its largest torque difference [N m]; the "
-              "-ffp-contract=off build gave flexarm's torques to the bit)")
-        for label, c in cs.items():
-            N, dt = c.N, c.dt * c.m
-            xs, us = c.xw.copy(), np.ascontiguousarray(c.uw)
-            A, B = np.empty((N, 4, 4)), np.empty((N, 4, 1))
-            Ac, Bc = np.empty((N, 4, 4)), np.empty((N, 4))
-            reps = max(1, 30000 // N)
+        return _c_rows(cs, states, runs, builds or c_builds(tmp))
 
-            def fx_lin():  # reps times in one compiled loop, as the C loops in C
-                _linearize_reps(reps, xs, us, c.p, dt, A, B)
 
-            u0 = np.ascontiguousarray(us[:, 0])
-            args = (reps, pointer(c.p), _D(dt), N, pointer(xs), pointer(u0), pointer(Ac), pointer(Bc))
-            ta, *tbs = in_turn([fx_lin, *(lambda lib=lib: lib.fx_rk4_linearize_reps(*args)
-                                          for lib, _ in timed.values())], runs)
-            fx_ns = ta / (reps * N) * 1e9
-            best = min(tbs) / (reps * N) * 1e9
-            print(f"{'RK4 linearization, per stage, ' + label:<56} | {fx_ns:>6.0f} ns | "
-                  + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for tb in tbs) + f" | {fx_ns / best:.2f}×")
-            out.append((f"RK4 linearization, one stage, {label}", f"{fx_ns:.0f} ns", f"C {best:.0f} ns",
-                        f"{fx_ns / best:.2f}×", "≤ 1.3× C", fx_ns / best <= 1.3))
+def _c_rows(cs, states, runs, builds) -> list[tuple]:
+    out = []
+    (same, how), built = builds["same"], {k: v for k, v in builds.items() if k != "same"}
+    if same is None:
+        print(how)
+        return out
+    print("C references: " + "; ".join([how] + [h for _, h in built.values()]))
+    timed = {label: b for label, b in built.items() if b[0] is not None}  # a build that failed said why
+    if not timed:
+        return out
+    print(f"{'work':<56} | {'flexarm':>9} | " + " | ".join(f"{k:>15}" for k in timed) + " | ratio to the faster")
+    for label, c in cs.items():
+        ys = states
+        fx, cref = np.empty(len(ys)), np.empty(len(ys))
+        replay(c, ys, fx)
+        CNMPC(same, c).replay(ys, cref)
+        diff = np.abs(fx - cref).max()
+        if diff != 0.0:
+            raise ValueError(f"{label}: the C of the same arithmetic differs from flexarm by {diff:.1e} N m")
+        refs = [(CNMPC(lib, c), np.empty(len(ys))) for lib, _ in timed.values()]
+        ta, *tbs = in_turn([lambda: replay(c, ys, fx), *(lambda r=r, o=o: r.replay(ys, o) for r, o in refs)],
+                           runs)
+        cols = [(ta, tb, np.abs(fx - o).max()) for tb, (_, o) in zip(tbs, refs)]
+        fx_us = ta / len(ys) * 1e6
+        best = min(tbs) / len(ys) * 1e6
+        print(f"{'one call, ' + label:<56} | {fx_us:>6.1f} µs | "
+              + " | ".join(f"{tb / len(ys) * 1e6:>6.1f} µs {d:5.0e}" for _, tb, d in cols)
+              + f" | {fx_us / best:.2f}×")
+        shipped = label.startswith("nmpc-global")  # its own grid: also within 60 µs
+        out.append((f"one NMPC call, {label} (mean over a global-board run's states)", f"{fx_us:.1f} µs",
+                    f"C {best:.1f} µs", f"{fx_us / best:.2f}×", "≤ 1.5× C" + (", ≤ 60 µs" if shipped else ""),
+                    fx_us / best <= 1.5 and (fx_us <= 60.0 or not shipped)))
+    print("  (µs: the mean call over the run's states; beside each C its largest torque difference [N m]; the "
+          "-ffp-contract=off build gave flexarm's torques to the bit)")
+    for label, c in cs.items():
+        N, dt = c.N, c.dt * c.m
+        xs, us = c.xw.copy(), np.ascontiguousarray(c.uw)
+        A, B = np.empty((N, 4, 4)), np.empty((N, 4, 1))
+        Ac, Bc = np.empty((N, 4, 4)), np.empty((N, 4))
+        reps = max(1, 30000 // N)
+
+        def fx_lin():  # reps times in one compiled loop, as the C loops in C
+            _linearize_reps(reps, xs, us, c.p, dt, A, B)
+
+        u0 = np.ascontiguousarray(us[:, 0])
+        args = (reps, pointer(c.p), _D(dt), N, pointer(xs), pointer(u0), pointer(Ac), pointer(Bc))
+        ta, *tbs = in_turn([fx_lin, *(lambda lib=lib: lib.fx_rk4_linearize_reps(*args)
+                                      for lib, _ in timed.values())], runs)
+        fx_ns = ta / (reps * N) * 1e9
+        best = min(tbs) / (reps * N) * 1e9
+        print(f"{'RK4 linearization, per stage, ' + label:<56} | {fx_ns:>6.0f} ns | "
+              + " | ".join(f"{tb / (reps * N) * 1e9:>6.0f} ns      " for tb in tbs) + f" | {fx_ns / best:.2f}×")
+        out.append((f"RK4 linearization, one stage, {label}", f"{fx_ns:.0f} ns", f"C {best:.0f} ns",
+                    f"{fx_ns / best:.2f}×", "≤ 1.3× C", fx_ns / best <= 1.3))
     return out
 
 
@@ -194,12 +205,13 @@ def main():
     cs = controllers()
     states = global_states(cs)
     print(f"load {os.getloadavg()[0]:.2f}; {len(states) - 1} calls a global-board run")
-    c_rows(cs, np.ascontiguousarray(states[: args.calls]), args.runs)
-    print("per call through make_controller(...)(t, x), the whole run's states, each run followed by the C "
-          "reference's own calls over the same states, each timed in C (-O3): what the machine does to a call "
-          "that no Python touches")
     with tempfile.TemporaryDirectory() as tmp:
-        lib, how = creference.build(SOURCE, tmp, creference.FLAVOURS["-O3"])
+        builds = c_builds(tmp)
+        c_rows(cs, np.ascontiguousarray(states[: args.calls]), args.runs, builds)
+        print("per call through make_controller(...)(t, x), the whole run's states, each run followed by the C "
+              "reference's own calls over the same states, each timed in C (-O3): what the machine does to a call "
+              "that no Python touches")
+        lib, how = builds["-O3"]
         if lib is None:
             print(f"  ({how})")
         ys = np.ascontiguousarray(states)
