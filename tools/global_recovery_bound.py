@@ -87,9 +87,11 @@ def whole(text: str) -> int:
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--preset", default="dp-c1.1", choices=BENCHMARK_PLANTS)
-    parser.add_argument("--controller", default="nmpc-global", choices=sorted(CONTROLLERS))
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0] + " (about 40 s for the pendubot)",
+                                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument("--preset", default="dp-c1.1", choices=BENCHMARK_PLANTS, help="the board's plant")
+    parser.add_argument("--controller", default="nmpc-global", choices=sorted(CONTROLLERS), metavar="CONTROLLER",
+                        help="the board controller whose run is compared (flexarm benchmark --list)")
     parser.add_argument("--seed", type=whole, default=333, help="the board's numpy seed (a whole number >= 0)")
     parser.add_argument("--horizons", type=horizon_grid, default="0.1:1.2:0.05",
                         help="the plans' horizons tried, FIRST:LAST:STEP [s]")

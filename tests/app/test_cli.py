@@ -97,7 +97,8 @@ def test_tune_writes_a_design_file_that_benchmark_runs(tmp_path):
     assert main(["tune", "--space", "rate", "--base", "tvlqr-smooth", "--objective", "performance", "--trials", "1",
                  "--name", "mine", "--out", str(out)]) == 0
     best = json.loads((out / "best.json").read_text())
-    assert best["base"] == "tvlqr-smooth" and best["space"] == "rate" and len(best["holdout"]) == 2
+    assert best["base"] == "tvlqr-smooth" and best["space"] == "rate" and best["preset"] == "dp-c1.1"
+    assert len(best["holdout"]) == 2
     smooth = designs.DESIGNS["tvlqr-smooth"]
     assert designs.load_design(str(out / "best.json")) == dataclasses.replace(smooth, name="mine",
                                                                              rate=tuning.RATE_RANGE[0])

@@ -289,19 +289,23 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
            "value.json": {"kind": "MarginDesign", "Q": [1.0, 1.0]}, "count.json": {"kind": "NMPCDesign", "horizon": 2.5},
            "name.json": {"kind": "HandOverDesign", "nmpc": "nmpc-fast"}, "array.json": [1, 2],
            "top.json": {"kind": "MarginDesign", "Q_top": 5.0}, "window.json": {"kind": "NMPCDesign", "horizon": 0},
-           "long.json": {"kind": "MarginDesign", "horizon": 1e9}, "threshold.json": {"kind": "HandOverDesign", "threshold": -1}}
+           "long.json": {"kind": "MarginDesign", "horizon": 1e9}, "threshold.json": {"kind": "HandOverDesign", "threshold": -1},
+           "weight.json": {"kind": "MarginDesign", "R_track": -3.0}, "kindless.json": {"horizon": 3.0},
+           "infinite.json": {"kind": "MarginDesign", "R_top": float("inf")}}
     for name, data in bad.items():
         (tmp_path / name).write_text(json.dumps(data))
     (tmp_path / "text.json").write_text("{design")
-    for name, message in [("kind.json", "kind 'Champion' is not one of"), ("field.json", "horizn not a field of MarginDesign"),
-                          ("value.json", "Q = [1.0, 1.0] is not a value of its kind"),
-                          ("count.json", "horizon = 2.5 is not a value of its kind"),
+    for name, message in [("kind.json", 'kind "Champion" is not; expected one of'), ("field.json", "horizn not a field of MarginDesign"),
+                          ("value.json", "Q = [1.0, 1.0] is not 4 finite numbers"),
+                          ("count.json", "horizon = 2.5 is not a whole number"),
                           ("name.json", "nmpc 'nmpc-fast' is not one of"), ("array.json", "expected a JSON object"),
                           ("text.json", "is not JSON"), ("missing.json", "cannot be read"),
-                          ("top.json", "Q_top = 5.0 is not a value of its kind"),
+                          ("top.json", "Q_top = 5.0 is not null or 4 finite numbers"),
                           ("window.json", "horizon must be a whole number >= 1, got 0"),
                           ("long.json", "horizon must be a plan length in (0, 60.0] s"),
-                          ("threshold.json", "threshold must be an angle > 0")]:
+                          ("threshold.json", "threshold must be an angle > 0"),
+                          ("weight.json", "R_track = -3.0 is not > 0"), ("kindless.json", "has no kind; expected one of"),
+                          ("infinite.json", "R_top = Infinity is not null or a finite number")]:
         with pytest.raises(ValueError, match=re.escape(message)):
             designs.load_design(str(tmp_path / name))
 

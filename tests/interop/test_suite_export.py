@@ -14,6 +14,7 @@ import pytest
 from flexarm._kernels.plant import plant_step
 from flexarm.app.cli import main
 from flexarm.benchmark import performance
+from flexarm.benchmark.controllers import load_controller
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control import designs
 from flexarm.interop.suite import preset_of
@@ -104,6 +105,8 @@ def test_the_champions_design_file_holds_all_its_numbers_and_runs_as_the_champio
     loaded = designs.load_design(str(path))
     acrobot = designs.CHAMPION.acrobot
     assert loaded == dataclasses.replace(acrobot, nmpc=designs.NMPC_DESIGNS[acrobot.nmpc])
+    with pytest.raises(ValueError, match=r"was made for the acrobot, not 'dp-c1.1''s arm: give --preset one of"):
+        load_controller(str(path), "dp-c1.1", 5001)
     built = designs.build_design(loaded, "dp-acrobot-c1.1", steps(10.0, 0.002))
     assert built.threshold == 1.2 and built.nmpc.iterations == 2 and built.nmpc.m == 10
     assert np.array_equal(built.nmpc.QT, [5e4, 5e4, 5e3, 5e3])

@@ -530,8 +530,10 @@ def tune(s, clock) -> int:
                 print(f"  finalist trial {h['trial']:>3}: robustness {h['final_robustness']:.3f} on the full grid "
                       f"(seed {tuning.FINAL_SEED}), value {h['final_value']:.3f}", flush=True)
                 return
-            print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {h['robustness']:.3f}  "
-                  f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s)", flush=True)
+            robustness = "not run" if h["robustness"] != h["robustness"] else f"{h['robustness']:.3f}"  # nan: not run
+            failed = f"  ({h['error']})" if "error" in h else ""
+            print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {robustness}  "
+                  f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s){failed}", flush=True)
 
         with clock.part("for the search"):
             best, history = tuning.search(s.trials, s.objective, s.preset, s.seed, progress=show,
@@ -543,7 +545,7 @@ def tune(s, clock) -> int:
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
         write_json(out / "best.json", {"design": designs.design_table(best),
-                                       "space": s.space, "base": base,
+                                       "preset": s.preset, "space": s.space, "base": base,
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials,
                                        "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
                                        "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
@@ -557,7 +559,8 @@ def tune(s, clock) -> int:
         save_figure(plotting.search_history(history, tuning.best_so_far(history), s.objective),
                     out / "figures" / "search.png")
     best_trial = next(h for h in history if h.get("chosen"))
-    print(f"best trial {best_trial['trial']}: robustness {best_trial['robustness']:.3f}, performance "
+    robustness = "not run" if best_trial["robustness"] != best_trial["robustness"] else f"{best_trial['robustness']:.3f}"
+    print(f"best trial {best_trial['trial']}: robustness {robustness}, performance "
           f"{best_trial['performance']:.3f} on the tuning board; full grid: "
           + ", ".join(f"seed {seed} {r['score']:.3f}" for seed, r in zip(tuning.HOLDOUT_SEEDS, holdout)))
     print(f"wrote {s.out}/best.json, history.csv, figures/search.png")

@@ -245,7 +245,8 @@ class Export(_Settings):
 class Tune(_Settings):
     """search a board design's weights, margin and estimator on the boards (optuna)"""
 
-    trials: int = arg("trials of the search (about 3 s each)", 60, low=1)
+    trials: int = arg("trials of the search (about 3 s each; a first run compiles its kernels for a minute or two "
+                      "more)", 60, low=1)
     objective: Objective = arg("robustness or performance (that v2 board's score), balanced (the lower of "
                                "robustness / 0.93 and performance / 0.70), or targets (the lower of (performance - "
                                "0.70) / 0.01 and (robustness - 0.95) / 0.05; on an acrobot 0.67 and 0.80)", "robustness")

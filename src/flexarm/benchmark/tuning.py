@@ -65,7 +65,8 @@ def base_name(space: str, preset: str, base: str | None = None) -> str:
         horizon = designs.DESIGNS[base].horizon
         if space == "margin" and horizon not in MARGIN_HORIZONS:
             raise ValueError(f"--base {base!r} plans {horizon} s, not one of the margin space's lengths "
-                             f"{MARGIN_HORIZONS}: search from it in the rate space (--space rate), whose lengths are any")
+                             f"{MARGIN_HORIZONS}: search from it in the rate space (--space rate), whose lengths are any in "
+                             f"{MARGIN_HORIZONS[0]}-{MARGIN_HORIZONS[-1]} s")
         return base
     if space == "champion" and PLANTS[preset].params.actuated == 2:
         return ACROBOT_CHAMPION_BASE

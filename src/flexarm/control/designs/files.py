@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from pathlib import Path
 
 from flexarm.control.designs.margin import DESIGNS, MarginDesign
 from flexarm.control.designs.nmpc import NMPC_DESIGNS, HandOverDesign, NMPCDesign
+from flexarm.presets import BENCHMARK_PLANTS, PLANTS
 
 KINDS = {cls.__name__: cls for cls in (MarginDesign, HandOverDesign, NMPCDesign)}
 """The kinds of design a file may hold, by the name its ``kind`` gives."""
@@ -20,6 +22,35 @@ def design_table(design, numbers: bool = False) -> dict:
         design = dataclasses.replace(design, tvlqr=DESIGNS.get(design.tvlqr, design.tvlqr),
                                      nmpc=NMPC_DESIGNS.get(design.nmpc, design.nmpc))
     return json.loads(json.dumps({"kind": type(design).__name__, **dataclasses.asdict(design)}, default=float))
+
+
+ARMS = {"pendubot": 1, "acrobot": 2}
+"""The arms by name, their actuated joint."""
+
+
+def made_for(path: str) -> int | None:
+    """The actuated joint of the arm the design file ``path`` was made for: its ``preset``'s (best.json) or its
+    ``arm``'s (an exported design.json); None if it names neither (or cannot be read: :func:`load_design` says why)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+        return None
+    if not isinstance(data, dict):
+        return None
+    if data.get("preset") in PLANTS:
+        return PLANTS[data["preset"]].params.actuated
+    return ARMS.get(data.get("arm"))
+
+
+def check_arm(path: str, preset: str) -> None:
+    """Refuse to build the design file ``path`` for ``preset`` if the file was made for the other arm (ValueError
+    naming the arm and the presets of it)."""
+    arm = made_for(path)
+    if arm is not None and arm != PLANTS[preset].params.actuated:
+        name = next(k for k, v in ARMS.items() if v == arm)
+        presets = sorted(k for k in BENCHMARK_PLANTS if PLANTS[k].params.actuated == arm)
+        raise ValueError(f"design file {path!r} was made for the {name}, not {preset!r}'s arm: give --preset one of "
+                         f"{presets}")
 
 
 def load_design(path: str):
@@ -42,7 +73,8 @@ def load_design(path: str):
 def _design(table: dict, path: str):
     kind = table.pop("kind", None)
     if kind not in KINDS:
-        raise ValueError(f"design file {path!r}: kind {kind!r} is not one of {sorted(KINDS)}")
+        said = "has no kind" if kind is None else f"kind {json.dumps(kind)} is not"
+        raise ValueError(f"design file {path!r}: {said}; expected one of {sorted(KINDS)}")
     cls = KINDS[kind]
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(table) - fields)
@@ -63,32 +95,37 @@ def _design(table: dict, path: str):
 
 
 def _value(key: str, value, default, annotation: str, path: str):
-    """``value`` as the field whose default is ``default`` takes it (JSON's arrays as tuples), or ValueError. A
-    field whose default is None (the top's weights: the tracking's) takes None or what its annotation names."""
+    """``value`` as the field whose default is ``default`` takes it (JSON's arrays as tuples), or ValueError naming
+    the field and what it takes. A field whose default is None (the top's weights: the tracking's) takes None or
+    what its annotation names. Numbers are finite; a weight (Q..., R..., rate) is >= 0, a torque weight R... > 0."""
     def number(v):
-        return isinstance(v, (int, float)) and not isinstance(v, bool)
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
     def weights(v):
         return isinstance(v, list) and len(v) == 4 and all(number(x) for x in v)
 
+    weight = key.startswith(("Q", "R")) or key == "rate"
     if default is None:
-        ok = value is None or (weights(value) if annotation.startswith("tuple") else number(value))
-    elif key == "tvlqr":
-        ok = isinstance(value, (str, MarginDesign))
-    elif key == "nmpc":
-        ok = isinstance(value, (str, NMPCDesign))
+        tuple_kind = annotation.startswith("tuple")
+        ok, wants = (value is None or (weights(value) if tuple_kind else number(value)),
+                     "null or " + ("4 finite numbers" if tuple_kind else "a finite number"))
+    elif key in ("tvlqr", "nmpc"):
+        kind = MarginDesign if key == "tvlqr" else NMPCDesign
+        ok, wants = isinstance(value, (str, kind)), f"a design's name or a {kind.__name__}'s table"
     elif isinstance(default, bool):
-        ok = isinstance(value, bool)
+        ok, wants = isinstance(value, bool), "true or false"
     elif isinstance(default, int):  # a count of samples or iterations
-        ok = number(value) and float(value).is_integer()
+        ok, wants = number(value) and float(value).is_integer(), "a whole number"
         value = int(value) if ok else value
     elif number(default):
-        ok = number(value)
+        ok, wants = number(value), "a finite number"
     elif isinstance(default, tuple):
-        ok = weights(value)
+        ok, wants = weights(value), "4 finite numbers"
     else:
-        ok = isinstance(value, type(default))
+        ok, wants = isinstance(value, type(default)), f"a {type(default).__name__}"
+    if ok and weight and value is not None:
+        smallest = min(value) if isinstance(value, list) else value
+        ok, wants = (smallest > 0, "> 0") if key.startswith("R") else (smallest >= 0, ">= 0")
     if not ok:
-        raise ValueError(f"design file {path!r}: {key} = {value!r} is not a value of its kind "
-                         f"(the default: {default!r})")
+        raise ValueError(f"design file {path!r}: {key} = {json.dumps(value)} is not {wants}")
     return tuple(value) if isinstance(value, list) else value
