@@ -415,3 +415,23 @@ def test_a_table_whose_rows_differ_keeps_every_column(tmp_path):
 
     write_table_csv(tmp_path / "h.csv", [{"trial": 0, "value": 0.5, "r_model": 0.9}, {"trial": 1, "value": 0.0, "error": "x"}])
     assert (tmp_path / "h.csv").read_text().splitlines() == ["trial,value,r_model,error", "0,0.5,0.9,", "1,0.0,,x"]
+
+
+def test_an_interrupt_a_library_turned_into_its_own_error_is_an_interrupt(monkeypatch, capsys):
+    """Ctrl-C while numba compiles comes back as numba's RuntimeError ("no compiled object yet"): the run was
+    interrupted all the same, exit 130 (143 for SIGTERM) with the interrupt's line, not an internal error."""
+    import signal
+
+    from flexarm.app import cli
+
+    for signum, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
+        def presets(s, clock, signum=signum):
+            try:
+                signal.raise_signal(signum)
+            except KeyboardInterrupt:  # as a library catches it, to fail on later
+                raise RuntimeError("no compiled object yet") from None
+
+        monkeypatch.setitem(cli.COMMANDS, "presets", (cli.COMMANDS["presets"][0], presets))
+        monkeypatch.setattr(cli, "_INTERRUPTS", [])
+        assert main(["presets"]) == code
+        assert "interrupted" in capsys.readouterr().err

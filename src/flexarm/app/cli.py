@@ -70,8 +70,19 @@ class _Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Ctrl-C would be, so that the same clean-up runs."""
 
 
+_INTERRUPTS: list[int] = []
+"""The signals (SIGINT, SIGTERM) that reached this run: a library that catches the interrupt raised in it and
+fails otherwise (numba, interrupted while it compiles, then finds no compiled object) was interrupted all the same."""
+
+
 def _terminated(signum, frame):
+    _INTERRUPTS.append(signum)
     raise _Terminated
+
+
+def _interrupt(signum, frame):
+    _INTERRUPTS.append(signum)
+    raise KeyboardInterrupt
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -109,6 +120,9 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
         return int(exc.code or 0)
     signal.signal(signal.SIGTERM, _terminated)  # a kill cleans up as Ctrl-C does
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # Python's own: Ctrl-C, remembered
+        signal.signal(signal.SIGINT, _interrupt)
+    _INTERRUPTS.clear()
     try:
         chosen = settings_of(args)
         refuse_unread(chosen.unread(), given(chosen))  # before any work, and before loading any
@@ -130,6 +144,9 @@ def main(argv=None) -> int:
         print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
         return code
     except Exception as exc:  # a bug: one line for the user, the traceback on request
+        if _INTERRUPTS:  # an interrupt that a library turned into its own error
+            print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
+            return 143 if signal.SIGTERM in _INTERRUPTS else 130
         if os.environ.get("FLEXARM_DEBUG"):
             raise
         print(f"flexarm: internal error: {type(exc).__name__}: {exc} (set FLEXARM_DEBUG=1 for the traceback)",

@@ -237,7 +237,9 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         raise ValueError(f"finalists must be an integer >= 0, got {finalists!r}")
     arm = PLANTS[preset].params.actuated
     base = base or designs.DESIGNS[base_name(space, preset)]
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # errors only: a trial's own failures are scored (a plan that does not converge scores 0), and optuna's warning
+    # of a trial stopped by an interrupt would print its traceback before flexarm's one line
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
     study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
     study.enqueue_trial(base_params(base, space, arm))
     for start in STARTS.get((space, arm), ()):
