@@ -295,7 +295,7 @@ def test_a_design_file_is_the_design_it_holds_and_runs_as_it_does(tmp_path):
     for name, data in bad.items():
         (tmp_path / name).write_text(json.dumps(data))
     (tmp_path / "text.json").write_text("{design")
-    for name, message in [("kind.json", 'kind "Champion" is not; expected one of'), ("field.json", "horizn not a field of MarginDesign"),
+    for name, message in [("kind.json", 'kind "Champion" is not one of'), ("field.json", "horizn not a field of MarginDesign"),
                           ("value.json", "Q = [1.0, 1.0] is not 4 finite numbers"),
                           ("count.json", "horizon = 2.5 is not a whole number"),
                           ("name.json", "nmpc 'nmpc-fast' is not one of"), ("array.json", "expected a JSON object"),

@@ -75,14 +75,15 @@ _INTERRUPTS: list[int] = []
 fails otherwise (numba, interrupted while it compiles, then finds no compiled object) was interrupted all the same."""
 
 
-def _terminated(signum, frame):
+def _signalled(signum, frame):
+    """SIGTERM as :class:`_Terminated`, SIGINT as Python's KeyboardInterrupt; either remembered."""
     _INTERRUPTS.append(signum)
-    raise _Terminated
+    raise _Terminated if signum == signal.SIGTERM else KeyboardInterrupt
 
 
-def _interrupt(signum, frame):
-    _INTERRUPTS.append(signum)
-    raise KeyboardInterrupt
+def _interrupted(terminated: bool) -> int:
+    print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
+    return 143 if terminated else 130
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -119,9 +120,9 @@ def main(argv=None) -> int:
         args = parser.parse_args(_join_negative_values(list(sys.argv[1:] if argv is None else argv)))
     except SystemExit as exc:  # --help, --version, or a malformed command line (already printed)
         return int(exc.code or 0)
-    signal.signal(signal.SIGTERM, _terminated)  # a kill cleans up as Ctrl-C does
+    signal.signal(signal.SIGTERM, _signalled)  # a kill cleans up as Ctrl-C does
     if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # Python's own: Ctrl-C, remembered
-        signal.signal(signal.SIGINT, _interrupt)
+        signal.signal(signal.SIGINT, _signalled)
     _INTERRUPTS.clear()
     try:
         chosen = settings_of(args)
@@ -140,13 +141,10 @@ def main(argv=None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # no second error as Python flushes it
         return 141
     except KeyboardInterrupt as exc:
-        code = 143 if isinstance(exc, _Terminated) else 130
-        print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
-        return code
+        return _interrupted(isinstance(exc, _Terminated))
     except Exception as exc:  # a bug: one line for the user, the traceback on request
         if _INTERRUPTS:  # an interrupt that a library turned into its own error
-            print("flexarm: interrupted; whatever it had not finished writing was removed", file=sys.stderr)
-            return 143 if signal.SIGTERM in _INTERRUPTS else 130
+            return _interrupted(signal.SIGTERM in _INTERRUPTS)
         if os.environ.get("FLEXARM_DEBUG"):
             raise
         print(f"flexarm: internal error: {type(exc).__name__}: {exc} (set FLEXARM_DEBUG=1 for the traceback)",

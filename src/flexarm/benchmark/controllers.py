@@ -18,7 +18,6 @@ import numpy as np
 
 from flexarm.benchmark.robustness_v2 import steps
 from flexarm.control.designs import build, build_design, goal_reference, load_design
-from flexarm.control.designs.files import check_arm
 from flexarm.control.law import CalledController, Controller, SuiteController, TorqueError
 from flexarm.errors import SolverError
 from flexarm.names import is_user_controller
@@ -72,8 +71,7 @@ def load_controller(spec: str, preset: str, n_steps: int) -> Controller:
         does not converge, a size it refuses), naming the file.
     """
     if spec.endswith(".json"):  # a design's numbers (flexarm tune's best.json): flexarm's own controller
-        design = load_design(spec)
-        check_arm(spec, preset)
+        design = load_design(spec, preset)
         try:
             return build_design(design, preset, n_steps)
         except ValueError as exc:  # the design's own refusal (a plan that does not converge, a bad size)

@@ -19,45 +19,22 @@ def design_table(design, numbers: bool = False) -> dict:
     """The table a design file holds for ``design``: its ``kind`` and fields (JSON's types); with ``numbers``, a
     hand-over's named parts written out as their numbers too (nothing left to a name)."""
     if numbers and isinstance(design, HandOverDesign):
-        design = dataclasses.replace(design, tvlqr=DESIGNS.get(design.tvlqr, design.tvlqr),
-                                     nmpc=NMPC_DESIGNS.get(design.nmpc, design.nmpc))
+        design = design.resolved()
     return json.loads(json.dumps({"kind": type(design).__name__, **dataclasses.asdict(design)}, default=float))
 
 
 ARMS = {"pendubot": 1, "acrobot": 2}
 """The arms by name, their actuated joint."""
+PARTS = {"tvlqr": (MarginDesign, DESIGNS), "nmpc": (NMPCDesign, NMPC_DESIGNS), "start": (None, DESIGNS)}
+"""The fields that name another design, by their kind (None: a name only) and the designs of that name."""
 
 
-def made_for(path: str) -> int | None:
-    """The actuated joint of the arm the design file ``path`` was made for: its ``preset``'s (best.json) or its
-    ``arm``'s (an exported design.json); None if it names neither (or cannot be read: :func:`load_design` says why)."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError):
-        return None
-    if not isinstance(data, dict):
-        return None
-    if data.get("preset") in PLANTS:
-        return PLANTS[data["preset"]].params.actuated
-    return ARMS.get(data.get("arm"))
-
-
-def check_arm(path: str, preset: str) -> None:
-    """Refuse to build the design file ``path`` for ``preset`` if the file was made for the other arm (ValueError
-    naming the arm and the presets of it)."""
-    arm = made_for(path)
-    if arm is not None and arm != PLANTS[preset].params.actuated:
-        name = next(k for k, v in ARMS.items() if v == arm)
-        presets = sorted(k for k in BENCHMARK_PLANTS if PLANTS[k].params.actuated == arm)
-        raise ValueError(f"design file {path!r} was made for the {name}, not {preset!r}'s arm: give --preset one of "
-                         f"{presets}")
-
-
-def load_design(path: str):
+def load_design(path: str, preset: str | None = None):
     """The design in the JSON file ``path``: its top-level ``design`` table (best.json's) or the file itself, with
-    ``kind`` one of :data:`KINDS` and the kind's fields (a hand-over's ``tvlqr`` a design name or a MarginDesign's
-    table). Raises ValueError naming the file and the cause: unreadable, not JSON, no such kind, a field that
-    is not the kind's, or a value the design refuses."""
+    ``kind`` one of :data:`KINDS` and the kind's fields (a hand-over's ``tvlqr`` and ``nmpc`` a design's name or
+    its table). Raises ValueError naming the file and the cause: unreadable, not JSON, no such kind, a field that
+    is not the kind's, a value the design refuses, or, given the ``preset`` it is to be built for, a file made for
+    the other arm (best.json names its preset, an exported design.json its arm)."""
     try:
         data = json.loads(Path(path).read_text())
     except OSError as exc:
@@ -67,27 +44,38 @@ def load_design(path: str):
     table = data.get("design", data) if isinstance(data, dict) else None
     if not isinstance(table, dict):
         raise ValueError(f"design file {path!r}: expected a JSON object with a design's fields")
-    return _design(dict(table), path)
+    design = _design(dict(table), path)
+    if preset is not None:
+        _check_arm(data, path, preset)
+    return design
+
+
+def _check_arm(data: dict, path: str, preset: str) -> None:
+    made = PLANTS[data["preset"]].params.actuated if data.get("preset") in PLANTS else ARMS.get(data.get("arm"))
+    if made is not None and made != PLANTS[preset].params.actuated:
+        name = next(k for k, v in ARMS.items() if v == made)
+        presets = sorted(k for k in BENCHMARK_PLANTS if PLANTS[k].params.actuated == made)
+        raise ValueError(f"design file {path!r} was made for the {name}, not {preset!r}'s arm: give --preset one of "
+                         f"{presets}")
 
 
 def _design(table: dict, path: str):
     kind = table.pop("kind", None)
     if kind not in KINDS:
-        said = "has no kind" if kind is None else f"kind {json.dumps(kind)} is not"
-        raise ValueError(f"design file {path!r}: {said}; expected one of {sorted(KINDS)}")
+        said = "has no kind; expected" if kind is None else f"kind {json.dumps(kind)} is not"
+        raise ValueError(f"design file {path!r}: {said} one of {sorted(KINDS)}")
     cls = KINDS[kind]
     fields = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(table) - fields)
     if unknown:
         raise ValueError(f"design file {path!r}: {', '.join(unknown)} not a field of {kind} (its fields: {sorted(fields)})")
-    for key, kind in (("tvlqr", "MarginDesign"), ("nmpc", "NMPCDesign")):  # a hand-over's parts, by their numbers
-        if cls is HandOverDesign and isinstance(table.get(key), dict):
-            table[key] = _design({**table[key], "kind": kind}, path)
+    for key, (part, names) in PARTS.items():  # a part by its numbers (a table) or by its name
+        if part is not None and isinstance(table.get(key), dict):
+            table[key] = _design({**table[key], "kind": part.__name__}, path)
+        elif isinstance(table.get(key), str) and table[key] not in names:
+            raise ValueError(f"design file {path!r}: {key} {table[key]!r} is not one of {sorted(names)}")
     defaults, types = cls(), {f.name: str(f.type) for f in dataclasses.fields(cls)}
     values = {k: _value(k, v, getattr(defaults, k), types[k], path) for k, v in table.items()}
-    for key, names in (("tvlqr", DESIGNS), ("start", DESIGNS), ("nmpc", NMPC_DESIGNS)):
-        if isinstance(values.get(key), str) and values[key] not in names:
-            raise ValueError(f"design file {path!r}: {key} {values[key]!r} is not one of {sorted(names)}")
     try:
         return cls(**values)
     except (TypeError, ValueError) as exc:
@@ -109,8 +97,8 @@ def _value(key: str, value, default, annotation: str, path: str):
         tuple_kind = annotation.startswith("tuple")
         ok, wants = (value is None or (weights(value) if tuple_kind else number(value)),
                      "null or " + ("4 finite numbers" if tuple_kind else "a finite number"))
-    elif key in ("tvlqr", "nmpc"):
-        kind = MarginDesign if key == "tvlqr" else NMPCDesign
+    elif key in PARTS and PARTS[key][0] is not None:
+        kind = PARTS[key][0]
         ok, wants = isinstance(value, (str, kind)), f"a design's name or a {kind.__name__}'s table"
     elif isinstance(default, bool):
         ok, wants = isinstance(value, bool), "true or false"

@@ -3,7 +3,7 @@ margin design's plan (optionally planning and tracking a recovery after a surpri
 from a margin design's TV-LQR to the NMPC once the arm has left the plan."""
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -142,12 +142,15 @@ class HandOverDesign:
         if not 0 < self.threshold < float("inf"):
             raise ValueError(f"threshold must be an angle > 0 [rad], got {self.threshold!r}")
 
+    def resolved(self) -> "HandOverDesign":
+        """The same design with its parts given by their numbers, not their names."""
+        return replace(self, tvlqr=DESIGNS.get(self.tvlqr, self.tvlqr), nmpc=NMPC_DESIGNS.get(self.nmpc, self.nmpc))
+
 
 HANDOVER_DESIGNS = {"tvlqr-nmpc": HandOverDesign()}
 
 
 def build_handover(design: HandOverDesign, preset: str, n_steps: int) -> HandOver:
-    tvlqr = build(design.tvlqr if isinstance(design.tvlqr, MarginDesign) else DESIGNS[design.tvlqr], preset, n_steps)
-    nmpc = design.nmpc if isinstance(design.nmpc, NMPCDesign) else NMPC_DESIGNS[design.nmpc]
-    return HandOver(tvlqr, build_nmpc(nmpc, preset, n_steps, start=tvlqr), design.threshold,
-                    design.name)
+    design = design.resolved()
+    tvlqr = build(design.tvlqr, preset, n_steps)
+    return HandOver(tvlqr, build_nmpc(design.nmpc, preset, n_steps, start=tvlqr), design.threshold, design.name)
