@@ -1,11 +1,15 @@
-"""The names a setting chooses among, each written once, as a ``Literal``: the code that owns a name
-(``ocp.plans``, ``control.mpc``, the boards, ...) takes its tuple from here with ``typing.get_args``, and
-the command line its choices. Nothing here is imported from elsewhere in flexarm, so that ``flexarm
+"""The names a setting chooses among, each written once, as a ``Literal`` (the arms as a table): the code
+that owns a name (``ocp.plans``, ``control.mpc``, the boards, ...) takes its tuple from here with
+``typing.get_args``, and the command line its choices. Nothing here is imported from elsewhere in flexarm, so that ``flexarm
 --help`` reads them without loading a kernel."""
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, get_args
 
+Arm = Literal["pendubot", "acrobot"]
+"""The two arms: the torque on the first joint, or on the second."""
+ARMS = {arm: joint for joint, arm in enumerate(get_args(Arm), start=1)}
+"""Each arm's actuated joint."""
 Problem = Literal["p1", "swingup"]
 """The canonical plans: P1 (the transition) and P2 (the swing-up)."""
 Integrator = Literal["euler", "rk4"]

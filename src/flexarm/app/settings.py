@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Literal, get_args
 
 from flexarm.app.flags import MISSING, arg
-from flexarm.names import Board, CampaignController, Hessian, Integrator, MPCSolver, Objective, Problem, Space, Terminal
+from flexarm.names import Arm, Board, CampaignController, Hessian, Integrator, MPCSolver, Objective, Problem, Space, Terminal
 
 State = tuple[float, float, float, float]
 """θ1, θ2 [rad], θ̇1, θ̇2 [rad/s], as comma-separated numbers."""
@@ -235,7 +235,7 @@ class Export(_Settings):
     target: Literal["suite"] = arg("what to export to: suite (the double_pendulum suite's leaderboard)", MISSING,
                                       metavar="TARGET")
     controller: str = arg("the board controller (see 'flexarm benchmark --list')", MISSING)
-    arm: Literal["pendubot", "acrobot"] = arg("the leaderboard's arm", "pendubot")
+    arm: Arm = arg("the leaderboard's arm", "pendubot")
     username: str = arg("the leaderboard_config's username", "flexarm")
     out: str = arg("output directory", "suite_entry", metavar="DIR", path="out")
     force: bool = arg("replace a directory that already has files", False)

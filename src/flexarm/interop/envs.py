@@ -28,12 +28,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from flexarm._kernels import envs as _kenv
+from flexarm.names import ARMS
 from flexarm.physics.params import ArmParams
 from flexarm.presets import PLANTS
 from flexarm.sim.sweep import Sweep
 
-ARMS = {"pendubot": 1, "acrobot": 2}
-"""The arm of each id: its actuated joint."""
 MAX_SPEED = 200.0
 """|q̇| [rad/s] past which an episode has diverged (the boards' plant's bound)."""
 PARALLEL_FROM = 64

@@ -23,7 +23,7 @@ from flexarm.control.designs import CONTROLLERS, NAMED, ChampionDesign, design_t
 from flexarm.control.designs.nmpc import HandOver
 from flexarm.presets import BENCHMARK_PLANTS, PLANTS, TRACKING_WEIGHTS
 
-ARMS = {"pendubot": "dp-c1.1", "acrobot": "dp-acrobot-c1.1"}
+BOARD_PLANTS = {"pendubot": "dp-c1.1", "acrobot": "dp-acrobot-c1.1"}
 """Each arm's plant of the suite's performance and robustness boards."""
 FOLDERS = ("simulation_v2", "robustness_v2", "simulation_v3")
 """The leaderboard folders an entry goes in: performance v2, robustness v2, the global board."""
@@ -165,9 +165,9 @@ def export_suite(name: str, arm: str, out: Path, username: str = "flexarm") -> l
 
     if name not in CONTROLLERS:
         raise ValueError(f"unknown controller {name!r}; expected one of {sorted(CONTROLLERS)}")
-    if arm not in ARMS:
-        raise ValueError(f"arm must be one of {list(ARMS)}, got {arm!r}")
-    preset, s = ARMS[arm], slug(name)
+    if arm not in BOARD_PLANTS:
+        raise ValueError(f"arm must be one of {list(BOARD_PLANTS)}, got {arm!r}")
+    preset, s = BOARD_PLANTS[arm], slug(name)
     description = " ".join(CONTROLLERS[name].replace("`", "").split())
     out = Path(out)
     data = out / f"flexarm_{s}"
@@ -213,4 +213,4 @@ def export_suite(name: str, arm: str, out: Path, username: str = "flexarm") -> l
     return written
 
 
-__all__ = ["ARMS", "FOLDERS", "export_suite", "preset_of", "slug", "suite_controller"]
+__all__ = ["BOARD_PLANTS", "FOLDERS", "export_suite", "preset_of", "slug", "suite_controller"]

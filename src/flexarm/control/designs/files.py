@@ -9,6 +9,7 @@ from pathlib import Path
 
 from flexarm.control.designs.margin import DESIGNS, MarginDesign
 from flexarm.control.designs.nmpc import NMPC_DESIGNS, HandOverDesign, NMPCDesign
+from flexarm.names import ARMS
 from flexarm.presets import BENCHMARK_PLANTS, PLANTS
 
 KINDS = {cls.__name__: cls for cls in (MarginDesign, HandOverDesign, NMPCDesign)}
@@ -23,8 +24,6 @@ def design_table(design, numbers: bool = False) -> dict:
     return json.loads(json.dumps({"kind": type(design).__name__, **dataclasses.asdict(design)}, default=float))
 
 
-ARMS = {"pendubot": 1, "acrobot": 2}
-"""The arms by name, their actuated joint."""
 PARTS = {"tvlqr": (MarginDesign, DESIGNS), "nmpc": (NMPCDesign, NMPC_DESIGNS), "start": (None, DESIGNS)}
 """The fields that name another design, by their kind (None: a name only) and the designs of that name."""
 
