@@ -87,7 +87,8 @@ def test_a_robustness_config_with_the_old_names_is_refused_naming_the_new(tmp_pa
 
 def test_tune_writes_a_design_file_that_benchmark_runs(tmp_path):
     """best.json names the search's base and holds the design found under its --name, in the file format that
-    --controller reads back: here trial 0, tvlqr-smooth with the rate space's least rate weight."""
+    --controller reads back: here trial 0, tvlqr-smooth with the rate space's least rate weight (and names no
+    robustness board, which a performance search does not score)."""
     import dataclasses
 
     from flexarm.benchmark import tuning
@@ -99,6 +100,7 @@ def test_tune_writes_a_design_file_that_benchmark_runs(tmp_path):
     best = json.loads((out / "best.json").read_text())
     assert best["base"] == "tvlqr-smooth" and best["space"] == "rate" and best["preset"] == "dp-c1.1"
     assert len(best["holdout"]) == 2
+    assert "tuning_board" not in best and "final_seed" not in best  # a performance search scores no robustness
     smooth = designs.DESIGNS["tvlqr-smooth"]
     assert designs.load_design(str(out / "best.json")) == dataclasses.replace(smooth, name="mine",
                                                                              rate=tuning.RATE_RANGE[0])

@@ -225,6 +225,7 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("equilibria --theta1 -20 --deg --param actuated=2", "the acrobot has no equilibrium with θ1 = -0.349066"),
     ("robustness --quick --controller tvlqr --workers 2", "--workers is not read by tvlqr: they run in the batched kernels"),
     ("tune --trials 2 --batch 4", "--batch is not read without --scheduler"),
+    ("tune --trials 2 --objective performance --finalists 4", "--finalists is not read by a performance search"),
     ("plan p1 --set tails=100,200", "tails is not read by this plan"),
     ("plan swingup --set theta1_end_deg=45", "theta1_end_deg is not read by this plan"),
     ("plan p1 --set velocity_penalty=1", "velocity_penalty is not read by this plan"),

@@ -544,14 +544,15 @@ def tune(s, clock) -> int:
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
         with clock.part("for the holdout rows"):
             holdout = tuning.holdout(best, s.preset)
+        # the robustness boards a search scored on, if it scored robustness (a performance search does not)
+        scored = {} if s.objective == "performance" else {
+            "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
+            "tuning_board": {"n_var": tuning.TUNING_GRID.n_var, "repetitions": tuning.TUNING_GRID.repetitions,
+                             "n_perturbations": tuning.TUNING_GRID.n_perturbations,
+                             "seeds": list(tuning.TUNING_SEEDS[s.space])}}
         write_json(out / "best.json", {"design": designs.design_table(best),
                                        "preset": s.preset, "space": s.space, "base": base,
-                                       "objective": s.objective, "seed": s.seed, "trials": s.trials,
-                                       "finalists": s.finalists, "final_seed": tuning.FINAL_SEED,
-                                       "tuning_board": {"n_var": tuning.TUNING_GRID.n_var,
-                                                        "repetitions": tuning.TUNING_GRID.repetitions,
-                                                        "n_perturbations": tuning.TUNING_GRID.n_perturbations,
-                                                        "seeds": list(tuning.TUNING_SEEDS[s.space])},
+                                       "objective": s.objective, "seed": s.seed, "trials": s.trials, **scored,
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
                                        "wall_time_s": time.perf_counter() - t0})
         from flexarm.viz import plotting

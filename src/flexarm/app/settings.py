@@ -273,7 +273,10 @@ class Tune(_Settings):
     force: bool = arg("replace a directory that already has files", False)
 
     def unread(self, config=None) -> dict[str, str]:
-        return {} if self.scheduler else {"batch": "not read without --scheduler (the trials run one by one)"}
+        out = {} if self.scheduler else {"batch": "not read without --scheduler (the trials run one by one)"}
+        if self.objective == "performance":
+            out["finalists"] = "not read by a performance search (the finalists are scored on robustness v2)"
+        return out
 
 
 @dataclass(frozen=True, kw_only=True)
