@@ -219,6 +219,14 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
         tuning.search(1, "performance", name=" ")
 
 
+def test_the_finalists_are_the_best_n_and_every_trial_tied_with_the_last():
+    """Which of equal trials to leave out would be the sort's choice: ties at the cut are all finalists."""
+    history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93, 0.94])]
+    assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]
+    assert [h["trial"] for h in tuning.finalist_trials(history, 2)] == [1, 6]
+    assert len(tuning.finalist_trials(history, 10)) == 7
+
+
 def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
     """With finalists, the best trials by the objective are scored again with robustness v2's full grid on the
     final seed, and the best of them by that score is kept (here the second of the two finalists)."""
@@ -321,3 +329,60 @@ def test_a_recorded_search_finds_its_shipped_designs_row_again(recorded, shipped
     assert len(history) == recorded["trials"]
     assert max(h["performance"] for h in history) == pytest.approx(BOARD_ROWS[("performance-v2", shipped, preset)][0],
                                                                     abs=0.005)
+
+
+@pytest.mark.slow  # 120 trials and 10 finalists of robustness v2, about 8 min
+def test_tvlqr_robusts_recorded_search_finds_its_numbers_again():
+    """tvlqr-robust's recorded search (margin.py), rerun in the space it had (the plan's angle weight and length
+    held), keeps tvlqr-robust: its trial 114, which ties with six other trials at the cut of eight finalists and
+    scores the best of them on the full grid; its numbers as shipped are the trial's at five significant digits."""
+    best, history = tuning.search(120, "robustness", fixed={"Q_angle": 1.0, "horizon": 3.0}, finalists=8,
+                                  name="tvlqr-robust")
+    assert next(h["trial"] for h in history if h.get("chosen")) == 114
+    assert sum("final_value" in h for h in history) == 10
+    shipped = designs.DESIGNS["tvlqr-robust"]
+    assert dataclasses.replace(best, **{f.name: _rounded(getattr(best, f.name), 5)
+                                        for f in dataclasses.fields(best) if f.name != "name"}) == shipped
+
+
+def test_a_search_with_numbers_fixed_proposes_as_the_space_without_them(monkeypatch):
+    """--fix holds numbers of the space (trial 0's too) and TPE proposes the others exactly as in a space that never
+    had them: here the margin space as it was when tvlqr-robust was searched (no plan angle weight, 3 s plans),
+    written out below and searched by plain TPE on the same objective; past TPE's ten random trials as well."""
+    optuna = pytest.importorskip("optuna")
+
+    def value(design):  # any deterministic function of the design will do
+        return float(np.sin(design.u_plan) + np.log(design.R_track) * design.alpha - 0.1 * design.pred)
+
+    monkeypatch.setattr(tuning, "evaluate", lambda d, preset, boards: {"performance": 0.7, "robustness": value(d)})
+    _, history = tuning.search(14, "robustness", fixed={"Q_angle": 1.0, "horizon": 3.0})
+
+    base = designs.DESIGNS["tvlqr-margin"]
+
+    def old_space(trial):  # tuning.propose's margin space of 2026-12-17, in its order
+        qa = trial.suggest_float("Q_track_angle", 10.0, 1e5, log=True)
+        qv = trial.suggest_float("Q_track_velocity", 1.0, 1e3, log=True)
+        ta = trial.suggest_float("Q_top_angle", 10.0, 1e5, log=True)
+        tv = trial.suggest_float("Q_top_velocity", 1.0, 1e3, log=True)
+        return dataclasses.replace(
+            base, u_plan=trial.suggest_float("u_plan", 1.5, 5.5), R=trial.suggest_float("R", 0.5, 50.0, log=True),
+            Q=(1.0, 1.0) + (trial.suggest_float("Q_velocity", 0.01, 2.0, log=True),) * 2, Q_track=(qa, qa, qv, qv),
+            R_track=trial.suggest_float("R_track", 0.1, 100.0, log=True), Q_top=(ta, ta, tv, tv),
+            R_top=trial.suggest_float("R_top", 0.1, 100.0, log=True), alpha=trial.suggest_float("alpha", 0.05, 1.0),
+            pred=trial.suggest_int("pred", 0, 12))
+
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=0))
+    study.enqueue_trial({k: v for k, v in tuning.base_params(base, "margin").items()
+                         if k not in ("Q_angle", "horizon")})
+    study.optimize(lambda trial: value(old_space(trial)), n_trials=14)
+    assert [h["value"] for h in history] == [t.value for t in study.trials]
+    assert all(h["Q_angle"] == 1.0 and h["horizon"] == 3.0 for h in history)
+    assert history[-1]["u_plan"] == study.trials[-1].params["u_plan"]
+    fixed = tuning.parse_fixed({"identify_delay": "true", "R_top": "50"}, "champion", designs.DESIGNS["tvlqr-rate"])
+    assert fixed == {"identify_delay": True, "R_top": 50.0}
+    for bad, message in [({"Q_angle": "20"}, "outside the margin space's range 0.1-10.0"),
+                         ({"horizon": "3.5"}, r"takes one of \[2.5, 3.0, 4.0\]"), ({"pred": "1.5"}, "a whole number"),
+                         ({"gain": "1"}, "not a number of the margin space")]:
+        with pytest.raises(ValueError, match=message):
+            tuning.parse_fixed(bad, "margin", base)

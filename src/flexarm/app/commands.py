@@ -516,12 +516,14 @@ def tune(s, clock) -> int:
     holdout rows and figures/search.png."""
     from flexarm._io import save_figure, write_json
     from flexarm.app import artifacts
-    from flexarm.presets import check_benchmark_plant
+    from flexarm.presets import PLANTS, check_benchmark_plant
     from flexarm.benchmark import tuning
     from flexarm.control import designs
 
     check_benchmark_plant(s.preset)
     base = tuning.base_name(s.space, s.preset, s.base)
+    fixed = tuning.parse_fixed(config.parse_assignments(s.fix), s.space, designs.DESIGNS[base],
+                               PLANTS[s.preset].params.actuated)
     with _output_dir(s) as out:
         t0 = time.perf_counter()
 
@@ -538,7 +540,7 @@ def tune(s, clock) -> int:
         with clock.part("for the search"):
             best, history = tuning.search(s.trials, s.objective, s.preset, s.seed, progress=show,
                                           base=designs.DESIGNS[base], scheduler=s.scheduler, batch=s.batch or 8,
-                                          space=s.space, name=s.name, finalists=s.finalists)
+                                          space=s.space, name=s.name, finalists=s.finalists, fixed=fixed)
         artifacts.write_table_csv(out / "history.csv", history)
         seeds = " and ".join(str(seed) for seed in tuning.HOLDOUT_SEEDS)
         print(f"scoring the best on the full grid, seeds {seeds} ...", flush=True)
@@ -552,7 +554,8 @@ def tune(s, clock) -> int:
                              "seeds": list(tuning.TUNING_SEEDS[s.space])}}
         write_json(out / "best.json", {"design": designs.design_table(best),
                                        "preset": s.preset, "space": s.space, "base": base,
-                                       "objective": s.objective, "seed": s.seed, "trials": s.trials, **scored,
+                                       "objective": s.objective, "seed": s.seed, "trials": s.trials, "fixed": fixed,
+                                       **scored,
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
                                        "wall_time_s": time.perf_counter() - t0})
         from flexarm.viz import plotting

@@ -12,6 +12,7 @@ from typing import get_args
 
 import dataclasses
 import time
+import warnings
 
 import numpy as np
 
@@ -139,6 +140,70 @@ def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
             "guess_amplitude": trial.suggest_float("guess_amplitude", 0.5, 1.5)}
 
 
+class _Recorder:
+    """A stand-in trial for :func:`space_ranges`: records each number a space proposes with its range, and
+    proposes the range's first value."""
+
+    def __init__(self):
+        self.ranges = {}
+
+    def suggest_float(self, name, low, high, log=False):
+        self.ranges[name] = (float(low), float(high))
+        return float(low)
+
+    def suggest_int(self, name, low, high):
+        self.ranges[name] = (int(low), int(high))
+        return int(low)
+
+    def suggest_categorical(self, name, choices):
+        self.ranges[name] = list(choices)
+        return choices[0]
+
+
+def space_ranges(space: str, base: designs.MarginDesign, arm: int = 1) -> dict:
+    """The numbers a search in ``space`` from ``base`` proposes, each with its range: (low, high) of a float or
+    an integer, or a list of choices (the champion space's fixed delay included, which it proposes when the delay
+    is not identified)."""
+    recorder = _Recorder()
+    propose(recorder, base, space, arm=arm)
+    return recorder.ranges
+
+
+def parse_fixed(assignments: dict[str, str], space: str, base: designs.MarginDesign, arm: int = 1) -> dict:
+    """``{NAME: VALUE}`` as text (``flexarm tune --fix``) as the numbers a search holds fixed, each of the space's
+    kind and in its range; ValueError naming the value and what it takes otherwise."""
+    ranges, fixed = space_ranges(space, base, arm), {}
+    for name, text in assignments.items():
+        if name not in ranges:
+            raise ValueError(f"--fix {name}: not a number of the {space} space; expected one of {sorted(ranges)}")
+        span = ranges[name]
+        if isinstance(span, list):
+            value = next((c for c in span if str(c).lower() == text.lower()
+                          or (not isinstance(c, bool) and _number(text) == c)), None)
+            if value is None:
+                raise ValueError(f"--fix {name}={text}: the {space} space takes one of {span}")
+        else:
+            value = _number(text)
+            if value is None or (isinstance(span[0], int) and value != int(value)):
+                raise ValueError(f"--fix {name}={text}: expected {'a whole' if isinstance(span[0], int) else 'a'} "
+                                 "number")
+            value = type(span[0])(value)
+            if not span[0] <= value <= span[1]:
+                raise ValueError(f"--fix {name}={text}: outside the {space} space's range {span[0]}-{span[1]}")
+        fixed[name] = value
+    if fixed.get("identify_delay") is True and "pred" in fixed:
+        raise ValueError("--fix pred: not read with identify_delay=true (the delay is identified)")
+    return fixed
+
+
+def _number(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if np.isfinite(value) else None
+
+
 def base_params(base: designs.MarginDesign, space: str, arm: int = 1) -> dict:
     """The trial parameters that :func:`propose` turns into ``base`` (a search's trial 0)."""
     top, r_top = base.Q_top or base.Q_track, base.R_track if base.R_top is None else base.R_top
@@ -210,7 +275,7 @@ FINAL_SEED = 3
 def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", seed: int = 0,
            base: designs.MarginDesign | None = None, progress=None, scheduler=None,
            batch: int = 8, space: str = "margin", name: str = "tuned",
-           finalists: int = 0) -> tuple[designs.MarginDesign, list[dict]]:
+           finalists: int = 0, fixed: dict | None = None) -> tuple[designs.MarginDesign, list[dict]]:
     """Run ``trials`` trials of TPE over ``space`` (:data:`SPACES`) from ``base`` (the space's
     :func:`base_name` design by default, which trial 0 scores); returns the best design, named ``name``, and the
     history, one dict per trial (its parameters, scores, value, time).
@@ -220,7 +285,13 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     reproducible for a given batch, though not the same as one trial at a time). Without one, trials run
     here one after another (each board run already uses every core).
 
-    ``finalists`` > 0: the best that many trials by the objective are scored again with robustness v2 on the full
+    ``fixed`` ({name: value}, :func:`parse_fixed`'s): numbers of the space held at those values, in trial 0 too
+    (optuna's PartialFixedSampler); TPE proposes the others as it would in the space without them (the same
+    proposals, to the bit, as a space that never had them: tvlqr-robust's, before the margin space proposed the
+    plan's angle weight and length).
+
+    ``finalists`` > 0: the best that many trials by the objective (and those tied with the last of them:
+    :func:`finalist_trials`) are scored again with robustness v2 on the full
     grid, seed :data:`FINAL_SEED` (their history rows get ``final_robustness`` and ``final_value``), and the best
     of them by the objective with that score is kept, as the margin designs were chosen by hand before; for the
     'targets' objective, of those that meet the robustness target there the one most above both targets
@@ -240,8 +311,13 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     # errors only: a trial's own failures are scored (a plan that does not converge scores 0), and optuna's warning
     # of a trial stopped by an interrupt would print its traceback before flexarm's one line
     optuna.logging.set_verbosity(optuna.logging.ERROR)
-    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.TPESampler(seed=seed))
-    study.enqueue_trial(base_params(base, space, arm))
+    sampler = optuna.samplers.TPESampler(seed=seed)
+    if fixed:
+        with warnings.catch_warnings():  # "experimental" since optuna 2.4
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            sampler = optuna.samplers.PartialFixedSampler(fixed, sampler)
+    study = optuna.create_study(direction="maximize", sampler=sampler)
+    study.enqueue_trial(base_params(base, space, arm) | (fixed or {}))
     for start in STARTS.get((space, arm), ()):
         study.enqueue_trial(start)
     history = []
@@ -275,7 +351,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     chosen = max(history, key=lambda h: h["value"])
     if finalists > 0 and objective != "performance":
         full = (RobustnessV2(seed=FINAL_SEED),)
-        for h in sorted(history, key=lambda h: -h["value"])[:finalists]:
+        for h in finalist_trials(history, finalists):
             scores = evaluate(propose(optuna.trial.FixedTrial(params[h["trial"]]), base, space, arm=arm), preset, full)
             h.update(final_robustness=scores["robustness"], final_value=objective_value(scores, objective, arm))
             if progress is not None:
@@ -288,6 +364,17 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     chosen["chosen"] = True
     best = propose(optuna.trial.FixedTrial(params[chosen["trial"]]), base, space, name=name, arm=arm)
     return best, history
+
+
+def finalist_trials(history: list[dict], n: int) -> list[dict]:
+    """The best ``n`` trials by their value, and every other trial of the same value as the n-th: the reduced grid's
+    scores are whole numbers of its runs, so trials often tie, and which of equal trials to leave out would be the
+    sort's choice, not the search's (tvlqr-robust is its recorded search's trial 114, tied with six others at the
+    cut of eight)."""
+    ranked = sorted(history, key=lambda h: -h["value"])
+    if len(ranked) <= n:
+        return ranked
+    return [h for h in ranked if h["value"] >= ranked[n - 1]["value"]]
 
 
 HOLDOUT_SEEDS = (0, 2)

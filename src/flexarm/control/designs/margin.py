@@ -80,8 +80,10 @@ MAX_HORIZON = 60.0
 
 DESIGNS = {
     "tvlqr-margin": MarginDesign(),
-    # `flexarm tune --trials 120` (sampler seed 0) on robustness v2's reduced grid with seed 1, its best
-    # eight re-scored on the full grid with seed 3 and the best of those kept; reported on seeds 0 and 2
+    # `flexarm tune --fix Q_angle=1 --fix horizon=3 --trials 120 --finalists 8` (sampler seed 0; the space it was
+    # searched in, before the margin space proposed the plan's angle weight and length) on robustness v2's reduced
+    # grid with seed 1, its best eight and the trials tied with the eighth re-scored on the full grid with seed 3
+    # and the best of those kept: its trial 114 at five digits; reported on seeds 0 and 2
     "tvlqr-robust": MarginDesign(
         name="tvlqr-robust", u_plan=3.2469, R=3.8251, Q=(1.0, 1.0, 0.14357, 0.14357),
         Q_track=(312.46, 312.46, 107.07, 107.07), R_track=53.448, Q_top=(772.79, 772.79, 57.058, 57.058),
