@@ -177,6 +177,18 @@ def versions() -> dict[str, str]:
             **{name: installed(name) for name in ("scipy", "numba", "matplotlib")}}
 
 
+def search_versions() -> dict[str, str]:
+    """:func:`versions`, optuna's, and the BLAS and its kernels numpy runs on (OpenBLAS picks them by the CPU):
+    what a search's path depends on besides its own settings (best.json's ``versions``)."""
+    from importlib.metadata import version
+
+    from threadpoolctl import threadpool_info
+
+    blas = [f"{i['internal_api']} {i['version']} {i.get('architecture', '')}".strip()
+            for i in threadpool_info() if i["user_api"] == "blas"]
+    return {**versions(), "optuna": version("optuna"), "blas": ", ".join(blas) or "none found"}
+
+
 def write_config(out: Path, cfg, section: str) -> None:
     """Write ``out/config.toml``: ``[arm]`` (when the config has an arm), the config as table
     ``[section]`` and ``[versions]``; ``flexarm <command> --config`` reads it back."""

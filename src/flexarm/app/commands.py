@@ -557,7 +557,7 @@ def tune(s, clock) -> int:
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials, "fixed": fixed,
                                        **scored,
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
-                                       "wall_time_s": time.perf_counter() - t0})
+                                       "versions": artifacts.search_versions(), "wall_time_s": time.perf_counter() - t0})
         from flexarm.viz import plotting
 
         save_figure(plotting.search_history(history, tuning.best_so_far(history), s.objective),
