@@ -221,8 +221,8 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
 
 def test_the_finalists_are_the_best_n_and_every_trial_tied_with_the_last():
     """Which of equal trials to leave out would be the sort's choice: ties at the cut are all finalists."""
-    history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93, 0.94])]
-    assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]
+    history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93 - 1e-16, 0.94])]
+    assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]  # 5: the same score
     assert [h["trial"] for h in tuning.finalist_trials(history, 2)] == [1, 6]
     assert len(tuning.finalist_trials(history, 10)) == 7
 
@@ -331,18 +331,24 @@ def test_a_recorded_search_finds_its_shipped_designs_row_again(recorded, shipped
                                                                     abs=0.005)
 
 
-@pytest.mark.slow  # 120 trials and 10 finalists of robustness v2, about 8 min
-def test_tvlqr_robusts_recorded_search_finds_its_numbers_again():
-    """tvlqr-robust's recorded search (margin.py), rerun in the space it had (the plan's angle weight and length
-    held), keeps tvlqr-robust: its trial 114, which ties with six other trials at the cut of eight finalists and
-    scores the best of them on the full grid; its numbers as shipped are the trial's at five significant digits."""
-    best, history = tuning.search(120, "robustness", fixed={"Q_angle": 1.0, "horizon": 3.0}, finalists=8,
-                                  name="tvlqr-robust")
-    assert next(h["trial"] for h in history if h.get("chosen")) == 114
-    assert sum("final_value" in h for h in history) == 10
-    shipped = designs.DESIGNS["tvlqr-robust"]
-    assert dataclasses.replace(best, **{f.name: _rounded(getattr(best, f.name), 5)
-                                        for f in dataclasses.fields(best) if f.name != "name"}) == shipped
+@pytest.mark.slow  # 120 and 200 trials of robustness v2 and their finalists on the full grid, about 20 min
+@pytest.mark.parametrize("recorded, preset, shipped, trial, finalists, digits", [
+    (dict(trials=120, fixed={"Q_angle": 1.0, "horizon": 3.0}), "dp-c1.1", "tvlqr-robust", 114, 10, 5),
+    (dict(trials=200), "dp-acrobot-c1.1", "tvlqr-acrobot", 57, 11, 12)])
+def test_a_robustness_designs_recorded_search_finds_its_numbers_again(recorded, preset, shipped, trial, finalists,
+                                                                      digits):
+    """The robustness designs' recorded searches (margin.py), rerun, keep the shipped design: tvlqr-robust is its
+    search's trial 114 in the space it had (the plan's angle weight and length held), tied with six others at the
+    cut of eight finalists and the best of them on the full grid, shipped at five significant digits;
+    tvlqr-acrobot its search's trial 57, second on the tuning board and first on the full grid, shipped at full
+    precision (to the last bits of an exp(log) in optuna)."""
+    best, history = tuning.search(objective="robustness", preset=preset, finalists=8, name=shipped, **recorded)
+    assert next(h["trial"] for h in history if h.get("chosen")) == trial
+    assert sum("final_value" in h for h in history) == finalists
+    assert dataclasses.replace(best, **{f.name: _rounded(getattr(best, f.name), digits)
+                                        for f in dataclasses.fields(best) if f.name != "name"}) == dataclasses.replace(
+        designs.DESIGNS[shipped], **{f.name: _rounded(getattr(designs.DESIGNS[shipped], f.name), digits)
+                                     for f in dataclasses.fields(best) if f.name != "name"})
 
 
 def test_a_search_with_numbers_fixed_proposes_as_the_space_without_them(monkeypatch):

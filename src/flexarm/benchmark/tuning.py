@@ -367,14 +367,19 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
 
 
 def finalist_trials(history: list[dict], n: int) -> list[dict]:
-    """The best ``n`` trials by their value, and every other trial of the same value as the n-th: the reduced grid's
-    scores are whole numbers of its runs, so trials often tie, and which of equal trials to leave out would be the
-    sort's choice, not the search's (tvlqr-robust is its recorded search's trial 114, tied with six others at the
-    cut of eight)."""
+    """The best ``n`` trials by their value, and every other trial of the same value as the n-th (to
+    :data:`TIE`): the reduced grid's scores are whole numbers of its runs, so trials often tie, and which of equal
+    trials to leave out would be the sort's choice, not the search's (tvlqr-robust is its recorded search's trial
+    114, tied with six others at the cut of eight)."""
     ranked = sorted(history, key=lambda h: -h["value"])
     if len(ranked) <= n:
         return ranked
-    return [h for h in ranked if h["value"] >= ranked[n - 1]["value"]]
+    return [h for h in ranked if h["value"] >= ranked[n - 1]["value"] - TIE]
+
+
+TIE = 1e-9
+"""Values this close are the same score: one fraction of runs, summed over the criteria in another order, can
+differ in its last bits (0.7857142857142856 and ...57 in tvlqr-acrobot's search)."""
 
 
 HOLDOUT_SEEDS = (0, 2)

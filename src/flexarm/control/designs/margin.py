@@ -102,8 +102,10 @@ DESIGNS = {
         Q_T=(18591.0, 18591.0, 1859.1, 1859.1), Q_track=(1915.0, 1915.0, 50.092, 50.092), R_track=96.903,
         Q_top=(29.693, 29.693, 136.22, 136.22), R_top=60.630, alpha=0.31160, pred=0, rate=44038.0,
         guess_amplitude=0.8720),
-    # `flexarm tune --preset dp-acrobot-c1.1 --trials 200` (robustness, sampler seed 0) on the acrobot's reduced
-    # robustness v2 grid with seed 1, its best trial kept; reported on the full grid with seeds 0 and 2
+    # `flexarm tune --preset dp-acrobot-c1.1 --trials 200 --finalists 8` (robustness, sampler seed 0) on the acrobot's
+    # reduced robustness v2 grid with seed 1: its trial 57, second there and the finalists' best on the full grid
+    # with seed 3 (first found as the best trial of the same search without finalists, on another machine's path);
+    # reported on the full grid with seeds 0 and 2
     "tvlqr-acrobot": MarginDesign(  # at full precision: five digits move its plan to another optimum
         name="tvlqr-acrobot", horizon=4.0, u_plan=2.7819857226124367, R=4.87059744252484,
         Q=(3.6451225210151303, 3.6451225210151303, 0.023119728051609244, 0.023119728051609244),
