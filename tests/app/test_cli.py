@@ -101,7 +101,7 @@ def test_tune_writes_a_design_file_that_benchmark_runs(tmp_path):
     assert best["base"] == "tvlqr-smooth" and best["space"] == "rate" and best["preset"] == "dp-c1.1"
     assert len(best["holdout"]) == 2
     assert "tuning_board" not in best and "final_seed" not in best  # a performance search scores no robustness
-    assert best["versions"]["optuna"] and best["versions"]["blas"]  # what its path depends on, besides its settings
+    assert best["versions"]["optuna"] and best["versions"]["blas"] != "none found"  # its path depends on them too
     smooth = designs.DESIGNS["tvlqr-smooth"]
     assert designs.load_design(str(out / "best.json")) == dataclasses.replace(smooth, name="mine",
                                                                              rate=tuning.RATE_RANGE[0])

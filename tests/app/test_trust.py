@@ -228,7 +228,7 @@ BAD = [  # (argv with {d} for the fixture's directory, a part of the message)
     ("tune --trials 2 --objective performance --finalists 4", "--finalists is not read by a performance search"),
     ("tune --trials 2 --fix horizon=3.5", "--fix horizon=3.5: the margin space takes one of [2.5, 3.0, 4.0]"),
     ("tune --trials 2 --fix gain=1", "--fix gain: not a number of the margin space"),
-    ("tune --trials 2 --space champion --fix identify_delay=true --fix pred=3", "--fix pred: not read with"),
+    ("tune --trials 2 --space champion --fix identify_delay=true --fix pred=3", "--fix pred: not proposed with identify_delay=True"),
     ("plan p1 --set tails=100,200", "tails is not read by this plan"),
     ("plan swingup --set theta1_end_deg=45", "theta1_end_deg is not read by this plan"),
     ("plan p1 --set velocity_penalty=1", "velocity_penalty is not read by this plan"),

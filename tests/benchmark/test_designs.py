@@ -2,6 +2,8 @@
 reduced robustness board in CI with the design's estimator (sampled and batched runs agree)."""
 import dataclasses
 import json
+import math
+import os
 import re
 
 import numpy as np
@@ -221,10 +223,11 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
 
 def test_the_finalists_are_the_best_n_and_every_trial_tied_with_the_last():
     """Which of equal trials to leave out would be the sort's choice: ties at the cut are all finalists."""
-    history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93 - 1e-16, 0.94])]
-    assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]  # 5: the same score
+    history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93 - 1e-16, 0.94,
+                                                                 0.93 - 1e-6])]
+    assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]  # 5: the same score, 7 not
     assert [h["trial"] for h in tuning.finalist_trials(history, 2)] == [1, 6]
-    assert len(tuning.finalist_trials(history, 10)) == 7
+    assert len(tuning.finalist_trials(history, 10)) == 8 and tuning.finalist_trials(history, 0) == []
 
 
 def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
@@ -342,6 +345,9 @@ def test_a_robustness_designs_recorded_search_finds_its_numbers_again(recorded, 
     cut of eight finalists and the best of them on the full grid, shipped at five significant digits;
     tvlqr-acrobot its search's trial 57, second on the tuning board and first on the full grid, shipped at full
     precision (to the last bits of an exp(log) in optuna)."""
+    if preset == "dp-acrobot-c1.1" and os.environ.get("OPENBLAS_CORETYPE") != "Haswell":
+        pytest.skip("the acrobot's search walks the path of OpenBLAS's Haswell kernels (conftest.py pins them on a "
+                    "CPU with AVX2 and FMA); other kernels' last bits take it elsewhere")
     best, history = tuning.search(objective="robustness", preset=preset, finalists=8, name=shipped, **recorded)
     assert next(h["trial"] for h in history if h.get("chosen")) == trial
     assert sum("final_value" in h for h in history) == finalists
@@ -357,11 +363,18 @@ def test_a_search_with_numbers_fixed_proposes_as_the_space_without_them(monkeypa
     written out below and searched by plain TPE on the same objective; past TPE's ten random trials as well."""
     optuna = pytest.importorskip("optuna")
 
-    def value(design):  # any deterministic function of the design will do
+    def value(design):  # any deterministic function of the design (a hand-over's: its TV-LQR's) will do
+        design = getattr(design, "tvlqr", design)
         return float(np.sin(design.u_plan) + np.log(design.R_track) * design.alpha - 0.1 * design.pred)
 
     monkeypatch.setattr(tuning, "evaluate", lambda d, preset, boards: {"performance": 0.7, "robustness": value(d)})
     _, history = tuning.search(14, "robustness", fixed={"Q_angle": 1.0, "horizon": 3.0})
+    _, other = tuning.search(3, "robustness", fixed={"Q_angle": 2.0, "horizon": 4.0})  # not the base's: trial 0 too
+    assert all(h["Q_angle"] == 2.0 and h["horizon"] == 4.0 for h in other)
+    _, champion = tuning.search(3, "robustness", space="champion", fixed={"alpha": 0.9, "identify_delay": True})
+    assert [(h["alpha"], h["identify_delay"]) for h in champion] == [(0.9, True)] * 3  # its extra starting trials too
+    with pytest.raises(ValueError, match=r"fixed \['pred'\]: not numbers the champion space proposes"):
+        tuning.search(1, "robustness", space="champion", fixed={"identify_delay": True, "pred": 3})
 
     base = designs.DESIGNS["tvlqr-margin"]
 
@@ -385,10 +398,23 @@ def test_a_search_with_numbers_fixed_proposes_as_the_space_without_them(monkeypa
     assert [h["value"] for h in history] == [t.value for t in study.trials]
     assert all(h["Q_angle"] == 1.0 and h["horizon"] == 3.0 for h in history)
     assert history[-1]["u_plan"] == study.trials[-1].params["u_plan"]
+
+
+def test_fix_takes_a_number_of_the_space_in_its_range_and_kind():
+    """--fix's values as text: of the space's kind, in its range, and a number the space proposes with the others
+    fixed; anything else is refused by name."""
+    base = designs.DESIGNS["tvlqr-margin"]
+    assert tuning.parse_fixed({"horizon": "3", "pred": "-0", "Q_angle": "1e0"}, "margin", base) == {
+        "horizon": 3.0, "pred": 0, "Q_angle": 1.0}
     fixed = tuning.parse_fixed({"identify_delay": "true", "R_top": "50"}, "champion", designs.DESIGNS["tvlqr-rate"])
     assert fixed == {"identify_delay": True, "R_top": 50.0}
     for bad, message in [({"Q_angle": "20"}, "outside the margin space's range 0.1-10.0"),
                          ({"horizon": "3.5"}, r"takes one of \[2.5, 3.0, 4.0\]"), ({"pred": "1.5"}, "a whole number"),
-                         ({"gain": "1"}, "not a number of the margin space")]:
+                         ({"gain": "1"}, "not a number of the margin space"), ({"alpha": "1_0"}, "expected a number"),
+                         ({"alpha": "inf"}, "expected a number")]:
         with pytest.raises(ValueError, match=message):
             tuning.parse_fixed(bad, "margin", base)
+    with pytest.raises(ValueError, match="--fix pred: not proposed with identify_delay=True"):
+        tuning.parse_fixed({"identify_delay": "true", "pred": "3"}, "champion", designs.DESIGNS["tvlqr-rate"])
+    assert math.copysign(1, tuning.parse_fixed({"beta": "-0"}, "champion", designs.DESIGNS["tvlqr-acrobot-rate"],
+                                               2)["beta"]) == 1  # -0 is 0

@@ -162,9 +162,10 @@ def _remove_empty(dirs) -> None:
             break
 
 
-def versions() -> dict[str, str]:
-    """The versions of flexarm, numpy, scipy, numba and matplotlib (the ``[versions]`` of config.toml),
-    read from the installed distributions' metadata, so that recording them imports none of them."""
+def versions(*more: str) -> dict[str, str]:
+    """The versions of flexarm, numpy, scipy, numba and matplotlib (the ``[versions]`` of config.toml), and of the
+    distributions ``more`` names, read from the installed distributions' metadata, so that recording them imports
+    none of them."""
     from importlib.metadata import PackageNotFoundError, version
 
     def installed(name: str) -> str:
@@ -174,19 +175,19 @@ def versions() -> dict[str, str]:
             return "not installed"
 
     return {"flexarm": __version__, "numpy": np.__version__,
-            **{name: installed(name) for name in ("scipy", "numba", "matplotlib")}}
+            **{name: installed(name) for name in ("scipy", "numba", "matplotlib", *more)}}
 
 
 def search_versions() -> dict[str, str]:
-    """:func:`versions`, optuna's, and the BLAS and its kernels numpy runs on (OpenBLAS picks them by the CPU):
-    what a search's path depends on besides its own settings (best.json's ``versions``)."""
-    from importlib.metadata import version
-
+    """:func:`versions` with optuna's, and each loaded BLAS with its kernels (OpenBLAS picks them by the CPU), named
+    by the directory of its library (numpy's and scipy's each bring one): what a search's path depends on besides
+    its own settings (best.json's ``versions``)."""
+    import scipy.linalg  # noqa: F401  (loads scipy's BLAS, which a search's boards use, before the count)
     from threadpoolctl import threadpool_info
 
-    blas = [f"{i['internal_api']} {i['version']} {i.get('architecture', '')}".strip()
-            for i in threadpool_info() if i["user_api"] == "blas"]
-    return {**versions(), "optuna": version("optuna"), "blas": ", ".join(blas) or "none found"}
+    blas = sorted(f"{Path(i['filepath']).parent.name}: {i['internal_api']} {i['version']} {i.get('architecture', '')}"
+                  .strip() for i in threadpool_info() if i["user_api"] == "blas")
+    return {**versions("optuna"), "blas": ", ".join(blas) or "none found"}
 
 
 def write_config(out: Path, cfg, section: str) -> None:

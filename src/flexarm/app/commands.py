@@ -524,6 +524,7 @@ def tune(s, clock) -> int:
     base = tuning.base_name(s.space, s.preset, s.base)
     fixed = tuning.parse_fixed(config.parse_assignments(s.fix), s.space, designs.DESIGNS[base],
                                PLANTS[s.preset].params.actuated)
+    ran_on = artifacts.search_versions()  # before the search: a missing library is known before its minutes
     with _output_dir(s) as out:
         t0 = time.perf_counter()
 
@@ -557,7 +558,7 @@ def tune(s, clock) -> int:
                                        "objective": s.objective, "seed": s.seed, "trials": s.trials, "fixed": fixed,
                                        **scored,
                                        "best_value": max(h["value"] for h in history), "holdout": holdout,
-                                       "versions": artifacts.search_versions(), "wall_time_s": time.perf_counter() - t0})
+                                       "versions": ran_on, "wall_time_s": time.perf_counter() - t0})
         from flexarm.viz import plotting
 
         save_figure(plotting.search_history(history, tuning.best_so_far(history), s.objective),

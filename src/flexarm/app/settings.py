@@ -259,10 +259,12 @@ class Tune(_Settings):
                        "robustness on seeds 3 and 4)",
                        "margin")
     name: str = arg("the name best.json gives the design found", "tuned")
-    base: str | None = arg("the TV-LQR design the search starts from (its trial 0; default: the space's, above); "
+    base: str | None = arg("the TV-LQR design the search starts from (its trial 0, with any --fix numbers; default: "
+                           "the space's, above); "
                            "in the rate space a base without a rate weight starts at its least, 100", metavar="DESIGN")
-    fix: tuple[str, ...] = arg("hold one of the space's numbers at a value (repeatable; the names are history.csv's "
-                               "columns, e.g. --fix horizon=3 --fix Q_angle=1)", (), metavar="NAME=VALUE")
+    fix: tuple[str, ...] = arg("hold one of the space's numbers at a value, in trial 0 too (repeatable; the names "
+                               "are those of history.csv's parameter columns, e.g. --fix horizon=3 --fix Q_angle=1)",
+                               (), metavar="NAME=VALUE")
     finalists: int = arg("score the best N trials (and any tied with the N-th) again on robustness v2's full grid "
                          "(seed 3) and keep the best of "
                          "them (targets: of those at the arm's robustness target there, the one most above both targets); 0: the "

@@ -142,36 +142,44 @@ def _rate_numbers(trial, base: designs.MarginDesign) -> dict:
 
 class _Recorder:
     """A stand-in trial for :func:`space_ranges`: records each number a space proposes with its range, and
-    proposes the range's first value."""
+    proposes the value ``given`` holds for it, else the range's first."""
 
-    def __init__(self):
-        self.ranges = {}
+    def __init__(self, given: dict):
+        self.given, self.ranges = given, {}
 
-    def suggest_float(self, name, low, high, log=False):
+    def suggest_float(self, name, low, high, **_):
         self.ranges[name] = (float(low), float(high))
-        return float(low)
+        return self.given.get(name, float(low))
 
-    def suggest_int(self, name, low, high):
+    def suggest_int(self, name, low, high, **_):
         self.ranges[name] = (int(low), int(high))
-        return int(low)
+        return self.given.get(name, int(low))
 
     def suggest_categorical(self, name, choices):
         self.ranges[name] = list(choices)
-        return choices[0]
+        return self.given.get(name, choices[0])
 
 
-def space_ranges(space: str, base: designs.MarginDesign, arm: int = 1) -> dict:
-    """The numbers a search in ``space`` from ``base`` proposes, each with its range: (low, high) of a float or
-    an integer, or a list of choices (the champion space's fixed delay included, which it proposes when the delay
-    is not identified)."""
-    recorder = _Recorder()
-    propose(recorder, base, space, arm=arm)
-    return recorder.ranges
+def space_ranges(space: str, base: designs.MarginDesign, arm: int = 1, given: dict | None = None) -> dict:
+    """The numbers a search in ``space`` from ``base`` proposes when those of ``given`` take its values, each with
+    its range: (low, high) of a float or an integer, or a list of choices. A number proposed only for some choices
+    of another (the champion space's fixed delay, for a delay not identified) is there if it is for one of the
+    choices ``given`` leaves open."""
+    given = dict(given or {})
+    first = _Recorder(given)
+    propose(first, base, space, arm=arm)
+    ranges = dict(first.ranges)
+    for name, span in first.ranges.items():
+        if isinstance(span, list) and name not in given:
+            for choice in span:
+                ranges |= space_ranges(space, base, arm, given | {name: choice})
+    return ranges
 
 
 def parse_fixed(assignments: dict[str, str], space: str, base: designs.MarginDesign, arm: int = 1) -> dict:
     """``{NAME: VALUE}`` as text (``flexarm tune --fix``) as the numbers a search holds fixed, each of the space's
-    kind and in its range; ValueError naming the value and what it takes otherwise."""
+    kind and in its range, and each one the space proposes with the others fixed; ValueError naming the value and
+    what it takes otherwise."""
     ranges, fixed = space_ranges(space, base, arm), {}
     for name, text in assignments.items():
         if name not in ranges:
@@ -187,16 +195,21 @@ def parse_fixed(assignments: dict[str, str], space: str, base: designs.MarginDes
             if value is None or (isinstance(span[0], int) and value != int(value)):
                 raise ValueError(f"--fix {name}={text}: expected {'a whole' if isinstance(span[0], int) else 'a'} "
                                  "number")
-            value = type(span[0])(value)
+            value = type(span[0])(value) + 0  # + 0: -0 is 0
             if not span[0] <= value <= span[1]:
                 raise ValueError(f"--fix {name}={text}: outside the {space} space's range {span[0]}-{span[1]}")
         fixed[name] = value
-    if fixed.get("identify_delay") is True and "pred" in fixed:
-        raise ValueError("--fix pred: not read with identify_delay=true (the delay is identified)")
+    proposed = space_ranges(space, base, arm, fixed)
+    for name in fixed:
+        if name not in proposed:
+            others = ", ".join(f"{k}={v}" for k, v in fixed.items() if k != name)
+            raise ValueError(f"--fix {name}: not proposed with {others} (the design does not read it)")
     return fixed
 
 
 def _number(text: str) -> float | None:
+    if "_" in text:  # float() reads 1_0 as 10
+        return None
     try:
         value = float(text)
     except ValueError:
@@ -308,6 +321,10 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
         raise ValueError(f"finalists must be an integer >= 0, got {finalists!r}")
     arm = PLANTS[preset].params.actuated
     base = base or designs.DESIGNS[base_name(space, preset)]
+    fixed = dict(fixed or {})
+    unread = sorted(set(fixed) - set(space_ranges(space, base, arm, fixed)))
+    if unread:
+        raise ValueError(f"fixed {unread}: not numbers the {space} space proposes with the others fixed")
     # errors only: a trial's own failures are scored (a plan that does not converge scores 0), and optuna's warning
     # of a trial stopped by an interrupt would print its traceback before flexarm's one line
     optuna.logging.set_verbosity(optuna.logging.ERROR)
@@ -317,9 +334,9 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
             sampler = optuna.samplers.PartialFixedSampler(fixed, sampler)
     study = optuna.create_study(direction="maximize", sampler=sampler)
-    study.enqueue_trial(base_params(base, space, arm) | (fixed or {}))
+    study.enqueue_trial(base_params(base, space, arm) | fixed)
     for start in STARTS.get((space, arm), ()):
-        study.enqueue_trial(start)
+        study.enqueue_trial(start | fixed)
     history = []
     board = () if objective == "performance" else tuning_boards(space)
 
@@ -372,6 +389,8 @@ def finalist_trials(history: list[dict], n: int) -> list[dict]:
     trials to leave out would be the sort's choice, not the search's (tvlqr-robust is its recorded search's trial
     114, tied with six others at the cut of eight)."""
     ranked = sorted(history, key=lambda h: -h["value"])
+    if n <= 0:
+        return []
     if len(ranked) <= n:
         return ranked
     return [h for h in ranked if h["value"] >= ranked[n - 1]["value"] - TIE]

@@ -431,4 +431,4 @@ class PolicyController:
         return self.limit * min(max(action, -1.0), 1.0)
 
 
-__all__ = ["ARMS", "MAX_SPEED", "ArmEnv", "ArmVectorEnv", "PolicyController", "QuadraticReward", "Randomization"]
+__all__ = ["MAX_SPEED", "ArmEnv", "ArmVectorEnv", "PolicyController", "QuadraticReward", "Randomization"]
