@@ -222,12 +222,15 @@ def test_a_search_space_starts_from_its_base_design_and_names_what_it_finds():
 
 
 def test_the_finalists_are_the_best_n_and_every_trial_tied_with_the_last():
-    """Which of equal trials to leave out would be the sort's choice: ties at the cut are all finalists."""
+    """Which of equal trials to leave out would be the sort's choice: ties at the cut are all finalists; a trial that
+    failed is none."""
     history = [{"trial": i, "value": v} for i, v in enumerate([0.90, 0.95, 0.93, 0.93, 0.80, 0.93 - 1e-16, 0.94,
                                                                  0.93 - 1e-6])]
     assert [h["trial"] for h in tuning.finalist_trials(history, 3)] == [1, 6, 2, 3, 5]  # 5: the same score, 7 not
     assert [h["trial"] for h in tuning.finalist_trials(history, 2)] == [1, 6]
     assert len(tuning.finalist_trials(history, 10)) == 8 and tuning.finalist_trials(history, 0) == []
+    failed = [{"trial": 8 + i, "value": 0.0, "error": "the plan did not converge"} for i in range(3)]
+    assert len(tuning.finalist_trials(history + failed, 10)) == 8  # not scored again: it would score 0
 
 
 def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
@@ -252,6 +255,9 @@ def test_a_search_keeps_the_finalist_best_on_the_full_grid(monkeypatch):
     assert best.name == best.tvlqr.name == "mine"
     with pytest.raises(ValueError, match="finalists"):
         tuning.search(1, "targets", space="champion", finalists=-1)
+    monkeypatch.setattr(tuning, "evaluate", lambda d, p, b: {"robustness": 0.0, "performance": 0.0, "error": "no plan"})
+    _, failed = tuning.search(2, "robustness", finalists=3)  # no finalist: the search's best is kept
+    assert [h.get("chosen") for h in failed] == [True, None] and not any("final_value" in h for h in failed)
 
     def meets(design, preset, boards):  # on the full grid only a large alpha meets 0.95; a small one performs
         alpha = design.tvlqr.alpha

@@ -374,7 +374,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
             if progress is not None:
                 progress(h)
         final = [h for h in history if "final_value" in h]
-        chosen = max(final, key=lambda h: h["final_value"])
+        chosen = max(final, key=lambda h: h["final_value"], default=chosen)  # none: every trial failed
         meet = [h for h in final if h["final_robustness"] >= TARGETS[arm]["robustness"]]
         if objective == "targets" and meet:  # the robustness target is met on the full grid: the most margin
             chosen = max(meet, key=lambda h: target_margin(h["performance"], h["final_robustness"], arm))
@@ -387,8 +387,9 @@ def finalist_trials(history: list[dict], n: int) -> list[dict]:
     """The best ``n`` trials by their value, and every other trial of the same value as the n-th (to
     :data:`TIE`): the reduced grid's scores are whole numbers of its runs, so trials often tie, and which of equal
     trials to leave out would be the sort's choice, not the search's (tvlqr-robust is its recorded search's trial
-    114, tied with six others at the cut of eight)."""
-    ranked = sorted(history, key=lambda h: -h["value"])
+    114, tied with six others at the cut of eight). A trial whose design could not be built (its plan did not
+    converge) is none: it would score 0 again."""
+    ranked = sorted((h for h in history if "error" not in h), key=lambda h: -h["value"])
     if n <= 0:
         return []
     if len(ranked) <= n:
