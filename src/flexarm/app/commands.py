@@ -533,9 +533,8 @@ def tune(s, clock) -> int:
                 print(f"  finalist trial {h['trial']:>3}: robustness {h['final_robustness']:.3f} on the full grid "
                       f"(seed {tuning.FINAL_SEED}), value {h['final_value']:.3f}", flush=True)
                 return
-            robustness = "not run" if h["robustness"] != h["robustness"] else f"{h['robustness']:.3f}"  # nan: not run
             failed = f"  ({h['error']})" if "error" in h else ""
-            print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {robustness}  "
+            print(f"  trial {h['trial']:>3}  value {h['value']:.3f}  robustness {_robustness(h)}  "
                   f"performance {h['performance']:.3f}  ({h['seconds']:.1f} s){failed}", flush=True)
 
         with clock.part("for the search"):
@@ -564,13 +563,17 @@ def tune(s, clock) -> int:
         save_figure(plotting.search_history(history, tuning.best_so_far(history), s.objective),
                     out / "figures" / "search.png")
     best_trial = next(h for h in history if h.get("chosen"))
-    robustness = "not run" if best_trial["robustness"] != best_trial["robustness"] else f"{best_trial['robustness']:.3f}"
-    print(f"best trial {best_trial['trial']}: robustness {robustness}, performance "
+    print(f"best trial {best_trial['trial']}: robustness {_robustness(best_trial)}, performance "
           f"{best_trial['performance']:.3f} on the tuning board; full grid: "
           + ", ".join(f"seed {seed} {r['score']:.3f}" for seed, r in zip(tuning.HOLDOUT_SEEDS, holdout)))
     print(f"wrote {s.out}/best.json, history.csv, figures/search.png")
     clock.report()
     return 0
+
+
+def _robustness(trial: dict) -> str:
+    """A search trial's robustness as printed: 'not run' for a performance search's (nan)."""
+    return "not run" if np.isnan(trial["robustness"]) else f"{trial['robustness']:.3f}"
 
 
 def animate(s, clock) -> int:

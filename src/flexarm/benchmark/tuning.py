@@ -199,12 +199,16 @@ def parse_fixed(assignments: dict[str, str], space: str, base: designs.MarginDes
             if not span[0] <= value <= span[1]:
                 raise ValueError(f"--fix {name}={text}: outside the {space} space's range {span[0]}-{span[1]}")
         fixed[name] = value
-    proposed = space_ranges(space, base, arm, fixed)
-    for name in fixed:
-        if name not in proposed:
-            others = ", ".join(f"{k}={v}" for k, v in fixed.items() if k != name)
-            raise ValueError(f"--fix {name}: not proposed with {others} (the design does not read it)")
+    for name in unproposed(fixed, space, base, arm)[:1]:
+        others = ", ".join(f"{k}={v}" for k, v in fixed.items() if k != name)
+        raise ValueError(f"--fix {name}: not proposed with {others} (the design does not read it)")
     return fixed
+
+
+def unproposed(fixed: dict, space: str, base: designs.MarginDesign, arm: int = 1) -> list[str]:
+    """The names of ``fixed`` the space does not propose while all of ``fixed`` take their values (a design built
+    from such a search would not read them), sorted."""
+    return sorted(set(fixed) - set(space_ranges(space, base, arm, fixed)))
 
 
 def _number(text: str) -> float | None:
@@ -322,7 +326,7 @@ def search(trials: int, objective: str = "robustness", preset: str = "dp-c1.1", 
     arm = PLANTS[preset].params.actuated
     base = base or designs.DESIGNS[base_name(space, preset)]
     fixed = dict(fixed or {})
-    unread = sorted(set(fixed) - set(space_ranges(space, base, arm, fixed)))
+    unread = unproposed(fixed, space, base, arm)
     if unread:
         raise ValueError(f"fixed {unread}: not numbers the {space} space proposes with the others fixed")
     # errors only: a trial's own failures are scored (a plan that does not converge scores 0), and optuna's warning
